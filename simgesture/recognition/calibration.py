@@ -1,8 +1,12 @@
-"""Null rejection calibrated on held-out data.
+"""Null rejection calibrated on held-out data, one threshold per class.
 
 The classifier has no Null class (Null windows are not trained on), so a window is rejected
 when the fused-score margin between its top two classes is small. How small depends on the
-model: the threshold is the margin that ``quantile`` of held-out Null windows stay below.
+model and on the class: a window that puts class c on top while nobody performs c anywhere in
+it (an *impostor* of c) is what would become a false activation. Each class's threshold is the
+margin that ``quantile`` of its impostors stay below. Windows that overlap a performed c and put
+c on top are late or early detections of a real gesture, not impostors, so they do not inflate
+the threshold. Classes with too few impostors to estimate a quantile share the pooled one.
 """
 
 from __future__ import annotations
@@ -10,18 +14,29 @@ from __future__ import annotations
 import numpy as np
 
 from simgesture.recognition.checkpoint import Recognizer
-from simgesture.recognition.windows import NULL, Windows
+from simgesture.recognition.windows import Windows
 
 
-def fused_margins(recognizer: Recognizer, windows: Windows) -> np.ndarray:
-    scores = np.sort(recognizer.classify(windows.inputs).scores.numpy(), axis=1)
-    return scores[:, -1] - scores[:, -2]
+def fused_margins(recognizer: Recognizer, windows: Windows) -> tuple[np.ndarray, np.ndarray]:
+    """Per window: (top class, margin between the top two fused scores)."""
+    scores = recognizer.classify(windows.inputs).scores.numpy()
+    best = np.sort(scores, axis=1)
+    return scores.argmax(axis=1), best[:, -1] - best[:, -2]
 
 
-def null_margin_threshold(recognizer: Recognizer, windows: Windows,
-                          quantile: float = 0.7) -> float | None:
-    """The margin below which ``quantile`` of the Null windows fall; None without any."""
-    null = windows.select(windows.kinds == NULL)
-    if not len(null):
+def rejection_margins(recognizer: Recognizer, windows: Windows, quantile: float = 0.98,
+                      min_impostors: int = 10) -> dict[str, float] | None:
+    """Class name → margin threshold; None when the windows hold no impostor at all."""
+    if windows.touches is None:
+        raise ValueError("calibration needs windows that record which classes they overlap")
+    top, margins = fused_margins(recognizer, windows)
+    impostor = ~windows.touches[np.arange(len(top)), top]
+    if not impostor.any():
         return None
-    return float(np.quantile(fused_margins(recognizer, null), quantile))
+    pooled = float(np.quantile(margins[impostor], quantile))
+    thresholds = {}
+    for index, name in enumerate(recognizer.classes):
+        own = margins[impostor & (top == index)]
+        thresholds[name] = (float(np.quantile(own, quantile)) if len(own) >= min_impostors
+                            else pooled)
+    return thresholds

@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from simgesture.recognition.calibration import null_margin_threshold
+from simgesture.recognition.calibration import rejection_margins
 from simgesture.recognition.checkpoint import Recognizer
 from simgesture.recognition.config import ModelConfig
 from simgesture.recognition.metrics import confusion_matrix, macro_scores, rejection_auroc
@@ -129,7 +129,7 @@ def run_experiment(dataset: Dataset, spec: ExperimentSpec, out: str | Path,
         if reporter is not None and hasattr(reporter, "close"):
             reporter.close()
         validation = Windows.concatenate([windows[k] for k in fold.validation])
-        null_margin = null_margin_threshold(recognizer, validation)
+        margins = rejection_margins(recognizer, validation)
         test = Windows.concatenate([windows[k] for k in fold.test])
         output = recognizer.classify(test.inputs)
         scores = output.scores.numpy()
@@ -139,7 +139,7 @@ def run_experiment(dataset: Dataset, spec: ExperimentSpec, out: str | Path,
         top = scores.max(axis=1)
         metrics["null_rejection_auroc"] = rejection_auroc(top[gesture], top[~gesture])
         metrics.update(fold=fold.name, best_epoch=history[-1].best_epoch,
-                       null_margin=null_margin,
+                       rejection_margins=margins,
                        epochs_run=len(history), train_sessions=list(fold.train),
                        validation_sessions=list(fold.validation), test_sessions=list(fold.test))
         confusion += confusion_matrix(test.labels[gesture], predicted[gesture], len(classes))
@@ -148,7 +148,7 @@ def run_experiment(dataset: Dataset, spec: ExperimentSpec, out: str | Path,
         recognizer.info = {"split": split, "fold": fold.name, "config": spec.config_name,
                            "best_epoch": history[-1].best_epoch,
                            "validation_f1": history[-1].best_f1,
-                           "null_margin": null_margin}
+                           "rejection_margins": margins}
         recognizer.save(fold_dir / "checkpoint.pt")
         _write_json(fold_dir / "metrics.json", metrics)
         results.append(metrics)

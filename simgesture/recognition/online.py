@@ -3,11 +3,12 @@
 A backend gives a ``WindowVerdict`` for the window ending now — class scores and, for the model,
 the per-modality LLRs and attention weights behind them. ``DecisionRule`` turns verdicts into
 decisions: the top class must pass probability and fused-score-margin thresholds (else: Null,
-rejected), agree in k of the last n windows, and fall outside the refractory period after the
-last accepted command. Backends: ``ModelBackend`` (a checkpoint on the sensor streams),
-``OracleBackend`` (the intended gesture after a delay) and ``ConfusionBackend`` (the intended
-gesture replaced by a confusion model, the error held for the whole gesture instance, as a real
-recogniser's errors persist across consecutive windows).
+rejected; the margin threshold may differ per class), agree in k of the last n windows, and
+fall outside the refractory period after the last accepted command. Backends:
+``ModelBackend`` (a checkpoint on the sensor streams), ``OracleBackend`` (the intended gesture
+after a delay) and ``ConfusionBackend`` (the intended gesture replaced by a confusion model,
+the error held for the whole gesture instance, as a real recogniser's errors persist across
+consecutive windows).
 """
 
 from __future__ import annotations
@@ -61,6 +62,7 @@ class DecisionSettings:
     hop_s: float = 0.25
     min_probability: float = 0.6
     min_margin: float = 2.0  # fused-score margin between the top two classes
+    class_margins: tuple[float, ...] | None = None  # per class, on top of min_margin
     agreement: tuple[int, int] = (3, 4)  # k of the last n windows must agree
     refractory_s: float = 1.5  # after each accepted command
 
@@ -74,6 +76,11 @@ class DecisionRule:
         self._last_accept = -np.inf
         self._last_gesture: int | None = None  # cleared when a window shows anything else
 
+    def _margin_for(self, candidate: int) -> float:
+        margins = self.settings.class_margins
+        return self.settings.min_margin if margins is None else max(self.settings.min_margin,
+                                                                   margins[candidate])
+
     def decide(self, verdict: WindowVerdict | None, t: float) -> Decision:
         s = self.settings
         if verdict is None:
@@ -82,7 +89,7 @@ class DecisionRule:
         candidate = verdict.top
         if verdict.probabilities[candidate] < s.min_probability:
             candidate, reason = None, "rejected as Null: low probability"
-        elif verdict.margin < s.min_margin:
+        elif verdict.margin < self._margin_for(candidate):
             candidate, reason = None, "rejected as Null: small margin"
         else:
             reason = ""

@@ -43,6 +43,7 @@ class Windows:
     sessions: np.ndarray  # (N,) str
     starts: np.ndarray  # (N,) s, reference timeline
     length_s: float
+    touches: np.ndarray | None = None  # (N, classes) bool: the class overlaps the window at all
 
     def __len__(self) -> int:
         return len(self.labels)
@@ -55,7 +56,8 @@ class Windows:
     def select(self, mask: np.ndarray) -> Windows:
         return Windows({k: v[mask] for k, v in self.inputs.items()}, self.labels[mask],
                        self.kinds[mask], self.participants[mask], self.sessions[mask],
-                       self.starts[mask], self.length_s)
+                       self.starts[mask], self.length_s,
+                       None if self.touches is None else self.touches[mask])
 
     @staticmethod
     def concatenate(parts: list[Windows]) -> Windows:
@@ -63,9 +65,11 @@ class Windows:
             raise ValueError("no windows to concatenate")
         first = parts[0]
         arrays = {f.name: np.concatenate([getattr(p, f.name) for p in parts])
-                  for f in fields(Windows) if f.name not in ("inputs", "length_s")}
+                  for f in fields(Windows) if f.name not in ("inputs", "length_s", "touches")}
         inputs = {k: np.concatenate([p.inputs[k] for p in parts]) for k in first.inputs}
-        return Windows(inputs=inputs, length_s=first.length_s, **arrays)
+        touches = (None if any(p.touches is None for p in parts)
+                   else np.concatenate([p.touches for p in parts]))
+        return Windows(inputs=inputs, length_s=first.length_s, touches=touches, **arrays)
 
 
 def vote(start: float, end: float, segments: tuple[Segment, ...], manifest: Manifest,
@@ -109,4 +113,16 @@ def session_windows(session: Session, manifest: Manifest, stream_ids: list[str],
     kinds = np.array([v[1] for v in votes], dtype=np.int8)
     count = len(starts)
     return Windows(inputs, labels, kinds, np.full(count, session.participant),
-                   np.full(count, session.session), starts, settings.length_s)
+                   np.full(count, session.session), starts, settings.length_s,
+                   _touches(starts, settings.length_s, session.labels, manifest))
+
+
+def _touches(starts: np.ndarray, length_s: float, segments: tuple[Segment, ...],
+             manifest: Manifest) -> np.ndarray:
+    """(N, classes) bool: which classes are performed at some time inside each window."""
+    touches = np.zeros((len(starts), len(manifest.classes)), dtype=bool)
+    for s in segments:
+        if s.label in manifest.classes:
+            overlap = (starts < s.end) & (starts + length_s > s.start)
+            touches[overlap, manifest.classes.index(s.label)] = True
+    return touches

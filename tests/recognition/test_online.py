@@ -50,6 +50,16 @@ def test_small_margin_is_rejected_even_with_high_probability():
     assert decision.gesture is None
 
 
+def test_per_class_margins_reject_a_weak_class_and_accept_a_strong_one():
+    margins = tuple(7.0 if i == 0 else 3.0 for i in range(len(GESTURES)))  # Brake: strict
+    settings = DecisionSettings(min_margin=2.0, class_margins=margins, agreement=(1, 1))
+    assert DecisionRule(settings).decide(verdict(0.0, 0, strength=6.0), 0.0).gesture is None
+    assert DecisionRule(settings).decide(verdict(0.0, 10, strength=6.0), 0.0).gesture \
+        is GESTURES[10]
+    floor = DecisionSettings(min_margin=5.0, class_margins=margins, agreement=(1, 1))
+    assert DecisionRule(floor).decide(verdict(0.0, 10, strength=4.0), 0.0).gesture is None
+
+
 def intended_schedule(t):
     """Straight from 1 to 5 s (instance 0), Up from 6 to 9 s (instance 1)."""
     if 1.0 <= t < 5.0:

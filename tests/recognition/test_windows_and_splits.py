@@ -54,6 +54,21 @@ def test_windows_have_fixed_lengths_per_stream_and_sit_on_the_step_grid():
                           streams["watch_left.acc"].values[200:500].astype(np.float32))
 
 
+def test_windows_record_every_class_performed_inside_them():
+    rng = np.random.default_rng(0)
+    streams = {"watch_left.acc": Stream("watch_left.acc", 0.0, 100.0,
+                                        rng.normal(size=(1000, 3)), ("x", "y", "z"))}
+    windows = session_windows(Session("P01", "S1", streams, SEGMENTS), MANIFEST,
+                              list(streams), WindowSettings())
+    for name, start, end in (("Brake", 2.0, 6.0), ("Up", 6.5, 8.0), ("Down", 8.0, 9.9)):
+        inside = (windows.starts < end) & (windows.starts + 3.0 > start)
+        assert np.array_equal(windows.touches[:, MANIFEST.classes.index(name)], inside)
+    others = [c for c in MANIFEST.classes if c not in ("Brake", "Up", "Down")]
+    assert not windows.touches[:, [MANIFEST.classes.index(c) for c in others]].any()
+    kept = windows.select(windows.starts >= 5.0)
+    assert np.array_equal(kept.touches, windows.touches[windows.starts >= 5.0])
+
+
 KEYS = [f"P0{p}/S{s}" for p in range(1, 5) for s in range(1, 4)]
 
 
