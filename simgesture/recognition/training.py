@@ -27,6 +27,10 @@ class TrainSettings:
     patience: int = 20  # epochs without a better validation macro F1 before stopping
     seed: int = 0
     device: str = "auto"  # "auto": CUDA when present, else CPU
+    # Glove fit varies per person and per mounting (gain and baseline of every capacitance
+    # channel), and a handful of training participants cannot cover it: each training window's
+    # capacitance channels get a random gain exp(N(0, s)) and offset N(0, s), in standard units.
+    glove_fit_jitter: float = 0.25
 
     def torch_device(self) -> torch.device:
         if self.device == "auto":
@@ -61,6 +65,24 @@ def predict(recognizer: Recognizer, tensors: list[torch.Tensor], batch_size: int
     return torch.cat(out)
 
 
+CAPACITANCE_MODALITY = "capa"
+
+
+def glove_fit_jitter(batch: list[torch.Tensor], streams: list[int], scale: float,
+                     generator: torch.Generator) -> list[torch.Tensor]:
+    """A random per-window, per-channel gain and offset on the capacitance streams."""
+    if scale <= 0:
+        return batch
+    out = list(batch)
+    for i in streams:
+        x = batch[i]
+        shape = (x.shape[0], 1, x.shape[2])
+        gain = torch.exp(scale * torch.randn(shape, generator=generator)).to(x.device)
+        offset = (scale * torch.randn(shape, generator=generator)).to(x.device)
+        out[i] = x * gain + offset
+    return out
+
+
 def fit(recognizer: Recognizer, train: Windows, validation: Windows, settings: TrainSettings,
         on_epoch: Callable[[EpochReport], None] | None = None) -> list[EpochReport]:
     """Train ``recognizer`` in place on gesture windows; returns the epoch history."""
@@ -78,6 +100,8 @@ def fit(recognizer: Recognizer, train: Windows, validation: Windows, settings: T
                                  betas=settings.betas)
     generator = torch.Generator().manual_seed(settings.seed)
     dropout = recognizer.config.modality_dropout
+    gloves = [i for i, sid in enumerate(recognizer.stream_ids)
+              if sid.rpartition(".")[2] == CAPACITANCE_MODALITY]
     best_f1, best_epoch, best_state, history = -1.0, 0, None, []
     for epoch in range(1, settings.max_epochs + 1):
         started = time.perf_counter()
@@ -90,7 +114,9 @@ def fit(recognizer: Recognizer, train: Windows, validation: Windows, settings: T
             present[torch.arange(len(index)), torch.randint(  # never hide every modality
                 len(x_train), (len(index),), generator=generator)] = True
             present = present.float().to(device)
-            batch = [x[index] * present[:, i, None, None] for i, x in enumerate(x_train)]
+            batch = glove_fit_jitter([x[index] for x in x_train], gloves,
+                                     settings.glove_fit_jitter, generator)
+            batch = [x * present[:, i, None, None] for i, x in enumerate(batch)]
             loss = F.cross_entropy(model(batch, present).scores, y_train[index])
             optimiser.zero_grad()
             loss.backward()
