@@ -16,6 +16,12 @@ from simgesture.envs.controllers import wrap_angle
 from simgesture.missions.scenario import Scenario
 from simgesture.vocabulary import Gesture
 
+ROVER_HALF_WIDTH = 0.2  # m, chassis half-length (the wider of its half-extents)
+ROVER_STOPPING_LOOKAHEAD = 2.0  # m: a Stop, recognised and obeyed, comes this late at cruise
+ROVER_SETTLED_YAW_RATE = 0.05  # rad/s
+ROVER_CLEARANCE = 0.55  # m between an obstacle's edge and the rover's path: half its
+# length plus a margin for the turn-in-place steering
+
 
 @dataclass(frozen=True)
 class MissionView:
@@ -61,6 +67,10 @@ class ReactiveOperator:
         self.settings = scenario.commander
         self.gesture_s = gesture_s
         self._emergency = list(scenario.mission.emergency)
+        world = scenario.world
+        self._obstacles = [(c.xy[0], c.xy[1], c.radius) for c in world.cylinders] + [
+            (b.center[0], b.center[1], math.hypot(b.half_size[0], b.half_size[1]))
+            for b in world.boxes]  # boxes by their bounding circle
 
     def next_gesture(self, view: MissionView) -> Gesture | None:
         if not view.armed:
@@ -115,7 +125,13 @@ class ReactiveOperator:
             self.settings.follow_offset + view.target_radius)
         if near_operator and distance > view.target_radius:
             return Gesture.FOLLOW  # call it back to the operator
-        error = wrap_angle(math.atan2(view.target[1] - y, view.target[0] - x) - view.yaw)
+        if view.moving_command == "hold" and abs(view.yaw_rate) > ROVER_SETTLED_YAW_RATE:
+            return None  # still turning: judge the heading once it has settled
+        if view.moving_command == "forward" and self._blocked((x, y), view.yaw,
+                                                              ROVER_STOPPING_LOOKAHEAD):
+            return Gesture.STOP  # about to hit something: stop first, steer round it after
+        aim = self._around_obstacles((x, y), view.target[:2])
+        error = wrap_angle(math.atan2(aim[1] - y, aim[0] - x) - view.yaw)
         per_gesture = self.settings.turn_rate * self.gesture_s
         if view.photo_pending and abs(error) < 0.15:
             return Gesture.TAKE_PHOTO if view.moving_command == "hold" else Gesture.STOP
@@ -125,8 +141,46 @@ class ReactiveOperator:
                 return Gesture.STOP
             return Gesture.LEFT if error > 0 else Gesture.RIGHT
         if distance > view.target_radius and not view.photo_pending:
+            reach = self.settings.cruise_speed * view.speed_scale * (self.gesture_s + 1.0)
+            if view.moving_command != "forward" and view.speed_scale > self.settings.speed_floor \
+                    and self._blocked((x, y), view.yaw, reach):
+                return Gesture.SLOW_DOWN  # an obstacle within one gesture's travel: creep
             return Gesture.STRAIGHT
         return Gesture.STOP if view.moving_command != "hold" else None
+
+    def _blocked(self, position: tuple[float, float], heading: float, ahead: float) -> bool:
+        """An obstacle lies on the path, less than ``ahead`` in front."""
+        ux, uy = math.cos(heading), math.sin(heading)
+        for cx, cy, radius in self._obstacles:
+            along = (cx - position[0]) * ux + (cy - position[1]) * uy
+            across = (cy - position[1]) * ux - (cx - position[0]) * uy
+            if 0.0 < along < ahead + radius and abs(across) < (
+                    radius + ROVER_HALF_WIDTH + 0.1):
+                return True
+        return False
+
+    def _around_obstacles(self, start: tuple[float, float], goal: tuple[float, float]
+                          ) -> tuple[float, float]:
+        """Where to head: the goal, or a point beside the first obstacle that the straight
+        line to it would clip, on the side the line already passes."""
+        dx, dy = goal[0] - start[0], goal[1] - start[1]
+        length = math.hypot(dx, dy)
+        if length < 1e-6:
+            return goal
+        ux, uy = dx / length, dy / length
+        first = None
+        for cx, cy, radius in self._obstacles:
+            along = (cx - start[0]) * ux + (cy - start[1]) * uy
+            across = (cy - start[1]) * ux - (cx - start[0]) * uy  # > 0: obstacle on the left
+            clearance = radius + ROVER_CLEARANCE
+            if 0.0 < along < length and abs(across) < clearance and (
+                    first is None or along < first[0]):
+                first = (along, cx, cy, across, clearance)
+        if first is None:
+            return goal
+        _, cx, cy, across, clearance = first
+        side = -1.0 if across >= 0 else 1.0  # pass it on the far side from its centre
+        return (cx - side * clearance * uy, cy + side * clearance * ux)
 
 
 def _dot(a: tuple[float, ...], b: tuple[float, ...]) -> float:

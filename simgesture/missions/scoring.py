@@ -23,15 +23,20 @@ class Trace:
     # intended gesture label or None when the operator performed nothing)
     onsets: dict[int, float] = field(default_factory=dict)  # gesture instance -> onset time
     latencies: list[float] = field(default_factory=list)  # onset -> accepted command
+    safety_events: list[tuple[float, str]] = field(default_factory=list)  # (t, kind)
     finished_at: float | None = None
 
 
-def onsets_of(flags: list[bool]) -> int:
-    """How many times a flag switched on (a collision or breach is one event, however long)."""
-    count, previous = 0, False
+def onsets_of(flags: list[bool], merge_within: int = 0) -> int:
+    """How many times a flag switched on: a collision or breach is one event, however long,
+    and so is contact that chatters on and off within ``merge_within`` steps."""
+    count, off_for = 0, merge_within + 1
     for flag in flags:
-        count += flag and not previous
-        previous = flag
+        if flag:
+            count += off_for > merge_within
+            off_for = 0
+        else:
+            off_for += 1
     return count
 
 
@@ -54,6 +59,11 @@ def unintended_commands(trace: Trace) -> int:
 def false_activations(trace: Trace) -> int:
     """Accepted commands while the operator performed no gesture at all."""
     return sum(1 for _, _, intended in trace.accepted if intended is None)
+
+
+def safety_events(trace: Trace, kind: str) -> int:
+    """How many unintended commands of a dangerous ``kind`` were accepted."""
+    return sum(1 for _, k in trace.safety_events if k == kind)
 
 
 def recognition_accuracy(trace: Trace) -> float:
