@@ -24,7 +24,8 @@ from simgesture.envs.quadrotor import QuadrotorEnv
 from simgesture.envs.rover import RoverEnv
 from simgesture.envs.world import GoalMarker
 from simgesture.missions.operators import MissionView, ReactiveOperator, ScriptedOperator
-from simgesture.missions.scenario import Scenario
+from simgesture.missions.recognizers import make_backend
+from simgesture.missions.scenario import RecognizerSpec, Scenario
 from simgesture.missions.scoring import (
     Trace,
     decision_latency,
@@ -33,25 +34,20 @@ from simgesture.missions.scoring import (
     path_length,
     photos_on_target,
     recognition_accuracy,
+    safety_events,
     shortest_path,
     unintended_commands,
 )
-from simgesture.paths import asset_path
-from simgesture.recognition.online import (
-    ConfusionBackend,
-    DecisionSettings,
-    ModelBackend,
-    OnlineRecognizer,
-    OracleBackend,
-)
+from simgesture.recognition.online import DecisionSettings, ModelBackend, OnlineRecognizer
 from simgesture.streams.devices import standard_devices
 from simgesture.streams.live import SyntheticSource
 from simgesture.streams.participants import make_participant, make_session
 from simgesture.teleop.commander import Commander, Request, VehicleState
 from simgesture.vocabulary import GESTURES, Gesture
 
-BUNDLED_CHECKPOINT = ("recognizer", "compact_llr.pt")
 CAMERA_FOV_DEG = 75.0  # the onboard camera's fovy in assets/*/*.xml
+DEFAULT_MIN_MARGIN = 2.0  # fused-score margin floor for every class
+CONTACT_CHATTER_S = 0.5  # contacts closer together than this are one collision
 PHOTO_DISTANCE = 4.0  # m: how far in front of a target the operator brings the camera
 
 
@@ -64,28 +60,18 @@ class RunOptions:
     record: bool = True
 
 
-def make_backend(kind: str, intended, scenario: Scenario, rng: np.random.Generator):
-    """A recogniser backend from ``model[:CKPT]``, ``oracle``, ``confusion:FILE`` or
-    ``accuracy:P``."""
-    from simgesture.recognition.checkpoint import Recognizer
-
-    delay = scenario.recognizer.delay_s
-    name, _, argument = kind.partition(":")
-    if name == "model":
-        path = Path(argument) if argument else asset_path(*BUNDLED_CHECKPOINT)
-        return ModelBackend(Recognizer.load(path))
-    if name == "oracle":
-        return OracleBackend(intended, delay)
-    if name == "accuracy":
-        try:
-            accuracy = float(argument)
-        except ValueError:
-            raise ValueError(f"--recognizer accuracy:P needs a number, got {argument!r}") from None
-        return ConfusionBackend.uniform(intended, accuracy, rng, delay)
-    if name == "confusion":
-        return ConfusionBackend.from_csv(argument, intended, rng, delay)
-    raise ValueError(f"unknown recognizer {kind!r}: expected model[:CKPT], oracle, "
-                     "confusion:FILE or accuracy:P")
+def decision_settings(spec: RecognizerSpec, backend) -> DecisionSettings:
+    """The scenario's decision thresholds. A negative ``min_margin`` asks for the model's
+    per-class margins calibrated on held-out data (2.0 for every class without them)."""
+    class_margins, margin = None, spec.min_margin
+    if margin < 0:
+        margin = DEFAULT_MIN_MARGIN
+        calibrated = (backend.recognizer.info.get("rejection_margins")
+                      if isinstance(backend, ModelBackend) else None)
+        if calibrated:
+            class_margins = tuple(float(calibrated[c]) for c in backend.recognizer.classes)
+    return DecisionSettings(spec.hop_s, spec.min_probability, margin, class_margins,
+                            spec.agreement, spec.refractory_s)
 
 
 class _Intended:
@@ -116,27 +102,23 @@ class Episode:
         self.env = env_class(world=scenario.world)
         self.obs, self.info = self.env.reset(seed=self.seed, options={"start": scenario.start})
         devices = standard_devices()
-        style = make_participant(0, scenario.operator.participant_seed)
+        # Each seed is another operator (a style the bundled recogniser never saw: the
+        # scenario's participant_seed draws them) in another session.
+        style = make_participant(self.seed, scenario.operator.participant_seed)
         conditions = make_session(style, 0, 0, self.seed, tuple(d.name for d in devices))
         self.source = SyntheticSource(style, conditions)
         self.intended = _Intended(self.source)
         r = scenario.recognizer
         kind = options.recognizer or r.kind
         self.recognizer_kind = kind
-        backend = make_backend(kind, self.intended, scenario, self.rng)
-        margin = r.min_margin
-        if margin < 0:  # calibrated on the checkpoint's held-out Null windows
-            calibrated = (backend.recognizer.info.get("null_margin")
-                          if isinstance(backend, ModelBackend) else None)
-            margin = calibrated if calibrated is not None else 2.0
-        self.recognizer = OnlineRecognizer(
-            backend, DecisionSettings(r.hop_s, r.min_probability, margin, r.agreement,
-                                      r.refractory_s))
+        backend = make_backend(kind, self.intended, r.delay_s, self.rng)
+        self.recognizer = OnlineRecognizer(backend, decision_settings(r, backend))
         self.commander = Commander(scenario.vehicle, scenario.commander,
                                    scenario.operator.position, scenario.world.geofence)
         self.operator = (ScriptedOperator(scenario) if scenario.operator.kind == "scripted"
                          else ReactiveOperator(scenario))
         self.trace = Trace()
+        self._chatter_steps = round(CONTACT_CHATTER_S / self.env.control_dt)
         self.events: list[Any] = []
         self.decisions: list[Any] = []
         self.photos: list[tuple[float, np.ndarray, bool]] = []
@@ -251,7 +233,7 @@ class Episode:
     def _running_scores(self) -> dict[str, float]:
         trace = self.trace
         return {"goals_completed": float(len(trace.goal_times)),
-                "collisions": float(onsets_of(trace.collision_steps)),
+                "collisions": float(onsets_of(trace.collision_steps, self._chatter_steps)),
                 "geofence_breaches": float(onsets_of(trace.breach_steps)),
                 "closest_operator_distance_m": min(trace.operator_distances, default=math.inf),
                 "unintended_commands": float(unintended_commands(trace)),
@@ -266,11 +248,21 @@ class Episode:
             truth = now or intended
             self.trace.accepted.append((t, decision.gesture.label,
                                         truth[0].label if truth else None))
+            if truth is None or truth[0] is not decision.gesture:
+                self._note_safety_event(t, decision.gesture)
             if truth and truth[0] is decision.gesture and truth[1] not in self.trace.onsets:
                 onset = self.source.labels[truth[1]].start
                 self.trace.onsets[truth[1]] = onset
                 self.trace.latencies.append(t - onset)
         self._log(events, requests, t)
+
+    def _note_safety_event(self, t: float, unintended: Gesture) -> None:
+        """The dangerous misreadings: an engine cut in the air, a brake released."""
+        cut_engine = (Gesture.CUT_ENGINE_LEFT, Gesture.CUT_ENGINE_RIGHT)
+        if unintended in cut_engine and self.info["airborne"]:
+            self.trace.safety_events.append((t, "airborne_disarm_attempt"))
+        elif unintended is Gesture.RELEASE_BRAKE:
+            self.trace.safety_events.append((t, "unintended_brake_release"))
 
     def _choose_gesture(self, t: float) -> None:
         if t < self._next_choice or self.source.busy_until > t:
@@ -381,7 +373,7 @@ class Episode:
     def scores(self, t: float, wall: float) -> dict[str, Any]:
         trace, s = self.trace, self.scenario
         goals_total = len(s.mission.waypoints) + len(s.mission.photo_targets)
-        collisions = onsets_of(trace.collision_steps)
+        collisions = onsets_of(trace.collision_steps, self._chatter_steps)
         breaches = onsets_of(trace.breach_steps)
         closest = min(trace.operator_distances) if trace.operator_distances else math.inf
         finished = trace.finished_at is not None
@@ -407,8 +399,18 @@ class Episode:
             "recognition_accuracy": recognition_accuracy(trace),
             "decision_latency_s": decision_latency(trace),
             "commands_accepted": len(trace.accepted),
+            "airborne_disarm_attempts": safety_events(trace, "airborne_disarm_attempt"),
+            "unintended_brake_releases": safety_events(trace, "unintended_brake_release"),
             "sim_time_s": t, "wall_time_s": wall,
         }
+
+
+SCORE_TERMS = (
+    "success", "goals_completed", "goals_total", "time_to_complete_s", "path_length_m",
+    "path_length_ratio", "collisions", "geofence_breaches", "closest_operator_distance_m",
+    "photos_taken", "photos_on_target", "unintended_commands", "false_activations_during_null",
+    "recognition_accuracy", "decision_latency_s", "commands_accepted",
+    "airborne_disarm_attempts", "unintended_brake_releases", "sim_time_s", "wall_time_s")
 
 
 def _route_of(scenario: Scenario) -> list[tuple[float, float, float]]:

@@ -7,7 +7,7 @@ import subprocess
 import pytest
 
 from simgesture.cli import main
-from simgesture.missions.episode import Episode, RunOptions, run_scenario
+from simgesture.missions.episode import SCORE_TERMS, Episode, RunOptions, run_scenario
 from simgesture.missions.scenario import ScenarioError, load_scenario
 from simgesture.paths import scenario_path
 from simgesture.viz.view import find_rerun_executable
@@ -31,6 +31,8 @@ def test_the_oracle_succeeds_in_every_shipped_scenario(name, tmp_path):
     assert scores["unintended_commands"] == 0 and scores["recognition_accuracy"] == 1.0
     saved = json.loads((tmp_path / "score.json").read_text())
     assert saved["success"] is True and saved["sim_time_s"] == scores["sim_time_s"]
+    assert tuple(saved) == ("scenario", "recognizer", "seed", *SCORE_TERMS)
+    assert saved["airborne_disarm_attempts"] == saved["unintended_brake_releases"] == 0
     verified = subprocess.run([str(find_rerun_executable()), "rrd", "verify",
                                str(tmp_path / "recording.rrd")], capture_output=True, text=True)
     assert verified.returncode == 0, verified.stderr

@@ -1,0 +1,104 @@
+"""Which recogniser a mission runs with, from one string.
+
+``model[:CKPT]`` (a checkpoint, the bundled one by default), ``oracle``, ``accuracy:P``
+(uniform confusion at accuracy P), ``confusion:FILE`` (a confusion matrix as ``simgesture
+train`` writes it) or ``swap:A>B[@P]`` (gesture A read as B with probability P, 1 by default;
+everything else read correctly). ``parse_recognizer`` checks a string without building
+anything, so a sweep can reject a bad condition before its first run.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+
+from simgesture.paths import asset_path
+from simgesture.recognition.online import ConfusionBackend, ModelBackend, OracleBackend
+from simgesture.vocabulary import GESTURES, Gesture
+
+BUNDLED_CHECKPOINT = ("recognizer", "compact_llr.pt")
+KINDS = "model[:CKPT], oracle, accuracy:P, confusion:FILE or swap:A>B[@P]"
+
+
+@dataclass(frozen=True)
+class RecognizerChoice:
+    name: str  # model | oracle | accuracy | confusion | swap
+    path: Path | None = None  # model checkpoint or confusion matrix
+    probability: float = 1.0  # accuracy:P, or the swap probability
+    swap: tuple[Gesture, Gesture] | None = None
+
+
+def _probability(text: str, what: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise ValueError(f"{what} needs a number, got {text!r}") from None
+    if not 0.0 <= value <= 1.0:
+        raise ValueError(f"{what} must be within [0, 1], got {value}")
+    return value
+
+
+def parse_recognizer(kind: str) -> RecognizerChoice:
+    """The recogniser a string names; ``ValueError`` (or ``FileNotFoundError`` for a missing
+    file) saying what is wrong otherwise."""
+    name, _, argument = kind.strip().partition(":")
+    if name == "model":
+        path = Path(argument) if argument else asset_path(*BUNDLED_CHECKPOINT)
+        if not path.is_file():
+            raise FileNotFoundError(f"recognizer {kind!r}: checkpoint not found: {path}")
+        return RecognizerChoice("model", path)
+    if name == "oracle" and not argument:
+        return RecognizerChoice("oracle")
+    if name == "accuracy":
+        return RecognizerChoice("accuracy", probability=_probability(argument, "accuracy:P"))
+    if name == "confusion":
+        path = Path(argument)
+        if not argument or not path.is_file():
+            raise FileNotFoundError(f"recognizer {kind!r}: confusion matrix not found: {path}")
+        return RecognizerChoice("confusion", path)
+    if name == "swap":
+        pair, _, probability = argument.partition("@")
+        source, arrow, target = pair.partition(">")
+        if not arrow:
+            raise ValueError(f"recognizer {kind!r}: expected swap:A>B[@P], e.g. "
+                             "swap:Release Brake>Brake@0.5")
+        a, b = Gesture.from_label(source), Gesture.from_label(target)
+        if Gesture.NULL in (a, b) or a is b:
+            raise ValueError(f"recognizer {kind!r}: a swap needs two different gestures")
+        p = _probability(probability, "swap:A>B@P") if probability else 1.0
+        return RecognizerChoice("swap", probability=p, swap=(a, b))
+    raise ValueError(f"unknown recognizer {kind!r}: expected {KINDS}")
+
+
+@lru_cache(maxsize=8)
+def load_recognizer(path: Path):
+    """A checkpoint, loaded once per process: a worker running many missions shares it."""
+    from simgesture.recognition.checkpoint import Recognizer
+
+    return Recognizer.load(path)
+
+
+def swap_matrix(source: Gesture, target: Gesture, probability: float) -> np.ndarray:
+    """The identity, except that ``source`` is read as ``target`` with ``probability``."""
+    matrix = np.eye(len(GESTURES))
+    matrix[source, source] = 1.0 - probability
+    matrix[source, target] = probability
+    return matrix
+
+
+def make_backend(kind: str, intended, delay_s: float, rng: np.random.Generator):
+    """The recogniser backend ``kind`` names (see the module docstring)."""
+    choice = parse_recognizer(kind)
+    if choice.name == "model":
+        return ModelBackend(load_recognizer(choice.path))
+    if choice.name == "oracle":
+        return OracleBackend(intended, delay_s)
+    if choice.name == "accuracy":
+        return ConfusionBackend.uniform(intended, choice.probability, rng, delay_s)
+    if choice.name == "confusion":
+        return ConfusionBackend.from_csv(choice.path, intended, rng, delay_s)
+    return ConfusionBackend(intended, swap_matrix(*choice.swap, choice.probability), rng,
+                            delay_s)
