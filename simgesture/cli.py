@@ -70,6 +70,28 @@ def _run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _study(args: argparse.Namespace) -> int:
+    import glob
+    import os
+    from pathlib import Path
+
+    from simgesture.study.plan import StudySpec, parse_conditions, scenario_files
+    from simgesture.study.runner import run_study
+
+    paths = [p for pattern in args.scenarios
+             for p in (sorted(glob.glob(pattern)) or [str(_scenario_file(pattern))])]
+    if args.seeds < 1:
+        raise ValueError(f"--seeds must be at least 1, got {args.seeds}")
+    spec = StudySpec(scenario_files(paths), parse_conditions(args.conditions),
+                     tuple(range(args.seed_offset, args.seed_offset + args.seeds)),
+                     args.record, args.camera_fps, args.time_limit)
+    workers = args.workers or os.cpu_count() or 1
+    out = Path(args.out)
+    table = run_study(spec, out, workers, args.backend, args.ray_address)
+    print(f"{len(table.rows)} runs in {out}/results.csv; report: {out}/report.md")
+    return 0
+
+
 def _read_dataset(path: str):
     from simgesture.streams.recorded import read_dataset
 
@@ -170,6 +192,29 @@ def build_parser() -> argparse.ArgumentParser:
                         help="onboard camera frames per second in the recording")
     camera.add_argument("--no-camera", action="store_true")
     run.set_defaults(handler=_run)
+
+    study = commands.add_parser(
+        "study", help="sweep scenarios x recognisers x seeds; results.csv and report.md")
+    study.add_argument("--scenarios", nargs="+", required=True,
+                       help="scenario files or globs (scenarios/*.toml), or shipped names")
+    study.add_argument("--conditions", required=True,
+                       help="comma-separated: oracle, model[:CKPT], accuracy:P, "
+                            "confusion:FILE, swap:A>B[@P]; 'dangerous' adds a swap probe "
+                            "of every dangerous pair")
+    study.add_argument("--seeds", type=int, default=10, help="seeds per scenario and condition")
+    study.add_argument("--seed-offset", type=int, default=0, help="first seed")
+    study.add_argument("--out", required=True, help="study folder (resumed when it exists)")
+    study.add_argument("--workers", type=int, default=0, help="default: every core")
+    study.add_argument("--backend", choices=["local", "ray"], default="local")
+    study.add_argument("--ray-address", default=None,
+                       help="an existing Ray cluster (default: start a local one)")
+    study.add_argument("--record", choices=["failures", "all", "none"], default="failures",
+                       help="which runs keep a Rerun recording")
+    study.add_argument("--camera-fps", type=float, default=0.0,
+                       help="onboard camera frames in kept recordings")
+    study.add_argument("--time-limit", type=float, default=None,
+                       help="override every scenario's time limit, s")
+    study.set_defaults(handler=_study)
 
     synth = commands.add_parser(
         "synth", help="write a synthetic dataset in the recorded format (claps sync)")

@@ -1,0 +1,91 @@
+"""What a study runs: every (scenario, condition, seed), each one mission."""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+from simgesture.missions.recognizers import parse_recognizer
+from simgesture.missions.scenario import load_scenario
+from simgesture.vocabulary import Gesture
+
+RECORD_MODES = ("failures", "all", "none")
+
+# The pairs ../shared/reference/gestures.md calls dangerous or confusable, both directions
+# where both can happen in a mission. ``--conditions dangerous`` probes each on its own.
+DANGEROUS_SWAPS = (
+    (Gesture.ENGINE_START_LEFT, Gesture.CUT_ENGINE_LEFT),
+    (Gesture.CUT_ENGINE_LEFT, Gesture.ENGINE_START_LEFT),
+    (Gesture.UP, Gesture.DOWN), (Gesture.DOWN, Gesture.UP),
+    (Gesture.COME_CLOSE, Gesture.MOVE_AWAY), (Gesture.MOVE_AWAY, Gesture.COME_CLOSE),
+    (Gesture.BRAKE, Gesture.RELEASE_BRAKE), (Gesture.RELEASE_BRAKE, Gesture.BRAKE),
+    (Gesture.STOP, Gesture.STRAIGHT), (Gesture.STRAIGHT, Gesture.STOP),
+    (Gesture.LEFT, Gesture.RIGHT), (Gesture.RIGHT, Gesture.LEFT),
+    (Gesture.TAKE_PHOTO, Gesture.STOP), (Gesture.STRAIGHT, Gesture.COME_CLOSE),
+    (Gesture.DOWN, Gesture.SLOW_DOWN), (Gesture.FOLLOW, Gesture.STOP),
+)
+DANGEROUS_SWAP_PROBABILITY = 0.5
+
+
+@dataclass(frozen=True, order=True)
+class RunKey:
+    scenario: str  # the scenario's name
+    condition: str  # a recogniser string (see simgesture.missions.recognizers)
+    seed: int
+
+
+@dataclass(frozen=True)
+class StudySpec:
+    scenarios: dict[str, Path]  # name -> scenario file
+    conditions: tuple[str, ...]
+    seeds: tuple[int, ...]
+    record: str = "failures"  # which runs keep a recording: failures | all | none
+    camera_fps: float = 0.0  # onboard frames in kept recordings
+    time_limit_s: float | None = None  # overrides every scenario's (quick sweeps)
+
+    def runs(self) -> list[RunKey]:
+        return [RunKey(s, c, seed) for s in self.scenarios for c in self.conditions
+                for seed in self.seeds]
+
+
+def swap_condition(source: Gesture, target: Gesture, probability: float) -> str:
+    return f"swap:{source.label}>{target.label}@{probability:g}"
+
+
+def parse_conditions(text: str) -> tuple[str, ...]:
+    """Comma-separated recogniser strings, each checked; ``dangerous`` expands to a swap
+    probe of every dangerous pair."""
+    conditions: list[str] = []
+    for item in (part.strip() for part in text.split(",")):
+        if not item:
+            continue
+        if item == "dangerous":
+            conditions += [swap_condition(a, b, DANGEROUS_SWAP_PROBABILITY)
+                           for a, b in DANGEROUS_SWAPS]
+            continue
+        parse_recognizer(item)
+        conditions.append(item)
+    if not conditions:
+        raise ValueError("--conditions: give at least one condition")
+    if len(set(conditions)) != len(conditions):
+        raise ValueError(f"--conditions: a condition is given twice in {text!r}")
+    return tuple(conditions)
+
+
+def scenario_files(paths: list[str | Path]) -> dict[str, Path]:
+    """Scenario name -> file, each file loaded (so validated) once here."""
+    files: dict[str, Path] = {}
+    for path in map(Path, paths):
+        name = load_scenario(path).name
+        if name in files and files[name] != path:
+            raise ValueError(f"two scenario files are named {name!r}: {files[name]} and {path}")
+        files[name] = path
+    if not files:
+        raise ValueError("--scenarios: give at least one scenario file")
+    return files
+
+
+def slug(text: str) -> str:
+    """A file-name-safe form of a condition (``swap:Up>Down@0.5`` → ``swap-Up-Down-0.5``)."""
+    return re.sub(r"[^A-Za-z0-9.]+", "-", text).strip("-")

@@ -1,0 +1,98 @@
+"""``results.csv``: one row per run, appended as runs finish, so an interrupted study resumes
+where it stopped; sorted by (scenario, condition, seed) once the study completes."""
+
+from __future__ import annotations
+
+import csv
+import math
+import os
+from pathlib import Path
+from typing import Any
+
+from simgesture.study.plan import RunKey
+
+KEY_COLUMNS = ("scenario", "condition", "seed")
+
+
+class ResultsError(ValueError):
+    pass
+
+
+def _cell(value: Any) -> str:
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+        return ""
+    if isinstance(value, float):
+        return repr(value)
+    return str(value)
+
+
+def parse_cell(column: str, text: str) -> Any:
+    """A results cell back as a value: bools, ints, floats, text; empty is None."""
+    if text == "":
+        return None
+    if text in ("True", "False"):
+        return text == "True"
+    if column in ("scenario", "condition", "error", "recording"):
+        return text
+    try:
+        return int(text)
+    except ValueError:
+        try:
+            return float(text)
+        except ValueError:
+            return text
+
+
+class ResultsTable:
+    """The rows so far of ``path`` (read when it exists), and appending new ones."""
+
+    def __init__(self, path: Path, columns: list[str]) -> None:
+        self.path = path
+        self.rows: dict[RunKey, dict[str, Any]] = {}
+        self.columns = list(columns)
+        if path.exists() and path.stat().st_size > 0:
+            self._read()
+        else:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            with path.open("w", newline="") as handle:
+                csv.writer(handle).writerow(self.columns)
+
+    def _read(self) -> None:
+        with self.path.open(newline="") as handle:
+            reader = csv.DictReader(handle)
+            if list(reader.fieldnames or []) != self.columns:
+                raise ResultsError(f"{self.path}: its columns are not this study's (results "
+                                   "of another version?); use another --out")
+            for line, raw in enumerate(reader, start=2):
+                if None in raw or any(v is None for v in raw.values()):
+                    continue  # a row cut short by an interruption: that run is done again
+                row = {c: parse_cell(c, raw[c]) for c in self.columns}
+                try:
+                    key = RunKey(row["scenario"], row["condition"], int(row["seed"]))
+                except (TypeError, ValueError):
+                    raise ResultsError(f"{self.path}:{line}: bad seed {raw['seed']!r}") from None
+                self.rows[key] = row
+
+    def __contains__(self, key: RunKey) -> bool:
+        return key in self.rows
+
+    def append(self, row: dict[str, Any]) -> None:
+        key = RunKey(row["scenario"], row["condition"], int(row["seed"]))
+        unknown = [c for c in row if c not in self.columns]
+        if unknown:
+            raise ResultsError(f"{self.path}: run {key} has columns the file lacks: "
+                               f"{', '.join(unknown)} (results from another version?)")
+        with self.path.open("a", newline="") as handle:
+            csv.writer(handle).writerow([_cell(row.get(c)) for c in self.columns])
+        self.rows[key] = {c: row.get(c) for c in self.columns}
+
+    def finish(self) -> None:
+        """Rewrite the file sorted by run key (atomically), so the same study gives the same
+        file whatever order its runs finished in."""
+        temporary = self.path.with_suffix(".csv.tmp")
+        with temporary.open("w", newline="") as handle:
+            writer = csv.writer(handle)
+            writer.writerow(self.columns)
+            for key in sorted(self.rows):
+                writer.writerow([_cell(self.rows[key].get(c)) for c in self.columns])
+        os.replace(temporary, self.path)

@@ -1,0 +1,80 @@
+"""Run a study: plan the runs, skip those already in ``results.csv``, execute the rest on the
+chosen backend with a progress line, then write the report."""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from simgesture.missions.episode import SCORE_TERMS
+from simgesture.study.executors import run_local, run_ray
+from simgesture.study.plan import RECORD_MODES, StudySpec
+from simgesture.study.results import KEY_COLUMNS, ResultsTable
+from simgesture.study.worker import RunTask
+
+COLUMNS = [*KEY_COLUMNS, *SCORE_TERMS, "error", "recording"]
+
+
+class StudyProgress:
+    """``[done/total] failed F, errors E, ~T s left`` on stderr, redrawn in place on a tty."""
+
+    def __init__(self, total: int, already: int) -> None:
+        self.total, self.done, self.fresh = total, already, 0
+        self.failed = self.errors = 0
+        self.started = time.perf_counter()
+        self.tty = sys.stderr.isatty()
+
+    def __call__(self, row: dict[str, Any]) -> None:
+        self.done += 1
+        self.fresh += 1
+        self.errors += bool(row.get("error"))
+        self.failed += not row.get("success")
+        elapsed = time.perf_counter() - self.started
+        left = elapsed / self.fresh * (self.total - self.done)
+        filled = int(24 * self.done / self.total)
+        line = (f"study [{'#' * filled}{'-' * (24 - filled)}] {self.done}/{self.total} runs, "
+                f"{self.failed} failed ({self.errors} errors), ~{left:.0f} s left")
+        print(("\r" if self.tty else "") + line, end="" if self.tty else "\n",
+              file=sys.stderr, flush=True)
+
+    def close(self) -> None:
+        if self.tty and self.fresh:
+            print(file=sys.stderr)
+
+
+def run_study(spec: StudySpec, out: Path, workers: int = 1, backend: str = "local",
+              ray_address: str | None = None, progress: bool = True) -> ResultsTable:
+    """Every run of ``spec`` not yet in ``out/results.csv``; then ``out/report.md``."""
+    if spec.record not in RECORD_MODES:
+        raise ValueError(f"--record must be one of {', '.join(RECORD_MODES)}, "
+                         f"got {spec.record!r}")
+    if backend not in ("local", "ray"):
+        raise ValueError(f"--backend must be local or ray, got {backend!r}")
+    out.mkdir(parents=True, exist_ok=True)
+    table = ResultsTable(out / "results.csv", COLUMNS)
+    runs = spec.runs()
+    recordings = None if spec.record == "none" else out / "recordings"
+    tasks = [RunTask(key, spec.scenarios[key.scenario], recordings, spec.record,
+                     spec.camera_fps, spec.time_limit_s) for key in runs if key not in table]
+    shown = StudyProgress(len(runs), len(runs) - len(tasks)) if progress else None
+
+    def on_row(row: dict[str, Any]) -> None:
+        table.append(row)
+        if shown is not None:
+            shown(row)
+
+    try:
+        if backend == "ray":
+            run_ray(tasks, workers, spec.conditions, on_row, ray_address)
+        else:
+            run_local(tasks, workers, spec.conditions, on_row)
+    finally:
+        if shown is not None:
+            shown.close()
+    table.finish()
+    from simgesture.study.report import write_report
+
+    write_report([table.rows[k] for k in sorted(table.rows) if k in set(runs)], out)
+    return table

@@ -1,0 +1,85 @@
+"""One study run in whatever process executes it, and the per-process warm-up.
+
+A run never raises: an error becomes a row whose ``error`` column says what went wrong, so one
+broken run cannot sink a sweep of hundreds.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import shutil
+import traceback
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from simgesture.missions.recognizers import load_recognizer, parse_recognizer
+from simgesture.study.plan import RunKey, slug
+
+
+@dataclass(frozen=True)
+class RunTask:
+    key: RunKey
+    scenario_file: Path
+    recordings: Path | None  # where kept recordings go; None: record nothing
+    keep: str  # failures | all
+    camera_fps: float
+    time_limit_s: float | None
+
+
+def warm_up(conditions: tuple[str, ...]) -> None:
+    """Pin torch to one thread (workers run side by side, and every backend must compute the
+    same numbers) and load each model checkpoint once for all the runs of this process."""
+    import torch
+
+    torch.set_num_threads(1)
+    for condition in conditions:
+        choice = parse_recognizer(condition)
+        if choice.name == "model":
+            load_recognizer(choice.path)
+
+
+def run_directory(recordings: Path, key: RunKey) -> Path:
+    return recordings / key.scenario / slug(key.condition) / f"seed-{key.seed}"
+
+
+def _remove(folder: Path, up_to: Path) -> None:
+    """Delete ``folder`` and then its parents below ``up_to`` that it left empty."""
+    shutil.rmtree(folder, ignore_errors=True)
+    for parent in folder.parents:
+        if parent == up_to:
+            break
+        try:
+            parent.rmdir()
+        except OSError:  # not empty (or another worker just wrote there): keep it
+            break
+
+
+def execute(task: RunTask) -> dict[str, Any]:
+    """The run's row: its key, every score term, the recording kept (if any) and any error."""
+    from simgesture.missions.episode import RunOptions, run_scenario
+    from simgesture.missions.scenario import load_scenario
+
+    key = task.key
+    row: dict[str, Any] = {"scenario": key.scenario, "condition": key.condition,
+                           "seed": key.seed}
+    out = None if task.recordings is None else run_directory(task.recordings, key)
+    try:
+        scenario = load_scenario(task.scenario_file)
+        if task.time_limit_s is not None:
+            scenario = dataclasses.replace(scenario, time_limit_s=task.time_limit_s)
+        scores = run_scenario(scenario, RunOptions(
+            recognizer=key.condition, seed=key.seed, out=out, camera_fps=task.camera_fps,
+            record=out is not None))
+    except Exception as error:  # reported in the row: the sweep goes on
+        last = traceback.extract_tb(error.__traceback__)[-1]
+        row["error"] = f"{type(error).__name__}: {error} ({Path(last.filename).name}:" \
+                       f"{last.lineno})"
+        return row
+    row.update({k: v for k, v in scores.items() if k not in row and k != "recognizer"})
+    row["error"] = ""
+    if out is not None and task.keep == "failures" and scores["success"]:
+        _remove(out, up_to=task.recordings)
+    elif out is not None:
+        row["recording"] = str(out.relative_to(task.recordings.parent) / "recording.rrd")
+    return row

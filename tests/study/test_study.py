@@ -1,0 +1,152 @@
+"""The misclassification-impact study: planning, backends, resuming, sanity, report."""
+
+import csv
+import itertools
+import math
+from pathlib import Path
+
+import pytest
+
+from simgesture.cli import main
+from simgesture.missions import recognizers
+from simgesture.study import executors
+from simgesture.study.plan import StudySpec, parse_conditions, scenario_files
+from simgesture.study.report import nominal_accuracy, success_rate, wilson_interval
+from simgesture.study.runner import run_study
+
+HERE = Path(__file__).parent
+SHORT = [HERE / "short_quadrotor.toml", HERE / "short_rover.toml"]
+TINY = ("oracle", "accuracy:0.7", "swap:Straight>Stop@1")
+
+
+def tiny_spec(conditions=TINY, seeds=(0, 1), record="none"):
+    return StudySpec(scenario_files(SHORT), parse_conditions(",".join(conditions)), seeds,
+                     record)
+
+
+def comparable(table):
+    """Every cell but the wall-clock time, which no two runs share."""
+    return {key: {c: v for c, v in row.items() if c != "wall_time_s"}
+            for key, row in table.rows.items()}
+
+
+def test_local_and_ray_backends_give_identical_results(tmp_path):
+    spec = tiny_spec()
+    local = run_study(spec, tmp_path / "local", workers=2, backend="local", progress=False)
+    on_ray = run_study(spec, tmp_path / "ray", workers=2, backend="ray", progress=False)
+    assert len(local.rows) == 12 and not any(r["error"] for r in local.rows.values())
+    assert comparable(local) == comparable(on_ray)
+    lines = (tmp_path / "local" / "results.csv").read_text().splitlines()
+    keys = [tuple(line.split(",")[:3]) for line in lines[1:]]
+    assert keys == sorted(keys)  # written in run order, whatever order runs finished in
+
+
+def test_a_resumed_study_runs_only_what_is_missing(tmp_path, monkeypatch):
+    executed = []
+    real = executors.execute
+
+    def counting(task):
+        executed.append(task.key)
+        return real(task)
+
+    monkeypatch.setattr(executors, "execute", counting)
+    run_study(tiny_spec(("oracle",), seeds=(0,)), tmp_path, progress=False)
+    assert len(executed) == 2
+    results = tmp_path / "results.csv"
+    with results.open("a") as handle:
+        handle.write("short-rover,oracle,1,Tr")  # a row cut short by an interruption
+    executed.clear()
+    table = run_study(tiny_spec(("oracle",), seeds=(0, 1)), tmp_path, progress=False)
+    assert sorted(executed) == sorted(k for k in table.rows if k.seed == 1)
+    assert len(table.rows) == 4
+    with results.open() as handle:
+        assert len(list(csv.DictReader(handle))) == 4
+    executed.clear()
+    run_study(tiny_spec(("oracle",), seeds=(0, 1)), tmp_path, progress=False)
+    assert executed == []
+
+
+def test_success_falls_with_recognition_accuracy(tmp_path):
+    levels = ("oracle", "accuracy:0.9", "accuracy:0.7", "accuracy:0.4")
+    table = run_study(tiny_spec(levels, seeds=tuple(range(4))), tmp_path, workers=2,
+                      progress=False)
+    rates = {c: success_rate(r for r in table.rows.values() if r["condition"] == c)
+             for c in levels}
+    assert rates["oracle"].value == 1.0
+    assert rates["oracle"].value >= rates["accuracy:0.7"].value
+    for better, worse in itertools.pairwise(levels):
+        # never significantly better at a lower accuracy
+        assert rates[worse].interval[0] <= rates[better].interval[1], (better, worse)
+    assert rates["accuracy:0.4"].value < 1.0
+    report = (tmp_path / "report.md").read_text()
+    assert "accuracy:0.4" in report and (tmp_path / "accuracy.png").stat().st_size > 1000
+
+
+def test_a_worker_loads_the_model_once_for_all_its_runs(tmp_path, monkeypatch):
+    from simgesture.recognition.checkpoint import Recognizer
+
+    loads = []
+    real = Recognizer.load.__func__
+
+    def counting(cls, path):
+        loads.append(path)
+        return real(cls, path)
+
+    monkeypatch.setattr(Recognizer, "load", classmethod(counting))
+    recognizers.load_recognizer.cache_clear()
+    spec = StudySpec(scenario_files(SHORT), ("model",), (0, 1), "none", time_limit_s=4.0)
+    table = run_study(spec, tmp_path, workers=1, progress=False)
+    assert len(table.rows) == 4 and not any(r["error"] for r in table.rows.values())
+    assert len(loads) == 1
+
+
+def test_failed_runs_keep_their_recordings_and_the_report_links_them(tmp_path):
+    spec = tiny_spec(("oracle", "swap:Engine Start Left>Cut Engine Left@1"), seeds=(0,),
+                     record="failures")
+    table = run_study(spec, tmp_path, progress=False)
+    rows = list(table.rows.values())
+    failed = [r for r in rows if not r["success"]]
+    assert failed and all(r["condition"].startswith("swap:") for r in failed)
+    for row in failed:
+        assert (tmp_path / row["recording"]).stat().st_size > 0
+    assert all(r["recording"] is None for r in rows if r["success"])
+    report = (tmp_path / "report.md").read_text()
+    assert "Criticality" in report and failed[0]["recording"] in report
+    assert not any(p.is_dir() and not any(p.iterdir())
+                   for p in (tmp_path / "recordings").rglob("*"))
+
+
+def test_a_run_that_breaks_is_a_row_with_its_error(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text((HERE / "short_rover.toml").read_text())
+    spec = StudySpec(scenario_files([bad]), ("oracle",), (0,), "none")
+    bad.write_text("name = 'short-rover'\n")  # broken after planning
+    table = run_study(spec, tmp_path / "out", progress=False)
+    (row,) = table.rows.values()
+    assert "bad.toml: missing key" in row["error"] and row["success"] is None
+
+
+def test_conditions_are_checked_before_any_run(tmp_path):
+    assert len(parse_conditions("oracle,dangerous")) > 10
+    for text, message in (("orcale", "unknown recognizer"), ("accuracy:1.5", "within"),
+                          ("swap:Up", "swap:A>B"), ("swap:Up>Sideways", "unknown gesture"),
+                          ("oracle,oracle", "twice"), (f"confusion:{tmp_path}/x.csv",
+                                                       "not found")):
+        with pytest.raises((ValueError, FileNotFoundError), match=message):
+            parse_conditions(text)
+
+
+def test_study_command_reports_bad_input_clearly(tmp_path, capsys):
+    code = main(["study", "--scenarios", str(SHORT[0]), "--conditions", "acuracy:0.9",
+                 "--seeds", "1", "--out", str(tmp_path)])
+    assert code == 2 and "unknown recognizer 'acuracy:0.9'" in capsys.readouterr().err
+
+
+def test_wilson_interval_and_nominal_accuracy():
+    low, high = wilson_interval(10, 10)
+    assert high == 1.0 and low == pytest.approx(0.7225, abs=1e-3)
+    low, high = wilson_interval(5, 10)
+    assert (low, high) == (pytest.approx(0.2366, abs=1e-3), pytest.approx(0.7634, abs=1e-3))
+    assert all(math.isnan(v) for v in wilson_interval(0, 0))
+    assert nominal_accuracy("oracle") == 1.0 and nominal_accuracy("accuracy:0.8") == 0.8
+    assert nominal_accuracy("model") is None
