@@ -4,9 +4,9 @@ The classifier has no Null class (Null windows are not trained on), so a window 
 when the fused-score margin between its top two classes is small. How small depends on the
 model and on the class: a window that puts class c on top while nobody performs c anywhere in
 it (an *impostor* of c) is what would become a false activation. Each class's threshold is the
-margin that ``quantile`` of its impostors stay below. Windows that overlap a performed c and put
-c on top are late or early detections of a real gesture, not impostors, so they do not inflate
-the threshold. Classes with too few impostors to estimate a quantile share the pooled one.
+margin that ``quantile`` of its impostors stay below (all of them by default). Windows that
+overlap a performed c and put c on top are late or early detections of a real gesture, not
+impostors, so they do not inflate the threshold.
 """
 
 from __future__ import annotations
@@ -24,19 +24,21 @@ def fused_margins(recognizer: Recognizer, windows: Windows) -> tuple[np.ndarray,
     return scores.argmax(axis=1), best[:, -1] - best[:, -2]
 
 
-def rejection_margins(recognizer: Recognizer, windows: Windows, quantile: float = 0.98,
-                      min_impostors: int = 10) -> dict[str, float] | None:
-    """Class name → margin threshold; None when the windows hold no impostor at all."""
+def rejection_margins(recognizer: Recognizer, windows: Windows, quantile: float = 1.0
+                      ) -> dict[str, float] | None:
+    """Class name → margin threshold; None when the windows hold no impostor at all.
+
+    With the default ``quantile`` of 1 a threshold is the largest margin any impostor of its
+    class reached, so on the held-out windows no impostor would pass; a class no impostor ever
+    imitated gets 0 (the decision rule's floor applies)."""
     if windows.touches is None:
         raise ValueError("calibration needs windows that record which classes they overlap")
     top, margins = fused_margins(recognizer, windows)
     impostor = ~windows.touches[np.arange(len(top)), top]
     if not impostor.any():
         return None
-    pooled = float(np.quantile(margins[impostor], quantile))
     thresholds = {}
     for index, name in enumerate(recognizer.classes):
         own = margins[impostor & (top == index)]
-        thresholds[name] = (float(np.quantile(own, quantile)) if len(own) >= min_impostors
-                            else pooled)
+        thresholds[name] = float(np.quantile(own, quantile)) if len(own) else 0.0
     return thresholds

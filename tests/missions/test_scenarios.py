@@ -60,6 +60,17 @@ arena_half_size = 10.0
 """
 
 
+def test_the_bundled_model_completes_the_waypoint_mission_on_the_default_seed():
+    """The main job: the operator is a participant style the model never saw."""
+    scores = run_scenario(load_scenario(scenario_path("quadrotor_waypoints.toml")),
+                          RunOptions(recognizer="model", record=False))
+    assert scores["success"], scores
+    assert scores["goals_completed"] == 2 and scores["collisions"] == 0
+    assert scores["false_activations_during_null"] == 0
+    assert scores["airborne_disarm_attempts"] == 0
+    assert scores["recognition_accuracy"] >= 0.9
+
+
 def test_a_scripted_operator_performs_its_timeline(tmp_path):
     path = tmp_path / "scripted.toml"
     path.write_text(SCRIPTED)

@@ -17,21 +17,21 @@ def windows_of(n, touches=None, seed=0):
                    touches)
 
 
-def test_thresholds_are_quantiles_of_impostor_margins_only():
+def test_thresholds_are_quantiles_of_each_class_impostor_margins():
     recognizer = make_recognizer()
-    probe = windows_of(60)
-    top, margins = fused_margins(recognizer, probe)
-    classes = len(recognizer.classes)
-    touches = np.zeros((60, classes), dtype=bool)
+    top, margins = fused_margins(recognizer, windows_of(60))
+    touches = np.zeros((60, len(recognizer.classes)), dtype=bool)
     touches[:20, :] = True  # the first 20 overlap every class: never impostors
-    calibrated = rejection_margins(recognizer, windows_of(60, touches), quantile=0.9,
-                                   min_impostors=5)
     impostor = np.arange(60) >= 20
-    pooled = np.quantile(margins[impostor], 0.9)
-    for index, name in enumerate(recognizer.classes):
-        own = margins[impostor & (top == index)]
-        expected = np.quantile(own, 0.9) if len(own) >= 5 else pooled
-        assert calibrated[name] == pytest.approx(expected)
+    for quantile in (1.0, 0.9):
+        calibrated = rejection_margins(recognizer, windows_of(60, touches), quantile)
+        for index, name in enumerate(recognizer.classes):
+            own = margins[impostor & (top == index)]
+            expected = np.quantile(own, quantile) if len(own) else 0.0
+            assert calibrated[name] == pytest.approx(expected)
+    strictest = rejection_margins(recognizer, windows_of(60, touches))
+    assert all((margins[impostor & (top == i)] <= strictest[n]).all()
+               for i, n in enumerate(recognizer.classes))  # no impostor would pass
 
 
 def test_windows_that_show_the_predicted_class_are_not_impostors():
