@@ -28,6 +28,7 @@ bench: setup
 	$(BIN)/simgesture bench synth
 	$(BIN)/simgesture bench recognizer
 	$(BIN)/simgesture bench mission
+	$(BIN)/simgesture bench study
 
 clean:
 	rm -rf $(VENV) build dist *.egg-info .pytest_cache .ruff_cache

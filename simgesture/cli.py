@@ -15,11 +15,11 @@ def _demo(args: argparse.Namespace) -> int:
 
 
 def _bench(args: argparse.Namespace) -> int:
-    from simgesture.benchmarks import envs, mission, recognizer, synth
+    from simgesture.benchmarks import envs, mission, recognizer, study, synth
 
     benches: dict[str, Callable[[list[str]], object]] = {
         "envs": envs.main, "synth": synth.main, "recognizer": recognizer.main,
-        "mission": mission.main}
+        "mission": mission.main, "study": study.main}
     benches[args.target](args.rest)
     return 0
 
@@ -242,7 +242,7 @@ def build_parser() -> argparse.ArgumentParser:
         "view", help="open a recording (.rrd) in the Rerun viewer")
 
     bench = commands.add_parser("bench", help="run a benchmark and print its figures")
-    bench.add_argument("target", choices=["envs", "synth", "recognizer", "mission"])
+    bench.add_argument("target", choices=["envs", "synth", "recognizer", "mission", "study"])
     bench.add_argument("rest", nargs=argparse.REMAINDER, help="options of that benchmark")
     bench.set_defaults(handler=_bench)
     return parser

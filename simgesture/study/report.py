@@ -120,7 +120,8 @@ def _figure_success(rows: list[Row], conditions: list[str], scenarios: list[str]
         high = np.array([r.interval[1] for r in rates])
         x = np.arange(len(scenarios)) + (i - (len(conditions) - 1) / 2) * width
         ax.bar(x, values, width, label=condition,
-               yerr=np.nan_to_num([values - low, high - values]), capsize=2)
+               yerr=np.clip(np.nan_to_num([values - low, high - values]), 0.0, None),
+               capsize=2)
     ax.set_xticks(np.arange(len(scenarios)), scenarios, rotation=20, ha="right")
     ax.set_ylabel("mission success (95 % CI)")
     ax.set_ylim(0, 1.05)
