@@ -162,7 +162,7 @@ def _figure_accuracy(rows: list[Row], scenarios: list[str], path: Path) -> bool:
     top.set_ylim(-0.02, 1.05)
     top.legend(fontsize=7)
     bottom.set_ylabel("time to complete, s\n(successful runs)")
-    bottom.set_xlabel("recognition accuracy")
+    bottom.set_xlabel("recognition accuracy (oracle = 1; accuracy:P = P)")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -76,5 +76,6 @@ def run_study(spec: StudySpec, out: Path, workers: int = 1, backend: str = "loca
     table.finish()
     from simgesture.study.report import write_report
 
-    write_report([table.rows[k] for k in sorted(table.rows) if k in set(runs)], out)
+    planned = set(runs)
+    write_report([table.rows[k] for k in sorted(table.rows) if k in planned], out)
     return table
