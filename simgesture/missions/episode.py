@@ -27,10 +27,10 @@ from simgesture.missions.operators import MissionView, ReactiveOperator, Scripte
 from simgesture.missions.recognizers import make_backend
 from simgesture.missions.scenario import RecognizerSpec, Scenario
 from simgesture.missions.scoring import (
+    EventCounter,
     Trace,
     decision_latency,
     false_activations,
-    onsets_of,
     path_length,
     photos_on_target,
     recognition_accuracy,
@@ -117,8 +117,7 @@ class Episode:
                                    scenario.operator.position, scenario.world.geofence)
         self.operator = (ScriptedOperator(scenario) if scenario.operator.kind == "scripted"
                          else ReactiveOperator(scenario))
-        self.trace = Trace()
-        self._chatter_steps = round(CONTACT_CHATTER_S / self.env.control_dt)
+        self.trace = Trace(collisions=EventCounter(round(CONTACT_CHATTER_S / self.env.control_dt)))
         self.events: list[Any] = []
         self.decisions: list[Any] = []
         self.photos: list[tuple[float, np.ndarray, bool]] = []
@@ -233,8 +232,8 @@ class Episode:
     def _running_scores(self) -> dict[str, float]:
         trace = self.trace
         return {"goals_completed": float(len(trace.goal_times)),
-                "collisions": float(onsets_of(trace.collision_steps, self._chatter_steps)),
-                "geofence_breaches": float(onsets_of(trace.breach_steps)),
+                "collisions": float(trace.collisions.count),
+                "geofence_breaches": float(trace.breaches.count),
                 "closest_operator_distance_m": min(trace.operator_distances, default=math.inf),
                 "unintended_commands": float(unintended_commands(trace)),
                 "commands_accepted": float(len(trace.accepted))}
@@ -337,8 +336,8 @@ class Episode:
     def _score_step(self, t: float) -> None:
         position = (float(self.obs[0]), float(self.obs[1]), float(self.obs[2]))
         self.trace.positions.append(position)
-        self.trace.collision_steps.append(bool(self.info["collided"]))
-        self.trace.breach_steps.append(bool(self.info["geofence_breach"]))
+        self.trace.collisions.update(bool(self.info["collided"]))
+        self.trace.breaches.update(bool(self.info["geofence_breach"]))
         ox, oy = self.scenario.operator.position
         self.trace.operator_distances.append(math.hypot(position[0] - ox, position[1] - oy))
         if self.plan and self.plan[0][0] in ("waypoint", "pad"):
@@ -373,8 +372,7 @@ class Episode:
     def scores(self, t: float, wall: float) -> dict[str, Any]:
         trace, s = self.trace, self.scenario
         goals_total = len(s.mission.waypoints) + len(s.mission.photo_targets)
-        collisions = onsets_of(trace.collision_steps, self._chatter_steps)
-        breaches = onsets_of(trace.breach_steps)
+        collisions, breaches = trace.collisions.count, trace.breaches.count
         closest = min(trace.operator_distances) if trace.operator_distances else math.inf
         finished = trace.finished_at is not None
         success = (finished and collisions <= s.success.max_collisions

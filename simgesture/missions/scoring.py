@@ -9,13 +9,30 @@ from dataclasses import dataclass, field
 import numpy as np
 
 
+class EventCounter:
+    """Counts the times a per-step flag switches on: a collision or breach is one event
+    however long it lasts, and so is contact that chatters on and off within
+    ``merge_within`` steps. Updated step by step, so a running score costs nothing."""
+
+    def __init__(self, merge_within: int = 0) -> None:
+        self.merge_within, self.count = merge_within, 0
+        self._off_for = merge_within + 1
+
+    def update(self, flag: bool) -> None:
+        if flag:
+            self.count += self._off_for > self.merge_within
+            self._off_for = 0
+        else:
+            self._off_for += 1
+
+
 @dataclass
 class Trace:
     """What the episode loop records for scoring."""
 
     positions: list[tuple[float, float, float]] = field(default_factory=list)
-    collision_steps: list[bool] = field(default_factory=list)
-    breach_steps: list[bool] = field(default_factory=list)
+    collisions: EventCounter = field(default_factory=EventCounter)
+    breaches: EventCounter = field(default_factory=EventCounter)
     operator_distances: list[float] = field(default_factory=list)
     goal_times: dict[str, float] = field(default_factory=dict)  # waypoint / photo -> time done
     photos: list[tuple[float, bool]] = field(default_factory=list)  # (time, shows its target)
@@ -25,19 +42,6 @@ class Trace:
     latencies: list[float] = field(default_factory=list)  # onset -> accepted command
     safety_events: list[tuple[float, str]] = field(default_factory=list)  # (t, kind)
     finished_at: float | None = None
-
-
-def onsets_of(flags: list[bool], merge_within: int = 0) -> int:
-    """How many times a flag switched on: a collision or breach is one event, however long,
-    and so is contact that chatters on and off within ``merge_within`` steps."""
-    count, off_for = 0, merge_within + 1
-    for flag in flags:
-        if flag:
-            count += off_for > merge_within
-            off_for = 0
-        else:
-            off_for += 1
-    return count
 
 
 def path_length(positions: list[tuple[float, float, float]]) -> float:
