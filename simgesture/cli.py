@@ -80,8 +80,12 @@ def _study(args: argparse.Namespace) -> int:
 
     paths = [p for pattern in args.scenarios
              for p in (sorted(glob.glob(pattern)) or [str(_scenario_file(pattern))])]
-    if args.seeds < 1:
-        raise ValueError(f"--seeds must be at least 1, got {args.seeds}")
+    for option, value, least in (("--seeds", args.seeds, 1), ("--workers", args.workers, 0),
+                                 ("--camera-fps", args.camera_fps, 0)):
+        if value < least:
+            raise ValueError(f"{option} must be at least {least}, got {value}")
+    if args.time_limit is not None and args.time_limit <= 0:
+        raise ValueError(f"--time-limit must be positive, got {args.time_limit}")
     spec = StudySpec(scenario_files(paths), parse_conditions(args.conditions),
                      tuple(range(args.seed_offset, args.seed_offset + args.seeds)),
                      args.record, args.camera_fps, args.time_limit)
@@ -261,7 +265,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.handler(args)
-    except (ValueError, OSError) as error:  # incl. scenario and checkpoint errors
+    # scenario, checkpoint and results-file errors; a missing optional extra; a worker pool
+    # that broke (a crashed worker process)
+    except (ValueError, OSError, ImportError, RuntimeError) as error:
         print(f"simgesture {args.command}: error: {error}", file=sys.stderr)
         return 2
 

@@ -62,14 +62,20 @@ class RunOptions:
 
 def decision_settings(spec: RecognizerSpec, backend) -> DecisionSettings:
     """The scenario's decision thresholds. A negative ``min_margin`` asks for the model's
-    per-class margins calibrated on held-out data (2.0 for every class without them)."""
+    margins calibrated on held-out data: per class when the checkpoint has them, else its one
+    Null margin; 2.0 is the floor (and the margin for every class without calibration)."""
     class_margins, margin = None, spec.min_margin
     if margin < 0:
         margin = DEFAULT_MIN_MARGIN
-        calibrated = (backend.recognizer.info.get("rejection_margins")
-                      if isinstance(backend, ModelBackend) else None)
+        info = backend.recognizer.info if isinstance(backend, ModelBackend) else {}
+        calibrated = info.get("rejection_margins")
         if calibrated:
+            missing = [c for c in backend.recognizer.classes if c not in calibrated]
+            if missing:
+                raise ValueError(f"checkpoint's rejection_margins lack {', '.join(missing)}")
             class_margins = tuple(float(calibrated[c]) for c in backend.recognizer.classes)
+        elif info.get("null_margin") is not None:  # checkpoints calibrated before per class
+            margin = max(margin, float(info["null_margin"]))
     return DecisionSettings(spec.hop_s, spec.min_probability, margin, class_margins,
                             spec.agreement, spec.refractory_s)
 

@@ -73,6 +73,22 @@ def parse_recognizer(kind: str) -> RecognizerChoice:
     raise ValueError(f"unknown recognizer {kind!r}: expected {KINDS}")
 
 
+def canonical_recognizer(kind: str) -> str:
+    """One spelling per recogniser: gesture labels as in the vocabulary, probabilities as
+    numbers, files as absolute paths (so that every worker, wherever it runs, finds them)."""
+    choice = parse_recognizer(kind)
+    if choice.name == "model":
+        return "model" if kind.strip() == "model" else f"model:{choice.path.resolve()}"
+    if choice.name == "oracle":
+        return "oracle"
+    if choice.name == "accuracy":
+        return f"accuracy:{choice.probability:g}"
+    if choice.name == "confusion":
+        return f"confusion:{choice.path.resolve()}"
+    source, target = choice.swap
+    return f"swap:{source.label}>{target.label}@{choice.probability:g}"
+
+
 @lru_cache(maxsize=8)
 def load_recognizer(path: Path):
     """A checkpoint, loaded once per process: a worker running many missions shares it."""

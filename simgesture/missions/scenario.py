@@ -41,7 +41,7 @@ class RecognizerSpec:
     delay_s: float = 1.0  # oracle and confusion backends
     hop_s: float = 0.25
     min_probability: float = 0.6
-    min_margin: float = -1.0  # < 0: the checkpoint's calibrated per-class margins (else 2.0)
+    min_margin: float = -1.0  # < 0: max(2.0, the checkpoint's calibrated per-class margins)
     agreement: tuple[int, int] = (3, 4)
     refractory_s: float = 1.5
 

@@ -19,26 +19,34 @@ OnRow = Callable[[dict[str, Any]], None]
 def run_local(tasks: list[RunTask], workers: int, conditions: tuple[str, ...],
               on_row: OnRow) -> None:
     """A pool of ``workers`` processes (spawned: no inherited torch threads or env state);
-    one worker runs in this process."""
+    with one worker, the runs go one after another in this process."""
     if workers <= 1:
         warm_up(conditions)
         for task in tasks:
             on_row(execute(task))
         return
-    with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"),
-                             initializer=warm_up, initargs=(conditions,)) as pool:
+    pool = ProcessPoolExecutor(max_workers=min(workers, len(tasks)),
+                               mp_context=get_context("spawn"), initializer=warm_up,
+                               initargs=(conditions,))
+    try:
         for future in as_completed([pool.submit(execute, task) for task in tasks]):
             on_row(future.result())
+    except BaseException:
+        pool.shutdown(cancel_futures=True)  # stop at once, not after every queued run
+        raise
+    pool.shutdown()
 
 
-class RayUnavailable(RuntimeError):
+class RayUnavailable(ImportError):
     pass
 
 
 def run_ray(tasks: list[RunTask], workers: int, conditions: tuple[str, ...], on_row: OnRow,
             address: str | None = None) -> None:
     """The same runs on Ray: ``workers`` actors, each warmed up once, fed the runs as tasks.
-    Without ``address`` a local Ray instance is started (and stopped) with ``workers`` CPUs."""
+    Without ``address`` a local Ray instance is started (and stopped) with ``workers`` CPUs.
+    On a cluster, the workers must see the same files (scenarios, checkpoints, the study
+    folder) at the same absolute paths: a shared file system."""
     try:
         import ray
         from ray.util import ActorPool
@@ -60,7 +68,10 @@ def run_ray(tasks: list[RunTask], workers: int, conditions: tuple[str, ...], on_
             return execute(task)
 
     try:
-        pool = ActorPool([StudyWorker.remote(conditions) for _ in range(max(1, workers))])
+        # no more actors than runs, nor than the cluster has CPUs: surplus ones never start
+        capacity = int(ray.cluster_resources().get("CPU", 1))
+        actors = max(1, min(workers, len(tasks), capacity))
+        pool = ActorPool([StudyWorker.remote(conditions) for _ in range(actors)])
         for row in pool.map_unordered(lambda actor, task: actor.run.remote(task), tasks):
             on_row(row)
     finally:

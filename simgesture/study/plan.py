@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
+import hashlib
 import re
 from dataclasses import dataclass
 from pathlib import Path
 
-from simgesture.missions.recognizers import parse_recognizer
+from simgesture.missions.recognizers import canonical_recognizer
 from simgesture.missions.scenario import load_scenario
 from simgesture.vocabulary import Gesture
 
@@ -54,8 +55,8 @@ def swap_condition(source: Gesture, target: Gesture, probability: float) -> str:
 
 
 def parse_conditions(text: str) -> tuple[str, ...]:
-    """Comma-separated recogniser strings, each checked; ``dangerous`` expands to a swap
-    probe of every dangerous pair."""
+    """Comma-separated recogniser strings, each checked and spelt one way; ``dangerous``
+    expands to a swap probe of every dangerous pair."""
     conditions: list[str] = []
     for item in (part.strip() for part in text.split(",")):
         if not item:
@@ -64,19 +65,19 @@ def parse_conditions(text: str) -> tuple[str, ...]:
             conditions += [swap_condition(a, b, DANGEROUS_SWAP_PROBABILITY)
                            for a, b in DANGEROUS_SWAPS]
             continue
-        parse_recognizer(item)
-        conditions.append(item)
+        conditions.append(canonical_recognizer(item))
     if not conditions:
         raise ValueError("--conditions: give at least one condition")
-    if len(set(conditions)) != len(conditions):
-        raise ValueError(f"--conditions: a condition is given twice in {text!r}")
+    twice = sorted({c for c in conditions if conditions.count(c) > 1})
+    if twice:
+        raise ValueError(f"--conditions: {', '.join(twice)} given twice in {text!r}")
     return tuple(conditions)
 
 
 def scenario_files(paths: list[str | Path]) -> dict[str, Path]:
     """Scenario name -> file, each file loaded (so validated) once here."""
     files: dict[str, Path] = {}
-    for path in map(Path, paths):
+    for path in (Path(p).resolve() for p in paths):
         name = load_scenario(path).name
         if name in files and files[name] != path:
             raise ValueError(f"two scenario files are named {name!r}: {files[name]} and {path}")
@@ -87,5 +88,7 @@ def scenario_files(paths: list[str | Path]) -> dict[str, Path]:
 
 
 def slug(text: str) -> str:
-    """A file-name-safe form of a condition (``swap:Up>Down@0.5`` → ``swap-Up-Down-0.5``)."""
-    return re.sub(r"[^A-Za-z0-9.]+", "-", text).strip("-")
+    """A file-name-safe form of a condition that no other condition shares
+    (``swap:Up>Down@0.5`` → ``swap-Up-Down-0.5-<hash>``)."""
+    readable = re.sub(r"[^A-Za-z0-9.]+", "-", text).strip("-")[-60:]
+    return f"{readable}-{hashlib.sha1(text.encode()).hexdigest()[:6]}"

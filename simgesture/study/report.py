@@ -48,7 +48,8 @@ class Rate:
 
 
 def success_rate(rows: Iterable[Row]) -> Rate:
-    rows = list(rows)
+    """Missions that succeeded of those that ran (a run that broke is not a mission)."""
+    rows = [r for r in rows if not r.get("error")]
     return Rate(sum(1 for r in rows if r.get("success") is True), len(rows))
 
 
@@ -95,8 +96,10 @@ def criticality(rows: list[Row]) -> list[dict[str, Any]]:
         entries.append({
             "condition": condition, "rate": rate,
             "drop": baseline.value - rate.value if paired else math.nan,
-            "safety": safety, "closest": min((r.get("closest_operator_distance_m") or math.inf
-                                              for r in runs), default=math.inf),
+            "safety": safety,
+            "closest": min((d for r in runs
+                            if (d := r.get("closest_operator_distance_m")) is not None),
+                           default=math.inf),
             "time": _mean(r.get("time_to_complete_s") for r in runs if r.get("success"))})
     entries.sort(key=lambda e: (-(e["drop"] if math.isfinite(e["drop"]) else -1),
                                 -sum(e["safety"].values()), e["closest"]))
@@ -186,9 +189,12 @@ def write_report(rows: list[Row], out: Path) -> Path:
                         key=lambda c: (-(nominal_accuracy(c) or 0.0), c))
     seeds = sorted({r["seed"] for r in rows})
     groups = _by(rows, "scenario", "condition")
+    broken = sum(1 for r in rows if r.get("error"))
     text = ["# Misclassification-impact study", "",
             f"{len(rows)} runs: {len(scenarios)} scenarios × "
-            f"{len({r['condition'] for r in rows})} conditions × {len(seeds)} seeds.", ""]
+            f"{len({r['condition'] for r in rows})} conditions × {len(seeds)} seeds"
+            + (f"; {broken} broke with an error and are left out of the rates (listed at "
+               "the end)." if broken else "."), ""]
     if conditions:
         _figure_success(rows, conditions, scenarios, out / "success.png")
         text += ["## Mission success by scenario and condition", "",
@@ -213,6 +219,9 @@ def write_report(rows: list[Row], out: Path) -> Path:
         text += ["## Success and time against recognition accuracy", "",
                  "![accuracy](accuracy.png)", ""]
     ranked = criticality(rows)
+    if ranked and not any(r["condition"] == "oracle" for r in rows):
+        text += ["No oracle runs to compare the swaps with: add `oracle` to the conditions "
+                 "for the drop in success.", ""]
     if ranked:
         text += ["## Criticality of targeted confusions", "",
                  "Each swap reads one gesture as another (with the given probability) and "

@@ -12,6 +12,7 @@ from typing import Any
 from simgesture.study.plan import RunKey
 
 KEY_COLUMNS = ("scenario", "condition", "seed")
+TEXT_COLUMNS = ("scenario", "condition", "error", "recording")
 
 
 class ResultsError(ValueError):
@@ -30,10 +31,10 @@ def parse_cell(column: str, text: str) -> Any:
     """A results cell back as a value: bools, ints, floats, text; empty is None."""
     if text == "":
         return None
+    if column in TEXT_COLUMNS:
+        return text
     if text in ("True", "False"):
         return text == "True"
-    if column in ("scenario", "condition", "error", "recording"):
-        return text
     try:
         return int(text)
     except ValueError:
@@ -41,6 +42,15 @@ def parse_cell(column: str, text: str) -> Any:
             return float(text)
         except ValueError:
             return text
+
+
+def _cut_to_last_line(path: Path) -> None:
+    """Drop a last row that an interruption cut short, so that the next row starts a line of
+    its own (that run is simply done again)."""
+    data = path.read_bytes()
+    if not data.endswith(b"\n"):
+        with path.open("r+b") as handle:
+            handle.truncate(data.rfind(b"\n") + 1)
 
 
 class ResultsTable:
@@ -51,6 +61,7 @@ class ResultsTable:
         self.rows: dict[RunKey, dict[str, Any]] = {}
         self.columns = list(columns)
         if path.exists() and path.stat().st_size > 0:
+            _cut_to_last_line(path)
             self._read()
         else:
             path.parent.mkdir(parents=True, exist_ok=True)
@@ -65,7 +76,9 @@ class ResultsTable:
                                    "of another version?); use another --out")
             for line, raw in enumerate(reader, start=2):
                 if None in raw or any(v is None for v in raw.values()):
-                    continue  # a row cut short by an interruption: that run is done again
+                    raise ResultsError(f"{self.path}:{line}: a row with "
+                                       f"{len([v for v in raw.values() if v is not None])} "
+                                       f"cells, expected {len(self.columns)}")
                 row = {c: parse_cell(c, raw[c]) for c in self.columns}
                 try:
                     key = RunKey(row["scenario"], row["condition"], int(row["seed"]))
@@ -82,9 +95,11 @@ class ResultsTable:
         if unknown:
             raise ResultsError(f"{self.path}: run {key} has columns the file lacks: "
                                f"{', '.join(unknown)} (results from another version?)")
+        cells = [_cell(row.get(c)) for c in self.columns]
         with self.path.open("a", newline="") as handle:
-            csv.writer(handle).writerow([_cell(row.get(c)) for c in self.columns])
-        self.rows[key] = {c: row.get(c) for c in self.columns}
+            csv.writer(handle).writerow(cells)
+        # kept as it reads back (NaN as None, floats as written): resumed or not, the same
+        self.rows[key] = {c: parse_cell(c, v) for c, v in zip(self.columns, cells, strict=True)}
 
     def finish(self) -> None:
         """Rewrite the file sorted by run key (atomically), so the same study gives the same

@@ -3,12 +3,15 @@ chosen backend with a progress line, then write the report."""
 
 from __future__ import annotations
 
+import hashlib
+import json
 import sys
 import time
 from pathlib import Path
 from typing import Any
 
 from simgesture.missions.episode import SCORE_TERMS
+from simgesture.missions.recognizers import parse_recognizer
 from simgesture.study.executors import run_local, run_ray
 from simgesture.study.plan import RECORD_MODES, StudySpec
 from simgesture.study.results import KEY_COLUMNS, ResultsTable
@@ -20,9 +23,10 @@ COLUMNS = [*KEY_COLUMNS, *SCORE_TERMS, "error", "recording"]
 class StudyProgress:
     """``[done/total] failed F, errors E, ~T s left`` on stderr, redrawn in place on a tty."""
 
-    def __init__(self, total: int, already: int) -> None:
-        self.total, self.done, self.fresh = total, already, 0
-        self.failed = self.errors = 0
+    def __init__(self, total: int, done: list[dict[str, Any]]) -> None:
+        self.total, self.done, self.fresh = total, len(done), 0
+        self.failed = sum(1 for r in done if not r.get("success"))
+        self.errors = 0
         self.started = time.perf_counter()
         self.tty = sys.stderr.isatty()
 
@@ -44,6 +48,35 @@ class StudyProgress:
             print(file=sys.stderr)
 
 
+def _digest(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def check_settings(spec: StudySpec, path: Path) -> None:
+    """Refuse to resume a study whose rows were made under other settings: another time
+    limit, an edited scenario, another checkpoint or confusion matrix behind a condition."""
+    files = {c: str(choice.path) for c in spec.conditions
+             if (choice := parse_recognizer(c)).path is not None}
+    settings = {"time_limit_s": spec.time_limit_s,
+                "scenarios": {n: _digest(p) for n, p in sorted(spec.scenarios.items())},
+                "files": {c: _digest(Path(f)) for c, f in sorted(files.items())}}
+    if path.exists():
+        before = json.loads(path.read_text())
+        for section in ("scenarios", "files"):  # a study may grow; what it had must not change
+            changed = [k for k, v in settings[section].items()
+                       if k in before.get(section, {}) and before[section][k] != v]
+            if changed:
+                raise ValueError(f"{path.parent}: resumed with a changed {', '.join(changed)};"
+                                 " use another --out")
+        if before.get("time_limit_s") != spec.time_limit_s:
+            raise ValueError(f"{path.parent}: resumed with another --time-limit "
+                             f"({spec.time_limit_s} instead of {before.get('time_limit_s')}); "
+                             "use another --out")
+        for section in ("scenarios", "files"):
+            settings[section] = {**before.get(section, {}), **settings[section]}
+    path.write_text(json.dumps(settings, indent=2) + "\n")
+
+
 def run_study(spec: StudySpec, out: Path, workers: int = 1, backend: str = "local",
               ray_address: str | None = None, progress: bool = True) -> ResultsTable:
     """Every run of ``spec`` not yet in ``out/results.csv``; then ``out/report.md``."""
@@ -53,12 +86,15 @@ def run_study(spec: StudySpec, out: Path, workers: int = 1, backend: str = "loca
     if backend not in ("local", "ray"):
         raise ValueError(f"--backend must be local or ray, got {backend!r}")
     out.mkdir(parents=True, exist_ok=True)
+    check_settings(spec, out / "study.json")
     table = ResultsTable(out / "results.csv", COLUMNS)
     runs = spec.runs()
-    recordings = None if spec.record == "none" else out / "recordings"
+    recordings = None if spec.record == "none" else (out / "recordings").resolve()
+    todo = [k for k in runs if k not in table or table.rows[k].get("error")]  # errors: again
     tasks = [RunTask(key, spec.scenarios[key.scenario], recordings, spec.record,
-                     spec.camera_fps, spec.time_limit_s) for key in runs if key not in table]
-    shown = StudyProgress(len(runs), len(runs) - len(tasks)) if progress else None
+                     spec.camera_fps, spec.time_limit_s) for key in todo]
+    done = [table.rows[k] for k in runs if k in table and k not in set(todo)]
+    shown = StudyProgress(len(runs), done) if progress else None
 
     def on_row(row: dict[str, Any]) -> None:
         table.append(row)
@@ -66,7 +102,9 @@ def run_study(spec: StudySpec, out: Path, workers: int = 1, backend: str = "loca
             shown(row)
 
     try:
-        if backend == "ray":
+        if not tasks:
+            pass
+        elif backend == "ray":
             run_ray(tasks, workers, spec.conditions, on_row, ray_address)
         else:
             run_local(tasks, workers, spec.conditions, on_row)

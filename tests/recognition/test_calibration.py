@@ -29,6 +29,11 @@ def test_thresholds_are_quantiles_of_each_class_impostor_margins():
             own = margins[impostor & (top == index)]
             expected = np.quantile(own, quantile) if len(own) else 0.0
             assert calibrated[name] == pytest.approx(expected)
+    never = np.ones(len(recognizer.classes), dtype=bool)
+    never[np.unique(top[impostor])] = False
+    if never.any():  # a class no impostor imitated has no threshold of its own
+        assert rejection_margins(recognizer, windows_of(60, touches))[
+            recognizer.classes[int(np.flatnonzero(never)[0])]] == 0.0
     strictest = rejection_margins(recognizer, windows_of(60, touches))
     assert all((margins[impostor & (top == i)] <= strictest[n]).all()
                for i, n in enumerate(recognizer.classes))  # no impostor would pass

@@ -1,6 +1,7 @@
 """The misclassification-impact study: planning, backends, resuming, sanity, report."""
 
 import csv
+import dataclasses
 import itertools
 import math
 from pathlib import Path
@@ -10,9 +11,10 @@ import pytest
 from simgesture.cli import main
 from simgesture.missions import recognizers
 from simgesture.study import executors
-from simgesture.study.plan import StudySpec, parse_conditions, scenario_files
+from simgesture.study.plan import RunKey, StudySpec, parse_conditions, scenario_files
 from simgesture.study.report import nominal_accuracy, success_rate, wilson_interval
-from simgesture.study.runner import run_study
+from simgesture.study.results import ResultsTable
+from simgesture.study.runner import COLUMNS, run_study
 
 HERE = Path(__file__).parent
 SHORT = [HERE / "short_quadrotor.toml", HERE / "short_rover.toml"]
@@ -25,7 +27,8 @@ def tiny_spec(conditions=TINY, seeds=(0, 1), record="none"):
 
 
 def comparable(table):
-    """Every cell but the wall-clock time, which no two runs share."""
+    """Every cell but the wall-clock time, which no two runs share (NaN reads back as None,
+    so rows compare equal)."""
     return {key: {c: v for c, v in row.items() if c != "wall_time_s"}
             for key, row in table.rows.items()}
 
@@ -36,8 +39,8 @@ def test_local_and_ray_backends_give_identical_results(tmp_path):
     on_ray = run_study(spec, tmp_path / "ray", workers=2, backend="ray", progress=False)
     assert len(local.rows) == 12 and not any(r["error"] for r in local.rows.values())
     assert comparable(local) == comparable(on_ray)
-    lines = (tmp_path / "local" / "results.csv").read_text().splitlines()
-    keys = [tuple(line.split(",")[:3]) for line in lines[1:]]
+    with (tmp_path / "local" / "results.csv").open() as handle:
+        keys = [(r["scenario"], r["condition"], int(r["seed"])) for r in csv.DictReader(handle)]
     assert keys == sorted(keys)  # written in run order, whatever order runs finished in
 
 
@@ -55,6 +58,11 @@ def test_a_resumed_study_runs_only_what_is_missing(tmp_path, monkeypatch):
     results = tmp_path / "results.csv"
     with results.open("a") as handle:
         handle.write("short-rover,oracle,1,Tr")  # a row cut short by an interruption
+    reopened = ResultsTable(results, COLUMNS)  # a next row must not be glued onto it
+    reopened.append({"scenario": "x", "condition": "oracle", "seed": 5, "success": True})
+    assert RunKey("x", "oracle", 5) in ResultsTable(results, COLUMNS)
+    lines = results.read_text().splitlines()
+    results.write_text("\n".join(lines[:-1]) + "\n")  # take that row out again
     executed.clear()
     table = run_study(tiny_spec(("oracle",), seeds=(0, 1)), tmp_path, progress=False)
     assert sorted(executed) == sorted(k for k in table.rows if k.seed == 1)
@@ -72,8 +80,7 @@ def test_success_falls_with_recognition_accuracy(tmp_path):
                       progress=False)
     rates = {c: success_rate(r for r in table.rows.values() if r["condition"] == c)
              for c in levels}
-    assert rates["oracle"].value == 1.0
-    assert rates["oracle"].value >= rates["accuracy:0.7"].value
+    assert rates["oracle"].value == 1.0  # so at least that of accuracy:0.7
     for better, worse in itertools.pairwise(levels):
         # never significantly better at a lower accuracy
         assert rates[worse].interval[0] <= rates[better].interval[1], (better, worse)
@@ -126,8 +133,26 @@ def test_a_run_that_breaks_is_a_row_with_its_error(tmp_path):
     assert "bad.toml: missing key" in row["error"] and row["success"] is None
 
 
-def test_conditions_are_checked_before_any_run(tmp_path):
+def test_a_study_refuses_to_resume_under_other_settings(tmp_path):
+    spec = tiny_spec(("oracle",), seeds=(0,))
+    run_study(dataclasses.replace(spec, time_limit_s=5.0), tmp_path, progress=False)
+    with pytest.raises(ValueError, match="time-limit"):
+        run_study(dataclasses.replace(spec, time_limit_s=9.0), tmp_path, progress=False)
+    edited = tmp_path / "edited.toml"
+    edited.write_text(SHORT[1].read_text())
+    grown = StudySpec(scenario_files([edited]), ("oracle",), (0,), "none", time_limit_s=5.0)
+    run_study(grown, tmp_path / "other", progress=False)
+    edited.write_text(SHORT[1].read_text().replace("time_limit_s = 120", "time_limit_s = 90"))
+    with pytest.raises(ValueError, match="short-rover"):
+        run_study(grown, tmp_path / "other", progress=False)
+
+
+def test_conditions_are_checked_and_spelt_one_way(tmp_path):
     assert len(parse_conditions("oracle,dangerous")) > 10
+    assert parse_conditions("swap:up>down, accuracy:0.90,model") == (
+        "swap:Up>Down@1", "accuracy:0.9", "model")
+    with pytest.raises(ValueError, match="twice"):
+        parse_conditions("swap:Up>Down,swap:UP>down@1")
     for text, message in (("orcale", "unknown recognizer"), ("accuracy:1.5", "within"),
                           ("swap:Up", "swap:A>B"), ("swap:Up>Sideways", "unknown gesture"),
                           ("oracle,oracle", "twice"), (f"confusion:{tmp_path}/x.csv",
