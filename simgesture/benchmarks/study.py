@@ -22,7 +22,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--scenarios", nargs="+",
                         default=["quadrotor_waypoints", "rover_delivery"])
     parser.add_argument("--conditions", default="oracle,accuracy:0.9")
-    parser.add_argument("--seeds", type=int, default=6)
+    parser.add_argument("--seeds", type=int, default=12)
     parser.add_argument("--workers", type=int, nargs="+", default=[1, 2])
     parser.add_argument("--backend", choices=["local", "ray"], default="local")
     args = parser.parse_args(argv)
