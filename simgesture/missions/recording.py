@@ -16,6 +16,7 @@ from simgesture.missions.scenario import Scenario
 from simgesture.streams.live import StreamChunk, SyntheticSource
 from simgesture.streams.operator import SKELETON_SITES
 from simgesture.streams.quaternion import from_axis_angle, rotate
+from simgesture.streams.types import modality_of
 
 
 def _bones() -> list[tuple[int, int]]:
@@ -101,7 +102,7 @@ class EpisodeRecording:
             times = np.concatenate([c.start + np.arange(len(c.values)) / c.rate_hz
                                     for c in parts])
             values = np.concatenate([c.values for c in parts])
-            modality = stream_id.split(".", 1)[1]
+            modality = modality_of(stream_id)
             r.sensors(stream_id, times, values,
                       [f"{modality}_{i}" for i in range(values.shape[1])])
         self._chunks.clear()

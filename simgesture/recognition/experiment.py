@@ -27,7 +27,7 @@ from simgesture.recognition.normalisation import Standardiser
 from simgesture.recognition.splits import Fold, explicit_fold, lopo_folds, loso_folds
 from simgesture.recognition.training import EpochReport, TrainSettings, fit
 from simgesture.recognition.windows import GESTURE, Windows, WindowSettings, session_windows
-from simgesture.streams.types import Dataset, Manifest
+from simgesture.streams.types import Dataset, Manifest, modality_of
 
 
 def resolve_modalities(manifest: Manifest, spec: str | None) -> list[str]:
@@ -40,7 +40,7 @@ def resolve_modalities(manifest: Manifest, spec: str | None) -> list[str]:
     for item in (part.strip() for part in spec.split(",")):
         if not item:
             continue
-        matches = [s for s in available if s == item or s.split(".", 1)[1] == item]
+        matches = [s for s in available if s == item or modality_of(s) == item]
         if not matches:
             raise ValueError(f"--modalities: {item!r} is neither a stream id nor a sensor kind "
                              f"of this dataset (streams: {', '.join(available)})")

@@ -14,6 +14,7 @@ import torch.nn.functional as F
 from simgesture.recognition.checkpoint import Recognizer
 from simgesture.recognition.metrics import macro_scores
 from simgesture.recognition.windows import GESTURE, Windows
+from simgesture.streams.types import modality_of
 
 
 @dataclass(frozen=True)
@@ -101,7 +102,7 @@ def fit(recognizer: Recognizer, train: Windows, validation: Windows, settings: T
     generator = torch.Generator().manual_seed(settings.seed)
     dropout = recognizer.config.modality_dropout
     gloves = [i for i, sid in enumerate(recognizer.stream_ids)
-              if sid.rpartition(".")[2] == CAPACITANCE_MODALITY]
+              if modality_of(sid) == CAPACITANCE_MODALITY]
     best_f1, best_epoch, best_state, history = -1.0, 0, None, []
     for epoch in range(1, settings.max_epochs + 1):
         started = time.perf_counter()

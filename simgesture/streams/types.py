@@ -127,11 +127,21 @@ class Stream:
 
     @property
     def device(self) -> str:
-        return self.stream_id.split(".", 1)[0]
+        return device_of(self.stream_id)
 
     @property
     def modality(self) -> str:
-        return self.stream_id.split(".", 1)[1]
+        return modality_of(self.stream_id)
+
+
+def device_of(stream_id: str) -> str:
+    """``watch_left`` of ``watch_left.acc``."""
+    return stream_id.split(".", 1)[0]
+
+
+def modality_of(stream_id: str) -> str:
+    """``acc`` of ``watch_left.acc``."""
+    return stream_id.split(".", 1)[1]
 
 
 @dataclass(frozen=True)
