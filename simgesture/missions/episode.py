@@ -46,7 +46,6 @@ from simgesture.teleop.commander import Commander, Request, VehicleState
 from simgesture.vocabulary import GESTURES, Gesture
 
 CAMERA_FOV_DEG = 75.0  # the onboard camera's fovy in assets/*/*.xml
-DEFAULT_MIN_MARGIN = 2.0  # fused-score margin floor for every class
 CONTACT_CHATTER_S = 0.5  # contacts closer together than this are one collision
 PHOTO_DISTANCE = 4.0  # m: how far in front of a target the operator brings the camera
 
@@ -63,10 +62,11 @@ class RunOptions:
 def decision_settings(spec: RecognizerSpec, backend) -> DecisionSettings:
     """The scenario's decision thresholds. A negative ``min_margin`` asks for the model's
     margins calibrated on held-out data: per class when the checkpoint has them, else its one
-    Null margin; 2.0 is the floor (and the margin for every class without calibration)."""
+    Null margin; the decision rule's default margin is the floor (and the margin for every
+    class without calibration)."""
     class_margins, margin = None, spec.min_margin
     if margin < 0:
-        margin = DEFAULT_MIN_MARGIN
+        margin = DecisionSettings.min_margin
         info = backend.recognizer.info if isinstance(backend, ModelBackend) else {}
         calibrated = info.get("rejection_margins")
         if calibrated:

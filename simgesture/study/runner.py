@@ -90,10 +90,10 @@ def run_study(spec: StudySpec, out: Path, workers: int = 1, backend: str = "loca
     table = ResultsTable(out / "results.csv", COLUMNS)
     runs = spec.runs()
     recordings = None if spec.record == "none" else (out / "recordings").resolve()
-    todo = [k for k in runs if k not in table or table.rows[k].get("error")]  # errors: again
+    done = [table.rows[k] for k in runs if k in table and not table.rows[k].get("error")]
     tasks = [RunTask(key, spec.scenarios[key.scenario], recordings, spec.record,
-                     spec.camera_fps, spec.time_limit_s) for key in todo]
-    done = [table.rows[k] for k in runs if k in table and k not in set(todo)]
+                     spec.camera_fps, spec.time_limit_s)
+             for key in runs if key not in table or table.rows[key].get("error")]  # errors: again
     shown = StudyProgress(len(runs), done) if progress else None
 
     def on_row(row: dict[str, Any]) -> None:
@@ -102,11 +102,9 @@ def run_study(spec: StudySpec, out: Path, workers: int = 1, backend: str = "loca
             shown(row)
 
     try:
-        if not tasks:
-            pass
-        elif backend == "ray":
+        if tasks and backend == "ray":
             run_ray(tasks, workers, spec.conditions, on_row, ray_address)
-        else:
+        elif tasks:
             run_local(tasks, workers, spec.conditions, on_row)
     finally:
         if shown is not None:
@@ -114,6 +112,5 @@ def run_study(spec: StudySpec, out: Path, workers: int = 1, backend: str = "loca
     table.finish()
     from simgesture.study.report import write_report
 
-    planned = set(runs)
-    write_report([table.rows[k] for k in sorted(table.rows) if k in planned], out)
+    write_report([table.rows[k] for k in sorted(runs)], out)
     return table
