@@ -70,13 +70,10 @@ def _run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _study(args: argparse.Namespace) -> int:
+def _study_spec(args: argparse.Namespace, conditions: str):
     import glob
-    import os
-    from pathlib import Path
 
     from simgesture.study.plan import StudySpec, parse_conditions, scenario_files
-    from simgesture.study.runner import run_study
 
     paths = [p for pattern in args.scenarios
              for p in (sorted(glob.glob(pattern)) or [str(_scenario_file(pattern))])]
@@ -86,9 +83,18 @@ def _study(args: argparse.Namespace) -> int:
             raise ValueError(f"{option} must be at least {least}, got {value}")
     if args.time_limit is not None and args.time_limit <= 0:
         raise ValueError(f"--time-limit must be positive, got {args.time_limit}")
-    spec = StudySpec(scenario_files(paths), parse_conditions(args.conditions),
+    return StudySpec(scenario_files(paths), parse_conditions(conditions),
                      tuple(range(args.seed_offset, args.seed_offset + args.seeds)),
                      args.record, args.camera_fps, args.time_limit)
+
+
+def _study(args: argparse.Namespace) -> int:
+    import os
+    from pathlib import Path
+
+    from simgesture.study.runner import run_study
+
+    spec = _study_spec(args, args.conditions)
     workers = args.workers or os.cpu_count() or 1
     out = Path(args.out)
     table = run_study(spec, out, workers, args.backend, args.ray_address)
@@ -122,9 +128,13 @@ def _experiment_spec(args: argparse.Namespace, modalities: str | None = None):
         config=named_config(args.config, args.fusion), config_name=args.config,
         modalities=modalities if modalities is not None else args.modalities,
         window=WindowSettings(args.window, args.step, args.threshold),
-        train=TrainSettings(max_epochs=args.epochs, patience=args.patience, seed=args.seed,
-                            device=args.device),
-        folds=[f for f in args.folds.split(",") if f] if args.folds else None)
+        train=TrainSettings.for_schedule(
+            args.schedule, max_epochs=args.epochs, patience=args.patience,
+            batch_size=args.batch_size, learning_rate=args.lr, seed=args.seed,
+            device=args.device),
+        folds=[f for f in args.folds.split(",") if f] if args.folds else None,
+        participants=[p for p in args.participants.split(",") if p]
+        if args.participants else None)
 
 
 def _train(args: argparse.Namespace) -> int:
@@ -137,6 +147,39 @@ def _train(args: argparse.Namespace) -> int:
           f"{f1['mean']:.3f} ± {f1['std']:.3f} over {len(summary['folds'])} folds "
           f"-> {args.out}/metrics.json")
     return 0
+
+
+def _curve(args: argparse.Namespace) -> int:
+    import os
+    from pathlib import Path
+
+    from simgesture.recognition.experiment import ProgressLine
+    from simgesture.study.population import population_curve
+
+    counts = [int(c) for c in args.counts.split(",") if c.strip()]
+    study = _study_spec(args, "oracle") if args.scenarios else None
+    points = population_curve(_read_dataset(args.data), _experiment_spec(args), counts, study,
+                              Path(args.out), args.workers or os.cpu_count() or 1,
+                              progress=ProgressLine)
+    for p in points:
+        print(f"{p.participants:3d} participants: macro F1 {p.macro_f1:.3f}, missions "
+              f"{p.successes}/{p.missions}")
+    print(f"curve written to {args.out}/curve.md, curve.csv, curve.png")
+    return 0
+
+
+def _add_study_arguments(parser: argparse.ArgumentParser, required: bool = True) -> None:
+    parser.add_argument("--scenarios", nargs="+", required=required,
+                        help="scenario files or globs (scenarios/*.toml), or shipped names")
+    parser.add_argument("--seeds", type=int, default=10, help="seeds per scenario and condition")
+    parser.add_argument("--seed-offset", type=int, default=0, help="first seed")
+    parser.add_argument("--workers", type=int, default=0, help="default: every core")
+    parser.add_argument("--record", choices=["failures", "all", "none"], default="failures",
+                        help="which runs keep a Rerun recording")
+    parser.add_argument("--camera-fps", type=float, default=0.0,
+                        help="onboard camera frames in kept recordings")
+    parser.add_argument("--time-limit", type=float, default=None,
+                        help="override every scenario's time limit, s")
 
 
 def _ablate(args: argparse.Namespace) -> int:
@@ -163,11 +206,23 @@ def _add_experiment_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--step", type=float, default=1.0, help="window step, s")
     parser.add_argument("--threshold", type=float, default=0.75,
                         help="fraction of a window a class must cover")
-    parser.add_argument("--epochs", type=int, default=150)
-    parser.add_argument("--patience", type=int, default=20)
+    parser.add_argument("--schedule", choices=["fast", "paper"], default="fast",
+                        help="fast: batch 128, one-cycle to lr 3e-3 over 40 epochs; paper: the "
+                             "study's batch 32 at a constant lr 1e-4 for up to 150 epochs")
+    parser.add_argument("--epochs", type=int, default=None,
+                        help="most epochs (default: the schedule's, 40 or 150)")
+    parser.add_argument("--patience", type=int, default=None,
+                        help="epochs without a better validation F1 before stopping "
+                             "(default: the schedule's, 10 or 20)")
+    parser.add_argument("--batch-size", type=int, default=None,
+                        help="default: the schedule's, 128 or 32")
+    parser.add_argument("--lr", type=float, default=None,
+                        help="(peak) learning rate (default: the schedule's, 3e-3 or 1e-4)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--device", default="auto", help="auto (CUDA when present), cpu, cuda")
     parser.add_argument("--folds", default=None, help="run only these folds (comma-separated)")
+    parser.add_argument("--participants", default=None,
+                        help="use only these participants (comma-separated ids; default: all)")
     parser.add_argument("--out", required=True, help="output folder")
 
 
@@ -199,25 +254,15 @@ def build_parser() -> argparse.ArgumentParser:
 
     study = commands.add_parser(
         "study", help="sweep scenarios x recognisers x seeds; results.csv and report.md")
-    study.add_argument("--scenarios", nargs="+", required=True,
-                       help="scenario files or globs (scenarios/*.toml), or shipped names")
+    _add_study_arguments(study)
     study.add_argument("--conditions", required=True,
                        help="comma-separated: oracle, model[:CKPT], accuracy:P, "
                             "confusion:FILE, swap:A>B[@P]; 'dangerous' adds a swap probe "
                             "of every dangerous pair")
-    study.add_argument("--seeds", type=int, default=10, help="seeds per scenario and condition")
-    study.add_argument("--seed-offset", type=int, default=0, help="first seed")
     study.add_argument("--out", required=True, help="study folder (resumed when it exists)")
-    study.add_argument("--workers", type=int, default=0, help="default: every core")
     study.add_argument("--backend", choices=["local", "ray"], default="local")
     study.add_argument("--ray-address", default=None,
                        help="an existing Ray cluster (default: start a local one)")
-    study.add_argument("--record", choices=["failures", "all", "none"], default="failures",
-                       help="which runs keep a Rerun recording")
-    study.add_argument("--camera-fps", type=float, default=0.0,
-                       help="onboard camera frames in kept recordings")
-    study.add_argument("--time-limit", type=float, default=None,
-                       help="override every scenario's time limit, s")
     study.set_defaults(handler=_study)
 
     synth = commands.add_parser(
@@ -239,6 +284,16 @@ def build_parser() -> argparse.ArgumentParser:
         "ablate", help="the study's modality ablation: one run per sensor combination")
     _add_experiment_arguments(ablate)
     ablate.set_defaults(handler=_ablate)
+
+    curve = commands.add_parser(
+        "curve", help="held-out macro F1 and mission success against training participants")
+    _add_experiment_arguments(curve)
+    curve.add_argument("--modalities", default=None,
+                       help="stream ids (watch_left.acc) or sensor kinds (acc), comma-separated")
+    curve.add_argument("--counts", default="6,12,24,48",
+                       help="training participant counts, comma-separated")
+    _add_study_arguments(curve, required=False)
+    curve.set_defaults(handler=_curve)
 
     commands.add_parser(  # parsed by simgesture.recognition.explain (see _PASS_THROUGH)
         "explain", help="per-class LLR contributions and attention maps of a checkpoint")

@@ -22,6 +22,11 @@ classes — it reports:
 
 Then one line per config against the compact config's targets (≤ 0.5 M parameters,
 ≤ 0.1 GFLOP and ≤ 3 ms per window, batched), and the compact/paper ratios.
+
+Last (unless ``--no-schedules``), the training schedules on real training
+(``simgesture.benchmarks.schedules``): seconds per 1,000 training windows, epochs to converge
+and time to the same validation F1, for the default ``fast`` schedule and the ``paper`` one in
+the same run.
 """
 
 from __future__ import annotations
@@ -220,6 +225,10 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--slow-step", type=float, default=1.0,
                         help="a first training step slower than this (s) gets 1 step a repeat, "
                              "at most 2 repeats")
+    parser.add_argument("--no-schedules", action="store_true",
+                        help="skip the real-training comparison of the schedules (minutes)")
+    parser.add_argument("--paper-epochs", type=int, default=None,
+                        help="cap the paper schedule's epochs (default: its own, 150)")
     args = parser.parse_args(argv)
     configs = [c.strip() for c in args.configs.split(",") if c.strip()]
     unknown = sorted(set(configs) - set(NAMED_CONFIGS))
@@ -268,6 +277,12 @@ def main(argv: list[str] | None = None) -> None:
               f"FLOPs {_ratio(compact, paper, 'gflop')}, "
               f"latency {_ratio(compact, paper, 'latency_ms')} batched, "
               f"{_ratio(compact, paper, 'latency_sequential_ms')} sequential")
+    if not args.no_schedules:
+        from simgesture.benchmarks.schedules import compare_schedules, print_comparison
+
+        print("schedules: compact config trained on LOPO fold P01 of synth 3 participants x 2 "
+              f"sessions (seed 1), {torch.get_num_threads()} thread(s)", flush=True)
+        print_comparison(compare_schedules(max_epochs={"paper": args.paper_epochs}))
     print(f"took {time.perf_counter() - started:.0f} s")
 
 

@@ -8,6 +8,7 @@ Per fold: a checkpoint (everything needed to run it) and metrics; overall: ``met
 from __future__ import annotations
 
 import csv
+import dataclasses
 import json
 import sys
 import time
@@ -68,6 +69,20 @@ class ExperimentSpec:
     window: WindowSettings = field(default_factory=WindowSettings)
     train: TrainSettings = field(default_factory=TrainSettings)
     folds: list[str] | None = None  # run only these folds (by name)
+    participants: list[str] | None = None  # use only these participants' sessions
+
+
+def select_participants(dataset: Dataset, participants: list[str] | None) -> Dataset:
+    """The dataset restricted to ``participants`` (all of it for None)."""
+    if not participants:
+        return dataset
+    have = sorted({s.participant for s in dataset.sessions})
+    unknown = sorted(set(participants) - set(have))
+    if unknown:
+        raise ValueError(f"--participants: {', '.join(unknown)} not in the dataset "
+                         f"(have {', '.join(have)})")
+    chosen = tuple(s for s in dataset.sessions if s.participant in participants)
+    return dataclasses.replace(dataset, sessions=chosen)
 
 
 class ProgressLine:
@@ -104,6 +119,7 @@ def run_experiment(dataset: Dataset, spec: ExperimentSpec, out: str | Path,
                    | None = None) -> dict[str, Any]:
     """Train and test every fold; write the outputs under ``out``; return the summary."""
     out = Path(out)
+    dataset = select_participants(dataset, spec.participants)
     manifest = dataset.manifest
     stream_ids = resolve_modalities(manifest, spec.modalities)
     windows = dataset_windows(dataset, stream_ids, spec.window)

@@ -1,5 +1,11 @@
 """The training loop: Adam on cross-entropy of the fused scores, early stopping on validation
-macro F1, the best weights restored at the end. It prints nothing: ``on_epoch`` does."""
+macro F1, the best weights restored at the end. It prints nothing: ``on_epoch`` does.
+
+Two schedules. ``paper`` is the study's: a constant learning rate of 1e-4 at batch 32, which
+on this testbed is still improving after 130 epochs. ``fast`` (the default) takes batches of
+128 (a CPU step costs less per window) under a one-cycle schedule: the learning rate warms up
+to 3e-3 over the first 15 % of the steps, then anneals along a cosine; it converges in a
+fraction of the epochs."""
 
 from __future__ import annotations
 
@@ -16,22 +22,42 @@ from simgesture.recognition.metrics import macro_scores
 from simgesture.recognition.windows import GESTURE, Windows
 from simgesture.streams.types import modality_of
 
+SCHEDULES = ("fast", "paper")
+
 
 @dataclass(frozen=True)
 class TrainSettings:
-    """The study's defaults."""
+    """How to train; ``for_schedule`` gives each schedule's defaults."""
 
-    learning_rate: float = 1e-4
+    learning_rate: float = 3e-3  # the peak, under the one-cycle schedule
     betas: tuple[float, float] = (0.9, 0.999)
-    batch_size: int = 32
-    max_epochs: int = 150
-    patience: int = 20  # epochs without a better validation macro F1 before stopping
+    batch_size: int = 128
+    max_epochs: int = 40  # also the one-cycle schedule's length
+    patience: int = 10  # epochs without a better validation macro F1 before stopping
+    schedule: str = "fast"  # "fast": one-cycle; "paper": constant learning rate
     seed: int = 0
     device: str = "auto"  # "auto": CUDA when present, else CPU
     # Glove fit varies per person and per mounting (gain and baseline of every capacitance
     # channel), and a handful of training participants cannot cover it: each training window's
     # capacitance channels get a random gain exp(N(0, s)) and offset N(0, s), in standard units.
     glove_fit_jitter: float = 0.25
+
+    def __post_init__(self) -> None:
+        if self.schedule not in SCHEDULES:
+            raise ValueError(f"schedule must be one of {SCHEDULES}, got {self.schedule!r}")
+        if self.max_epochs < 1 or self.batch_size < 1 or self.patience < 1:
+            raise ValueError("max_epochs, batch_size and patience must be at least 1")
+        if not self.learning_rate > 0:
+            raise ValueError(f"learning_rate must be positive, got {self.learning_rate}")
+
+    @classmethod
+    def for_schedule(cls, schedule: str, **overrides) -> TrainSettings:
+        """The defaults of ``schedule`` (the study's for "paper"), with ``overrides``; an
+        override of None keeps the default."""
+        base = {"paper": {"learning_rate": 1e-4, "batch_size": 32, "max_epochs": 150,
+                          "patience": 20}}.get(schedule, {})
+        given = {k: v for k, v in overrides.items() if v is not None}
+        return cls(schedule=schedule, **{**base, **given})
 
     def torch_device(self) -> torch.device:
         if self.device == "auto":
@@ -84,6 +110,15 @@ def glove_fit_jitter(batch: list[torch.Tensor], streams: list[int], scale: float
     return out
 
 
+def _scheduler(optimiser: torch.optim.Optimizer, settings: TrainSettings,
+               steps_per_epoch: int) -> torch.optim.lr_scheduler.LRScheduler | None:
+    if settings.schedule == "paper":
+        return None
+    return torch.optim.lr_scheduler.OneCycleLR(
+        optimiser, max_lr=settings.learning_rate, total_steps=settings.max_epochs
+        * steps_per_epoch, pct_start=0.15, anneal_strategy="cos", cycle_momentum=False)
+
+
 def fit(recognizer: Recognizer, train: Windows, validation: Windows, settings: TrainSettings,
         on_epoch: Callable[[EpochReport], None] | None = None) -> list[EpochReport]:
     """Train ``recognizer`` in place on gesture windows; returns the epoch history."""
@@ -99,6 +134,8 @@ def fit(recognizer: Recognizer, train: Windows, validation: Windows, settings: T
     classes = len(recognizer.classes)
     optimiser = torch.optim.Adam(model.parameters(), lr=settings.learning_rate,
                                  betas=settings.betas)
+    scheduler = _scheduler(optimiser, settings, steps_per_epoch=-(-len(y_train)
+                                                                   // settings.batch_size))
     generator = torch.Generator().manual_seed(settings.seed)
     dropout = recognizer.config.modality_dropout
     gloves = [i for i, sid in enumerate(recognizer.stream_ids)
@@ -122,6 +159,8 @@ def fit(recognizer: Recognizer, train: Windows, validation: Windows, settings: T
             optimiser.zero_grad()
             loss.backward()
             optimiser.step()
+            if scheduler is not None:
+                scheduler.step()
             total += loss.item() * len(index)
         predicted = predict(recognizer, x_val).cpu().numpy()
         f1 = macro_scores(validation.labels, predicted, classes)["macro_f1"]

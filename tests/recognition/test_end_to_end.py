@@ -21,7 +21,8 @@ def trained(tmp_path_factory):
     # One LOSO fold: train on S3, stop early on S2, test on S1 (whole sessions throughout).
     spec = ExperimentSpec(split="loso", folds=["P01_S1"], config=ModelConfig(width=24),
                           config_name="test",
-                          train=TrainSettings(learning_rate=3e-3, max_epochs=12, patience=12))
+                          train=TrainSettings(learning_rate=3e-3, max_epochs=12, patience=12,
+                                              batch_size=32))
     summary = run_experiment(dataset, spec, root / "run")
     return root / "run", summary, dataset
 
