@@ -67,8 +67,33 @@ class DecisionSettings:
     refractory_s: float = 1.5  # after each accepted command
 
 
+LOW_PROBABILITY, SMALL_MARGIN = -1, -2  # what ``screen`` gives a window it rejects
+_REJECTED = {LOW_PROBABILITY: "rejected as Null: low probability",
+             SMALL_MARGIN: "rejected as Null: small margin"}
+
+
+def screen(scores: np.ndarray, probabilities: np.ndarray,
+           settings: DecisionSettings) -> np.ndarray:
+    """The threshold half of the decision rule, for many windows at once: per row of (H, N)
+    fused scores and their probabilities, the top class where it passes ``min_probability``
+    and its margin threshold (the larger of ``min_margin`` and its class margin), else
+    ``LOW_PROBABILITY`` or ``SMALL_MARGIN``."""
+    scores, probabilities = np.atleast_2d(scores), np.atleast_2d(probabilities)
+    top = scores.argmax(axis=1)
+    best = np.sort(scores, axis=1)[:, -2:]
+    margin = best[:, 1] - best[:, 0]
+    needed = (np.full(len(top), settings.min_margin) if settings.class_margins is None else
+              np.maximum(settings.min_margin, np.asarray(settings.class_margins)[top]))
+    return np.where(probabilities[np.arange(len(top)), top] < settings.min_probability,
+                    LOW_PROBABILITY, np.where(margin < needed, SMALL_MARGIN, top))
+
+
 class DecisionRule:
-    """Thresholds, k-of-n agreement and a refractory period over window verdicts."""
+    """Thresholds, k-of-n agreement and a refractory period over window verdicts.
+
+    ``decide`` is ``screen`` (the thresholds) followed by ``admit`` (agreement and refractory
+    period, which carry state from hop to hop); replaying recorded scores calls the two halves
+    directly (``simgesture.recognition.replay``)."""
 
     def __init__(self, settings: DecisionSettings = DecisionSettings()) -> None:
         self.settings = settings
@@ -76,37 +101,34 @@ class DecisionRule:
         self._last_accept = -np.inf
         self._last_gesture: int | None = None  # cleared when a window shows anything else
 
-    def _margin_for(self, candidate: int) -> float:
-        margins = self.settings.class_margins
-        return self.settings.min_margin if margins is None else max(self.settings.min_margin,
-                                                                   margins[candidate])
-
     def decide(self, verdict: WindowVerdict | None, t: float) -> Decision:
-        s = self.settings
         if verdict is None:
             self._recent.append(None)
             return Decision(t, None, "no window yet", None)
-        candidate = verdict.top
-        if verdict.probabilities[candidate] < s.min_probability:
-            candidate, reason = None, "rejected as Null: low probability"
-        elif verdict.margin < self._margin_for(candidate):
-            candidate, reason = None, "rejected as Null: small margin"
-        else:
-            reason = ""
+        code = int(screen(verdict.scores, verdict.probabilities, self.settings)[0])
+        accepted, reason, repeat = self.admit(code, t)
+        return Decision(t, None if accepted is None else GESTURES[accepted], reason, verdict,
+                        repeat)
+
+    def admit(self, code: int, t: float) -> tuple[int | None, str, bool]:
+        """A screened window (a class id, or a rejection code) at time ``t`` → (the accepted
+        class or None, the reason, whether it repeats the last accepted class)."""
+        s = self.settings
+        candidate = code if code >= 0 else None
         self._recent.append(candidate)
         if candidate != self._last_gesture:
             self._last_gesture = None
         if candidate is None:
-            return Decision(t, None, reason, verdict)
+            return None, _REJECTED[code], False
         votes = sum(1 for c in self._recent if c == candidate)
         if votes < s.agreement[0]:
-            return Decision(t, None, f"waiting for agreement ({votes}/{s.agreement[0]})", verdict)
+            return None, f"waiting for agreement ({votes}/{s.agreement[0]})", False
         if t - self._last_accept < s.refractory_s:
-            return Decision(t, None, "refractory", verdict)
+            return None, "refractory", False
         self._last_accept = t
         repeat = candidate == self._last_gesture
         self._last_gesture = candidate
-        return Decision(t, GESTURES[candidate], "accepted", verdict, repeat)
+        return candidate, "accepted", repeat
 
 
 def _one_hot(index: int | None, classes: int, confidence: float = 8.0) -> np.ndarray:
