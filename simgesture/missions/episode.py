@@ -60,24 +60,20 @@ class RunOptions:
 
 
 def decision_settings(spec: RecognizerSpec, backend) -> DecisionSettings:
-    """The scenario's decision thresholds. A negative ``min_margin`` asks for the model's
-    margins calibrated on held-out data: per class when the checkpoint has them, else its one
-    Null margin; the decision rule's default margin is the floor (and the margin for every
-    class without calibration)."""
-    class_margins, margin = None, spec.min_margin
-    if margin < 0:
-        margin = DecisionSettings.min_margin
-        info = backend.recognizer.info if isinstance(backend, ModelBackend) else {}
-        calibrated = info.get("rejection_margins")
-        if calibrated:
-            missing = [c for c in backend.recognizer.classes if c not in calibrated]
-            if missing:
-                raise ValueError(f"checkpoint's rejection_margins lack {', '.join(missing)}")
-            class_margins = tuple(float(calibrated[c]) for c in backend.recognizer.classes)
-        elif info.get("null_margin") is not None:  # checkpoints calibrated before per class
-            margin = max(margin, float(info["null_margin"]))
-    return DecisionSettings(spec.hop_s, spec.min_probability, margin, class_margins,
-                            spec.agreement, spec.refractory_s)
+    """The scenario's decision thresholds. A negative ``min_margin`` asks for the model's own
+    (``operating_points.loop_settings``): its operating points when the checkpoint has them
+    (per-class margins chosen for the loop, used as they are); else its margins calibrated
+    against Null, per class or one for all, with the decision rule's default margin as the
+    floor (and the margin for every class without calibration)."""
+    from simgesture.recognition.operating_points import loop_settings
+
+    own = spec.min_margin < 0
+    settings = DecisionSettings(spec.hop_s, spec.min_probability,
+                                DecisionSettings.min_margin if own else spec.min_margin, None,
+                                spec.agreement, spec.refractory_s)
+    if not own or not isinstance(backend, ModelBackend):
+        return settings
+    return loop_settings(backend.recognizer.info, backend.recognizer.classes, settings)
 
 
 class _Intended:

@@ -24,6 +24,7 @@ from simgesture.recognition.checkpoint import Recognizer
 from simgesture.recognition.config import ModelConfig
 from simgesture.recognition.metrics import confusion_matrix, macro_scores, rejection_auroc
 from simgesture.recognition.normalisation import Standardiser
+from simgesture.recognition.operating_points import recalibrate
 from simgesture.recognition.splits import Fold, explicit_fold, lopo_folds, loso_folds
 from simgesture.recognition.training import EpochReport, TrainSettings, fit
 from simgesture.recognition.windows import GESTURE, Windows, WindowSettings, session_windows
@@ -130,6 +131,8 @@ def run_experiment(dataset: Dataset, spec: ExperimentSpec, out: str | Path,
             reporter.close()
         validation = Windows.concatenate([windows[k] for k in fold.validation])
         margins = rejection_margins(recognizer, validation)
+        recognizer.info = {"rejection_margins": margins}  # where the search starts
+        points = recalibrate(recognizer, [sessions[k] for k in fold.validation], manifest)
         test = Windows.concatenate([windows[k] for k in fold.test])
         output = recognizer.classify(test.inputs)
         scores = output.scores.numpy()
@@ -140,6 +143,7 @@ def run_experiment(dataset: Dataset, spec: ExperimentSpec, out: str | Path,
         metrics["null_rejection_auroc"] = rejection_auroc(top[gesture], top[~gesture])
         metrics.update(fold=fold.name, best_epoch=history[-1].best_epoch,
                        rejection_margins=margins,
+                       operating_points=points.to_info(),
                        epochs_run=len(history), train_sessions=list(fold.train),
                        validation_sessions=list(fold.validation), test_sessions=list(fold.test))
         confusion += confusion_matrix(test.labels[gesture], predicted[gesture], len(classes))
@@ -148,7 +152,8 @@ def run_experiment(dataset: Dataset, spec: ExperimentSpec, out: str | Path,
         recognizer.info = {"split": split, "fold": fold.name, "config": spec.config_name,
                            "best_epoch": history[-1].best_epoch,
                            "validation_f1": history[-1].best_f1,
-                           "rejection_margins": margins}
+                           "rejection_margins": margins,
+                           "operating_points": points.to_info()}
         recognizer.save(fold_dir / "checkpoint.pt")
         _write_json(fold_dir / "metrics.json", metrics)
         results.append(metrics)

@@ -1,0 +1,270 @@
+"""Per-class margin thresholds chosen for the loop's objective, on replayed validation sessions.
+
+The objective (``Targets``): each class's deliberate gestures decided within ``credit_s`` of
+their end with recall >= ``recall``, at <= ``fa_per_min`` false activations (Null and
+wrong-class decisions) per Null minute summed over classes. That total is split into
+per-class budgets: every class gets the same share, except the classes of the dangerous
+pairs, whose share is ``dangerous_share`` of the others'.
+
+The rule (``select_operating_points``), a coordinate search over the replayed decision rule:
+for each class in turn, the other margins held, every candidate threshold (cuts between the
+margins at which the class tops a window) is replayed, and
+- a dangerous class takes, among the thresholds within its budget, the fewest false
+  activations that reach the recall target; when none reaches it, the highest recall within
+  the budget (the budget is hard: recall gives way);
+- any other class takes the fewest false activations that reach the recall target; when
+  none reaches it, the highest recall (recall comes first, its budget is soft);
+- ties go to the threshold nearest the middle of the tied range (the widest gap on both sides).
+Two passes, as classes interact through agreement and the refractory period. Then, while the
+total exceeds ``fa_per_min``, the non-dangerous class furthest over its budget falls back to
+its best point within it. Every class reports its status: "met", or which target it missed;
+a class without validation instances keeps its fallback margin.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass, field, replace
+from typing import Any
+
+import numpy as np
+
+from simgesture.recognition.checkpoint import Recognizer
+from simgesture.recognition.online import DecisionSettings
+from simgesture.recognition.replay import (
+    CREDIT_S,
+    HopScores,
+    LoopCounts,
+    hop_scores,
+    loop_counts,
+    with_margins,
+)
+from simgesture.streams.types import Manifest, Session
+
+# The dangerous pairs of ../shared/reference/gestures.md ("Misclassification cost").
+DANGEROUS_CLASSES = frozenset({
+    "Brake", "Release Brake", "Engine Start Left", "Engine Start Right", "Cut Engine Left",
+    "Cut Engine Right", "Up", "Down", "Come Close", "Move Away", "Stop", "Straight"})
+MET = "met"
+
+
+@dataclass(frozen=True)
+class Targets:
+    recall: float = 0.95  # of deliberate gestures, within credit_s of their end
+    fa_per_min: float = 0.5  # false activations per Null minute, summed over classes
+    dangerous_share: float = 0.1  # a dangerous class's budget relative to another class's
+    credit_s: float = CREDIT_S
+    dangerous: frozenset[str] = field(default=DANGEROUS_CLASSES)
+
+    def budgets(self, classes: Sequence[str]) -> np.ndarray:
+        """(N,) per-class false-activation budgets per Null minute; they sum to the total."""
+        weights = np.array([self.dangerous_share if c in self.dangerous else 1.0
+                            for c in classes])
+        return self.fa_per_min * weights / weights.sum()
+
+
+@dataclass(frozen=True)
+class OperatingPoint:
+    margin: float
+    recall: float  # on the validation sessions; NaN without instances
+    fa_per_min: float
+    budget_per_min: float
+    dangerous: bool
+    status: str  # MET, or the target(s) missed
+
+
+@dataclass(frozen=True)
+class OperatingPoints:
+    """The chosen per-class margins and what they achieved on the validation sessions."""
+
+    points: dict[str, OperatingPoint]  # in class order
+    settings: DecisionSettings  # the rule they were chosen for (margins aside)
+    targets: Targets
+    recall: float  # over all instances
+    fa_per_min: float  # summed over classes
+    null_minutes: float
+    instances: int
+
+    @property
+    def margins(self) -> tuple[float, ...]:
+        return tuple(p.margin for p in self.points.values())
+
+    def to_info(self) -> dict[str, Any]:
+        """Plain values for a checkpoint's ``info["operating_points"]``."""
+        s, t = self.settings, self.targets
+        return {
+            "classes": {c: asdict(p) for c, p in self.points.items()},
+            "rule": {"hop_s": s.hop_s, "min_probability": s.min_probability,
+                     "agreement": list(s.agreement), "refractory_s": s.refractory_s},
+            "targets": {"recall": t.recall, "fa_per_min": t.fa_per_min,
+                        "dangerous_share": t.dangerous_share, "credit_s": t.credit_s,
+                        "dangerous": sorted(t.dangerous)},
+            "validation": {"recall": self.recall, "fa_per_min": self.fa_per_min,
+                           "null_minutes": self.null_minutes, "instances": self.instances},
+        }
+
+
+def stored_margins(info: dict[str, Any], classes: Sequence[str]) -> tuple[float, ...] | None:
+    """The per-class margins of a checkpoint's ``info["operating_points"]``, in class order;
+    None when it has none."""
+    stored = info.get("operating_points")
+    if not stored:
+        return None
+    points = stored.get("classes", {})
+    missing = [c for c in classes if c not in points]
+    if missing:
+        raise ValueError(f"checkpoint's operating_points lack {', '.join(missing)}")
+    return tuple(float(points[c]["margin"]) for c in classes)
+
+
+def null_margins(info: dict[str, Any], classes: Sequence[str], floor: float
+                 ) -> tuple[tuple[float, ...] | None, float]:
+    """The older calibration of a checkpoint (margins against Null, ``info``'s
+    ``rejection_margins`` per class or one ``null_margin``) as (class margins or None, the
+    floor under them)."""
+    calibrated = info.get("rejection_margins")
+    if calibrated:
+        missing = [c for c in classes if c not in calibrated]
+        if missing:
+            raise ValueError(f"checkpoint's rejection_margins lack {', '.join(missing)}")
+        return tuple(float(calibrated[c]) for c in classes), floor
+    if info.get("null_margin") is not None:  # checkpoints calibrated before per class
+        return None, max(floor, float(info["null_margin"]))
+    return None, floor
+
+
+def loop_settings(info: dict[str, Any], classes: Sequence[str],
+                  settings: DecisionSettings) -> DecisionSettings:
+    """``settings`` with a checkpoint's own margins, as missions use them: its operating
+    points when it has them (no floor under them), else its Null calibration above the
+    rule's ``min_margin``."""
+    chosen = stored_margins(info, classes)
+    if chosen is not None:
+        return with_margins(settings, chosen)
+    class_margins, floor = null_margins(info, classes, settings.min_margin)
+    return replace(settings, min_margin=floor, class_margins=class_margins)
+
+
+def candidate_margins(sessions: Sequence[HopScores], index: int, count: int = 32
+                      ) -> np.ndarray:
+    """Thresholds worth trying for class ``index``: 0, cuts half-way between the distinct
+    margins of the windows it tops (at most ``count``, spread by rank), and one above all."""
+    values = []
+    for hops in sessions:
+        best = np.sort(hops.scores, axis=1)[:, -2:]
+        values.append((best[:, 1] - best[:, 0])[hops.scores.argmax(axis=1) == index])
+    unique = np.unique(np.concatenate(values))
+    if len(unique) == 0:
+        return np.zeros(1)
+    cuts = (unique[:-1] + unique[1:]) / 2
+    if len(cuts) > count:
+        cuts = cuts[np.round(np.linspace(0, len(cuts) - 1, count)).astype(int)]
+    return np.unique(np.concatenate([[0.0], cuts, [unique[-1] + 1.0]]))
+
+
+def choose(margins: np.ndarray, recall: np.ndarray, fa: np.ndarray, target: float,
+           budget: float | None) -> int:
+    """Index of the chosen threshold on one class's curve (see the module docstring);
+    ``budget`` None: a soft budget (recall first)."""
+    within = np.ones(len(margins), bool) if budget is None else fa <= budget + 1e-12
+    meets = within & (recall >= target - 1e-12)
+    if meets.any():
+        pool, keys = meets, (-recall, fa)  # fewest false activations, then most recall
+    else:
+        pool, keys = within, (fa, -recall)  # most recall, then fewest false activations
+    order = np.lexsort(keys)  # last key first
+    order = order[pool[order]]
+    best = order[0]
+    tied = np.flatnonzero(pool & (fa == fa[best]) & (recall == recall[best]))
+    middle = (margins[tied].min() + margins[tied].max()) / 2
+    return int(tied[np.argmin(np.abs(margins[tied] - middle))])
+
+
+def _curve(sessions: Sequence[HopScores], settings: DecisionSettings, margins: np.ndarray,
+           index: int, candidates: np.ndarray, credit_s: float) -> tuple[np.ndarray, ...]:
+    recall, fa = np.empty(len(candidates)), np.empty(len(candidates))
+    for i, value in enumerate(candidates):
+        trial = margins.copy()
+        trial[index] = value
+        counts = loop_counts(sessions, with_margins(settings, trial), credit_s)
+        recall[i], fa[i] = counts.recall[index], counts.fa_per_min[index]
+    return recall, fa
+
+
+def select_operating_points(sessions: Sequence[HopScores], classes: Sequence[str],
+                            settings: DecisionSettings | None = None,
+                            targets: Targets | None = None,
+                            fallback: Sequence[float] | None = None,
+                            passes: int = 2) -> OperatingPoints:
+    """Per-class margins for the loop's objective on ``sessions`` (see the module docstring).
+    ``fallback``: the start of the search and the margin of a class without instances
+    (default: the rule's ``min_margin``). Default settings and targets: the rule's and the
+    issue's."""
+    settings, targets = settings or DecisionSettings(), targets or Targets()
+    n = len(classes)
+    if sessions and sessions[0].scores.shape[1] != n:
+        raise ValueError(f"hop scores have {sessions[0].scores.shape[1]} classes, "
+                         f"expected {n}")
+    margins = np.array(fallback if fallback is not None else [settings.min_margin] * n, float)
+    instances = loop_counts(sessions, with_margins(settings, margins), targets.credit_s).instances
+    budgets = targets.budgets(classes)
+    dangerous = np.array([c in targets.dangerous for c in classes])
+    curves: dict[int, tuple[np.ndarray, ...]] = {}
+    for _ in range(passes):
+        for index in np.flatnonzero(instances > 0):
+            candidates = candidate_margins(sessions, index)
+            recall, fa = _curve(sessions, settings, margins, index, candidates,
+                                targets.credit_s)
+            budget = budgets[index] if dangerous[index] else None
+            margins[index] = candidates[choose(candidates, recall, fa, targets.recall, budget)]
+            curves[index] = (candidates, recall, fa)
+    counts = loop_counts(sessions, with_margins(settings, margins), targets.credit_s)
+    while counts.overall_fa_per_min > targets.fa_per_min + 1e-12:
+        over = [(counts.fa_per_min[i] - budgets[i], i) for i in curves
+                if not dangerous[i] and counts.fa_per_min[i] > budgets[i] + 1e-12]
+        if not over:
+            break  # nothing left to give way: the total target is reported as missed
+        index = max(over)[1]
+        candidates, recall, fa = curves[index]
+        margins[index] = candidates[choose(candidates, recall, fa, targets.recall,
+                                           budgets[index])]
+        del curves[index]  # each class gives way once
+        counts = loop_counts(sessions, with_margins(settings, margins), targets.credit_s)
+    return _summarise(classes, margins, counts, budgets, dangerous, settings, targets)
+
+
+def _status(recall: float, fa: float, budget: float, target: float) -> str:
+    if np.isnan(recall):
+        return "no validation instances"
+    missed = [what for what, bad in (("recall below target", recall < target - 1e-12),
+                                     ("over FA budget", fa > budget + 1e-12)) if bad]
+    return ", ".join(missed) or MET
+
+
+def _summarise(classes: Sequence[str], margins: np.ndarray, counts: LoopCounts,
+               budgets: np.ndarray, dangerous: np.ndarray, settings: DecisionSettings,
+               targets: Targets) -> OperatingPoints:
+    points = {}
+    for i, name in enumerate(classes):
+        recall, fa = float(counts.recall[i]), float(counts.fa_per_min[i])
+        points[name] = OperatingPoint(float(margins[i]), recall, fa, float(budgets[i]),
+                                      bool(dangerous[i]),
+                                      _status(recall, fa, budgets[i], targets.recall))
+    return OperatingPoints(points, replace(settings, class_margins=None), targets,
+                           counts.overall_recall, counts.overall_fa_per_min,
+                           counts.null_minutes, int(counts.instances.sum()))
+
+
+def recalibrate(recognizer: Recognizer, sessions: Sequence[Session], manifest: Manifest,
+                settings: DecisionSettings | None = None, targets: Targets | None = None
+                ) -> OperatingPoints:
+    """Operating points of ``recognizer`` chosen on ``sessions``, starting from (and falling
+    back to) the margins the loop uses today."""
+    settings = settings or DecisionSettings()
+    if not sessions:
+        raise ValueError("operating points need at least one validation session")
+    hops = [hop_scores(recognizer, s, manifest, settings.hop_s) for s in sessions]
+    current = loop_settings(recognizer.info, recognizer.classes, settings)
+    start = np.maximum(current.min_margin, current.class_margins or current.min_margin)
+    start = np.broadcast_to(start, (len(recognizer.classes),))
+    return select_operating_points(hops, recognizer.classes, settings, targets, start)
