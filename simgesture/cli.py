@@ -242,6 +242,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     commands.add_parser(  # parsed by simgesture.recognition.explain (see _PASS_THROUGH)
         "explain", help="per-class LLR contributions and attention maps of a checkpoint")
+    commands.add_parser(  # parsed by simgesture.recognition.tradeoff (see _PASS_THROUGH)
+        "operating-points",
+        help="choose a checkpoint's per-class operating points for the loop; trade-off PNG")
     commands.add_parser(  # parsed by simgesture.viz.view (see _PASS_THROUGH)
         "view", help="open a recording (.rrd) in the Rerun viewer")
 
@@ -253,7 +256,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 # Commands that parse their own arguments (so that their --help is their own).
-_PASS_THROUGH = {"explain": "simgesture.recognition.explain", "view": "simgesture.viz.view"}
+_PASS_THROUGH = {"explain": "simgesture.recognition.explain",
+                 "operating-points": "simgesture.recognition.tradeoff",
+                 "view": "simgesture.viz.view"}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

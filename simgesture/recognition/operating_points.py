@@ -255,6 +255,13 @@ def _summarise(classes: Sequence[str], margins: np.ndarray, counts: LoopCounts,
                            counts.null_minutes, int(counts.instances.sum()))
 
 
+def current_margins(recognizer: Recognizer, settings: DecisionSettings) -> np.ndarray:
+    """(N,) the margin each class needs in the loop today (``loop_settings``, floor applied)."""
+    current = loop_settings(recognizer.info, recognizer.classes, settings)
+    margins = current.class_margins or (current.min_margin,) * len(recognizer.classes)
+    return np.maximum(current.min_margin, np.asarray(margins, float))
+
+
 def recalibrate(recognizer: Recognizer, sessions: Sequence[Session], manifest: Manifest,
                 settings: DecisionSettings | None = None, targets: Targets | None = None
                 ) -> OperatingPoints:
@@ -264,7 +271,5 @@ def recalibrate(recognizer: Recognizer, sessions: Sequence[Session], manifest: M
     if not sessions:
         raise ValueError("operating points need at least one validation session")
     hops = [hop_scores(recognizer, s, manifest, settings.hop_s) for s in sessions]
-    current = loop_settings(recognizer.info, recognizer.classes, settings)
-    start = np.maximum(current.min_margin, current.class_margins or current.min_margin)
-    start = np.broadcast_to(start, (len(recognizer.classes),))
-    return select_operating_points(hops, recognizer.classes, settings, targets, start)
+    return select_operating_points(hops, recognizer.classes, settings, targets,
+                                   current_margins(recognizer, settings))

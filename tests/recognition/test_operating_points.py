@@ -14,6 +14,7 @@ from simgesture.recognition.operating_points import (
     stored_margins,
 )
 from simgesture.recognition.replay import HopScores, count, loop_counts, replay, with_margins
+from simgesture.recognition.tradeoff import run as run_tradeoff
 from tests.recognition.test_model import make_recognizer
 
 HOP = 0.25
@@ -149,9 +150,7 @@ def test_sessions_without_gestures_are_refused():
 def test_operating_points_round_trip_through_a_checkpoint_into_the_loop(tmp_path):
     recognizer = make_recognizer()
     classes = recognizer.classes
-    hops = [session([(0, 10.0, 13.0, 5.0)], [], length_s=60.0)]
-    hops = [HopScores(h.key, h.times, np.pad(h.scores, ((0, 0), (0, len(classes) - 3))),
-                      h.excluded, h.onsets, h.ends, h.classes) for h in hops]
+    hops = [padded(session([(0, 10.0, 13.0, 5.0)], [], length_s=60.0), len(classes))]
     points = select_operating_points(hops, classes, RULE,
                                      fallback=[7.0] * len(classes))
     recognizer.info = {"rejection_margins": dict.fromkeys(classes, 9.0),
@@ -165,3 +164,24 @@ def test_operating_points_round_trip_through_a_checkpoint_into_the_loop(tmp_path
     del loaded.info["operating_points"]  # an older checkpoint: the Null calibration
     older = decision_settings(RecognizerSpec(), ModelBackend(loaded))
     assert older.class_margins == (9.0,) * len(classes) and older.min_margin == 2.0
+
+
+def padded(hops, classes):
+    return HopScores(hops.key, hops.times, np.pad(hops.scores, ((0, 0), (0, classes - 3))),
+                     hops.excluded, hops.onsets, hops.ends, hops.classes)
+
+
+def test_tradeoff_report_chooses_on_the_selection_and_evaluates_the_rest(tmp_path):
+    recognizer = make_recognizer()
+    n = len(recognizer.classes)
+    hops = {key: padded(session([(0, 10.0, 13.0, 5.0), (1, 30.0, 33.0, 4.0)],
+                                [(1, 50.0, 3.5)], length_s=60.0, key=key), n)
+            for key in ("P01/S1", "P02/S1")}
+    report = run_tradeoff(recognizer, hops, ["P01/S1"], tmp_path, RULE, Targets())
+    assert report["held_out_sessions"] == ["P02/S1"]
+    assert report["today"]["selection"]["recall"] == 1.0  # both gestures pass the floor of 2
+    assert report["today"]["held_out"]["fa_per_min"] > 0  # and so does the impostor
+    assert report["chosen"]["held_out"] == {**report["chosen"]["held_out"], "recall": 1.0,
+                                            "fa_per_min": 0.0}
+    assert (tmp_path / "tradeoff.png").read_bytes()[:4] == b"\x89PNG"
+    assert "c1" in report["table"] and (tmp_path / "operating_points.json").is_file()
