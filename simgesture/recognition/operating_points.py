@@ -18,7 +18,8 @@ margins at which the class tops a window) is replayed, and
 Two passes, as classes interact through agreement and the refractory period. Then, while the
 total exceeds ``fa_per_min``, the non-dangerous class furthest over its budget falls back to
 its best point within it. Every class reports its status: "met", or which target it missed;
-a class without validation instances keeps its fallback margin.
+a class without validation instances, or one no threshold lets through even once, keeps its
+fallback margin (nothing on the validation sessions says where to put it).
 """
 
 from __future__ import annotations
@@ -215,6 +216,8 @@ def select_operating_points(sessions: Sequence[HopScores], classes: Sequence[str
             candidates = candidate_margins(sessions, index)
             recall, fa = _curve(sessions, settings, margins, index, candidates,
                                 targets.credit_s)
+            if recall.max() == 0:
+                continue  # never decided at any threshold: no evidence to move its margin
             budget = budgets[index] if dangerous[index] else None
             margins[index] = candidates[choose(candidates, recall, fa, targets.recall, budget)]
             curves[index] = (candidates, recall, fa)

@@ -185,3 +185,11 @@ def test_tradeoff_report_chooses_on_the_selection_and_evaluates_the_rest(tmp_pat
                                             "fa_per_min": 0.0}
     assert (tmp_path / "tradeoff.png").read_bytes()[:4] == b"\x89PNG"
     assert "c1" in report["table"] and (tmp_path / "operating_points.json").is_file()
+
+
+def test_a_class_never_decided_keeps_its_fallback_margin():
+    # C's gestures never pass the probability threshold: no threshold tells anything
+    hops = [session([(0, 10.0, 13.0, 5.0), (2, 30.0, 33.0, 0.5)], [], length_s=60.0)]
+    points = select_operating_points(hops, CLASSES, RULE, fallback=[7.0, 7.0, 7.0])
+    assert points.points["C"].margin == 7.0 and points.points["C"].recall == 0.0
+    assert points.points["A"].margin < 5.0
