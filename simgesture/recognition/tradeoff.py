@@ -72,6 +72,7 @@ def tradeoff_png(curves: dict[str, tuple[np.ndarray, np.ndarray]], offsets: np.n
     axes.set_xscale("symlog", linthresh=0.1)
     axes.set_xlabel("false activations per Null minute (all classes)")
     axes.set_ylabel(f"recall within {targets.credit_s:g} s of the gesture's end")
+    axes.set_xlim(left=0.0)
     axes.set_ylim(0, 1.02)
     axes.set_title(title)
     axes.grid(alpha=0.3)
