@@ -134,7 +134,7 @@ def _experiment_spec(args: argparse.Namespace, modalities: str | None = None):
             device=args.device),
         folds=[f for f in args.folds.split(",") if f] if args.folds else None,
         participants=[p for p in args.participants.split(",") if p]
-        if args.participants else None)
+        if args.participants else None, validation_participants=args.validation_participants)
 
 
 def _train(args: argparse.Namespace) -> int:
@@ -221,6 +221,9 @@ def _add_experiment_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--device", default="auto", help="auto (CUDA when present), cpu, cuda")
     parser.add_argument("--folds", default=None, help="run only these folds (comma-separated)")
+    parser.add_argument("--validation-participants", type=int, default=1,
+                        help="with --test: validate (early stopping, operating points) on "
+                             "this many of the other participants, the first in sorted order")
     parser.add_argument("--participants", default=None,
                         help="use only these participants (comma-separated ids; default: all)")
     parser.add_argument("--out", required=True, help="output folder")

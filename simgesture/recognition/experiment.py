@@ -50,9 +50,10 @@ def resolve_modalities(manifest: Manifest, spec: str | None) -> list[str]:
     return [s for s in available if s in chosen]  # manifest order
 
 
-def make_folds(keys: list[str], split: str, test: list[str] | None) -> list[Fold]:
+def make_folds(keys: list[str], split: str, test: list[str] | None,
+               validation_participants: int = 1) -> list[Fold]:
     if test:
-        return explicit_fold(keys, test)
+        return explicit_fold(keys, test, validation_participants)
     if split == "loso":
         return loso_folds(keys)
     if split == "lopo":
@@ -71,6 +72,7 @@ class ExperimentSpec:
     train: TrainSettings = field(default_factory=TrainSettings)
     folds: list[str] | None = None  # run only these folds (by name)
     participants: list[str] | None = None  # use only these participants' sessions
+    validation_participants: int = 1  # with ``test``: how many others validate
 
 
 def select_participants(dataset: Dataset, participants: list[str] | None) -> Dataset:
@@ -125,7 +127,7 @@ def run_experiment(dataset: Dataset, spec: ExperimentSpec, out: str | Path,
     stream_ids = resolve_modalities(manifest, spec.modalities)
     windows = dataset_windows(dataset, stream_ids, spec.window)
     sessions = {s.key: s for s in dataset.sessions}
-    folds = make_folds(sorted(sessions), spec.split, spec.test)
+    folds = make_folds(sorted(sessions), spec.split, spec.test, spec.validation_participants)
     if spec.folds:
         folds = [f for f in folds if f.name in spec.folds]
     classes = list(manifest.classes)

@@ -80,15 +80,16 @@ def gesture_only(windows: Windows) -> Windows:
     return windows.select(windows.kinds == GESTURE)
 
 
-def predict(recognizer: Recognizer, tensors: list[torch.Tensor], batch_size: int = 256
-            ) -> torch.Tensor:
-    """Predicted class ids for already-normalised tensors (all modalities present)."""
+def predict_scores(recognizer: Recognizer, tensors: list[torch.Tensor], batch_size: int = 256
+                   ) -> torch.Tensor:
+    """Fused class scores (N, classes) for already-normalised tensors (all modalities
+    present)."""
     recognizer.model.eval()
     out = []
     with torch.no_grad():
         for start in range(0, len(tensors[0]), batch_size):
             batch = [t[start:start + batch_size] for t in tensors]
-            out.append(recognizer.model(batch).scores.argmax(dim=1))
+            out.append(recognizer.model(batch).scores)
     return torch.cat(out)
 
 
@@ -131,6 +132,7 @@ def fit(recognizer: Recognizer, train: Windows, validation: Windows, settings: T
     x_train, _ = recognizer.tensors(train.inputs, device)
     y_train = torch.from_numpy(train.labels).to(device)
     x_val, _ = recognizer.tensors(validation.inputs, device)
+    y_val = torch.from_numpy(validation.labels).to(device)
     classes = len(recognizer.classes)
     optimiser = torch.optim.Adam(model.parameters(), lr=settings.learning_rate,
                                  betas=settings.betas)
@@ -140,7 +142,7 @@ def fit(recognizer: Recognizer, train: Windows, validation: Windows, settings: T
     dropout = recognizer.config.modality_dropout
     gloves = [i for i, sid in enumerate(recognizer.stream_ids)
               if modality_of(sid) == CAPACITANCE_MODALITY]
-    best_f1, best_epoch, best_state, history = -1.0, 0, None, []
+    best_f1, best_loss, best_epoch, best_state, history = -1.0, float("inf"), 0, None, []
     for epoch in range(1, settings.max_epochs + 1):
         started = time.perf_counter()
         model.train()
@@ -162,10 +164,14 @@ def fit(recognizer: Recognizer, train: Windows, validation: Windows, settings: T
             if scheduler is not None:
                 scheduler.step()
             total += loss.item() * len(index)
-        predicted = predict(recognizer, x_val).cpu().numpy()
-        f1 = macro_scores(validation.labels, predicted, classes)["macro_f1"]
-        if f1 > best_f1:
-            best_f1, best_epoch = f1, epoch
+        scores = predict_scores(recognizer, x_val)
+        f1 = macro_scores(validation.labels, scores.argmax(dim=1).cpu().numpy(),
+                          classes)["macro_f1"]
+        # A few validation participants saturate F1 early; among equal F1s, the lower
+        # validation loss (more confident on the right class) is the better model.
+        validation_loss = F.cross_entropy(scores, y_val).item()
+        if (f1, -validation_loss) > (best_f1, -best_loss):
+            best_f1, best_loss, best_epoch = f1, validation_loss, epoch
             best_state = copy.deepcopy(model.state_dict())
         report = EpochReport(epoch, total / len(y_train), f1, best_f1, best_epoch,
                              time.perf_counter() - started)

@@ -35,15 +35,16 @@ class CurvePoint:
         return self.successes / self.missions if self.missions else float("nan")
 
 
-def training_participants(dataset: Dataset, test: list[str], count: int) -> list[str]:
-    """The validation participant (the first one not tested on, as ``--test`` folds choose)
-    and the next ``count`` as training participants, plus the test participants."""
+def training_participants(dataset: Dataset, test: list[str], count: int,
+                          validation: int = 1) -> list[str]:
+    """The ``validation`` participants (the first ones not tested on, as ``--test`` folds
+    choose) and the next ``count`` as training participants, plus the test participants."""
     people = sorted({s.participant for s in dataset.sessions})
     rest = [p for p in people if p not in test]
-    if count < 1 or count + 1 > len(rest):
+    if count < 1 or count + validation > len(rest):
         raise ValueError(f"{count} training participants asked for; the dataset has "
-                         f"{len(rest) - 1} besides the test participants and the validation one")
-    return [*rest[:count + 1], *test]
+                         f"{len(rest) - validation} besides the test and validation ones")
+    return [*rest[:count + validation], *test]
 
 
 def population_curve(dataset: Dataset, spec: ExperimentSpec, counts: list[int],
@@ -57,7 +58,7 @@ def population_curve(dataset: Dataset, spec: ExperimentSpec, counts: list[int],
     points = []
     for count in counts:
         folder = out / f"N{count:02d}"
-        chosen = training_participants(dataset, spec.test, count)
+        chosen = training_participants(dataset, spec.test, count, spec.validation_participants)
         summary = run_experiment(dataset, dataclasses.replace(spec, participants=chosen),
                                  folder / "train", progress)
         fold = summary["folds"][0]

@@ -61,3 +61,14 @@ def test_the_curve_trains_on_the_first_participants_after_the_validation_one():
     assert chosen == ["P01", "P02", "P03", "P04", "P09", "P10"]
     with pytest.raises(ValueError, match="7 besides"):
         training_participants(dataset, ["P09", "P10"], 8)
+
+
+def test_an_explicit_fold_validates_on_the_first_other_participants():
+    from simgesture.recognition.splits import explicit_fold
+
+    keys = [f"P{i:02d}/S{s}" for i in range(1, 7) for s in (1, 2)]
+    (fold,) = explicit_fold(keys, ["P06"], validation_participants=2)
+    assert fold.validation == ("P01/S1", "P01/S2", "P02/S1", "P02/S2")
+    assert set(fold.train) == {f"P0{i}/S{s}" for i in (3, 4, 5) for s in (1, 2)}
+    with pytest.raises(ValueError, match="at least 6 participants"):
+        explicit_fold(keys, ["P06"], validation_participants=5)
