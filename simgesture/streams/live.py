@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from simgesture.streams.devices import standard_devices
-from simgesture.streams.motions import build_gesture, build_null
+from simgesture.streams.motions import NORMAL, Emphasis, build_gesture, build_null
 from simgesture.streams.participants import ParticipantStyle, SessionConditions
 from simgesture.streams.protocol import Sway, Timeline
 from simgesture.streams.types import DeviceSpec, Segment, Session
@@ -96,14 +96,16 @@ class SyntheticSource:
         """When the operator is free to start another gesture."""
         return self.timeline.end
 
-    def perform(self, gesture: Gesture, at: float | None = None) -> Segment:
-        """Queue ``gesture`` to start at ``at`` (or as soon as the operator is free)."""
+    def perform(self, gesture: Gesture, at: float | None = None,
+                emphasis: Emphasis = NORMAL) -> Segment:
+        """Queue ``gesture`` to start at ``at`` (or as soon as the operator is free), performed
+        with ``emphasis`` (larger, slower); without one the streams are as they always were."""
         start = max(self.timeline.end, self.time if at is None else at)
         if start > self.timeline.end:
             idle_start = self.timeline.append(build_null("idle", start - self.timeline.end,
                                                          self.conditions.motion, self.rng))
             self._labels.append(Segment(idle_start, start, NULL_LABEL))
-        clip = build_gesture(gesture, self.conditions.motion, self.rng)
+        clip = build_gesture(gesture, self.conditions.motion, self.rng, emphasis)
         begin = self.timeline.append(clip)
         segment = Segment(begin, self.timeline.end, gesture.label)
         self._labels.append(segment)

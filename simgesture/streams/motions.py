@@ -5,12 +5,15 @@ A ``Clip`` is keyframe poses on its own time axis, blended with a C2 (quintic) e
 accelerations stay continuous, plus oscillations layered on top (a repeated motion: beckoning,
 fanning, circling). ``build_gesture`` turns a gesture and a performer's ``MotionStyle`` into a
 clip; the per-instance variation (cycle count, tempo within the table's ranges) comes from the
-generator it is given. Angles follow the conventions documented in assets/operator/operator.xml;
-the poses and timings follow ../shared/reference/gestures.md.
+generator it is given, and an ``Emphasis`` makes one performance larger or slower than the
+performer's usual (a person repeating a gesture that got no response). Angles follow the
+conventions documented in assets/operator/operator.xml; the poses and timings follow
+../shared/reference/gestures.md.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -164,6 +167,32 @@ class MotionStyle:
     left_handed: bool = False  # one-armed gestures done with the left arm
     icao_convention: bool = False  # Left/Right performed as a marshaller facing a pilot
     variants: dict[Gesture, int] = field(default_factory=dict)  # preferred variant per gesture
+
+
+@dataclass(frozen=True)
+class Emphasis:
+    """How one performance departs from the performer's usual: both factors multiply the
+    ``MotionStyle``'s. Amplitude scales the repeated motions (beckoning, fanning, circling);
+    held gestures (Brake, Stop, Take Photo) are emphasised by tempo alone, held longer."""
+
+    amplitude: float = 1.0  # > 1 is larger
+    tempo: float = 1.0  # < 1 is slower
+
+    def __post_init__(self) -> None:
+        for name in ("amplitude", "tempo"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f"Emphasis.{name} must be a positive number, got {value!r}")
+
+    def applied_to(self, style: MotionStyle) -> MotionStyle:
+        """``style`` performing with this emphasis."""
+        if self == NORMAL:
+            return style
+        return dataclasses.replace(style, amplitude=style.amplitude * self.amplitude,
+                                   tempo=style.tempo * self.tempo)
+
+
+NORMAL = Emphasis()  # the performer's usual
 
 
 class ClipBuilder:
@@ -393,10 +422,13 @@ VARIANTS = {Gesture.COME_CLOSE: 2, Gesture.FOLLOW: 2, Gesture.LEFT: 2, Gesture.R
             Gesture.NEGATIVE: 2, Gesture.STOP: 2}
 
 
-def build_gesture(gesture: Gesture, style: MotionStyle, rng: np.random.Generator) -> Clip:
-    """The clip of one performance of ``gesture`` (from rest to rest)."""
+def build_gesture(gesture: Gesture, style: MotionStyle, rng: np.random.Generator,
+                  emphasis: Emphasis = NORMAL) -> Clip:
+    """The clip of one performance of ``gesture`` (from rest to rest). ``emphasis`` changes
+    only this performance; it draws nothing from ``rng``, so the draws stay in step."""
     if gesture is Gesture.NULL:
         raise ValueError("Null is not a gesture to perform; use build_null")
+    style = emphasis.applied_to(style)
     performed = gesture
     if style.icao_convention and gesture in (Gesture.LEFT, Gesture.RIGHT):
         performed = gesture.mirror  # the marshaller's view: arms the other way round
