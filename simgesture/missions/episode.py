@@ -48,6 +48,7 @@ from simgesture.vocabulary import GESTURES, Gesture
 CAMERA_FOV_DEG = 75.0  # the onboard camera's fovy in assets/*/*.xml
 CONTACT_CHATTER_S = 0.5  # contacts closer together than this are one collision
 PHOTO_DISTANCE = 4.0  # m: how far in front of a target the operator brings the camera
+LOOK_S = 0.25  # s between the operator's looks at the vehicle while performing
 
 
 @dataclass(frozen=True)
@@ -121,8 +122,8 @@ class Episode:
         self.recognizer = OnlineRecognizer(backend, decision_settings(r, backend))
         self.commander = Commander(scenario.vehicle, scenario.commander,
                                    scenario.operator.position, scenario.world.geofence)
-        self.operator = (ScriptedOperator(scenario) if scenario.operator.kind == "scripted"
-                         else ReactiveOperator(scenario))
+        operator = ScriptedOperator if scenario.operator.kind == "scripted" else ReactiveOperator
+        self.operator = operator(scenario, seed=self.seed)  # each seed: another person
         self.trace = Trace(collisions=EventCounter(round(CONTACT_CHATTER_S / self.env.control_dt)))
         self.events: list[Any] = []
         self.decisions: list[Any] = []
@@ -135,7 +136,7 @@ class Episode:
             pad = next(p for p in scenario.world.landing_pads if p.name == mission.land_on)
             over = (*pad.xy, mission.cruise_altitude)
             self.plan.append(("pad", GoalMarker(pad.name, over, 0.7 * pad.radius)))
-        self._next_choice = 0.0
+        self._next_choice = self._next_look = 0.0
         self._last_decision = self._last_sample = 0.0
         self._logged_events = 0
         self._started = False
@@ -270,13 +271,18 @@ class Episode:
             self.trace.safety_events.append((t, "unintended_brake_release"))
 
     def _choose_gesture(self, t: float) -> None:
-        if t < self._next_choice or self.source.busy_until > t:
+        busy = t < self._next_choice or self.source.busy_until > t
+        if busy and t >= self._next_look:  # it watches for an answer while performing
+            self.operator.watch(self.view(t))
+            self._next_look = t + LOOK_S
+        if busy:
             return
-        gesture = self.operator.next_gesture(self.view(t))
-        if gesture is None:
+        performance = self.operator.next_gesture(self.view(t))
+        self._next_look = t + LOOK_S
+        if performance is None:
             self._next_choice = t + 0.25
             return
-        segment = self.source.perform(gesture, at=t)
+        segment = self.source.perform(performance.gesture, at=t, emphasis=performance.emphasis)
         self._next_choice = segment.end + self.scenario.operator.reaction_time_s
 
     def _log(self, events, requests, t: float) -> None:

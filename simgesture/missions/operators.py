@@ -5,6 +5,12 @@ mission's goals as a person would: start the engine, turn toward the next waypoi
 climb or descend to the cruise altitude, stop when there (early enough for the recognition
 latency it has learnt to expect), photograph targets once they are in view, correct a wrong
 motion, and land or stop at the end.
+
+Both insist as people do (``persistence``): a gesture the vehicle visibly did not answer is
+repeated after a moment's patience, each repeat larger and/or slower, a bounded number of
+times in a row; an answer brings the next performance back to normal. The reactive operator
+also corrects what the vehicle does unasked (``ReactiveOperator.correction``). Both judge only
+from ``MissionView``, never from the recogniser.
 """
 
 from __future__ import annotations
@@ -13,8 +19,9 @@ import math
 from dataclasses import dataclass
 
 from simgesture.envs.controllers import wrap_angle
+from simgesture.missions.persistence import HAZARDS, Performance, persistence_for
 from simgesture.missions.scenario import Scenario
-from simgesture.vocabulary import Gesture
+from simgesture.vocabulary import COMMAND_TABLE, MOTIONS, Command, Gesture
 
 ROVER_HALF_WIDTH = 0.2  # m, chassis half-length (the wider of its half-extents)
 ROVER_STOPPING_LOOKAHEAD = 2.0  # m: a Stop, recognised and obeyed, comes this late at cruise
@@ -44,35 +51,101 @@ class MissionView:
 
 
 class ScriptedOperator:
-    """Performs the scenario's script: each gesture at its time (or when free after it)."""
+    """Performs the scenario's script: each gesture at its time (or when free after it).
 
-    def __init__(self, scenario: Scenario) -> None:
+    A step the vehicle did not answer is repeated, emphasised, while there is room for one
+    more performance (about ``gesture_s``) before the next step is due: the script is the
+    plan, and a repeat never delays it. After the last step, repeats are bounded by the
+    operator's ``max_repeats``."""
+
+    def __init__(self, scenario: Scenario, gesture_s: float = 4.0,
+                 seed: int | None = None) -> None:
         self._steps = list(scenario.operator.script)
+        self.gesture_s = gesture_s
+        self.persistence = persistence_for(scenario.vehicle,
+                                           scenario.seed if seed is None else seed)
 
-    def next_gesture(self, view: MissionView) -> Gesture | None:
+    def watch(self, view: MissionView) -> None:
+        """A look at the vehicle while performing."""
+        self.persistence.see(view)
+
+    def next_gesture(self, view: MissionView) -> Performance | None:
+        self.persistence.look(view)
         if self._steps and self._steps[0].at <= view.time:
-            return self._steps.pop(0).gesture
-        return None
+            return self.persistence.start(self._steps.pop(0).gesture, view)
+        due = self._steps[0].at if self._steps else math.inf
+        return self.persistence.repeat(view) if view.time + self.gesture_s <= due else None
 
 
 class ReactiveOperator:
     """Chooses the next gesture from what it sees.
 
     It expects each motion gesture to move the vehicle for about ``latency_s`` plus the
-    gesture's own length, so it stops early and accepts getting close rather than exact."""
+    gesture's own length, so it stops early and accepts getting close rather than exact.
+    What it plans goes through ``correction`` (the vehicle doing something unasked) and then
+    ``persistence`` (repeat what went unanswered, emphasised)."""
 
-    def __init__(self, scenario: Scenario, gesture_s: float = 4.0) -> None:
+    def __init__(self, scenario: Scenario, gesture_s: float = 4.0,
+                 seed: int | None = None) -> None:
         self.scenario = scenario
         self.quad = scenario.vehicle == "quadrotor"
         self.settings = scenario.commander
         self.gesture_s = gesture_s
-        self._emergency = list(scenario.mission.emergency)
+        self._emergency = [Gesture.from_label(g) for g in scenario.mission.emergency]
+        self._table = COMMAND_TABLE[scenario.vehicle]
+        self.persistence = persistence_for(scenario.vehicle,
+                                           scenario.seed if seed is None else seed)
+        self._expected_scale = 1.0  # the speed scale the operator has asked for
         world = scenario.world
         self._obstacles = [(c.xy[0], c.xy[1], c.radius) for c in world.cylinders] + [
             (b.center[0], b.center[1], math.hypot(b.half_size[0], b.half_size[1]))
             for b in world.boxes]  # boxes by their bounding circle
 
-    def next_gesture(self, view: MissionView) -> Gesture | None:
+    def watch(self, view: MissionView) -> None:
+        """A look at the vehicle while performing."""
+        self.persistence.see(view)
+        self._note_speed_scale(view)
+
+    def next_gesture(self, view: MissionView) -> Performance | None:
+        self.watch(view)
+        self._settle_emergency(view)
+        planned = self.plan(view)
+        return self.persistence.ask(self.correction(view, planned) or planned, view)
+
+    def correction(self, view: MissionView, planned: Gesture | None) -> Gesture | None:
+        """What to do about what the vehicle does unasked, if anything.
+
+        A motion the operator did not ask for in its last two gestures is stopped (Stop),
+        unless the planned gesture replaces or stops it anyway (``plan`` itself stops a
+        rover driving off its heading and anything moving near its goal); a speed
+        scale dropped unasked is cancelled (Negative), once: whatever the cancel leaves is
+        accepted. (A brake latch, asked for or not, is released by ``plan``.)"""
+        if self._unasked_motion(view) and self._table.get(planned) not in _REPLACING:
+            return Gesture.STOP
+        if view.speed_scale < self._expected_scale:
+            self._expected_scale = view.speed_scale
+            return Gesture.NEGATIVE
+        return None
+
+    def _settle_emergency(self, view: MissionView) -> None:
+        """On to the next emergency signal once this one is obeyed, or given up on."""
+        if self._emergency and self.persistence.last is self._emergency[0] and (
+                self.persistence.unanswered is None or self.persistence.given_up(view)):
+            self._emergency.pop(0)
+
+    def _unasked_motion(self, view: MissionView) -> bool:
+        moving = _MOVING.get(view.moving_command)
+        asked = {self._table.get(g) for g in self.persistence.recent}
+        return moving is not None and moving not in asked
+
+    def _note_speed_scale(self, view: MissionView) -> None:
+        """A drop the operator asked for (a recent Slow Down) is expected; so is any rise."""
+        if (Gesture.SLOW_DOWN in self.persistence.recent
+                or view.speed_scale > self._expected_scale):
+            self._expected_scale = view.speed_scale
+
+    def plan(self, view: MissionView) -> Gesture | None:
+        """The gesture that takes the mission on from what the operator sees."""
         if not view.armed:
             return None if view.finished else Gesture.ENGINE_START_LEFT
         if self.quad and view.mode in ("TAKING_OFF", "LANDING"):
@@ -83,8 +156,9 @@ class ReactiveOperator:
             if view.moving_command != "hold":
                 return Gesture.STOP
             return Gesture.CUT_ENGINE_LEFT if view.speed < 0.1 else None
-        if self._emergency and view.moving_command == "forward":
-            return Gesture.from_label(self._emergency.pop(0))
+        if self._emergency and (view.moving_command == "forward"
+                                or self.persistence.unanswered is self._emergency[0]):
+            return self._emergency[0]  # signalled while moving, insisted on until obeyed
         return self._steer_quadrotor(view) if self.quad else self._steer_rover(view)
 
     def _steer_quadrotor(self, view: MissionView) -> Gesture | None:
@@ -181,6 +255,10 @@ class ReactiveOperator:
         _, cx, cy, across, clearance = first
         side = -1.0 if across >= 0 else 1.0  # pass it on the far side from its centre
         return (cx - side * clearance * uy, cy + side * clearance * ux)
+
+
+_MOVING = {c.value: c for c in MOTIONS | HAZARDS}  # the commander's displayed motion
+_REPLACING = MOTIONS | HAZARDS | {Command.STOP, Command.BRAKE, Command.CANCEL, Command.CUT}
 
 
 def _dot(a: tuple[float, ...], b: tuple[float, ...]) -> float:
