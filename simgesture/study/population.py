@@ -4,13 +4,15 @@ For each count N, the recogniser is trained on the first N training participants
 dataset (the same validation participant and the same held-out test participants for every N,
 the same schedule), then tested offline on the held-out participants (macro F1) and in the loop
 (a study of the given scenarios and seeds). ``curve.csv``, ``curve.md`` and ``curve.png`` hold
-the results; each N keeps its training run and study under ``N<count>/``.
+the results; each N keeps its training run and study under ``N<count>/``, and a rerun reuses
+the training runs and study rows already there.
 """
 
 from __future__ import annotations
 
 import csv
 import dataclasses
+import json
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -59,8 +61,8 @@ def population_curve(dataset: Dataset, spec: ExperimentSpec, counts: list[int],
     for count in counts:
         folder = out / f"N{count:02d}"
         chosen = training_participants(dataset, spec.test, count, spec.validation_participants)
-        summary = run_experiment(dataset, dataclasses.replace(spec, participants=chosen),
-                                 folder / "train", progress)
+        summary = _trained(dataset, dataclasses.replace(spec, participants=chosen),
+                           folder / "train", progress)
         fold = summary["folds"][0]
         rows: list[dict] = []
         if study is not None:
@@ -76,6 +78,21 @@ def population_curve(dataset: Dataset, spec: ExperimentSpec, counts: list[int],
                                  sum(recalls) / len(recalls) if recalls else None))
         _write(points, out)
     return points
+
+
+def _trained(dataset: Dataset, spec: ExperimentSpec, out: Path,
+             progress: Callable | None) -> dict:
+    """The training run's summary: read back when ``out`` already holds this very run (an
+    interrupted curve resumes), else trained now."""
+    done = out / "metrics.json"
+    if done.is_file():
+        summary = json.loads(done.read_text())
+        folds = summary.get("folds") or [{}]
+        used = {k.split("/", 1)[0] for key in ("train_sessions", "validation_sessions",
+                                                "test_sessions") for k in folds[0].get(key, [])}
+        if used == set(spec.participants or ()):
+            return summary
+    return run_experiment(dataset, spec, out, progress)
 
 
 def _write(points: list[CurvePoint], out: Path) -> None:
