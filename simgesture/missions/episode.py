@@ -30,7 +30,9 @@ from simgesture.missions.scoring import (
     EventCounter,
     Trace,
     decision_latency,
+    failure_reason,
     false_activations,
+    gesture_outcomes,
     path_length,
     photos_on_target,
     recognition_accuracy,
@@ -48,6 +50,7 @@ from simgesture.vocabulary import GESTURES, Gesture
 CAMERA_FOV_DEG = 75.0  # the onboard camera's fovy in assets/*/*.xml
 CONTACT_CHATTER_S = 0.5  # contacts closer together than this are one collision
 PHOTO_DISTANCE = 4.0  # m: how far in front of a target the operator brings the camera
+PROGRESS_STEPS = 100  # control steps (1 s) between progress reports
 
 
 @dataclass(frozen=True)
@@ -181,7 +184,10 @@ class Episode:
 
     # -- the loop ---------------------------------------------------------------------------
 
-    def run(self, progress: Callable[[float], None] | None = None) -> dict[str, Any]:
+    def run(self, progress: Callable[[float, dict[str, float]], None] | None = None
+            ) -> dict[str, Any]:
+        """Fly or drive the mission to its end; ``progress(t, running scores)`` every sim
+        second."""
         started = time.perf_counter()
         dt = self.env.control_dt
         hop = round(self.recognizer.hop_s / dt)
@@ -207,8 +213,8 @@ class Episode:
                 self.recording.step(t, self.obs[0:3], self.obs[3:7], action,
                                     f"{self.info['mode']} / {self.commander.state}")
                 self.timings["recording"] += time.perf_counter() - clock
-            if progress is not None and step % 1000 == 0:
-                progress(t)
+            if progress is not None and step % PROGRESS_STEPS == 0:
+                progress(t, self._running_scores())
             if terminated or self._done():
                 break
         self.trace.finished_at = t if self._done() else None
@@ -245,6 +251,7 @@ class Episode:
                 "commands_accepted": float(len(trace.accepted))}
 
     def _command(self, t: float, decision) -> None:
+        self.trace.decided.append((t, decision.gesture.label))
         events, requests = self.commander.on_gesture(t, decision.gesture, self.vehicle_state(),
                                                      decision.repeat)
         if events and events[0].kind == "accepted":
@@ -387,7 +394,8 @@ class Episode:
                    and (len(trace.goal_times) == goals_total or not s.success.require_all_goals))
         start = trace.positions[0] if trace.positions else (0.0, 0.0, 0.0)
         shortest = shortest_path(start, _route_of(s))
-        return {
+        gestures = gesture_outcomes(self.source.labels, trace.decided, t)
+        scores = {
             "scenario": s.name, "recognizer": self.recognizer_kind, "seed": self.seed,
             "success": bool(success),
             "goals_completed": len(trace.goal_times), "goals_total": goals_total,
@@ -401,20 +409,38 @@ class Episode:
             "unintended_commands": unintended_commands(trace),
             "false_activations_during_null": false_activations(trace),
             "recognition_accuracy": recognition_accuracy(trace),
-            "decision_latency_s": decision_latency(trace),
+            "mean_latency_from_onset_s": decision_latency(trace),
             "commands_accepted": len(trace.accepted),
+            "gestures_performed": gestures.performed,
+            "gestures_accepted_intended": gestures.accepted_intended,
+            "gestures_accepted_other": gestures.accepted_other,
+            "gestures_missed": gestures.missed,
+            "recall": gestures.recall,
+            "false_activations_per_null_minute": gestures.false_activations_per_null_minute,
+            "median_latency_from_end_s": gestures.median_latency_from_end,
             "airborne_disarm_attempts": safety_events(trace, "airborne_disarm_attempt"),
             "unintended_brake_releases": safety_events(trace, "unintended_brake_release"),
+            "pending_goal": self._pending_goal(),
             "sim_time_s": t, "wall_time_s": wall,
         }
+        scores["failure_reason"] = None if success else failure_reason(
+            scores, s.success, s.time_limit_s)
+        return scores
+
+    def _pending_goal(self) -> str | None:
+        """The goal the mission was working on when it ended (None once all are done)."""
+        return self.plan[0][1].name if self.plan else None
 
 
 SCORE_TERMS = (
     "success", "goals_completed", "goals_total", "time_to_complete_s", "path_length_m",
     "path_length_ratio", "collisions", "geofence_breaches", "closest_operator_distance_m",
     "photos_taken", "photos_on_target", "unintended_commands", "false_activations_during_null",
-    "recognition_accuracy", "decision_latency_s", "commands_accepted",
-    "airborne_disarm_attempts", "unintended_brake_releases", "sim_time_s", "wall_time_s")
+    "recognition_accuracy", "mean_latency_from_onset_s", "commands_accepted",
+    "gestures_performed", "gestures_accepted_intended", "gestures_accepted_other",
+    "gestures_missed", "recall", "false_activations_per_null_minute",
+    "median_latency_from_end_s", "airborne_disarm_attempts", "unintended_brake_releases",
+    "pending_goal", "sim_time_s", "wall_time_s", "failure_reason")
 
 
 def _route_of(scenario: Scenario) -> list[tuple[float, float, float]]:
@@ -427,11 +453,13 @@ def _route_of(scenario: Scenario) -> list[tuple[float, float, float]]:
     return route
 
 
-def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> dict[str, Any]:
+def run_scenario(scenario: Scenario, options: RunOptions = RunOptions(),
+                 progress: Callable[[float, dict[str, float]], None] | None = None
+                 ) -> dict[str, Any]:
     """Run one mission; write ``score.json`` (and photos) under ``options.out``."""
     episode = Episode(scenario, options)
     try:
-        scores = episode.run()
+        scores = episode.run(progress)
     finally:
         if episode.recording is not None:
             episode.recording.close(episode.source.time, episode.source)
@@ -439,7 +467,7 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> dict
     if options.out is not None:
         out = Path(options.out)
         out.mkdir(parents=True, exist_ok=True)
-        (out / "score.json").write_text(json.dumps(_jsonable(scores), indent=2) + "\n")
+        (out / "score.json").write_text(json.dumps(jsonable(scores), indent=2) + "\n")
         if episode.photos:
             import imageio.v3 as iio
 
@@ -449,7 +477,8 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> dict
     return scores
 
 
-def _jsonable(scores: dict[str, Any]) -> dict[str, Any]:
+def jsonable(scores: dict[str, Any]) -> dict[str, Any]:
+    """``scores`` with every non-finite number as None, so that the JSON is valid."""
     def clean(v: Any) -> Any:
         if isinstance(v, float) and not math.isfinite(v):
             return None

@@ -1,6 +1,17 @@
 """Score terms that are not covered by whole missions."""
 
-from simgesture.missions.scoring import EventCounter
+import dataclasses
+import json
+import math
+from pathlib import Path
+
+import pytest
+
+from simgesture.missions.episode import RunOptions, run_scenario
+from simgesture.missions.scenario import load_scenario
+from simgesture.missions.scoring import EventCounter, gesture_outcomes
+from simgesture.streams.types import Segment
+from simgesture.vocabulary import NULL_LABEL
 
 
 def count(flags, merge_within=0):
@@ -20,3 +31,113 @@ def test_contact_chatter_within_the_merge_window_is_one_collision():
     assert count(chatter, merge_within=0) == 3
     assert count(chatter, merge_within=2) == 1
     assert count([1, 0, 0, 0, 1], merge_within=2) == 2  # a 3-step gap is a new collision
+
+
+# -- deliberate gestures against the recogniser's decisions ---------------------------------
+
+def trace(*segments):
+    """Segments as (start, end, label), Null idle between them as the source writes it."""
+    labels, reached = [], 0.0
+    for start, end, label in segments:
+        if start > reached:
+            labels.append(Segment(reached, start, NULL_LABEL))
+        labels.append(Segment(start, end, label))
+        reached = end
+    return labels
+
+
+LABELS = trace((10.0, 14.0, "Straight"), (30.0, 34.0, "Stop"), (50.0, 54.0, "Up"))
+
+
+def test_a_run_with_nothing_recognised_has_recall_zero_not_one():
+    outcomes = gesture_outcomes(LABELS, [], end_time=60.0)
+    assert outcomes.performed == outcomes.missed == 3
+    assert outcomes.accepted_intended == outcomes.accepted_other == 0
+    assert outcomes.recall == 0.0
+    assert math.isnan(outcomes.median_latency_from_end)
+
+
+def test_a_decision_up_to_two_seconds_after_the_end_counts_for_the_gesture():
+    late = gesture_outcomes(LABELS, [(15.5, "Straight")], end_time=60.0)
+    assert late.accepted_intended == 1 and late.false_activations == 0
+    too_late = gesture_outcomes(LABELS, [(17.0, "Straight")], end_time=60.0)
+    assert too_late.accepted_intended == 0 and too_late.missed == 3
+    assert too_late.false_activations == 1
+
+
+def test_a_double_decision_of_one_instance_counts_once():
+    outcomes = gesture_outcomes(LABELS, [(12.0, "Straight"), (13.5, "Straight")], 60.0)
+    assert outcomes.accepted_intended == 1 and outcomes.performed == 3
+    assert outcomes.recall == 1 / 3 and outcomes.false_activations == 0
+
+
+def test_a_wrong_reading_is_accepted_as_another_command_and_a_right_one_wins():
+    wrong = gesture_outcomes(LABELS, [(12.0, "Left")], 60.0)
+    assert (wrong.accepted_intended, wrong.accepted_other, wrong.missed) == (0, 1, 2)
+    corrected = gesture_outcomes(LABELS, [(12.0, "Left"), (13.0, "Straight")], 60.0)
+    assert (corrected.accepted_intended, corrected.accepted_other) == (1, 0)
+
+
+def test_a_late_decision_of_the_previous_gesture_is_not_charged_to_the_next():
+    labels = trace((10.0, 14.0, "Straight"), (15.0, 19.0, "Stop"))
+    outcomes = gesture_outcomes(labels, [(15.5, "Straight"), (18.0, "Stop")], 30.0)
+    assert outcomes.accepted_intended == 2 and outcomes.accepted_other == 0
+
+
+def test_false_activations_per_minute_of_null():
+    # 60 s run, 12 s inside gestures: 48 s = 0.8 min of Null; 2 decisions far from any gesture
+    outcomes = gesture_outcomes(LABELS, [(2.0, "Brake"), (40.0, "Left"), (31.0, "Stop")], 60.0)
+    assert outcomes.null_minutes == pytest.approx(0.8)
+    assert outcomes.false_activations == 2
+    assert outcomes.false_activations_per_null_minute == pytest.approx(2 / 0.8)
+
+
+def test_median_latency_is_from_the_end_of_each_gesture_to_its_first_decision():
+    decisions = [(13.0, "Straight"), (13.5, "Straight"), (35.0, "Stop"), (55.5, "Up")]
+    outcomes = gesture_outcomes(LABELS, decisions, 60.0)
+    assert outcomes.latencies_from_end == (-1.0, 1.0, 1.5)
+    assert outcomes.median_latency_from_end == 1.0
+
+
+def test_a_gesture_cut_off_by_the_end_of_the_run_is_not_a_miss():
+    outcomes = gesture_outcomes(LABELS, [], end_time=52.0)
+    assert outcomes.performed == 2
+    assert outcomes.null_minutes == pytest.approx((52.0 - 10.0) / 60)
+
+
+def test_bad_input_is_a_clear_error():
+    with pytest.raises(ValueError, match="ends before it starts"):
+        gesture_outcomes([Segment(5.0, 4.0, "Stop")], [], 10.0)
+    with pytest.raises(ValueError, match="no command"):
+        gesture_outcomes(LABELS, [(3.0, NULL_LABEL)], 10.0)
+    with pytest.raises(ValueError, match=">= 0"):
+        gesture_outcomes(LABELS, [], -1.0)
+
+
+SHORT = Path(__file__).parents[1] / "study" / "short_quadrotor.toml"
+
+
+def test_a_real_episode_writes_consistent_gesture_terms(tmp_path):
+    scores = run_scenario(load_scenario(SHORT), RunOptions(recognizer="oracle", out=tmp_path,
+                                                           record=False))
+    saved = json.loads((tmp_path / "score.json").read_text())
+    assert saved["success"] and saved["failure_reason"] is None
+    assert saved["gestures_performed"] == (saved["gestures_accepted_intended"]
+                                           + saved["gestures_accepted_other"]
+                                           + saved["gestures_missed"]) > 3
+    # the oracle decides every gesture as intended, about 1.5 s after its onset
+    assert saved["recall"] == 1.0 and saved["gestures_missed"] == 0
+    assert saved["false_activations_per_null_minute"] == 0.0
+    assert saved["median_latency_from_end_s"] < 0 < saved["mean_latency_from_onset_s"]
+    assert scores["pending_goal"] is None
+
+
+def test_a_timed_out_episode_says_which_goal_was_pending_and_what_was_missed():
+    scenario = dataclasses.replace(load_scenario(SHORT), time_limit_s=8.0)
+    scores = run_scenario(scenario, RunOptions(recognizer="accuracy:0.0", seed=1,
+                                               record=False))
+    assert not scores["success"] and scores["pending_goal"] == "wp1"
+    assert scores["recall"] == 0.0 and scores["gestures_performed"] >= 1
+    assert scores["failure_reason"].startswith("timed out at 8 s with goal wp1 pending")
+    assert f"{scores['gestures_missed']} of {scores['gestures_performed']} gestures missed" \
+        in scores["failure_reason"]
