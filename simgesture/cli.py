@@ -50,23 +50,59 @@ def _scenario_file(name: str):
     return shipped
 
 
+RUN_SUMMARY = (
+    "scenario", "recognizer", "seed", "success", "goals_completed", "goals_total",
+    "time_to_complete_s", "collisions", "geofence_breaches", "commands_accepted",
+    "unintended_commands", "recognition_accuracy", "gestures_performed",
+    "gestures_accepted_intended", "gestures_accepted_other", "gestures_missed", "recall",
+    "false_activations_per_null_minute", "median_latency_from_end_s",
+    "mean_latency_from_onset_s", "pending_goal", "failure_reason", "sim_time_s", "wall_time_s")
+
+
+class RunProgress:
+    """``sim 120/240 s, goals 1/2, 14 commands accepted`` redrawn in place on a terminal's
+    stderr; silent when stderr is not a terminal (logs, pipes, studies)."""
+
+    def __init__(self, time_limit_s: float, goals_total: int) -> None:
+        self.time_limit_s, self.goals_total = time_limit_s, goals_total
+        self.shown = False
+
+    def __call__(self, t: float, running: dict[str, float]) -> None:
+        if not sys.stderr.isatty():
+            return
+        print(f"\rsim {t:.0f}/{self.time_limit_s:.0f} s, goals "
+              f"{running['goals_completed']:.0f}/{self.goals_total}, "
+              f"{running['commands_accepted']:.0f} commands accepted", end="",
+              file=sys.stderr, flush=True)
+        self.shown = True
+
+    def close(self) -> None:
+        if self.shown:
+            print(file=sys.stderr)
+
+
 def _run(args: argparse.Namespace) -> int:
     import json
     from pathlib import Path
 
-    from simgesture.missions.episode import RunOptions, run_scenario
+    from simgesture.missions.episode import RunOptions, jsonable, run_scenario
     from simgesture.missions.scenario import load_scenario
 
     scenario = load_scenario(_scenario_file(args.scenario))
     out = Path(args.out) if args.out else Path("runs") / scenario.name
-    scores = run_scenario(scenario, RunOptions(
-        recognizer=args.recognizer, seed=args.seed, out=out,
-        camera_fps=0.0 if args.no_camera else args.camera_fps))
-    print(json.dumps({k: scores[k] for k in (
-        "scenario", "recognizer", "seed", "success", "goals_completed", "goals_total",
-        "time_to_complete_s", "collisions", "geofence_breaches", "unintended_commands",
-        "recognition_accuracy", "decision_latency_s", "sim_time_s", "wall_time_s")}, indent=2))
-    print(f"written to {out}/ (score.json, recording.rrd, photos/)")
+    mission = scenario.mission
+    progress = RunProgress(scenario.time_limit_s,
+                           len(mission.waypoints) + len(mission.photo_targets))
+    try:
+        scores = run_scenario(scenario, RunOptions(
+            recognizer=args.recognizer, seed=args.seed, out=out,
+            camera_fps=0.0 if args.no_camera else args.camera_fps), progress)
+    finally:
+        progress.close()
+    print(json.dumps(jsonable({k: scores[k] for k in RUN_SUMMARY}), indent=2))
+    if not scores["success"]:
+        print(f"mission failed: {scores['failure_reason']}", file=sys.stderr)
+    print(f"written to {out}/ (score.json, recording.rrd, photos/)", file=sys.stderr)
     return 0
 
 

@@ -182,6 +182,36 @@ def _number(value: float, digits: int = 1) -> str:
     return f"{value:.{digits}f}" if math.isfinite(value) else "–"
 
 
+def _gesture_section(rows: list[Row], conditions: list[str]) -> list[str]:
+    """Per condition: what became of the operator's gestures, beside mission success."""
+    lines = []
+    for c in conditions:
+        mine = [r for r in rows if r["condition"] == c and not r.get("error")]
+        lines.append([c, str(success_rate(mine)),
+                      _number(_mean(r.get("recall") for r in mine), 3),
+                      _number(_mean(r.get("gestures_missed") for r in mine)),
+                      _number(_mean(r.get("gestures_performed") for r in mine)),
+                      _number(_mean(r.get("false_activations_per_null_minute") for r in mine),
+                              2),
+                      _number(_median(r.get("median_latency_from_end_s") for r in mine), 2)])
+    return ["### The operator's gestures in the loop", "",
+            "Recall: the share of the operator's deliberate gestures the recogniser decided "
+            "as intended (a decision counts for the gesture being performed or that ended "
+            "at most 2 s before). Missed: gestures with no decision at all. False "
+            "activations: decisions during no gesture, per minute of Null. Latency: from "
+            "the end of a gesture to its first intended decision (median of the runs' "
+            "medians; negative when decided before the operator finished). Means per run.",
+            "",
+            _table(["condition", "success", "recall", "missed / run", "performed / run",
+                    "FA / Null min", "latency from end (s)"], lines), ""]
+
+
+def _median(values: Iterable[Any]) -> float:
+    numbers = [v for v in values if isinstance(v, int | float) and not isinstance(v, bool)
+               and math.isfinite(v)]
+    return float(np.median(numbers)) if numbers else math.nan
+
+
 def write_report(rows: list[Row], out: Path) -> Path:
     """``out/report.md`` with ``success.png`` and ``accuracy.png`` beside it."""
     scenarios = sorted({r["scenario"] for r in rows})
@@ -215,6 +245,7 @@ def write_report(rows: list[Row], out: Path) -> Path:
                  for c in conditions]
         text += [_table(["condition", "time to complete", "in-loop accuracy",
                          "unintended commands / run"], lines), ""]
+        text += _gesture_section(rows, conditions)
     if _figure_accuracy(rows, scenarios, out / "accuracy.png"):
         text += ["## Success and time against recognition accuracy", "",
                  "![accuracy](accuracy.png)", ""]
@@ -239,8 +270,9 @@ def write_report(rows: list[Row], out: Path) -> Path:
     if failed:
         text += ["## Failed runs", ""]
         for r in failed:
-            what = f"error: {r['error']}" if r.get("error") else \
-                f"goals {r.get('goals_completed')}/{r.get('goals_total')}"
+            what = f"error: {r['error']}" if r.get("error") else (
+                r.get("failure_reason")
+                or f"goals {r.get('goals_completed')}/{r.get('goals_total')}")
             link = f" — [recording]({r['recording']})" if r.get("recording") else ""
             text.append(f"- {r['scenario']} / {r['condition']} / seed {r['seed']}: "
                         f"{what}{link}")
