@@ -82,7 +82,9 @@ def safety_events(trace: Trace, kind: str) -> int:
 
 
 def recognition_accuracy(trace: Trace) -> float:
-    """In the loop: the share of accepted commands that were the intended gesture."""
+    """In the loop: the share of the commands the commander accepted that were the intended
+    gesture. Blind to misreadings the commander ignored ("already started") and to gestures
+    never recognised; ``gesture_outcomes`` counts those (recall)."""
     if not trace.accepted:
         return float("nan")
     return 1.0 - unintended_commands(trace) / len(trace.accepted)

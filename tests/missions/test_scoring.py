@@ -84,6 +84,18 @@ def test_a_late_decision_of_the_previous_gesture_is_not_charged_to_the_next():
     assert outcomes.accepted_intended == 2 and outcomes.accepted_other == 0
 
 
+def test_misreadings_the_commander_ignored_still_show_as_accepted_other():
+    """quadrotor_inspection, seed 0, bundled model: every Straight read as Engine Start Right,
+    ignored as "already started", so the one accepted command was right (accuracy 1.0)."""
+    labels = trace((0.0, 4.0, "Engine Start Left"), *[(7.0 + 6.5 * i, 12.0 + 6.5 * i,
+                                                       "Straight") for i in range(4)])
+    decisions = [(3.5, "Engine Start Left"), *[(8.25 + 6.5 * i, "Engine Start Right")
+                                               for i in range(4)]]
+    outcomes = gesture_outcomes(labels, decisions, 40.0)
+    assert (outcomes.accepted_intended, outcomes.accepted_other, outcomes.missed) == (1, 4, 0)
+    assert outcomes.recall == 0.2
+
+
 def test_false_activations_per_minute_of_null():
     # 60 s run, 12 s inside gestures: 48 s = 0.8 min of Null; 2 decisions far from any gesture
     outcomes = gesture_outcomes(LABELS, [(2.0, "Brake"), (40.0, "Left"), (31.0, "Stop")], 60.0)

@@ -87,6 +87,9 @@ def test_success_falls_with_recognition_accuracy(tmp_path):
     assert rates["accuracy:0.4"].value < 1.0
     report = (tmp_path / "report.md").read_text()
     assert "accuracy:0.4" in report and (tmp_path / "accuracy.png").stat().st_size > 1000
+    gestures = report.split("### The operator's gestures in the loop")[1]
+    oracle_line = next(line for line in gestures.splitlines() if line.startswith("| oracle"))
+    assert oracle_line.split(" | ")[2] == "1.000"  # the oracle's recall
 
 
 def test_a_worker_loads_the_model_once_for_all_its_runs(tmp_path, monkeypatch):
