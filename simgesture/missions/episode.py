@@ -158,7 +158,7 @@ class Episode:
         obs, info = self.obs, self.info
         return VehicleState((float(obs[0]), float(obs[1]), float(obs[2])),
                             yaw_of(*obs[3:7]), info["mode"], bool(info["airborne"]),
-                            bool(info["armed"]))
+                            bool(info["armed"]), (float(obs[7]), float(obs[8]), float(obs[9])))
 
     def view(self, t: float) -> MissionView:
         v = self.vehicle_state()

@@ -2,7 +2,8 @@
 
 It is pure: ``on_gesture`` takes a decided gesture and returns the log events and the vehicle
 requests (arm, take off, land, disarm, brake, photo...) for the episode loop to carry out;
-``setpoint`` turns the current motion into a rate-limited, geofence-clamped velocity action.
+``setpoint`` turns the current motion into a rate-limited, geofence-clamped velocity action
+(the speed toward each fence face is kept low enough for braking to stop inside it).
 Safety rules: never disarm in the air (land first, disarm on touchdown); a brake latch holds
 against every motion command until Release Brake; a watchdog holds the vehicle when decisions
 or sensor data stop arriving; gestures that mean nothing to the vehicle are rejected.
@@ -60,6 +61,7 @@ class VehicleState:
     mode: str  # the env's flight or drive mode name
     airborne: bool
     armed: bool
+    velocity: tuple[float, float, float] = (0.0, 0.0, 0.0)  # m/s, world frame
 
 
 @dataclass(frozen=True)
@@ -80,7 +82,9 @@ class CommanderSettings:
     hazard_seconds: float = 2.0  # how long the move away from a hazard lasts
     watchdog_s: float = 1.0  # hold when no decision for this long
     stall_s: float = 0.5  # hold when the sensor stream stalls this long
-    geofence_margin: float = 0.5  # m: no outward motion closer than this to the fence
+    geofence_margin: float = 0.5  # m: the vehicle stops at least this far inside the fence
+    fence_brake_accel: float = 0.5  # m/s^2: braking planned at the fence, below accel_limit
+    fence_lag_s: float = 0.45  # s: how far the vehicle's velocity lags its set-point
 
 
 @dataclass
@@ -300,23 +304,44 @@ class Commander:
                 forward, turn = -0.3 * speed, -away * s.turn_rate
         c, sn = math.cos(v.yaw), math.sin(v.yaw)
         if not quad:  # the rover may turn anywhere but not drive out through the fence
-            vx, vy, _ = self._clamp_to_fence(v.position, forward * c, forward * sn, 0.0)
-            if (vx, vy) != (forward * c, forward * sn):
-                forward = 0.0
-            return [forward, turn]
+            return [forward * self._fence_scale(v, forward * c, forward * sn), turn]
         vx, vy = forward * c - lateral * sn, forward * sn + lateral * c
-        vx, vy, climb = self._clamp_to_fence(v.position, vx, vy, climb)
+        vx, vy, climb = self._clamp_to_fence(v, vx, vy, climb)
         return [vx, vy, climb, turn]
 
-    def _clamp_to_fence(self, p: tuple[float, float, float], vx: float, vy: float,
+    def _fence_room(self, v: VehicleState, axis: int, sign: float) -> float:
+        """The fastest speed toward one fence face (``axis``, ``sign`` +1 for the upper face)
+        from which braking at ``fence_brake_accel`` still stops ``geofence_margin`` inside it,
+        after the vehicle has coasted at its actual velocity for the controller's lag."""
+        assert self.geofence is not None
+        s = self.settings
+        face = self.geofence.upper[axis] if sign > 0 else self.geofence.lower[axis]
+        distance = sign * (face - v.position[axis])
+        coasting = s.fence_lag_s * max(0.0, sign * v.velocity[axis])
+        room = distance - s.geofence_margin - coasting
+        return math.sqrt(2.0 * s.fence_brake_accel * room) if room > 0.0 else 0.0
+
+    def _clamp_to_fence(self, v: VehicleState, vx: float, vy: float,
                         vz: float) -> tuple[float, float, float]:
-        fence, margin = self.geofence, self.settings.geofence_margin
-        if fence is None:
+        """Each velocity component toward a fence face, limited so that braking fits."""
+        if self.geofence is None:
             return vx, vy, vz
         out = [vx, vy, vz]
         for axis in range(3):
-            if p[axis] >= fence.upper[axis] - margin and out[axis] > 0:
-                out[axis] = 0.0
-            if p[axis] <= fence.lower[axis] + margin and out[axis] < 0:
-                out[axis] = 0.0
+            if out[axis] > 0.0:
+                out[axis] = min(out[axis], self._fence_room(v, axis, 1.0))
+            elif out[axis] < 0.0:
+                out[axis] = max(out[axis], -self._fence_room(v, axis, -1.0))
         return out[0], out[1], out[2]
+
+    def _fence_scale(self, v: VehicleState, vx: float, vy: float) -> float:
+        """The factor in [0, 1] on a horizontal velocity (the rover's forward speed) that
+        keeps its component toward each fence face within braking room."""
+        if self.geofence is None:
+            return 1.0
+        scale = 1.0
+        for axis, toward in ((0, vx), (1, vy)):
+            if toward != 0.0:
+                sign = 1.0 if toward > 0.0 else -1.0
+                scale = min(scale, self._fence_room(v, axis, sign) / abs(toward))
+        return scale
