@@ -17,7 +17,7 @@ from simgesture.missions.scenario import Scenario
 from simgesture.vocabulary import Gesture
 
 ROVER_HALF_WIDTH = 0.2  # m, chassis half-length (the wider of its half-extents)
-ROVER_STOPPING_LOOKAHEAD = 2.0  # m: a Stop, recognised and obeyed, comes this late at cruise
+ROVER_STOP_LATENCY_S = 2.0  # s from starting a Stop until it is decided and obeyed
 ROVER_SETTLED_YAW_RATE = 0.05  # rad/s
 ROVER_CLEARANCE = 0.55  # m between an obstacle's edge and the rover's path: half its
 # length plus a margin for the turn-in-place steering
@@ -66,6 +66,8 @@ class ReactiveOperator:
         self.quad = scenario.vehicle == "quadrotor"
         self.settings = scenario.commander
         self.gesture_s = gesture_s
+        self._longest_gesture_s = gesture_s  # the rover's: of its own gestures seen so far
+        self._last_choice: tuple[float, Gesture | None] = (-math.inf, None)
         self._emergency = list(scenario.mission.emergency)
         world = scenario.world
         self._obstacles = [(c.xy[0], c.xy[1], c.radius) for c in world.cylinders] + [
@@ -117,6 +119,12 @@ class ReactiveOperator:
         return gesture
 
     def _steer_rover(self, view: MissionView) -> Gesture | None:
+        self._time_own_gesture(view.time)
+        gesture = self._rover_gesture(view)
+        self._last_choice = (view.time, gesture)
+        return gesture
+
+    def _rover_gesture(self, view: MissionView) -> Gesture | None:
         assert view.target is not None
         x, y, _ = view.position
         distance = math.hypot(view.target[0] - x, view.target[1] - y)
@@ -127,37 +135,67 @@ class ReactiveOperator:
             return Gesture.FOLLOW  # call it back to the operator
         if view.moving_command == "hold" and abs(view.yaw_rate) > ROVER_SETTLED_YAW_RATE:
             return None  # still turning: judge the heading once it has settled
-        if view.moving_command == "forward" and self._blocked((x, y), view.yaw,
-                                                              ROVER_STOPPING_LOOKAHEAD):
+        forward = view.moving_command == "forward"
+        if forward and self._blocked((x, y), view.yaw, self._stopping_distance(view.speed)):
             return Gesture.STOP  # about to hit something: stop first, steer round it after
         aim = self._around_obstacles((x, y), view.target[:2])
         error = wrap_angle(math.atan2(aim[1] - y, aim[0] - x) - view.yaw)
-        per_gesture = self.settings.turn_rate * self.gesture_s
+        per_gesture = self.settings.turn_rate * self._longest_gesture_s
         if view.photo_pending and abs(error) < 0.15:
             return Gesture.TAKE_PHOTO if view.moving_command == "hold" else Gesture.STOP
         if abs(error) > max(0.5 * per_gesture, 0.25) and (distance > view.target_radius
                                                            or view.photo_pending):
-            if view.moving_command == "forward":
+            if forward:
                 return Gesture.STOP
             return Gesture.LEFT if error > 0 else Gesture.RIGHT
         if distance > view.target_radius and not view.photo_pending:
-            reach = self.settings.cruise_speed * view.speed_scale * (self.gesture_s + 1.0)
-            if view.moving_command != "forward" and view.speed_scale > self.settings.speed_floor \
-                    and self._blocked((x, y), view.yaw, reach):
-                return Gesture.SLOW_DOWN  # an obstacle within one gesture's travel: creep
-            return Gesture.STRAIGHT
+            return self._drive_on(view, error)
         return Gesture.STOP if view.moving_command != "hold" else None
 
-    def _blocked(self, position: tuple[float, float], heading: float, ahead: float) -> bool:
-        """An obstacle lies on the path, less than ``ahead`` in front."""
+    def _drive_on(self, view: MissionView, error: float) -> Gesture:
+        """Straight, unless what one more Straight would carry the rover into lies ahead:
+        then stop, creep or turn away from it."""
+        position, speed = view.position[:2], self.settings.cruise_speed * view.speed_scale
+        travel = speed * self._longest_gesture_s + self._stopping_distance(speed)
+        obstacle = self._blocked(position, view.yaw, travel)
+        if obstacle is None:
+            return Gesture.STRAIGHT
+        if view.moving_command == "forward":
+            return Gesture.STOP
+        if view.speed_scale > self.settings.speed_floor:
+            return Gesture.SLOW_DOWN  # an obstacle within one gesture's travel: creep
+        across = ((obstacle[1] - position[1]) * math.cos(view.yaw)
+                  - (obstacle[0] - position[0]) * math.sin(view.yaw))
+        side = across or -error  # away from it; dead ahead, toward the way round it
+        return Gesture.RIGHT if side > 0 else Gesture.LEFT
+
+    def _stopping_distance(self, speed: float) -> float:
+        """How far the rover goes at ``speed`` if a Stop starts now: the Stop's latency, then
+        the commander's braking."""
+        return speed * ROVER_STOP_LATENCY_S + speed * speed / (2 * self.settings.accel_limit)
+
+    def _time_own_gesture(self, now: float) -> None:
+        """Learn how long this operator's own gestures take (a person knows their pace): the
+        time since the last choice, less the reaction time; the longest one counts (but not
+        two gestures in a row, when another rule chose one in between)."""
+        chosen_at, performed = self._last_choice
+        took = now - chosen_at - self.scenario.operator.reaction_time_s
+        if performed is not None and took < 2 * self._longest_gesture_s:
+            self._longest_gesture_s = max(self._longest_gesture_s, took)
+
+    def _blocked(self, position: tuple[float, float], heading: float, ahead: float
+                 ) -> tuple[float, float, float] | None:
+        """The nearest obstacle on the path less than ``ahead`` in front, if any."""
         ux, uy = math.cos(heading), math.sin(heading)
-        for cx, cy, radius in self._obstacles:
+        nearest, first = math.inf, None
+        for obstacle in self._obstacles:
+            cx, cy, radius = obstacle
             along = (cx - position[0]) * ux + (cy - position[1]) * uy
             across = (cy - position[1]) * ux - (cx - position[0]) * uy
-            if 0.0 < along < ahead + radius and abs(across) < (
+            if 0.0 < along < min(nearest, ahead + radius) and abs(across) < (
                     radius + ROVER_HALF_WIDTH + 0.1):
-                return True
-        return False
+                nearest, first = along, obstacle
+        return first
 
     def _around_obstacles(self, start: tuple[float, float], goal: tuple[float, float]
                           ) -> tuple[float, float]:
