@@ -19,6 +19,7 @@ from simgesture.vocabulary import Gesture
 ROVER_HALF_WIDTH = 0.2  # m, chassis half-length (the wider of its half-extents)
 ROVER_STOP_LATENCY_S = 2.0  # s from starting a Stop until it is decided and obeyed
 ROVER_SETTLED_YAW_RATE = 0.05  # rad/s
+ROVER_FINE_HEADING = 0.25  # rad: the finest heading correction worth a turn gesture
 ROVER_CLEARANCE = 0.55  # m between an obstacle's edge and the rover's path: half its
 # length plus a margin for the turn-in-place steering
 
@@ -143,8 +144,8 @@ class ReactiveOperator:
         per_gesture = self.settings.turn_rate * self._longest_gesture_s
         if view.photo_pending and abs(error) < 0.15:
             return Gesture.TAKE_PHOTO if view.moving_command == "hold" else Gesture.STOP
-        if abs(error) > max(0.5 * per_gesture, 0.25) and (distance > view.target_radius
-                                                           or view.photo_pending):
+        coarse = max(0.5 * per_gesture, ROVER_FINE_HEADING)  # what one turn gesture can fix
+        if abs(error) > coarse and (distance > view.target_radius or view.photo_pending):
             if forward:
                 return Gesture.STOP
             return Gesture.LEFT if error > 0 else Gesture.RIGHT
@@ -159,6 +160,11 @@ class ReactiveOperator:
         travel = speed * self._longest_gesture_s + self._stopping_distance(speed)
         obstacle = self._blocked(position, view.yaw, travel)
         if obstacle is None:
+            if self._fenced_off(view, travel) and abs(error) > ROVER_FINE_HEADING:
+                # the fence would stop it short of the target: turn first
+                if view.moving_command == "forward":
+                    return Gesture.STOP
+                return Gesture.LEFT if error > 0 else Gesture.RIGHT
             return Gesture.STRAIGHT
         if view.moving_command == "forward":
             return Gesture.STOP
@@ -168,6 +174,26 @@ class ReactiveOperator:
                   - (obstacle[0] - position[0]) * math.sin(view.yaw))
         side = across or -error  # away from it; dead ahead, toward the way round it
         return Gesture.RIGHT if side > 0 else Gesture.LEFT
+
+    def _fenced_off(self, view: MissionView, ahead: float) -> bool:
+        """Whether, heading as it does, the rover meets the fence's margin (where the
+        commander stops it) less than ``ahead`` in front and before it is level with the
+        target."""
+        fence = self.scenario.world.geofence
+        if fence is None or view.target is None:
+            return False
+        margin = self.settings.geofence_margin
+        heading = (math.cos(view.yaw), math.sin(view.yaw))
+        to_target = sum((view.target[i] - view.position[i]) * heading[i] for i in range(2))
+        for axis in range(2):
+            u = heading[axis]
+            if abs(u) < 1e-9:
+                continue
+            edge = fence.upper[axis] - margin if u > 0 else fence.lower[axis] + margin
+            reach = (edge - view.position[axis]) / u
+            if reach < min(ahead, to_target):
+                return True
+        return False
 
     def _stopping_distance(self, speed: float) -> float:
         """How far the rover goes at ``speed`` if a Stop starts now: the Stop's latency, then

@@ -1,5 +1,6 @@
 """The reactive rover operator leaves room for its own gestures' length and a Stop's latency."""
 
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -41,15 +42,25 @@ def test_from_a_standstill_it_creeps_toward_a_cone_then_turns_away_from_it(opera
 
 def test_a_clear_road_is_driven_at_full_speed(operator):
     beside = facing_the_cone(3.0, "hold", 0.0, offset=-1.5)  # the cone is 1.5 m to the right
-    beside = MissionView(**{**beside.__dict__, "target": (CONE[0] + 4.0, CONE[1] + 1.5, 0.2)})
+    beside = replace(beside, target=(CONE[0] + 4.0, CONE[1] + 1.5, 0.2))
     assert operator.next_gesture(beside) is Gesture.STRAIGHT
 
 
 def test_it_learns_that_its_gestures_are_slow_and_looks_further_ahead(operator):
     creeping = facing_the_cone(1.9, "hold", 0.0, scale=0.25, offset=0.1)  # 0.2 m/s
-    far = MissionView(**{**creeping.__dict__, "position": (CONE[0] - 1.9, 3.0, 0.08),
-                         "target": (CONE[0] + 4.0, 3.0, 0.2)})  # a clear lane, to time it
+    far = replace(creeping, position=(CONE[0] - 1.9, 3.0, 0.08),
+                  target=(CONE[0] + 4.0, 3.0, 0.2))  # a clear lane, to time that Straight
     assert operator.next_gesture(far) is Gesture.STRAIGHT
     # The next choice comes 8 s later (reaction time 0.8 s): that Straight took 7.2 s.
-    later = MissionView(**{**creeping.__dict__, "time": creeping.time + 8.0})
+    later = replace(creeping, time=creeping.time + 8.0)
     assert operator.next_gesture(later) is Gesture.RIGHT  # 1.9 m is now too close
+
+
+def test_at_the_fence_it_turns_toward_the_target_rather_than_push_into_it(operator):
+    # The slalom's fence is at x = 13.5 (the commander stops the rover 0.5 m inside it); the
+    # goal (12.5, 1.5) is 0.5 rad to the left: too little for a turn gesture in open ground.
+    at_fence = MissionView(time=50.0, position=(13.0, 0.3, 0.08), yaw=1.45, speed=0.0,
+                           yaw_rate=0.0, mode="ENABLED", armed=True, target=(12.5, 1.5, 0.2),
+                           target_radius=0.8, photo_pending=False, finished=False,
+                           moving_command="hold", speed_scale=0.25)
+    assert operator.next_gesture(at_fence) is Gesture.LEFT
