@@ -84,7 +84,7 @@ class CommanderSettings:
     stall_s: float = 0.5  # hold when the sensor stream stalls this long
     geofence_margin: float = 0.5  # m: the vehicle stops at least this far inside the fence
     fence_brake_accel: float = 0.5  # m/s^2: braking planned at the fence, below accel_limit
-    fence_lag_s: float = 0.45  # s: how far the vehicle's velocity lags its set-point
+    fence_lag_s: float = 0.45  # s: how long the vehicle's velocity lags its set-point
 
 
 @dataclass
@@ -309,7 +309,7 @@ class Commander:
         vx, vy, climb = self._clamp_to_fence(v, vx, vy, climb)
         return [vx, vy, climb, turn]
 
-    def _fence_room(self, v: VehicleState, axis: int, sign: float) -> float:
+    def _max_speed_toward(self, v: VehicleState, axis: int, sign: float) -> float:
         """The fastest speed toward one fence face (``axis``, ``sign`` +1 for the upper face)
         from which braking at ``fence_brake_accel`` still stops ``geofence_margin`` inside it,
         after the vehicle has coasted at its actual velocity for the controller's lag."""
@@ -329,9 +329,9 @@ class Commander:
         out = [vx, vy, vz]
         for axis in range(3):
             if out[axis] > 0.0:
-                out[axis] = min(out[axis], self._fence_room(v, axis, 1.0))
+                out[axis] = min(out[axis], self._max_speed_toward(v, axis, 1.0))
             elif out[axis] < 0.0:
-                out[axis] = max(out[axis], -self._fence_room(v, axis, -1.0))
+                out[axis] = max(out[axis], -self._max_speed_toward(v, axis, -1.0))
         return out[0], out[1], out[2]
 
     def _fence_scale(self, v: VehicleState, vx: float, vy: float) -> float:
@@ -343,5 +343,5 @@ class Commander:
         for axis, toward in ((0, vx), (1, vy)):
             if toward != 0.0:
                 sign = 1.0 if toward > 0.0 else -1.0
-                scale = min(scale, self._fence_room(v, axis, sign) / abs(toward))
+                scale = min(scale, self._max_speed_toward(v, axis, sign) / abs(toward))
         return scale
