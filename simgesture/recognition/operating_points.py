@@ -4,7 +4,8 @@ The objective (``Targets``): each class's deliberate gestures decided within ``c
 their end with recall >= ``recall``, at <= ``fa_per_min`` false activations (Null and
 wrong-class decisions) per Null minute summed over classes. That total is split into
 per-class budgets: every class gets the same share, except the classes of the dangerous
-pairs, whose share is ``dangerous_share`` of the others'.
+pairs (the harmful side of each: ``DANGEROUS_CLASSES``), whose share is ``dangerous_share``
+of the others'.
 
 The rule (``select_operating_points``), a coordinate search over the replayed decision rule:
 for each class in turn, the other margins held, every candidate threshold (cuts between the
@@ -42,10 +43,14 @@ from simgesture.recognition.replay import (
 )
 from simgesture.streams.types import Manifest, Session
 
-# The dangerous pairs of ../shared/reference/gestures.md ("Misclassification cost").
+# The harmful side of each dangerous pair of the gesture reference ("Misclassification cost"):
+# an unintended engine start or cut, a descent near the ground, an approach to the operator, an
+# unintended brake release, a start of motion. Their partners (Brake, Stop, Up, Move Away)
+# stop the vehicle or take it away from the ground and the operator: falsely accepted they are
+# safe, so they keep an ordinary budget rather than give up recall the loop needs.
 DANGEROUS_CLASSES = frozenset({
-    "Brake", "Release Brake", "Engine Start Left", "Engine Start Right", "Cut Engine Left",
-    "Cut Engine Right", "Up", "Down", "Come Close", "Move Away", "Stop", "Straight"})
+    "Release Brake", "Engine Start Left", "Engine Start Right", "Cut Engine Left",
+    "Cut Engine Right", "Down", "Come Close", "Straight"})
 MET = "met"
 
 

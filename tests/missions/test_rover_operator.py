@@ -31,29 +31,29 @@ def facing_the_cone(gap: float, moving: str, speed: float, scale: float = 1.0,
 
 def test_a_cone_within_one_more_straight_stops_the_rover_before_it_is_close(operator):
     # 3 m at cruise: past the 2 m a Stop needs, within what another Straight would drive.
-    assert operator.next_gesture(facing_the_cone(3.0, "forward", 0.8)) is Gesture.STOP
+    assert operator.plan(facing_the_cone(3.0, "forward", 0.8)) is Gesture.STOP
 
 
 def test_from_a_standstill_it_creeps_toward_a_cone_then_turns_away_from_it(operator):
-    assert operator.next_gesture(facing_the_cone(3.0, "hold", 0.0)) is Gesture.SLOW_DOWN
+    assert operator.plan(facing_the_cone(3.0, "hold", 0.0)) is Gesture.SLOW_DOWN
     crawling = facing_the_cone(1.0, "hold", 0.0, scale=0.25, offset=0.2)  # cone on the left
-    assert operator.next_gesture(crawling) is Gesture.RIGHT
+    assert operator.plan(crawling) is Gesture.RIGHT
 
 
 def test_a_clear_road_is_driven_at_full_speed(operator):
     beside = facing_the_cone(3.0, "hold", 0.0, offset=-1.5)  # the cone is 1.5 m to the right
     beside = replace(beside, target=(CONE[0] + 4.0, CONE[1] + 1.5, 0.2))
-    assert operator.next_gesture(beside) is Gesture.STRAIGHT
+    assert operator.plan(beside) is Gesture.STRAIGHT
 
 
 def test_it_learns_that_its_gestures_are_slow_and_looks_further_ahead(operator):
     creeping = facing_the_cone(1.9, "hold", 0.0, scale=0.25, offset=0.1)  # 0.2 m/s
     far = replace(creeping, position=(CONE[0] - 1.9, 3.0, 0.08),
                   target=(CONE[0] + 4.0, 3.0, 0.2))  # a clear lane, to time that Straight
-    assert operator.next_gesture(far) is Gesture.STRAIGHT
+    assert operator.plan(far) is Gesture.STRAIGHT
     # The next choice comes 8 s later (reaction time 0.8 s): that Straight took 7.2 s.
     later = replace(creeping, time=creeping.time + 8.0)
-    assert operator.next_gesture(later) is Gesture.RIGHT  # 1.9 m is now too close
+    assert operator.plan(later) is Gesture.RIGHT  # 1.9 m is now too close
 
 
 def test_at_the_fence_it_turns_toward_the_target_rather_than_push_into_it(operator):
@@ -63,4 +63,4 @@ def test_at_the_fence_it_turns_toward_the_target_rather_than_push_into_it(operat
                            yaw_rate=0.0, mode="ENABLED", armed=True, target=(12.5, 1.5, 0.2),
                            target_radius=0.8, photo_pending=False, finished=False,
                            moving_command="hold", speed_scale=0.25)
-    assert operator.next_gesture(at_fence) is Gesture.LEFT
+    assert operator.plan(at_fence) is Gesture.LEFT
