@@ -125,7 +125,7 @@ def _figure(points: list[CurvePoint], path: Path) -> None:
     from simgesture.study.report import wilson_interval
 
     counts = [p.participants for p in points]
-    fig, ax = plt.subplots(figsize=(6, 4), constrained_layout=True)
+    fig, ax = plt.subplots(figsize=(6, 4.6), constrained_layout=True)
     ax.plot(counts, [p.macro_f1 for p in points], "o-", label="held-out macro F1 (offline)")
     flown = [p for p in points if p.missions]
     if flown:
@@ -142,6 +142,6 @@ def _figure(points: list[CurvePoint], path: Path) -> None:
     ax.set_ylim(0, 1.02)
     ax.set_ylabel("fraction")
     ax.grid(alpha=0.3)
-    ax.legend(loc="lower right")
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.18), ncol=1, frameon=False)
     fig.savefig(path, dpi=120)
     plt.close(fig)
