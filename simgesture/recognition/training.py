@@ -3,9 +3,9 @@ macro F1, the best weights restored at the end. It prints nothing: ``on_epoch`` 
 
 Two schedules. ``paper`` is the study's: a constant learning rate of 1e-4 at batch 32, which
 on this testbed is still improving after 130 epochs. ``fast`` (the default) takes batches of
-128 (a CPU step costs less per window) under a one-cycle schedule: the learning rate warms up
-to 3e-3 over the first 15 % of the steps, then anneals along a cosine; it converges in a
-fraction of the epochs."""
+128 under a one-cycle schedule: the learning rate warms up to 3e-3 over the first 15 % of the
+steps, then anneals along a cosine. Per window it costs about the same on a CPU; it converges
+in a fraction of the epochs (``simgesture bench recognizer`` measures both)."""
 
 from __future__ import annotations
 
