@@ -106,7 +106,9 @@ def _run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _study_spec(args: argparse.Namespace, conditions: str):
+def _study_spec(args: argparse.Namespace, conditions: str | None):
+    """The study the arguments describe; ``conditions`` None leaves them for the caller to
+    fill in (the curve flies each of its own checkpoints)."""
     import glob
 
     from simgesture.study.plan import StudySpec, parse_conditions, scenario_files
@@ -119,7 +121,7 @@ def _study_spec(args: argparse.Namespace, conditions: str):
             raise ValueError(f"{option} must be at least {least}, got {value}")
     if args.time_limit is not None and args.time_limit <= 0:
         raise ValueError(f"--time-limit must be positive, got {args.time_limit}")
-    return StudySpec(scenario_files(paths), parse_conditions(conditions),
+    return StudySpec(scenario_files(paths), parse_conditions(conditions) if conditions else (),
                      tuple(range(args.seed_offset, args.seed_offset + args.seeds)),
                      args.record, args.camera_fps, args.time_limit)
 
@@ -193,7 +195,7 @@ def _curve(args: argparse.Namespace) -> int:
     from simgesture.study.population import population_curve
 
     counts = [int(c) for c in args.counts.split(",") if c.strip()]
-    study = _study_spec(args, "oracle") if args.scenarios else None
+    study = _study_spec(args, None) if args.scenarios else None
     points = population_curve(_read_dataset(args.data), _experiment_spec(args), counts, study,
                               Path(args.out), args.workers or os.cpu_count() or 1,
                               progress=ProgressLine)
