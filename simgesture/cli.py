@@ -331,8 +331,9 @@ def build_parser() -> argparse.ArgumentParser:
     _add_experiment_arguments(curve)
     curve.add_argument("--modalities", default=None,
                        help="stream ids (watch_left.acc) or sensor kinds (acc), comma-separated")
-    curve.add_argument("--counts", default="6,12,24,48",
-                       help="training participant counts, comma-separated")
+    curve.add_argument("--counts", default="6,12,24,40",
+                       help="training participant counts, comma-separated (each must leave "
+                            "the test and validation participants out)")
     _add_study_arguments(curve, required=False)
     curve.set_defaults(handler=_curve)
 
