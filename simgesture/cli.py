@@ -51,7 +51,7 @@ def _scenario_file(name: str):
 
 
 RUN_SUMMARY = (
-    "scenario", "recognizer", "seed", "success", "goals_completed", "goals_total",
+    "scenario", "recognizer", "rule", "seed", "success", "goals_completed", "goals_total",
     "time_to_complete_s", "collisions", "geofence_breaches", "commands_accepted",
     "unintended_commands", "recognition_accuracy", "gestures_performed",
     "gestures_accepted_intended", "gestures_accepted_other", "gestures_missed", "recall",
@@ -95,7 +95,7 @@ def _run(args: argparse.Namespace) -> int:
                            len(mission.waypoints) + len(mission.photo_targets))
     try:
         scores = run_scenario(scenario, RunOptions(
-            recognizer=args.recognizer, seed=args.seed, out=out,
+            recognizer=args.recognizer, seed=args.seed, out=out, rule=args.rule,
             camera_fps=0.0 if args.no_camera else args.camera_fps), progress)
     finally:
         progress.close()
@@ -123,7 +123,7 @@ def _study_spec(args: argparse.Namespace, conditions: str | None):
         raise ValueError(f"--time-limit must be positive, got {args.time_limit}")
     return StudySpec(scenario_files(paths), parse_conditions(conditions) if conditions else (),
                      tuple(range(args.seed_offset, args.seed_offset + args.seeds)),
-                     args.record, args.camera_fps, args.time_limit)
+                     args.record, args.camera_fps, args.time_limit, args.rule)
 
 
 def _study(args: argparse.Namespace) -> int:
@@ -218,6 +218,15 @@ def _add_study_arguments(parser: argparse.ArgumentParser, required: bool = True)
                         help="onboard camera frames in kept recordings")
     parser.add_argument("--time-limit", type=float, default=None,
                         help="override every scenario's time limit, s")
+    _add_rule_argument(parser)
+
+
+def _add_rule_argument(parser: argparse.ArgumentParser) -> None:
+    from simgesture.recognition.decision import RULES
+
+    parser.add_argument("--rule", choices=RULES, default=None,
+                        help="decision rule: agreement (k of n windows) or evidence (summed "
+                             "over hops with a leak); default: the scenario's")
 
 
 def _ablate(args: argparse.Namespace) -> int:
@@ -286,6 +295,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help="model[:CKPT] | oracle | confusion:FILE | accuracy:P "
                           "(default: the scenario's)")
     run.add_argument("--seed", type=int, default=None, help="default: the scenario's")
+    _add_rule_argument(run)
     run.add_argument("--out", default=None, help="output folder (default: runs/<scenario>)")
     camera = run.add_mutually_exclusive_group()
     camera.add_argument("--camera-fps", type=float, default=2.0,

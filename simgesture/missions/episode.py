@@ -40,7 +40,8 @@ from simgesture.missions.scoring import (
     shortest_path,
     unintended_commands,
 )
-from simgesture.recognition.online import DecisionSettings, ModelBackend, OnlineRecognizer
+from simgesture.recognition.decision import DecisionSettings
+from simgesture.recognition.online import ModelBackend, OnlineRecognizer
 from simgesture.streams.devices import standard_devices
 from simgesture.streams.live import SyntheticSource
 from simgesture.streams.participants import make_participant, make_session
@@ -57,24 +58,28 @@ PROGRESS_STEPS = 100  # control steps (1 s) between progress reports
 @dataclass(frozen=True)
 class RunOptions:
     recognizer: str | None = None  # overrides the scenario's: model[:CKPT], oracle, ...
+    rule: str | None = None  # overrides the scenario's decision rule: agreement | evidence
     seed: int | None = None  # overrides the scenario's default seed
     out: Path | None = None  # where score.json, photos/ and recording.rrd go
     camera_fps: float = 2.0  # onboard frames into the recording; 0 = no camera
     record: bool = True
 
 
-def decision_settings(spec: RecognizerSpec, backend) -> DecisionSettings:
-    """The scenario's decision thresholds. A negative ``min_margin`` asks for the model's own
-    (``operating_points.loop_settings``): its operating points when the checkpoint has them
-    (per-class margins chosen for the loop, used as they are); else its margins calibrated
-    against Null, per class or one for all, with the decision rule's default margin as the
-    floor (and the margin for every class without calibration)."""
+def decision_settings(spec: RecognizerSpec, backend, rule: str | None = None
+                      ) -> DecisionSettings:
+    """The scenario's decision rule (``rule`` overrides its choice) and thresholds. A negative
+    ``min_margin`` asks for the model's own (``operating_points.loop_settings``): its
+    operating points for the rule when the checkpoint has them (per-class margins chosen for
+    the loop, used as they are); for the agreement rule without them, its margins calibrated
+    against Null, per class or one for all, with the rule's default margin as the floor (and
+    the margin for every class without calibration)."""
     from simgesture.recognition.operating_points import loop_settings
 
     own = spec.min_margin < 0
     settings = DecisionSettings(spec.hop_s, spec.min_probability,
                                 DecisionSettings.min_margin if own else spec.min_margin, None,
-                                spec.agreement, spec.refractory_s)
+                                spec.agreement, spec.refractory_s, rule or spec.rule,
+                                spec.half_life_s, spec.evidence_cap)
     if not own or not isinstance(backend, ModelBackend):
         return settings
     return loop_settings(backend.recognizer.info, backend.recognizer.classes, settings)
@@ -118,7 +123,7 @@ class Episode:
         kind = options.recognizer or r.kind
         self.recognizer_kind = kind
         backend = make_backend(kind, self.intended, r.delay_s, self.rng)
-        self.recognizer = OnlineRecognizer(backend, decision_settings(r, backend))
+        self.recognizer = OnlineRecognizer(backend, decision_settings(r, backend, options.rule))
         self.commander = Commander(scenario.vehicle, scenario.commander,
                                    scenario.operator.position, scenario.world.geofence)
         operator = ScriptedOperator if scenario.operator.kind == "scripted" else ReactiveOperator
@@ -398,7 +403,8 @@ class Episode:
         shortest = shortest_path(start, _route_of(s))
         gestures = gesture_outcomes(self.source.labels, trace.decided, t)
         scores = {
-            "scenario": s.name, "recognizer": self.recognizer_kind, "seed": self.seed,
+            "scenario": s.name, "recognizer": self.recognizer_kind,
+            "rule": self.recognizer.settings.rule, "seed": self.seed,
             "success": bool(success),
             "goals_completed": len(trace.goal_times), "goals_total": goals_total,
             "time_to_complete_s": trace.finished_at,

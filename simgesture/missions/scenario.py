@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import Any
 
 from simgesture.envs.world import StartPose, World
+from simgesture.recognition.decision import RULES
 from simgesture.teleop.commander import CommanderSettings, Policy
 from simgesture.vocabulary import Gesture
 
@@ -41,9 +42,12 @@ class RecognizerSpec:
     delay_s: float = 1.0  # oracle and confusion backends
     hop_s: float = 0.25
     min_probability: float = 0.6
-    min_margin: float = -1.0  # < 0: max(2.0, the checkpoint's calibrated per-class margins)
-    agreement: tuple[int, int] = (3, 4)
+    min_margin: float = -1.0  # < 0: the checkpoint's own margins for the rule
+    agreement: tuple[int, int] = (3, 4)  # agreement rule
     refractory_s: float = 1.5
+    rule: str = "agreement"  # "agreement" (k of n windows) | "evidence" (accumulated)
+    half_life_s: float = 1.0  # evidence rule (a calibrated checkpoint brings its own)
+    evidence_cap: float = 4.0  # evidence rule (a calibrated checkpoint brings its own)
 
 
 @dataclass(frozen=True)
@@ -204,6 +208,9 @@ def _scenario(data: dict[str, Any], path: str) -> Scenario:
         raise ValueError("operator.script: a scripted operator needs a script")
     recognizer = _dataclass_from(RecognizerSpec, data.get("recognizer", {}), "recognizer",
                                  {"agreement": lambda v, w: _pair(v, w, int)})
+    if recognizer.rule not in RULES:
+        raise ValueError(f"recognizer.rule: expected one of {', '.join(RULES)}, got "
+                         f"{recognizer.rule!r}")
     mission = _dataclass_from(MissionSpec, data.get("mission", {}), "mission",
                               {"waypoints": _names, "photo_targets": _names,
                                "emergency": lambda v, w: tuple(

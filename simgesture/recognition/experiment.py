@@ -23,9 +23,10 @@ import torch
 from simgesture.recognition.calibration import rejection_margins
 from simgesture.recognition.checkpoint import Recognizer
 from simgesture.recognition.config import ModelConfig
+from simgesture.recognition.decision import RULES, DecisionSettings
 from simgesture.recognition.metrics import confusion_matrix, macro_scores, rejection_auroc
 from simgesture.recognition.normalisation import Standardiser
-from simgesture.recognition.operating_points import recalibrate
+from simgesture.recognition.operating_points import points_key, recalibrate
 from simgesture.recognition.splits import Fold, explicit_fold, lopo_folds, loso_folds
 from simgesture.recognition.training import EpochReport, TrainSettings, fit
 from simgesture.recognition.windows import GESTURE, Windows, WindowSettings, session_windows
@@ -150,7 +151,9 @@ def run_experiment(dataset: Dataset, spec: ExperimentSpec, out: str | Path,
         validation = Windows.concatenate([windows[k] for k in fold.validation])
         margins = rejection_margins(recognizer, validation)
         recognizer.info = {"rejection_margins": margins}  # where the search starts
-        points = recalibrate(recognizer, [sessions[k] for k in fold.validation], manifest)
+        validation_sessions = [sessions[k] for k in fold.validation]
+        points = {rule: recalibrate(recognizer, validation_sessions, manifest,
+                                    DecisionSettings(rule=rule)).to_info() for rule in RULES}
         test = Windows.concatenate([windows[k] for k in fold.test])
         output = recognizer.classify(test.inputs)
         scores = output.scores.numpy()
@@ -161,7 +164,7 @@ def run_experiment(dataset: Dataset, spec: ExperimentSpec, out: str | Path,
         metrics["null_rejection_auroc"] = rejection_auroc(top[gesture], top[~gesture])
         metrics.update(fold=fold.name, best_epoch=history[-1].best_epoch,
                        rejection_margins=margins,
-                       operating_points=points.to_info(),
+                       **{points_key(rule): info for rule, info in points.items()},
                        epochs_run=len(history), train_sessions=list(fold.train),
                        validation_sessions=list(fold.validation), test_sessions=list(fold.test))
         confusion += confusion_matrix(test.labels[gesture], predicted[gesture], len(classes))
@@ -171,7 +174,7 @@ def run_experiment(dataset: Dataset, spec: ExperimentSpec, out: str | Path,
                            "best_epoch": history[-1].best_epoch,
                            "validation_f1": history[-1].best_f1,
                            "rejection_margins": margins,
-                           "operating_points": points.to_info()}
+                           **{points_key(rule): info for rule, info in points.items()}}
         recognizer.save(fold_dir / "checkpoint.pt")
         _write_json(fold_dir / "metrics.json", metrics)
         results.append(metrics)

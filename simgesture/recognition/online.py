@@ -1,10 +1,10 @@
 """Online recognition: sensor chunks in, a decision every hop.
 
 A backend gives a ``WindowVerdict`` for the window ending now — class scores and, for the model,
-the per-modality LLRs and attention weights behind them. ``DecisionRule`` turns verdicts into
-decisions: the top class must pass probability and fused-score-margin thresholds (else: Null,
-rejected; the margin threshold may differ per class), agree in k of the last n windows, and
-fall outside the refractory period after the last accepted command. Backends:
+the per-modality LLRs and attention weights behind them. A decision rule turns verdicts into
+decisions (``DecisionSettings.rule``): ``AgreementRule`` (k of the last n windows agree on a
+class that passes the thresholds, ``simgesture.recognition.decision``) or ``EvidenceRule``
+(the windows' evidence accumulated with a leak, ``simgesture.recognition.evidence``). Backends:
 ``ModelBackend`` (a checkpoint on the sensor streams), ``OracleBackend`` (the intended gesture
 after a delay) and ``ConfusionBackend`` (the intended gesture replaced by a confusion model,
 the error held for the whole gesture instance, as a real recogniser's errors persist across
@@ -16,119 +16,22 @@ from __future__ import annotations
 import csv
 from collections import deque
 from collections.abc import Callable
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from simgesture.recognition.checkpoint import Recognizer
+from simgesture.recognition.decision import (
+    AgreementRule,
+    Decision,
+    DecisionSettings,
+    WindowVerdict,
+)
+from simgesture.recognition.evidence import EvidenceRule
 from simgesture.streams.live import StreamChunk
 from simgesture.vocabulary import GESTURES, Gesture
 
 IntendedGesture = Callable[[float], tuple[Gesture, int] | None]  # (gesture, instance id) at t
-
-
-@dataclass(frozen=True)
-class WindowVerdict:
-    """What a backend makes of the window ending at ``time``."""
-
-    time: float
-    scores: np.ndarray  # (N,) fused class scores
-    probabilities: np.ndarray  # (N,) softmax of the scores
-    llr: np.ndarray | None = None  # (M, N) per-modality LLRs (LLR fusion)
-    attention: np.ndarray | None = None  # (M, M) attention weights (attention fusion)
-
-    @property
-    def top(self) -> int:
-        return int(np.argmax(self.scores))
-
-    @property
-    def margin(self) -> float:
-        best = np.sort(self.scores)[-2:]
-        return float(best[1] - best[0])
-
-
-@dataclass(frozen=True)
-class Decision:
-    time: float
-    gesture: Gesture | None  # None: no command this hop
-    reason: str  # why (or why not)
-    verdict: WindowVerdict | None
-    repeat: bool = False  # the same gesture as the last accepted one, never interrupted
-
-
-@dataclass(frozen=True)
-class DecisionSettings:
-    hop_s: float = 0.25
-    min_probability: float = 0.6
-    min_margin: float = 2.0  # fused-score margin between the top two classes
-    class_margins: tuple[float, ...] | None = None  # per class, on top of min_margin
-    agreement: tuple[int, int] = (3, 4)  # k of the last n windows must agree
-    refractory_s: float = 1.5  # after each accepted command
-
-
-LOW_PROBABILITY, SMALL_MARGIN = -1, -2  # what ``screen`` gives a window it rejects
-_REJECTED = {LOW_PROBABILITY: "rejected as Null: low probability",
-             SMALL_MARGIN: "rejected as Null: small margin"}
-
-
-def screen(scores: np.ndarray, probabilities: np.ndarray,
-           settings: DecisionSettings) -> np.ndarray:
-    """The threshold half of the decision rule, for many windows at once: per row of (H, N)
-    fused scores and their probabilities, the top class where it passes ``min_probability``
-    and its margin threshold (the larger of ``min_margin`` and its class margin), else
-    ``LOW_PROBABILITY`` or ``SMALL_MARGIN``."""
-    scores, probabilities = np.atleast_2d(scores), np.atleast_2d(probabilities)
-    top = scores.argmax(axis=1)
-    best = np.sort(scores, axis=1)[:, -2:]
-    margin = best[:, 1] - best[:, 0]
-    needed = (np.full(len(top), settings.min_margin) if settings.class_margins is None else
-              np.maximum(settings.min_margin, np.asarray(settings.class_margins)[top]))
-    return np.where(probabilities[np.arange(len(top)), top] < settings.min_probability,
-                    LOW_PROBABILITY, np.where(margin < needed, SMALL_MARGIN, top))
-
-
-class DecisionRule:
-    """Thresholds, k-of-n agreement and a refractory period over window verdicts.
-
-    ``decide`` is ``screen`` (the thresholds) followed by ``admit`` (agreement and refractory
-    period, which carry state from hop to hop); replaying recorded scores calls the two halves
-    directly (``simgesture.recognition.replay``)."""
-
-    def __init__(self, settings: DecisionSettings = DecisionSettings()) -> None:
-        self.settings = settings
-        self._recent: deque[int | None] = deque(maxlen=settings.agreement[1])
-        self._last_accept = -np.inf
-        self._last_gesture: int | None = None  # cleared when a window shows anything else
-
-    def decide(self, verdict: WindowVerdict | None, t: float) -> Decision:
-        if verdict is None:
-            self._recent.append(None)
-            return Decision(t, None, "no window yet", None)
-        code = int(screen(verdict.scores, verdict.probabilities, self.settings)[0])
-        accepted, reason, repeat = self.admit(code, t)
-        return Decision(t, None if accepted is None else GESTURES[accepted], reason, verdict,
-                        repeat)
-
-    def admit(self, code: int, t: float) -> tuple[int | None, str, bool]:
-        """A screened window (a class id, or a rejection code) at time ``t`` → (the accepted
-        class or None, the reason, whether it repeats the last accepted class)."""
-        s = self.settings
-        candidate = code if code >= 0 else None
-        self._recent.append(candidate)
-        if candidate != self._last_gesture:
-            self._last_gesture = None
-        if candidate is None:
-            return None, _REJECTED[code], False
-        votes = sum(1 for c in self._recent if c == candidate)
-        if votes < s.agreement[0]:
-            return None, f"waiting for agreement ({votes}/{s.agreement[0]})", False
-        if t - self._last_accept < s.refractory_s:
-            return None, "refractory", False
-        self._last_accept = t
-        repeat = candidate == self._last_gesture
-        self._last_gesture = candidate
-        return candidate, "accepted", repeat
 
 
 def _one_hot(index: int | None, classes: int, confidence: float = 8.0) -> np.ndarray:
@@ -250,13 +153,19 @@ class ModelBackend:
                         None if out.attention is None else out.attention[0].numpy())
 
 
+def decision_rule(settings: DecisionSettings) -> AgreementRule | EvidenceRule:
+    """The rule ``settings.rule`` names, with ``settings``."""
+    return EvidenceRule(settings) if settings.rule == "evidence" else AgreementRule(settings)
+
+
 class OnlineRecognizer:
     """A backend and a decision rule, run every hop."""
 
     def __init__(self, backend: OracleBackend | ConfusionBackend | ModelBackend,
                  settings: DecisionSettings = DecisionSettings()) -> None:
         self.backend = backend
-        self.rule = DecisionRule(settings)
+        self.settings = settings
+        self.rule = decision_rule(settings)
         self.hop_s = settings.hop_s
 
     def update(self, t: float, chunks: list[StreamChunk]) -> Decision:

@@ -32,7 +32,8 @@ from typing import Any
 import numpy as np
 
 from simgesture.recognition.checkpoint import Recognizer
-from simgesture.recognition.online import DecisionSettings
+from simgesture.recognition.decision import DecisionSettings
+from simgesture.recognition.evidence import leads, unreset
 from simgesture.recognition.replay import (
     CREDIT_S,
     HopScores,
@@ -100,8 +101,9 @@ class OperatingPoints:
         s, t = self.settings, self.targets
         return {
             "classes": {c: asdict(p) for c, p in self.points.items()},
-            "rule": {"hop_s": s.hop_s, "min_probability": s.min_probability,
-                     "agreement": list(s.agreement), "refractory_s": s.refractory_s},
+            "rule": {"rule": s.rule, "hop_s": s.hop_s, "min_probability": s.min_probability,
+                     "agreement": list(s.agreement), "refractory_s": s.refractory_s,
+                     "half_life_s": s.half_life_s, "evidence_cap": s.evidence_cap},
             "targets": {"recall": t.recall, "fa_per_min": t.fa_per_min,
                         "dangerous_share": t.dangerous_share, "credit_s": t.credit_s,
                         "dangerous": sorted(t.dangerous)},
@@ -110,16 +112,22 @@ class OperatingPoints:
         }
 
 
-def stored_margins(info: dict[str, Any], classes: Sequence[str]) -> tuple[float, ...] | None:
-    """The per-class margins of a checkpoint's ``info["operating_points"]``, in class order;
+def points_key(rule: str) -> str:
+    """Where a checkpoint's ``info`` keeps the operating points chosen for ``rule``."""
+    return "operating_points" if rule == "agreement" else f"operating_points_{rule}"
+
+
+def stored_margins(info: dict[str, Any], classes: Sequence[str], rule: str = "agreement"
+                   ) -> tuple[float, ...] | None:
+    """The per-class margins of a checkpoint's operating points for ``rule``, in class order;
     None when it has none."""
-    stored = info.get("operating_points")
+    stored = info.get(points_key(rule))
     if not stored:
         return None
     points = stored.get("classes", {})
     missing = [c for c in classes if c not in points]
     if missing:
-        raise ValueError(f"checkpoint's operating_points lack {', '.join(missing)}")
+        raise ValueError(f"checkpoint's {points_key(rule)} lack {', '.join(missing)}")
     return tuple(float(points[c]["margin"]) for c in classes)
 
 
@@ -141,24 +149,46 @@ def null_margins(info: dict[str, Any], classes: Sequence[str], floor: float
 
 def loop_settings(info: dict[str, Any], classes: Sequence[str],
                   settings: DecisionSettings) -> DecisionSettings:
-    """``settings`` with a checkpoint's own margins, as missions use them: its operating
-    points when it has them (no floor under them), else its Null calibration above the
-    rule's ``min_margin``."""
-    chosen = stored_margins(info, classes)
+    """``settings`` with a checkpoint's own margins for its rule, as missions use them: its
+    operating points when it has them (no floor under them; for the evidence rule, with the
+    leak and cap they were chosen for), else, for the agreement rule, its Null calibration
+    above the rule's ``min_margin``. The evidence rule has no older calibration to fall back
+    on: a checkpoint without evidence operating points is an error."""
+    chosen = stored_margins(info, classes, settings.rule)
     if chosen is not None:
+        if settings.rule == "evidence":
+            rule = info[points_key("evidence")].get("rule", {})
+            settings = replace(settings,
+                               half_life_s=float(rule.get("half_life_s", settings.half_life_s)),
+                               evidence_cap=float(rule.get("evidence_cap",
+                                                           settings.evidence_cap)))
         return with_margins(settings, chosen)
+    if settings.rule == "evidence":
+        raise ValueError("the checkpoint has no operating points for the evidence rule: "
+                         "choose them with `simgesture operating-points CKPT DATA --rule "
+                         "evidence --write NEW_CKPT`, or give the scenario's recognizer a "
+                         "min_margin")
     class_margins, floor = null_margins(info, classes, settings.min_margin)
     return replace(settings, min_margin=floor, class_margins=class_margins)
 
 
-def candidate_margins(sessions: Sequence[HopScores], index: int, count: int = 32
+def _leads(hops: HopScores, settings: DecisionSettings) -> tuple[np.ndarray, np.ndarray]:
+    """Per hop, the class the rule would lean to and its lead: the window's own (agreement)
+    or the accumulated evidence's, never reset (evidence)."""
+    if settings.rule == "evidence":
+        return leads(unreset(hops.scores, settings))
+    return leads(hops.scores)
+
+
+def candidate_margins(sessions: Sequence[HopScores], index: int,
+                      settings: DecisionSettings = DecisionSettings(), count: int = 32
                       ) -> np.ndarray:
     """Thresholds worth trying for class ``index``: 0, cuts half-way between the distinct
-    margins of the windows it tops (at most ``count``, spread by rank), and one above all."""
+    leads of the hops it leads (at most ``count``, spread by rank), and one above all."""
     values = []
     for hops in sessions:
-        best = np.sort(hops.scores, axis=1)[:, -2:]
-        values.append((best[:, 1] - best[:, 0])[hops.scores.argmax(axis=1) == index])
+        top, lead = _leads(hops, settings)
+        values.append(lead[top == index])
     unique = np.unique(np.concatenate(values))
     if len(unique) == 0:
         return np.zeros(1)
@@ -218,7 +248,7 @@ def select_operating_points(sessions: Sequence[HopScores], classes: Sequence[str
     curves: dict[int, tuple[np.ndarray, ...]] = {}
     for _ in range(passes):
         for index in np.flatnonzero(instances > 0):
-            candidates = candidate_margins(sessions, index)
+            candidates = candidate_margins(sessions, index, settings)
             recall, fa = _curve(sessions, settings, margins, index, candidates,
                                 targets.credit_s)
             if recall.max() == 0:
@@ -264,10 +294,14 @@ def _summarise(classes: Sequence[str], margins: np.ndarray, counts: LoopCounts,
 
 
 def current_margins(recognizer: Recognizer, settings: DecisionSettings) -> np.ndarray:
-    """(N,) the margin each class needs in the loop today (``loop_settings``, floor applied)."""
-    current = loop_settings(recognizer.info, recognizer.classes, settings)
-    margins = current.class_margins or (current.min_margin,) * len(recognizer.classes)
-    return np.maximum(current.min_margin, np.asarray(margins, float))
+    """(N,) the margin each class needs in the loop today under ``settings.rule``
+    (``loop_settings``, floor applied); for an evidence rule not yet calibrated, the rule's
+    own ``min_margin``."""
+    n = len(recognizer.classes)
+    if settings.rule == "evidence" and stored_margins(recognizer.info, recognizer.classes,
+                                                      "evidence") is None:
+        return settings.margins(n)
+    return loop_settings(recognizer.info, recognizer.classes, settings).margins(n)
 
 
 def recalibrate(recognizer: Recognizer, sessions: Sequence[Session], manifest: Manifest,

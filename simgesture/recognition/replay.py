@@ -1,7 +1,7 @@
 """The online decision rule replayed over recorded sessions, and what the loop would see.
 
 ``hop_scores`` classifies the window ending at every hop of a synchronised session in a few
-large batches; ``replay`` runs ``DecisionRule`` over those scores for given per-class margins;
+large batches; ``replay`` runs the decision rule over those scores for given per-class margins;
 ``count`` scores the decisions against the session's labelled segments:
 
 - a gesture *instance* (a segment of a class) is *hit* when a decision of its class falls
@@ -22,7 +22,8 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from simgesture.recognition.checkpoint import Recognizer
-from simgesture.recognition.online import DecisionRule, DecisionSettings, screen
+from simgesture.recognition.decision import AgreementRule, DecisionSettings, screen
+from simgesture.recognition.evidence import evidence_decisions
 from simgesture.recognition.windows import WindowSettings, session_windows
 from simgesture.streams.types import Manifest, Session
 
@@ -73,9 +74,12 @@ def hop_scores(recognizer: Recognizer, session: Session, manifest: Manifest,
 
 
 def replay(hops: HopScores, settings: DecisionSettings) -> tuple[np.ndarray, np.ndarray]:
-    """The decisions ``DecisionRule`` takes over a session's hops: (times, class indices)."""
+    """The decisions the rule of ``settings`` takes over a session's hops: (times, class
+    indices)."""
+    if settings.rule == "evidence":
+        return evidence_decisions(hops.times, hops.scores, settings)
     codes = screen(hops.scores, hops.probabilities, settings)
-    rule = DecisionRule(settings)
+    rule = AgreementRule(settings)
     times, classes = [], []
     for t, code in zip(hops.times.tolist(), codes.tolist(), strict=True):
         accepted, _, _ = rule.admit(code, t)

@@ -9,7 +9,9 @@ then both overall, on the selection and on the held-out sessions. Written to ``D
 ``operating_points.json`` (what ``info["operating_points"]`` gets, plus today's figures and
 the held-out ones) and ``tradeoff.png`` (recall against false activations per Null minute as
 one offset is added to every class's margin, for today's margins and the chosen ones, each
-marked at offset 0). ``--write CKPT`` saves a copy of the checkpoint with the operating points.
+marked at offset 0). ``--rule`` chooses them for the agreement rule (the default) or the
+evidence rule. ``--write CKPT`` saves a copy of the checkpoint with the operating points (each
+rule's are kept apart, ``operating_points.points_key``).
 """
 
 from __future__ import annotations
@@ -24,12 +26,13 @@ from typing import Any
 import numpy as np
 
 from simgesture.recognition.checkpoint import CheckpointError, Recognizer
+from simgesture.recognition.decision import RULES, DecisionSettings
 from simgesture.recognition.explain import check_sessions, check_streams
-from simgesture.recognition.online import DecisionSettings
 from simgesture.recognition.operating_points import (
     OperatingPoints,
     Targets,
     current_margins,
+    points_key,
     select_operating_points,
 )
 from simgesture.recognition.replay import (
@@ -140,6 +143,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--select", default=None,
                         help="sessions to choose on (P01/S1,...; a participant id takes all "
                              "of its sessions); the others are held out. Default: all")
+    parser.add_argument("--rule", choices=RULES, default="agreement",
+                        help="the decision rule to choose the margins for")
     parser.add_argument("--write", default=None,
                         help="save a copy of the checkpoint with these operating points")
     parser.add_argument("--recall", type=float, default=Targets.recall)
@@ -158,7 +163,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             for k in ([item] if "/" in item else [k for k in keys if k.startswith(item + "/")]
                       or [item])]
         select = check_sessions(keys, wanted)
-        settings = DecisionSettings()
+        settings = DecisionSettings(rule=args.rule)
         targets = Targets(args.recall, args.fa_per_min, args.dangerous_share)
         hops = {}
         for i, session in enumerate(dataset.sessions, start=1):
@@ -170,7 +175,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         report = run(recognizer, hops, select, Path(args.out), settings, targets)
         if args.write:
             recognizer.info = {**recognizer.info,
-                               "operating_points": report["operating_points"]}
+                               points_key(args.rule): report["operating_points"]}
             recognizer.save(args.write)
     except (CheckpointError, ValueError, OSError) as error:
         print(f"simgesture operating-points: error: {error}", file=sys.stderr)

@@ -44,6 +44,7 @@ class StudySpec:
     record: str = "failures"  # which runs keep a recording: failures | all | none
     camera_fps: float = 0.0  # onboard frames in kept recordings
     time_limit_s: float | None = None  # overrides every scenario's (quick sweeps)
+    rule: str | None = None  # overrides every scenario's decision rule
 
     def runs(self) -> list[RunKey]:
         return [RunKey(s, c, seed) for s in self.scenarios for c in self.conditions

@@ -12,7 +12,8 @@ from typing import Any
 from simgesture.study.plan import RunKey
 
 KEY_COLUMNS = ("scenario", "condition", "seed")
-TEXT_COLUMNS = ("scenario", "condition", "pending_goal", "failure_reason", "error", "recording")
+TEXT_COLUMNS = ("scenario", "condition", "rule", "pending_goal", "failure_reason", "error",
+                "recording")
 
 
 class ResultsError(ValueError):

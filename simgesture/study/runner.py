@@ -17,7 +17,7 @@ from simgesture.study.plan import RECORD_MODES, StudySpec
 from simgesture.study.results import KEY_COLUMNS, ResultsTable
 from simgesture.study.worker import RunTask
 
-COLUMNS = [*KEY_COLUMNS, *SCORE_TERMS, "error", "recording"]
+COLUMNS = [*KEY_COLUMNS, "rule", *SCORE_TERMS, "error", "recording"]
 
 
 class StudyProgress:
@@ -54,10 +54,11 @@ def _digest(path: Path) -> str:
 
 def check_settings(spec: StudySpec, path: Path) -> None:
     """Refuse to resume a study whose rows were made under other settings: another time
-    limit, an edited scenario, another checkpoint or confusion matrix behind a condition."""
+    limit or decision rule, an edited scenario, another checkpoint or confusion matrix
+    behind a condition."""
     files = {c: str(choice.path) for c in spec.conditions
              if (choice := parse_recognizer(c)).path is not None}
-    settings = {"time_limit_s": spec.time_limit_s,
+    settings = {"time_limit_s": spec.time_limit_s, "rule": spec.rule,
                 "scenarios": {n: _digest(p) for n, p in sorted(spec.scenarios.items())},
                 "files": {c: _digest(Path(f)) for c, f in sorted(files.items())}}
     if path.exists():
@@ -68,10 +69,11 @@ def check_settings(spec: StudySpec, path: Path) -> None:
             if changed:
                 raise ValueError(f"{path.parent}: resumed with a changed {', '.join(changed)};"
                                  " use another --out")
-        if before.get("time_limit_s") != spec.time_limit_s:
-            raise ValueError(f"{path.parent}: resumed with another --time-limit "
-                             f"({spec.time_limit_s} instead of {before.get('time_limit_s')}); "
-                             "use another --out")
+        for option, key in (("--time-limit", "time_limit_s"), ("--rule", "rule")):
+            if before.get(key) != settings[key]:
+                raise ValueError(f"{path.parent}: resumed with another {option} "
+                                 f"({settings[key]} instead of {before.get(key)}); "
+                                 "use another --out")
         for section in ("scenarios", "files"):
             settings[section] = {**before.get(section, {}), **settings[section]}
     path.write_text(json.dumps(settings, indent=2) + "\n")
@@ -92,7 +94,7 @@ def run_study(spec: StudySpec, out: Path, workers: int = 1, backend: str = "loca
     recordings = None if spec.record == "none" else (out / "recordings").resolve()
     done = [table.rows[k] for k in runs if k in table and not table.rows[k].get("error")]
     tasks = [RunTask(key, spec.scenarios[key.scenario], recordings, spec.record,
-                     spec.camera_fps, spec.time_limit_s)
+                     spec.camera_fps, spec.time_limit_s, spec.rule)
              for key in runs if key not in table or table.rows[key].get("error")]  # errors: again
     shown = StudyProgress(len(runs), done) if progress else None
 

@@ -25,6 +25,7 @@ class RunTask:
     keep: str  # failures | all
     camera_fps: float
     time_limit_s: float | None
+    rule: str | None = None  # the decision rule, over the scenario's
 
 
 def warm_up(conditions: tuple[str, ...]) -> None:
@@ -70,7 +71,7 @@ def execute(task: RunTask) -> dict[str, Any]:
             scenario = dataclasses.replace(scenario, time_limit_s=task.time_limit_s)
         scores = run_scenario(scenario, RunOptions(
             recognizer=key.condition, seed=key.seed, out=out, camera_fps=task.camera_fps,
-            record=out is not None))
+            record=out is not None, rule=task.rule))
     except Exception as error:  # reported in the row: the sweep goes on
         last = traceback.extract_tb(error.__traceback__)[-1]
         row["error"] = f"{type(error).__name__}: {error} ({Path(last.filename).name}:" \

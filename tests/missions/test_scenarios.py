@@ -31,7 +31,7 @@ def test_the_oracle_succeeds_in_every_shipped_scenario(name, tmp_path):
     assert scores["unintended_commands"] == 0 and scores["recognition_accuracy"] == 1.0
     saved = json.loads((tmp_path / "score.json").read_text())
     assert saved["success"] is True and saved["sim_time_s"] == scores["sim_time_s"]
-    assert tuple(saved) == ("scenario", "recognizer", "seed", *SCORE_TERMS)
+    assert tuple(saved) == ("scenario", "recognizer", "rule", "seed", *SCORE_TERMS)
     assert saved["airborne_disarm_attempts"] == saved["unintended_brake_releases"] == 0
     verified = subprocess.run([str(find_rerun_executable()), "rrd", "verify",
                                str(tmp_path / "recording.rrd")], capture_output=True, text=True)
@@ -132,6 +132,8 @@ GOOD = scenario_path("quadrotor_waypoints.toml").read_text()
     (("participant_seed = 1000", "participant_seed = 1.5"), "participant_seed"),
     (("name = \"quadrotor-waypoints\"", "nme = \"x\""), "unknown keys"),
     (("[mission]", "[commander]\npolicy = \"latched\"\n[mission]"), "top-level 'policy'"),
+    (("kind = \"model\"", "kind = \"model\"\nrule = \"vote\""),
+     "recognizer.rule: expected one of agreement, evidence"),
 ])
 def test_malformed_scenarios_are_clear_errors(tmp_path, change, message):
     path = tmp_path / "bad.toml"

@@ -3,13 +3,8 @@
 import numpy as np
 import pytest
 
-from simgesture.recognition.online import (
-    ConfusionBackend,
-    DecisionRule,
-    DecisionSettings,
-    OracleBackend,
-    WindowVerdict,
-)
+from simgesture.recognition.decision import AgreementRule, DecisionSettings, WindowVerdict
+from simgesture.recognition.online import ConfusionBackend, OracleBackend
 from simgesture.vocabulary import GESTURES, Gesture
 
 
@@ -27,16 +22,16 @@ def run(rule, labels, hop=0.25, strength=8.0):
 
 
 def test_k_of_n_agreement_before_a_decision_and_null_rejection():
-    rule = DecisionRule(DecisionSettings(agreement=(3, 4), refractory_s=10.0))
+    rule = AgreementRule(DecisionSettings(agreement=(3, 4), refractory_s=10.0))
     decisions = run(rule, [5, 5, 7, 5, 5])
     assert [d.gesture for d in decisions[:3]] == [None, None, None]
     assert decisions[3].gesture is GESTURES[5]  # third agreeing window of the last four
-    weak = DecisionRule().decide(verdict(0.0, 5, strength=0.5), 0.0)
+    weak = AgreementRule().decide(verdict(0.0, 5, strength=0.5), 0.0)
     assert weak.gesture is None and "rejected as Null" in weak.reason
 
 
 def test_refractory_period_and_repeats():
-    rule = DecisionRule(DecisionSettings(agreement=(1, 1), refractory_s=1.0))
+    rule = AgreementRule(DecisionSettings(agreement=(1, 1), refractory_s=1.0))
     decisions = run(rule, [3] * 9 + [None] * 4 + [3])
     accepted = [(d.time, d.repeat) for d in decisions if d.gesture is not None]
     assert accepted == [(0.0, False), (1.0, True), (2.0, True), (3.25, False)]
@@ -46,18 +41,18 @@ def test_small_margin_is_rejected_even_with_high_probability():
     scores = np.zeros(len(GESTURES))
     scores[[2, 9]] = [9.0, 8.5]
     p = np.exp(scores - scores.max())
-    decision = DecisionRule().decide(WindowVerdict(0.0, scores, p / p.sum()), 0.0)
+    decision = AgreementRule().decide(WindowVerdict(0.0, scores, p / p.sum()), 0.0)
     assert decision.gesture is None
 
 
 def test_per_class_margins_reject_a_weak_class_and_accept_a_strong_one():
     margins = tuple(7.0 if i == 0 else 3.0 for i in range(len(GESTURES)))  # Brake: strict
     settings = DecisionSettings(min_margin=2.0, class_margins=margins, agreement=(1, 1))
-    assert DecisionRule(settings).decide(verdict(0.0, 0, strength=6.0), 0.0).gesture is None
-    assert DecisionRule(settings).decide(verdict(0.0, 10, strength=6.0), 0.0).gesture \
+    assert AgreementRule(settings).decide(verdict(0.0, 0, strength=6.0), 0.0).gesture is None
+    assert AgreementRule(settings).decide(verdict(0.0, 10, strength=6.0), 0.0).gesture \
         is GESTURES[10]
     floor = DecisionSettings(min_margin=5.0, class_margins=margins, agreement=(1, 1))
-    assert DecisionRule(floor).decide(verdict(0.0, 10, strength=4.0), 0.0).gesture is None
+    assert AgreementRule(floor).decide(verdict(0.0, 10, strength=4.0), 0.0).gesture is None
 
 
 def intended_schedule(t):

@@ -141,6 +141,9 @@ def test_a_study_refuses_to_resume_under_other_settings(tmp_path):
     run_study(dataclasses.replace(spec, time_limit_s=5.0), tmp_path, progress=False)
     with pytest.raises(ValueError, match="time-limit"):
         run_study(dataclasses.replace(spec, time_limit_s=9.0), tmp_path, progress=False)
+    with pytest.raises(ValueError, match="--rule"):
+        run_study(dataclasses.replace(spec, time_limit_s=5.0, rule="evidence"), tmp_path,
+                  progress=False)
     edited = tmp_path / "edited.toml"
     edited.write_text(SHORT[1].read_text())
     grown = StudySpec(scenario_files([edited]), ("oracle",), (0,), "none", time_limit_s=5.0)
@@ -148,6 +151,15 @@ def test_a_study_refuses_to_resume_under_other_settings(tmp_path):
     edited.write_text(SHORT[1].read_text().replace("time_limit_s = 120", "time_limit_s = 90"))
     with pytest.raises(ValueError, match="short-rover"):
         run_study(grown, tmp_path / "other", progress=False)
+
+
+def test_the_study_rule_reaches_every_run(tmp_path):
+    spec = dataclasses.replace(tiny_spec(("oracle",), seeds=(0,)), rule="evidence",
+                               time_limit_s=5.0)
+    table = run_study(spec, tmp_path, progress=False)
+    assert {row["rule"] for row in table.rows.values()} == {"evidence"}
+    plain = run_study(dataclasses.replace(spec, rule=None), tmp_path / "plain", progress=False)
+    assert {row["rule"] for row in plain.rows.values()} == {"agreement"}  # the scenarios'
 
 
 def test_conditions_are_checked_and_spelt_one_way(tmp_path):

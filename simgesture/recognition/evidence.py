@@ -1,0 +1,115 @@
+"""The evidence rule: Wald's sequential test over hops, with a leak.
+
+Each window adds its evidence to every class: its fused scores relative to its top class,
+floored at ``-evidence_cap`` (``increments``), so no single window, however confident, adds
+more than the cap to any class's lead. For LLR fusion that is each class's log-likelihood
+ratio against the window's best. The accumulated evidence leaks by ``leak`` per hop, so that
+old windows fade (``DecisionSettings.half_life_s``). A class is decided when its accumulated
+evidence leads the runner-up's by its margin, outside the refractory period; the evidence is
+then reset. A consistent weak lead thus wins over one strong but isolated window.
+
+Kept in one form that both the online rule and the replay use: the evidence without resets,
+``F_t = leak F_(t-1) + increment_t``, from which the evidence since a reset at hop r is
+``F_t - leak^(t-r) F_r``. ``EvidenceRule`` (hop by hop) and ``evidence_decisions`` (a whole
+session at once, for calibration) are thereby the same arithmetic.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.signal import lfilter
+
+from simgesture.recognition.decision import Decision, DecisionSettings, WindowVerdict
+from simgesture.vocabulary import GESTURES
+
+
+def increments(scores: np.ndarray, cap: float) -> np.ndarray:
+    """(…, N) what windows of fused scores add to each class: score minus the window's top,
+    floored at ``-cap``."""
+    scores = np.asarray(scores, dtype=float)
+    return np.maximum(scores - scores.max(axis=-1, keepdims=True), -cap)
+
+
+def unreset(scores: np.ndarray, settings: DecisionSettings) -> np.ndarray:
+    """(H, N) the accumulated evidence of successive windows, never reset."""
+    added = increments(scores, settings.evidence_cap)
+    return lfilter([1.0], [1.0, -settings.leak], added, axis=0)
+
+
+def leads(evidence: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per row of (H, N) evidence: the leading class and its lead over the runner-up."""
+    evidence = np.atleast_2d(evidence)
+    best = np.sort(evidence, axis=1)[:, -2:]
+    return evidence.argmax(axis=1), best[:, 1] - best[:, 0]
+
+
+def evidence_decisions(times: np.ndarray, scores: np.ndarray, settings: DecisionSettings,
+                       horizon: int = 64) -> tuple[np.ndarray, np.ndarray]:
+    """The decisions the evidence rule takes over a session's hops: (times, class indices).
+    Looks ``horizon`` hops ahead at a time, so a session costs about its length plus that
+    per decision."""
+    times = np.asarray(times, dtype=float)
+    total = unreset(scores, settings)
+    needed = settings.margins(total.shape[1])
+    decided_at: list[float] = []
+    decided: list[int] = []
+    reset, at_reset, last = -1, np.zeros(total.shape[1]), -np.inf
+    start = 0
+    while start < len(times):
+        stop = min(start + horizon, len(times))
+        fade = settings.leak ** np.arange(start - reset, stop - reset, dtype=float)
+        top, lead = leads(total[start:stop] - fade[:, None] * at_reset)
+        ready = (lead >= needed[top]) & (times[start:stop] - last >= settings.refractory_s)
+        if not ready.any():
+            start = stop
+            continue
+        hop = start + int(np.argmax(ready))
+        decided_at.append(float(times[hop]))
+        decided.append(int(top[hop - start]))
+        reset, at_reset, last = hop, total[hop], times[hop]
+        start = hop + 1
+    return np.array(decided_at, dtype=float), np.array(decided, dtype=int)
+
+
+class EvidenceRule:
+    """The evidence rule hop by hop (see the module docstring)."""
+
+    def __init__(self, settings: DecisionSettings = DecisionSettings(rule="evidence")) -> None:
+        self.settings = settings
+        self._total = np.zeros(len(GESTURES))  # F: the evidence never reset
+        self._at_reset = np.zeros(len(GESTURES))  # F at the last reset
+        self._since_reset = 0  # hops
+        self._last_accept = -np.inf
+        self._last_gesture: int | None = None  # cleared when a window tops anything else
+
+    def decide(self, verdict: WindowVerdict | None, t: float) -> Decision:
+        if verdict is None:
+            self._last_gesture = None
+            return Decision(t, None, "no window yet", None)
+        accepted, reason, repeat = self.admit(verdict.scores, t)
+        return Decision(t, None if accepted is None else GESTURES[accepted], reason, verdict,
+                        repeat)
+
+    def admit(self, scores: np.ndarray, t: float) -> tuple[int | None, str, bool]:
+        """One window's fused scores at time ``t`` → (the accepted class or None, the
+        reason, whether it repeats the last accepted class)."""
+        s = self.settings
+        if len(scores) != len(self._total):
+            self._total = np.zeros(len(scores))
+            self._at_reset = np.zeros(len(scores))
+        if int(np.argmax(scores)) != self._last_gesture:
+            self._last_gesture = None
+        self._total = s.leak * self._total + increments(scores, s.evidence_cap)
+        self._since_reset += 1
+        evidence = self._total - s.leak ** float(self._since_reset) * self._at_reset
+        tops, lead_values = leads(evidence)
+        top, lead = int(tops[0]), float(lead_values[0])
+        needed = float(s.margins(len(scores))[top])
+        if lead < needed:
+            return None, f"accumulating evidence ({lead:.1f} of {needed:.1f})", False
+        if t - self._last_accept < s.refractory_s:
+            return None, "refractory", False
+        self._at_reset, self._since_reset, self._last_accept = self._total.copy(), 0, t
+        repeat = top == self._last_gesture
+        self._last_gesture = top
+        return top, "accepted", repeat
