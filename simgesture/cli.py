@@ -33,6 +33,20 @@ def _synth(args: argparse.Namespace) -> int:
     return 0
 
 
+def _import_dataset(args: argparse.Namespace) -> int:
+    from simgesture.datasets import import_dataset
+    from simgesture.streams.recorded import discover_sessions, read_manifest
+
+    root = import_dataset(args.name, args.out)
+    manifest = read_manifest(root)
+    keys = discover_sessions(root, manifest)
+    people = sorted({p for p, _ in keys})
+    print(f"dataset {manifest.name!r} written to {root}/ ({len(people)} participants, "
+          f"{len(keys)} sessions, {len(manifest.classes)} classes, streams "
+          f"{', '.join(manifest.stream_ids)})")
+    return 0
+
+
 def _scenario_file(name: str):
     """A scenario path, or the name of a shipped one (``quadrotor_waypoints``)."""
     from pathlib import Path
@@ -313,6 +327,15 @@ def build_parser() -> argparse.ArgumentParser:
     synth.add_argument("--sessions", type=int, default=5)
     synth.add_argument("--seed", type=int, default=0)
     synth.set_defaults(handler=_synth)
+
+    from simgesture.datasets import DATASETS
+
+    imported = commands.add_parser(
+        "import-dataset", help="convert a public wearable dataset into the recorded format",
+        description="Datasets: " + "; ".join(f"{k}: {v[1]}" for k, v in DATASETS.items()))
+    imported.add_argument("name", choices=sorted(DATASETS))
+    imported.add_argument("--out", required=True, help="dataset folder to write")
+    imported.set_defaults(handler=_import_dataset)
 
     train = commands.add_parser(
         "train", help="cross-validated training of the fused recogniser on a dataset")
