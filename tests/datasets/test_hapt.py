@@ -9,7 +9,6 @@ import pickle
 import numpy as np
 import pytest
 
-from simgesture.cli import main
 from simgesture.datasets import common, hapt
 from simgesture.streams.recorded import (
     discover_sessions,
@@ -82,10 +81,10 @@ def test_hand_made_arrays_round_trip(tmp_path) -> None:
 def test_package_data_round_trip(tmp_path) -> None:
     experiments = hapt.load_package()
     assert len(experiments) == 61 and len({e.user for e in experiments}) == 30
-    sample = [experiments[0], experiments[20]]  # P01/S1 and P10/S3
-    assert main(["import-dataset", "hapt", "--out", str(tmp_path / "hapt")]) == 0
-    _check_round_trip(tmp_path / "hapt", experiments)
-    assert sum(len(r.labels) for r in hapt.raw_sessions(sample)) > 0
+    assert sum(len(r.labels) for r in hapt.raw_sessions(experiments)) == 1214  # HAPT's labels
+    sample = [e for e in experiments if e.user in (1, 10)]  # P10 has 3 experiments
+    hapt.convert(tmp_path / "hapt", sample)  # a sample: all 61 take ~40 s
+    _check_round_trip(tmp_path / "hapt", sample)
 
 
 def test_missing_package_names_it(monkeypatch) -> None:
