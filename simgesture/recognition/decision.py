@@ -63,6 +63,9 @@ class DecisionSettings:
     rule: str = "agreement"  # "agreement" | "evidence"
     half_life_s: float = 1.0  # evidence rule: evidence this old counts half
     evidence_cap: float = 4.0  # evidence rule: the most one window adds to a class's lead
+    # Evidence rule: per class, the window margin below which the window speaks for Null
+    # rather than for its top class (None: no Null hypothesis; see evidence.with_null).
+    null_margins: tuple[float, ...] | None = None
 
     def __post_init__(self) -> None:
         if self.rule not in RULES:

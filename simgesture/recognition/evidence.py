@@ -8,6 +8,12 @@ old windows fade (``DecisionSettings.half_life_s``). A class is decided when its
 evidence leads the runner-up's by its margin, outside the refractory period; the evidence is
 then reset. A consistent weak lead thus wins over one strong but isolated window.
 
+The recogniser knows only gestures: a window of no gesture still has a top class, and rest
+poses can favour one class for a long time. With ``null_margins`` the evidence holds one more
+hypothesis, Null, scored in each window at the runner-up's score plus the top class's Null
+margin (``with_null``): a window whose margin falls short of that speaks for Null, one above it
+for its top class by the excess. A class is then decided only when it leads Null too.
+
 Kept in one form that both the online rule and the replay use: the evidence without resets,
 ``F_t = leak F_(t-1) + increment_t``, from which the evidence since a reset at hop r is
 ``F_t - leak^(t-r) F_r``. ``EvidenceRule`` (hop by hop) and ``evidence_decisions`` (a whole
@@ -30,9 +36,25 @@ def increments(scores: np.ndarray, cap: float) -> np.ndarray:
     return np.maximum(scores - scores.max(axis=-1, keepdims=True), -cap)
 
 
+def with_null(scores: np.ndarray, null_margins: tuple[float, ...] | None) -> np.ndarray:
+    """(…, N + 1) the scores with Null's appended (the runner-up's plus the top class's Null
+    margin); the scores as they are without ``null_margins``."""
+    scores = np.asarray(scores, dtype=float)
+    if null_margins is None:
+        return scores
+    margins = np.asarray(null_margins, dtype=float)
+    if margins.shape != scores.shape[-1:]:
+        raise ValueError(f"null_margins: expected {scores.shape[-1]} values, "
+                         f"got {margins.shape[0]}")
+    runner_up = np.sort(scores, axis=-1)[..., -2]
+    null = runner_up + margins[scores.argmax(axis=-1)]
+    return np.concatenate([scores, null[..., None]], axis=-1)
+
+
 def unreset(scores: np.ndarray, settings: DecisionSettings) -> np.ndarray:
-    """(H, N) the accumulated evidence of successive windows, never reset."""
-    added = increments(scores, settings.evidence_cap)
+    """(H, N[+1]) the accumulated evidence of successive windows, never reset; Null's last
+    when the settings have ``null_margins``."""
+    added = increments(with_null(scores, settings.null_margins), settings.evidence_cap)
     return lfilter([1.0], [1.0, -settings.leak], added, axis=0)
 
 
@@ -50,7 +72,7 @@ def evidence_decisions(times: np.ndarray, scores: np.ndarray, settings: Decision
     per decision."""
     times = np.asarray(times, dtype=float)
     total = unreset(scores, settings)
-    needed = settings.margins(total.shape[1])
+    needed = _needed(settings, np.shape(scores)[1])
     decided_at: list[float] = []
     decided: list[int] = []
     reset, at_reset, last = -1, np.zeros(total.shape[1]), -np.inf
@@ -71,13 +93,20 @@ def evidence_decisions(times: np.ndarray, scores: np.ndarray, settings: Decision
     return np.array(decided_at, dtype=float), np.array(decided, dtype=int)
 
 
+def _needed(settings: DecisionSettings, classes: int) -> np.ndarray:
+    """The lead each hypothesis needs to be decided: its margin; never for Null."""
+    needed = settings.margins(classes)
+    return needed if settings.null_margins is None else np.append(needed, np.inf)
+
+
 class EvidenceRule:
     """The evidence rule hop by hop (see the module docstring)."""
 
     def __init__(self, settings: DecisionSettings = DecisionSettings(rule="evidence")) -> None:
         self.settings = settings
-        self._total = np.zeros(len(GESTURES))  # F: the evidence never reset
-        self._at_reset = np.zeros(len(GESTURES))  # F at the last reset
+        size = len(GESTURES) + (settings.null_margins is not None)
+        self._total = np.zeros(size)  # F: the evidence never reset (Null's last)
+        self._at_reset = np.zeros(size)  # F at the last reset
         self._since_reset = 0  # hops
         self._last_accept = -np.inf
         self._last_gesture: int | None = None  # cleared when a window tops anything else
@@ -94,17 +123,19 @@ class EvidenceRule:
         """One window's fused scores at time ``t`` → (the accepted class or None, the
         reason, whether it repeats the last accepted class)."""
         s = self.settings
-        if len(scores) != len(self._total):
-            self._total = np.zeros(len(scores))
-            self._at_reset = np.zeros(len(scores))
+        extended = with_null(scores, s.null_margins)
+        if len(extended) != len(self._total):  # a recogniser of another vocabulary
+            self._total, self._at_reset = np.zeros(len(extended)), np.zeros(len(extended))
         if int(np.argmax(scores)) != self._last_gesture:
             self._last_gesture = None
-        self._total = s.leak * self._total + increments(scores, s.evidence_cap)
+        self._total = s.leak * self._total + increments(extended, s.evidence_cap)
         self._since_reset += 1
         evidence = self._total - s.leak ** float(self._since_reset) * self._at_reset
         tops, lead_values = leads(evidence)
         top, lead = int(tops[0]), float(lead_values[0])
-        needed = float(s.margins(len(scores))[top])
+        needed = float(_needed(s, len(scores))[top])
+        if top == len(scores):
+            return None, "evidence for Null", False
         if lead < needed:
             return None, f"accumulating evidence ({lead:.1f} of {needed:.1f})", False
         if t - self._last_accept < s.refractory_s:

@@ -103,7 +103,8 @@ class OperatingPoints:
             "classes": {c: asdict(p) for c, p in self.points.items()},
             "rule": {"rule": s.rule, "hop_s": s.hop_s, "min_probability": s.min_probability,
                      "agreement": list(s.agreement), "refractory_s": s.refractory_s,
-                     "half_life_s": s.half_life_s, "evidence_cap": s.evidence_cap},
+                     "half_life_s": s.half_life_s, "evidence_cap": s.evidence_cap,
+                     "null_margins": None if s.null_margins is None else list(s.null_margins)},
             "targets": {"recall": t.recall, "fa_per_min": t.fa_per_min,
                         "dangerous_share": t.dangerous_share, "credit_s": t.credit_s,
                         "dangerous": sorted(t.dangerous)},
@@ -151,17 +152,19 @@ def loop_settings(info: dict[str, Any], classes: Sequence[str],
                   settings: DecisionSettings) -> DecisionSettings:
     """``settings`` with a checkpoint's own margins for its rule, as missions use them: its
     operating points when it has them (no floor under them; for the evidence rule, with the
-    leak and cap they were chosen for), else, for the agreement rule, its Null calibration
-    above the rule's ``min_margin``. The evidence rule has no older calibration to fall back
+    leak, cap and Null margins they were chosen for), else, for the agreement rule, its Null
+    calibration above the rule's ``min_margin``. The evidence rule has no older calibration to fall back
     on: a checkpoint without evidence operating points is an error."""
     chosen = stored_margins(info, classes, settings.rule)
     if chosen is not None:
         if settings.rule == "evidence":
             rule = info[points_key("evidence")].get("rule", {})
+            null = rule.get("null_margins")
             settings = replace(settings,
                                half_life_s=float(rule.get("half_life_s", settings.half_life_s)),
                                evidence_cap=float(rule.get("evidence_cap",
-                                                           settings.evidence_cap)))
+                                                           settings.evidence_cap)),
+                               null_margins=None if null is None else tuple(map(float, null)))
         return with_margins(settings, chosen)
     if settings.rule == "evidence":
         raise ValueError("the checkpoint has no operating points for the evidence rule: "

@@ -1,6 +1,8 @@
 """The evidence rule: accumulated fused scores with a leak, a reset after each decision, and
 the same decisions hop by hop as replayed over a whole session."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -150,3 +152,15 @@ def test_a_checkpoint_brings_its_evidence_points_and_their_leak(tmp_path):
 def test_settings_refuse_an_unknown_rule():
     with pytest.raises(ValueError, match="decision rule must be one of agreement, evidence"):
         DecisionSettings(rule="vote")
+
+
+def test_with_a_null_hypothesis_a_long_weak_lead_is_rest_not_a_gesture():
+    rest = [leading(A, 3.0)] * 40  # a rest pose that always favours A a little
+    plain = evidence(8.0, half_life_s=1.0)
+    assert run_rule(plain, rest)  # without Null, A's lead piles up
+    null = dataclasses.replace(plain, null_margins=(4.0,) * N)
+    assert run_rule(null, rest) == []  # each window falls short of A's Null margin
+    gesture = [leading(A, 3.0)] * 10 + [leading(A, 7.0)] * 6  # 3 above the Null margin
+    assert run_rule(null, gesture) == [(14, A)]  # Null's lead of 4 per window, then A's
+    times, classes = evidence_decisions(np.arange(16) * HOP, np.array(gesture), null)
+    assert times.tolist() == [14 * HOP] and classes.tolist() == [A]
