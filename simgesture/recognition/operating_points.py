@@ -153,8 +153,8 @@ def loop_settings(info: dict[str, Any], classes: Sequence[str],
     """``settings`` with a checkpoint's own margins for its rule, as missions use them: its
     operating points when it has them (no floor under them; for the evidence rule, with the
     leak, cap and Null margins they were chosen for), else, for the agreement rule, its Null
-    calibration above the rule's ``min_margin``. The evidence rule has no older calibration to fall back
-    on: a checkpoint without evidence operating points is an error."""
+    calibration above the rule's ``min_margin``. The evidence rule has no older calibration
+    to fall back on: a checkpoint without evidence operating points is an error."""
     chosen = stored_margins(info, classes, settings.rule)
     if chosen is not None:
         if settings.rule == "evidence":
