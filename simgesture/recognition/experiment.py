@@ -23,10 +23,14 @@ import torch
 from simgesture.recognition.calibration import rejection_margins
 from simgesture.recognition.checkpoint import Recognizer
 from simgesture.recognition.config import ModelConfig
-from simgesture.recognition.decision import RULES, DecisionSettings
+from simgesture.recognition.decision import RULES
 from simgesture.recognition.metrics import confusion_matrix, macro_scores, rejection_auroc
 from simgesture.recognition.normalisation import Standardiser
-from simgesture.recognition.operating_points import points_key, recalibrate
+from simgesture.recognition.operating_points import (
+    calibration_settings,
+    points_key,
+    recalibrate,
+)
 from simgesture.recognition.splits import Fold, explicit_fold, lopo_folds, loso_folds
 from simgesture.recognition.training import EpochReport, TrainSettings, fit
 from simgesture.recognition.windows import GESTURE, Windows, WindowSettings, session_windows
@@ -153,7 +157,8 @@ def run_experiment(dataset: Dataset, spec: ExperimentSpec, out: str | Path,
         recognizer.info = {"rejection_margins": margins}  # where the search starts
         validation_sessions = [sessions[k] for k in fold.validation]
         points = {rule: recalibrate(recognizer, validation_sessions, manifest,
-                                    DecisionSettings(rule=rule)).to_info() for rule in RULES}
+                                    calibration_settings(recognizer.info, classes, rule)
+                                    ).to_info() for rule in RULES}
         test = Windows.concatenate([windows[k] for k in fold.test])
         output = recognizer.classify(test.inputs)
         scores = output.scores.numpy()

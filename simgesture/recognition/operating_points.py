@@ -307,6 +307,18 @@ def current_margins(recognizer: Recognizer, settings: DecisionSettings) -> np.nd
     return loop_settings(recognizer.info, recognizer.classes, settings).margins(n)
 
 
+def calibration_settings(info: dict[str, Any], classes: Sequence[str], rule: str
+                         ) -> DecisionSettings:
+    """The rule's default settings to choose operating points under; for the evidence rule,
+    with the checkpoint's Null calibration (``rejection_margins``) as its Null margins when
+    it has one."""
+    settings = DecisionSettings(rule=rule)
+    calibrated = info.get("rejection_margins")
+    if rule != "evidence" or not calibrated:
+        return settings
+    return replace(settings, null_margins=tuple(float(calibrated[c]) for c in classes))
+
+
 def recalibrate(recognizer: Recognizer, sessions: Sequence[Session], manifest: Manifest,
                 settings: DecisionSettings | None = None, targets: Targets | None = None
                 ) -> OperatingPoints:

@@ -31,6 +31,7 @@ from simgesture.recognition.explain import check_sessions, check_streams
 from simgesture.recognition.operating_points import (
     OperatingPoints,
     Targets,
+    calibration_settings,
     current_margins,
     points_key,
     select_operating_points,
@@ -163,7 +164,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             for k in ([item] if "/" in item else [k for k in keys if k.startswith(item + "/")]
                       or [item])]
         select = check_sessions(keys, wanted)
-        settings = DecisionSettings(rule=args.rule)
+        settings = calibration_settings(recognizer.info, recognizer.classes, args.rule)
         targets = Targets(args.recall, args.fa_per_min, args.dangerous_share)
         hops = {}
         for i, session in enumerate(dataset.sessions, start=1):
