@@ -10,13 +10,18 @@ from typing import Any
 import numpy as np
 import torch
 
-from simgesture.recognition.config import ModelConfig
+from simgesture.recognition.baseline import BaselineClassifier
+from simgesture.recognition.config import AnyConfig, BaselineConfig, ModelConfig
 from simgesture.recognition.encoders import StreamShape
 from simgesture.recognition.model import GestureRecognizer, RecognizerOutput
 from simgesture.recognition.normalisation import Standardiser
 from simgesture.recognition.windows import WindowSettings
 
 CHECKPOINT_FORMAT = "simgesture-recognizer/1"
+# The checkpoint's top-level "kind"; a checkpoint without one holds the deep model.
+DEEP, BASELINE = "deep", "baseline"
+KINDS: dict[str, type[ModelConfig] | type[BaselineConfig]] = {DEEP: ModelConfig,
+                                                             BASELINE: BaselineConfig}
 
 
 class CheckpointError(ValueError):
@@ -27,7 +32,7 @@ class CheckpointError(ValueError):
 class Recognizer:
     """A model and the metadata that makes its inputs and outputs meaningful."""
 
-    model: GestureRecognizer
+    model: GestureRecognizer | BaselineClassifier
     stream_ids: list[str]
     rates_hz: list[float]
     classes: list[str]
@@ -37,16 +42,25 @@ class Recognizer:
 
     @classmethod
     def create(cls, stream_ids: list[str], channels: list[int], rates_hz: list[float],
-               classes: list[str], config: ModelConfig, standardiser: Standardiser,
+               classes: list[str], config: AnyConfig, standardiser: Standardiser,
                window: WindowSettings) -> Recognizer:
+        """An untrained recogniser: the deep model for a ``ModelConfig``, the linear
+        baseline for a ``BaselineConfig``."""
         shapes = [StreamShape(s, c, window.samples(r))
                   for s, c, r in zip(stream_ids, channels, rates_hz, strict=True)]
-        return cls(GestureRecognizer(shapes, len(classes), config), list(stream_ids),
+        model_class = BaselineClassifier if isinstance(config, BaselineConfig) \
+            else GestureRecognizer
+        return cls(model_class(shapes, len(classes), config), list(stream_ids),
                    list(rates_hz), list(classes), standardiser, window)
 
     @property
-    def config(self) -> ModelConfig:
+    def config(self) -> AnyConfig:
         return self.model.config
+
+    @property
+    def kind(self) -> str:
+        """The checkpoint's kind: ``baseline`` (linear) or ``deep`` (fused encoders)."""
+        return BASELINE if isinstance(self.model, BaselineClassifier) else DEEP
 
     def tensors(self, inputs: dict[str, np.ndarray],
                 device: str | torch.device = "cpu") -> tuple[list[torch.Tensor], torch.Tensor]:
@@ -88,6 +102,7 @@ class Recognizer:
         path.parent.mkdir(parents=True, exist_ok=True)
         torch.save({
             "format": CHECKPOINT_FORMAT,
+            "kind": self.kind,
             "config": self.config.to_dict(),
             "streams": [{"id": s.stream_id, "channels": s.channels, "rate_hz": r}
                         for s, r in zip(self.model.streams, self.rates_hz, strict=True)],
@@ -111,12 +126,16 @@ class Recognizer:
             raise CheckpointError(f"{path}: not a readable checkpoint ({error})") from None
         if not isinstance(data, dict) or data.get("format") != CHECKPOINT_FORMAT:
             raise CheckpointError(f"{path}: not a {CHECKPOINT_FORMAT} checkpoint")
+        kind = data.get("kind", DEEP)
+        if kind not in KINDS:
+            raise CheckpointError(f"{path}: unknown kind {kind!r} (expected one of "
+                                  f"{sorted(KINDS)})")
         try:
             streams = data["streams"]
             recognizer = cls.create(
                 [s["id"] for s in streams], [int(s["channels"]) for s in streams],
                 [float(s["rate_hz"]) for s in streams], list(data["classes"]),
-                ModelConfig.from_dict(data["config"]),
+                KINDS[kind].from_dict(data["config"]),
                 Standardiser.from_dict(data["normalisation"]), WindowSettings(**data["window"]))
             recognizer.model.load_state_dict(data["state_dict"])
         except (KeyError, TypeError, ValueError, RuntimeError) as error:

@@ -1,10 +1,11 @@
-"""Model configuration: one dataclass, two named configs."""
+"""Model configuration: the deep model's dataclass and its two named configs, and the
+linear baseline's."""
 
 from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 FUSIONS = ("llr", "attention")
 
@@ -54,7 +55,61 @@ NAMED_CONFIGS = {
 }
 
 
-def named_config(name: str, fusion: str = "llr") -> ModelConfig:
+BASELINE = "baseline"
+BASELINE_FUSION = "features"  # one linear classifier over every stream's features
+
+
+@dataclass(frozen=True)
+class BaselineConfig:
+    """The linear baseline: per-channel summary features, then multinomial logistic
+    regression whose inverse L2 strength C is chosen from ``penalties`` on validation."""
+
+    slices: int = 4  # equal time slices, each giving a mean and a standard deviation
+    penalties: tuple[float, ...] = (1e-3, 1e-2, 1e-1, 1.0, 1e1, 1e2)  # the grid of C
+    max_iter: int = 2000  # L-BFGS iterations per fit
+
+    # What the checkpoint and the summaries call its fusion: there is none to choose.
+    fusion: ClassVar[str] = BASELINE_FUSION
+
+    def __post_init__(self) -> None:
+        if self.slices < 1:
+            raise ValueError(f"baseline config: slices must be at least 1, got {self.slices}")
+        if not self.penalties or any(not c > 0 for c in self.penalties):
+            raise ValueError("baseline config: penalties must be positive values of C, got "
+                             f"{self.penalties}")
+        if self.max_iter < 1:
+            raise ValueError(f"baseline config: max_iter must be at least 1, got "
+                             f"{self.max_iter}")
+
+    def features_per_channel(self) -> int:
+        return 2 * self.slices + 2  # slice means and standard deviations, window min and max
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> BaselineConfig:
+        known = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(data) - known)
+        if unknown:
+            raise ValueError(f"baseline config: unknown keys {unknown}")
+        values = dict(data)
+        if "penalties" in values:
+            values["penalties"] = tuple(float(c) for c in values["penalties"])
+        return cls(**values)
+
+
+AnyConfig = ModelConfig | BaselineConfig
+CONFIG_NAMES = (*NAMED_CONFIGS, BASELINE)
+
+
+def named_config(name: str, fusion: str | None = None) -> AnyConfig:
+    """A named config; ``fusion`` (default llr) applies to the deep ones only."""
+    if name == BASELINE:
+        if fusion is not None and fusion != BASELINE_FUSION:
+            raise ValueError(f"the baseline has no fusion to choose (got {fusion!r}): it is one "
+                             "linear classifier over every stream's features")
+        return BaselineConfig()
     if name not in NAMED_CONFIGS:
-        raise ValueError(f"unknown config {name!r}; expected one of {sorted(NAMED_CONFIGS)}")
-    return dataclasses.replace(NAMED_CONFIGS[name], fusion=fusion)
+        raise ValueError(f"unknown config {name!r}; expected one of {sorted(CONFIG_NAMES)}")
+    return dataclasses.replace(NAMED_CONFIGS[name], fusion=fusion or "llr")
