@@ -2,7 +2,13 @@
 
 Per fold: a checkpoint (everything needed to run it) and metrics; overall: ``metrics.json``
 (macro F1, precision, recall per fold and mean ± std), ``confusion.csv`` and
-``predictions.csv`` (one row per test window, Null and sync windows included).
+``predictions.csv`` (one row per test window, Null and sync windows included), and
+``predictions_segments.csv`` (one row per labelled gesture segment of the test sessions that
+has windows, decided by vote and by accumulated evidence; see ``segments``).
+
+``config`` picks the recogniser: a ``ModelConfig`` trains the deep model (``training.fit``), a
+``BaselineConfig`` the linear baseline (``baseline_training.fit_baseline``); folds, inputs and
+outputs are the same.
 """
 
 from __future__ import annotations
@@ -20,12 +26,22 @@ from typing import Any
 import numpy as np
 import torch
 
+from simgesture.recognition.baseline_training import PenaltyReport, fit_baseline
 from simgesture.recognition.calibration import rejection_margins
 from simgesture.recognition.checkpoint import Recognizer
-from simgesture.recognition.config import ModelConfig
+from simgesture.recognition.config import AnyConfig, BaselineConfig, ModelConfig
 from simgesture.recognition.metrics import confusion_matrix, macro_scores, rejection_auroc
 from simgesture.recognition.normalisation import Standardiser
 from simgesture.recognition.operating_points import recalibrate
+from simgesture.recognition.segments import (
+    SEGMENT_KEYS,
+    SegmentDecisions,
+    SegmentTable,
+    decide,
+    segment_metrics,
+    session_segments,
+    window_segments,
+)
 from simgesture.recognition.splits import Fold, explicit_fold, lopo_folds, loso_folds
 from simgesture.recognition.training import EpochReport, TrainSettings, fit
 from simgesture.recognition.windows import GESTURE, Windows, WindowSettings, session_windows
@@ -65,7 +81,7 @@ def make_folds(keys: list[str], split: str, test: list[str] | None,
 class ExperimentSpec:
     split: str = "lopo"
     test: list[str] | None = None
-    config: ModelConfig = field(default_factory=ModelConfig)
+    config: AnyConfig = field(default_factory=ModelConfig)
     config_name: str = "compact"
     modalities: str | None = None
     window: WindowSettings = field(default_factory=WindowSettings)
@@ -89,14 +105,21 @@ def select_participants(dataset: Dataset, participants: list[str] | None) -> Dat
 
 
 class ProgressLine:
-    """A progress bar per fold, on stderr: epoch, loss, validation F1, time left."""
+    """A progress bar per fold, on stderr: epoch, loss, validation F1, time left; for the
+    baseline, one line per penalty tried."""
 
     def __init__(self, fold: str, index: int, total: int, epochs: int) -> None:
         self.prefix, self.epochs = f"fold {index}/{total} {fold}", epochs
         self.started = time.perf_counter()
         self.tty = sys.stderr.isatty()
 
-    def __call__(self, r: EpochReport) -> None:
+    def __call__(self, r: EpochReport | PenaltyReport) -> None:
+        if isinstance(r, PenaltyReport):
+            note = "" if r.converged else " (not converged)"
+            print(f"{self.prefix} C {r.index}/{r.total} = {r.penalty:g}: val F1 "
+                  f"{r.validation_f1:.3f} loss {r.validation_loss:.3f} best {r.best_f1:.3f}"
+                  f"@C={r.best_penalty:g} {r.seconds:.1f} s{note}", file=sys.stderr, flush=True)
+            return
         done = r.epoch / self.epochs
         bar = "#" * int(20 * done) + "-" * (20 - int(20 * done))
         eta = (time.perf_counter() - self.started) / r.epoch * (self.epochs - r.epoch)
@@ -135,19 +158,28 @@ def run_experiment(dataset: Dataset, spec: ExperimentSpec, out: str | Path,
     channels = [first.streams[s].values.shape[1] for s in stream_ids]
     rates = [first.streams[s].rate_hz for s in stream_ids]
     results, confusion, rows = [], np.zeros((len(classes),) * 2, np.int64), []
+    segment_rows: list[list[str]] = []
     for index, fold in enumerate(folds, start=1):
         torch.manual_seed(spec.train.seed)
         standardiser = Standardiser.fit([sessions[k] for k in fold.train], stream_ids)
         recognizer = Recognizer.create(stream_ids, channels, rates, classes, spec.config,
                                        standardiser, spec.window)
-        reporter = progress(fold.name, index, len(folds), spec.train.max_epochs) \
-            if progress else None
-        history = fit(recognizer, Windows.concatenate([windows[k] for k in fold.train]),
-                      Windows.concatenate([windows[k] for k in fold.validation]), spec.train,
-                      reporter)
+        baseline = isinstance(spec.config, BaselineConfig)
+        steps = len(spec.config.penalties) if baseline else spec.train.max_epochs
+        reporter = progress(fold.name, index, len(folds), steps) if progress else None
+        train_on = Windows.concatenate([windows[k] for k in fold.train])
+        validation = Windows.concatenate([windows[k] for k in fold.validation])
+        if baseline:
+            tried = fit_baseline(recognizer, train_on, validation, spec.train, reporter)
+            outcome = {"penalty": tried[-1].best_penalty, "validation_f1": tried[-1].best_f1}
+            trained = {"penalty": outcome["penalty"], "penalties_tried": len(tried)}
+        else:
+            history = fit(recognizer, train_on, validation, spec.train, reporter)
+            outcome = {"best_epoch": history[-1].best_epoch,
+                       "validation_f1": history[-1].best_f1}
+            trained = {"best_epoch": history[-1].best_epoch, "epochs_run": len(history)}
         if reporter is not None and hasattr(reporter, "close"):
             reporter.close()
-        validation = Windows.concatenate([windows[k] for k in fold.validation])
         margins = rejection_margins(recognizer, validation)
         recognizer.info = {"rejection_margins": margins}  # where the search starts
         points = recalibrate(recognizer, [sessions[k] for k in fold.validation], manifest)
@@ -159,18 +191,17 @@ def run_experiment(dataset: Dataset, spec: ExperimentSpec, out: str | Path,
         metrics = macro_scores(test.labels[gesture], predicted[gesture], len(classes))
         top = scores.max(axis=1)
         metrics["null_rejection_auroc"] = rejection_auroc(top[gesture], top[~gesture])
-        metrics.update(fold=fold.name, best_epoch=history[-1].best_epoch,
-                       rejection_margins=margins,
-                       operating_points=points.to_info(),
-                       epochs_run=len(history), train_sessions=list(fold.train),
+        table = session_segments([sessions[k] for k in fold.test], classes)
+        decisions = decide(scores, window_segments(test, table))
+        metrics.update(segment_metrics(table, decisions, len(classes)))
+        metrics.update(fold=fold.name, **trained, rejection_margins=margins,
+                       operating_points=points.to_info(), train_sessions=list(fold.train),
                        validation_sessions=list(fold.validation), test_sessions=list(fold.test))
         confusion += confusion_matrix(test.labels[gesture], predicted[gesture], len(classes))
         fold_dir = out / "folds" / fold.name
         split = spec.split if not spec.test else "explicit"
         recognizer.info = {"split": split, "fold": fold.name, "config": spec.config_name,
-                           "best_epoch": history[-1].best_epoch,
-                           "validation_f1": history[-1].best_f1,
-                           "rejection_margins": margins,
+                           **outcome, "rejection_margins": margins,
                            "operating_points": points.to_info()}
         recognizer.save(fold_dir / "checkpoint.pt")
         _write_json(fold_dir / "metrics.json", metrics)
@@ -180,6 +211,7 @@ def run_experiment(dataset: Dataset, spec: ExperimentSpec, out: str | Path,
             rows.append([test.participants[i], test.sessions[i], f"{test.starts[i]:.3f}",
                          f"{test.starts[i] + test.length_s:.3f}", labels[test.labels[i]],
                          classes[predicted[i]], f"{scores[i, predicted[i]]:.4f}"])
+        segment_rows.extend(_segment_rows(table, decisions, classes))
     summary = _summary(results, spec, stream_ids)
     _write_json(out / "metrics.json", summary)
     _write_csv(out / "confusion.csv", [["true \\ predicted", *classes]]
@@ -187,7 +219,24 @@ def run_experiment(dataset: Dataset, spec: ExperimentSpec, out: str | Path,
     _write_csv(out / "predictions.csv", [["participant", "session", "window_start",
                                           "window_end", "true_label", "predicted_label",
                                           "fused_score"], *rows])
+    _write_csv(out / "predictions_segments.csv", [list(SEGMENT_COLUMNS), *segment_rows])
     return summary
+
+
+SEGMENT_COLUMNS = ("participant", "session", "segment_start", "segment_end", "true_label",
+                   "vote_label", "evidence_label", "evidence_margin", "windows")
+
+
+def _segment_rows(table: SegmentTable, decisions: SegmentDecisions,
+                  classes: list[str]) -> list[list[str]]:
+    rows = []
+    for j, s in enumerate(decisions.segments):
+        participant, session = str(table.keys[s]).split("/", 1)
+        rows.append([participant, session, f"{table.starts[s]:.3f}", f"{table.ends[s]:.3f}",
+                     classes[table.labels[s]], classes[decisions.vote[j]],
+                     classes[decisions.evidence[j]], f"{decisions.margin[j]:.4f}",
+                     str(decisions.windows[j])])
+    return rows
 
 
 def _summary(results: list[dict[str, Any]], spec: ExperimentSpec,
@@ -200,10 +249,17 @@ def _summary(results: list[dict[str, Any]], spec: ExperimentSpec,
         "folds": results,
     }
     for key in ("macro_f1", "macro_precision", "macro_recall", "accuracy",
-                "null_rejection_auroc"):
+                "null_rejection_auroc", *SEGMENT_KEYS):
         values = np.array([r[key] for r in results], dtype=float)
-        summary[key] = {"mean": float(np.nanmean(values)), "std": float(np.nanstd(values))}
+        summary[key] = {"mean": _nan_stat(np.nanmean, values),
+                        "std": _nan_stat(np.nanstd, values)}
+    summary["segments"] = int(sum(r["segments"] for r in results))
     return summary
+
+
+def _nan_stat(stat: Callable[[np.ndarray], float], values: np.ndarray) -> float:
+    """``stat`` over the finite values; NaN (without numpy's warning) when there are none."""
+    return float(stat(values)) if np.isfinite(values).any() else float("nan")
 
 
 def _write_json(path: Path, data: dict[str, Any]) -> None:
