@@ -161,9 +161,13 @@ def _experiment_spec(args: argparse.Namespace, modalities: str | None = None):
     from simgesture.recognition.training import TrainSettings
     from simgesture.recognition.windows import WindowSettings
 
+    try:
+        config = named_config(args.config, args.fusion)
+    except ValueError as error:
+        raise SystemExit(f"simgesture: --config {args.config}: {error}") from None
     return ExperimentSpec(
         split=args.split, test=[p for p in args.test.split(",") if p] if args.test else None,
-        config=named_config(args.config, args.fusion), config_name=args.config,
+        config=config, config_name=args.config,
         modalities=modalities if modalities is not None else args.modalities,
         window=WindowSettings(args.window, args.step, args.threshold),
         train=TrainSettings.for_schedule(
@@ -184,6 +188,11 @@ def _train(args: argparse.Namespace) -> int:
     print(f"{summary['split']} {summary['config']} {summary['fusion']}: macro F1 "
           f"{f1['mean']:.3f} ± {f1['std']:.3f} over {len(summary['folds'])} folds "
           f"-> {args.out}/metrics.json")
+    figures = [f"{rule} accuracy {summary[f'segment_{rule}_accuracy']['mean']:.3f}, macro F1 "
+               f"{summary[f'segment_{rule}_macro_f1']['mean']:.3f}"
+               for rule in ("vote", "evidence")]
+    print(f"segments ({summary['segments']}): {'; '.join(figures)} "
+          f"-> {args.out}/predictions_segments.csv")
     return 0
 
 
@@ -222,13 +231,15 @@ def _add_study_arguments(parser: argparse.ArgumentParser, required: bool = True)
 
 def _ablate(args: argparse.Namespace) -> int:
     from simgesture.recognition.ablation import run_ablation
+    from simgesture.recognition.config import BaselineConfig
     from simgesture.recognition.experiment import ProgressLine
 
     rows = run_ablation(_read_dataset(args.data), _experiment_spec(args, modalities=""),
-                        args.out, progress=ProgressLine)
+                        args.out, progress=ProgressLine,
+                        baseline=None if args.no_baseline else BaselineConfig())
     for row in rows:
-        print(f"{row['modalities']:22s} macro F1 {row['macro_f1_mean']:.3f} ± "
-              f"{row['macro_f1_std']:.3f}")
+        print(f"{row['modalities']:22s} {row['recognizer']:9s} macro F1 "
+              f"{row['macro_f1_mean']:.3f} ± {row['macro_f1_std']:.3f}")
     print(f"table written to {args.out}/ablation.md")
     return 0
 
@@ -238,8 +249,11 @@ def _add_experiment_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--split", choices=["loso", "lopo"], default="lopo")
     parser.add_argument("--test", default=None,
                         help="explicit split: comma-separated test participants (P02,P04)")
-    parser.add_argument("--fusion", choices=["llr", "attention"], default="llr")
-    parser.add_argument("--config", choices=["compact", "paper"], default="compact")
+    parser.add_argument("--fusion", choices=["llr", "attention"], default=None,
+                        help="deep configs only (default: llr)")
+    parser.add_argument("--config", choices=["compact", "paper", "baseline"], default="compact",
+                        help="baseline: per-channel window statistics and logistic regression, "
+                             "C chosen on validation (no epochs, schedule or device)")
     parser.add_argument("--window", type=float, default=3.0, help="window length, s")
     parser.add_argument("--step", type=float, default=1.0, help="window step, s")
     parser.add_argument("--threshold", type=float, default=0.75,
@@ -324,6 +338,9 @@ def build_parser() -> argparse.ArgumentParser:
     ablate = commands.add_parser(
         "ablate", help="the study's modality ablation: one run per sensor combination")
     _add_experiment_arguments(ablate)
+    ablate.add_argument("--no-baseline", action="store_true",
+                        help="leave out the table's last row: the linear baseline on every "
+                             "sensor, under the same folds")
     ablate.set_defaults(handler=_ablate)
 
     curve = commands.add_parser(

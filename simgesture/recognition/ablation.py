@@ -1,5 +1,7 @@
 """``simgesture ablate``: the study's modality ablation, one cross-validated run per sensor
-combination (a sensor kind means both sides), and the F1 table."""
+combination (a sensor kind means both sides), and the F1 table. Unless the ablation is of the
+baseline itself, the table ends with a row for the linear baseline on the first combination
+(every sensor), under the same folds: the floor the deep model is to be read against."""
 
 from __future__ import annotations
 
@@ -8,6 +10,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from simgesture.recognition.config import BASELINE, BaselineConfig
 from simgesture.recognition.experiment import ExperimentSpec, run_experiment
 from simgesture.recognition.training import EpochReport
 from simgesture.streams.types import Dataset
@@ -26,6 +29,7 @@ COMBINATIONS: tuple[tuple[str, ...], ...] = (
     ("acc",),
     ("gyro",),
 )
+DEFAULT_BASELINE = BaselineConfig()
 
 
 def combination_name(kinds: tuple[str, ...]) -> str:
@@ -35,15 +39,24 @@ def combination_name(kinds: tuple[str, ...]) -> str:
 def run_ablation(dataset: Dataset, spec: ExperimentSpec, out: str | Path,
                  progress: Callable[[str, int, int, int], Callable[[EpochReport], None]]
                  | None = None,
-                 combinations: tuple[tuple[str, ...], ...] = COMBINATIONS) -> list[dict[str, Any]]:
-    """Run every combination under ``out/<name>/``; write ``out/ablation.csv`` and ``.md``."""
+                 combinations: tuple[tuple[str, ...], ...] = COMBINATIONS,
+                 baseline: BaselineConfig | None = DEFAULT_BASELINE) -> list[dict[str, Any]]:
+    """Run every combination under ``out/<name>/``, then (with ``baseline``, for a deep
+    ``spec``) the baseline on the first under ``out/baseline-<name>/``; write
+    ``out/ablation.csv`` and ``.md``."""
     out = Path(out)
+    runs = [(kinds, spec, combination_name(kinds)) for kinds in combinations]
+    if baseline is not None and not isinstance(spec.config, BaselineConfig) and combinations:
+        kinds = combinations[0]
+        runs.append((kinds, dataclasses.replace(spec, config=baseline, config_name=BASELINE),
+                     f"{BASELINE}-{combination_name(kinds)}"))
     rows = []
-    for kinds in combinations:
-        name = combination_name(kinds)
-        summary = run_experiment(dataset, dataclasses.replace(spec, modalities=",".join(kinds)),
-                                 out / name, progress)
-        rows.append({"modalities": name, "streams": len(summary["modalities"]),
+    for kinds, run_spec, folder in runs:
+        summary = run_experiment(
+            dataset, dataclasses.replace(run_spec, modalities=",".join(kinds)), out / folder,
+            progress)
+        rows.append({"modalities": combination_name(kinds), "recognizer": run_spec.config_name,
+                     "streams": len(summary["modalities"]),
                      "macro_f1_mean": summary["macro_f1"]["mean"],
                      "macro_f1_std": summary["macro_f1"]["std"], "folds": len(summary["folds"])})
         _write_tables(out, rows, spec)  # after each run: an interrupted ablation keeps its rows
@@ -52,13 +65,14 @@ def run_ablation(dataset: Dataset, spec: ExperimentSpec, out: str | Path,
 
 def _write_tables(out: Path, rows: list[dict[str, Any]], spec: ExperimentSpec) -> None:
     out.mkdir(parents=True, exist_ok=True)
-    lines = ["modalities,streams,macro_f1_mean,macro_f1_std,folds"]
-    lines += [f"{r['modalities']},{r['streams']},{r['macro_f1_mean']:.4f},"
+    lines = ["modalities,recognizer,streams,macro_f1_mean,macro_f1_std,folds"]
+    lines += [f"{r['modalities']},{r['recognizer']},{r['streams']},{r['macro_f1_mean']:.4f},"
               f"{r['macro_f1_std']:.4f},{r['folds']}" for r in rows]
     (out / "ablation.csv").write_text("\n".join(lines) + "\n")
     split = spec.split if not spec.test else "explicit " + ",".join(spec.test)
     md = [f"# Modality ablation ({split}, {spec.config_name}, {spec.config.fusion} fusion)", "",
-          "| modalities | streams | macro F1 (mean ± std) | folds |", "|---|---|---|---|"]
-    md += [f"| {r['modalities']} | {r['streams']} | {r['macro_f1_mean']:.3f} ± "
-           f"{r['macro_f1_std']:.3f} | {r['folds']} |" for r in rows]
+          "| modalities | recogniser | streams | macro F1 (mean ± std) | folds |",
+          "|---|---|---|---|---|"]
+    md += [f"| {r['modalities']} | {r['recognizer']} | {r['streams']} | "
+           f"{r['macro_f1_mean']:.3f} ± {r['macro_f1_std']:.3f} | {r['folds']} |" for r in rows]
     (out / "ablation.md").write_text("\n".join(md) + "\n")
