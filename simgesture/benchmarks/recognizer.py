@@ -42,7 +42,7 @@ import torch
 import torch.nn.functional as F
 from torch.utils.flop_counter import FlopCounterMode
 
-from simgesture.recognition.config import FUSIONS, NAMED_CONFIGS, named_config
+from simgesture.recognition.config import BASELINE, FUSIONS, NAMED_CONFIGS, named_config
 from simgesture.recognition.encoders import StreamShape
 from simgesture.recognition.model import GestureRecognizer
 
@@ -233,7 +233,10 @@ def main(argv: list[str] | None = None) -> None:
     configs = [c.strip() for c in args.configs.split(",") if c.strip()]
     unknown = sorted(set(configs) - set(NAMED_CONFIGS))
     if unknown or not configs:
-        parser.error(f"--configs: unknown {unknown}; expected some of {sorted(NAMED_CONFIGS)}")
+        hint = (" (the baseline has no encoders, FLOPs or epochs to benchmark)"
+                if BASELINE in unknown else "")
+        parser.error(f"--configs: unknown {unknown}; expected some of {sorted(NAMED_CONFIGS)}"
+                     + hint)
     if (args.repeats < 1 or args.epoch_windows < 1 or args.batches < 1 or args.train_steps < 1
             or args.train_warmup < 1 or args.batch_seconds <= 0 or args.train_threads < 0):
         parser.error("counts must be positive (--train-threads: 0 or more)")

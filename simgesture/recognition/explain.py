@@ -33,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-from simgesture.recognition.checkpoint import CheckpointError, Recognizer
+from simgesture.recognition.checkpoint import BASELINE, CheckpointError, Recognizer
 from simgesture.recognition.heatmap import heatmap_png
 from simgesture.recognition.windows import GESTURE, Windows, session_windows
 from simgesture.streams.types import Dataset, Manifest
@@ -138,7 +138,8 @@ def explain(recognizer: Recognizer, dataset: Dataset, out: str | Path,
     correct = predicted == labels
     accuracy, sizes = class_means(correct.astype(float), labels, k)
     summary: dict[str, Any] = {
-        "fusion": recognizer.config.fusion, "checkpoint": recognizer.info,
+        "kind": recognizer.kind, "fusion": recognizer.config.fusion,
+        "checkpoint": recognizer.info,
         "stream_ids": streams, "classes": classes, "sessions": keys,
         "window": {"length_s": recognizer.window.length_s, "step_s": recognizer.window.step_s,
                    "threshold": recognizer.window.threshold},
@@ -316,6 +317,9 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     print(f"{summary['fusion']} fusion, {summary['windows']} gesture windows from "
           f"{len(summary['sessions'])} session(s), accuracy {summary['accuracy']:.3f}")
+    if summary["kind"] == BASELINE:
+        print("a baseline checkpoint has no per-modality LLRs or attention: only the per-class "
+              "accuracy is written")
     print(f"written to {out}/: {', '.join(summary['files'])}")
     return 0
 

@@ -19,6 +19,7 @@ import torch.nn.functional as F
 
 from simgesture.recognition.checkpoint import Recognizer
 from simgesture.recognition.metrics import macro_scores
+from simgesture.recognition.model import GestureRecognizer
 from simgesture.recognition.windows import GESTURE, Windows
 from simgesture.streams.types import modality_of
 
@@ -123,6 +124,9 @@ def _scheduler(optimiser: torch.optim.Optimizer, settings: TrainSettings,
 def fit(recognizer: Recognizer, train: Windows, validation: Windows, settings: TrainSettings,
         on_epoch: Callable[[EpochReport], None] | None = None) -> list[EpochReport]:
     """Train ``recognizer`` in place on gesture windows; returns the epoch history."""
+    if not isinstance(recognizer.model, GestureRecognizer):
+        raise TypeError("fit trains the deep model; the baseline has no epochs "
+                        "(use baseline_training.fit_baseline)")
     torch.manual_seed(settings.seed)
     device = settings.torch_device()
     model = recognizer.model.to(device)
