@@ -1,0 +1,202 @@
+"""The linear baseline: its features, checkpoints, missing streams, and a whole experiment."""
+
+import csv
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+import torch
+
+from simgesture.paths import asset_path
+from simgesture.recognition.ablation import run_ablation
+from simgesture.recognition.baseline import window_features
+from simgesture.recognition.checkpoint import CheckpointError, Recognizer
+from simgesture.recognition.config import BaselineConfig, ModelConfig, named_config
+from simgesture.recognition.experiment import ExperimentSpec, run_experiment
+from simgesture.recognition.normalisation import Standardiser
+from simgesture.recognition.training import TrainSettings
+from simgesture.recognition.windows import WindowSettings
+from simgesture.streams.recorded import read_dataset
+from simgesture.streams.types import DeviceRecording, DeviceSpec, Manifest, RawSession, Segment
+from simgesture.streams.writer import write_manifest, write_raw_session
+from simgesture.vocabulary import CLASS_NAMES
+
+WINDOW = WindowSettings(length_s=1.0, step_s=0.5)
+STREAMS = ["watch_left.acc", "watch_left.gyro", "glove_left.capa"]
+CHANNELS = [3, 3, 4]
+RATES = [100.0, 100.0, 50.0]
+MANIFEST = Manifest(
+    name="toy", classes=tuple(CLASS_NAMES), null_label="Null", sync_label="Clap",
+    devices=(DeviceSpec("watch_left", "left", 100.0,
+                        {"acc": ("ax", "ay", "az"), "gyro": ("gx", "gy", "gz")}),
+             DeviceSpec("glove_left", "left", 50.0, {"capa": ("c0", "c1", "c2", "c3")})))
+PERFORMED = 4  # classes 0..3: +ax, +ay, +az, -ax while the gesture lasts
+
+
+def toy_session(participant: str, seed: int) -> RawSession:
+    """40 s of noise; 1.5 s gestures of four classes, each an offset on one acc axis, with
+    0.5 s of Null between them."""
+    rng = np.random.default_rng(seed)
+    segments, t = [], 0.5
+    for i in range(20):
+        segments.append(Segment(t, t + 1.5, CLASS_NAMES[(i + seed) % PERFORMED]))
+        segments.append(Segment(t + 1.5, t + 2.0, "Null"))
+        t += 2.0
+    recordings = {}
+    for device in MANIFEST.devices:
+        time = np.arange(int(41 * device.rate_hz)) / device.rate_hz
+        columns = {c: rng.normal(size=len(time))
+                   for cols in device.modalities.values() for c in cols}
+        if device.name == "watch_left":
+            for s in segments:
+                if s.label == "Null":
+                    continue
+                k = CLASS_NAMES.index(s.label)
+                during = (time >= s.start) & (time < s.end)
+                columns["axayaz"[2 * (k % 3):2 * (k % 3) + 2]][during] += 3.0 if k < 3 else -3.0
+        recordings[device.name] = DeviceRecording(device.name, time, columns)
+    return RawSession(participant, "S1", recordings, tuple(segments))
+
+
+@pytest.fixture(scope="module")
+def dataset(tmp_path_factory):
+    root = tmp_path_factory.mktemp("toy-dataset")
+    write_manifest(root, MANIFEST)
+    for p, seed in (("P01", 0), ("P02", 1), ("P03", 2)):
+        write_raw_session(root, MANIFEST, toy_session(p, seed))
+    return read_dataset(root)
+
+
+def baseline_recognizer(seed: int = 0) -> Recognizer:
+    pairs = list(zip(STREAMS, CHANNELS, strict=True))
+    std = Standardiser({s: np.zeros(c, np.float32) for s, c in pairs},
+                       {s: np.ones(c, np.float32) for s, c in pairs})
+    recognizer = Recognizer.create(STREAMS, CHANNELS, RATES, list(CLASS_NAMES),
+                                   BaselineConfig(), std, WINDOW)
+    generator = torch.Generator().manual_seed(seed)
+    with torch.no_grad():  # as if fitted: any weights, mean and scale
+        for tensor in (recognizer.model.weight, recognizer.model.bias,
+                       recognizer.model.feature_mean):
+            tensor.copy_(torch.randn(tensor.shape, generator=generator))
+        recognizer.model.feature_scale.copy_(
+            torch.rand(recognizer.model.feature_scale.shape, generator=generator) + 0.5)
+    return recognizer
+
+
+def raw_inputs(count: int = 5, seed: int = 0) -> dict[str, np.ndarray]:
+    rng = np.random.default_rng(seed)
+    return {s: rng.normal(size=(count, WINDOW.samples(r), c)).astype(np.float32)
+            for s, c, r in zip(STREAMS, CHANNELS, RATES, strict=True)}
+
+
+def test_window_features_are_slice_means_and_stds_then_min_and_max():
+    x = torch.arange(8.0).reshape(1, 8, 1) ** 2  # 0, 1, 4, ..., 49 in one channel
+    f = window_features(x, slices=4)[0]
+    pairs = x[0, :, 0].reshape(4, 2)
+    assert torch.allclose(f[:4], pairs.mean(dim=1))
+    assert torch.allclose(f[4:8], pairs.std(dim=1, unbiased=False))
+    assert f[8:].tolist() == [0.0, 49.0]
+
+
+def test_scores_are_finite_log_probabilities_of_the_right_shape():
+    out = baseline_recognizer().classify(raw_inputs())
+    assert out.scores.shape == (5, len(CLASS_NAMES)) and torch.isfinite(out.scores).all()
+    assert torch.allclose(out.scores.exp().sum(dim=1), torch.ones(5), atol=1e-5)
+    assert out.modality_logits.numel() == 0 and out.llr is None and out.attention is None
+
+
+def test_a_checkpoint_round_trips_scores_kind_and_config(tmp_path):
+    recognizer = baseline_recognizer()
+    recognizer.config  # noqa: B018 - the property must work for the baseline
+    before = recognizer.classify(raw_inputs()).scores
+    path = recognizer.save(tmp_path / "baseline.pt")
+    loaded = Recognizer.load(path)
+    assert loaded.kind == "baseline" and loaded.config == recognizer.config
+    assert torch.equal(loaded.classify(raw_inputs()).scores, before)
+    assert torch.load(path, weights_only=True)["kind"] == "baseline"
+
+
+def test_a_checkpoint_without_a_kind_is_the_deep_model_and_an_unknown_kind_is_refused(tmp_path):
+    assert Recognizer.load(asset_path("recognizer", "compact_llr.pt")).kind == "deep"
+    data = torch.load(asset_path("recognizer", "compact_llr.pt"), weights_only=True)
+    torch.save({**data, "kind": "forest"}, tmp_path / "odd.pt")
+    with pytest.raises(CheckpointError, match="unknown kind 'forest'"):
+        Recognizer.load(tmp_path / "odd.pt")
+
+
+def test_a_missing_stream_adds_nothing_as_if_its_weights_were_zero():
+    recognizer, inputs = baseline_recognizer(), raw_inputs()
+    missing = recognizer.classify({k: v for k, v in inputs.items() if k != STREAMS[1]}).scores
+    assert torch.isfinite(missing).all()
+    zeroed = baseline_recognizer()
+    first = zeroed.model.widths[0]
+    with torch.no_grad():
+        zeroed.model.weight[:, first:first + zeroed.model.widths[1]] = 0.0
+    assert torch.allclose(missing, zeroed.classify(inputs).scores, atol=1e-5)
+    assert not torch.allclose(missing, recognizer.classify(inputs).scores, atol=1e-3)
+
+
+def test_named_baseline_config_refuses_a_fusion():
+    assert named_config("baseline") == BaselineConfig()
+    assert named_config("compact").fusion == "llr"
+    with pytest.raises(ValueError, match="no fusion"):
+        named_config("baseline", "attention")
+    assert BaselineConfig.from_dict(BaselineConfig().to_dict()) == BaselineConfig()
+    with pytest.raises(ValueError, match="unknown keys"):
+        BaselineConfig.from_dict({"slices": 4, "width": 8})
+
+
+@pytest.fixture(scope="module")
+def experiment(dataset, tmp_path_factory):
+    out = tmp_path_factory.mktemp("baseline-run")
+    spec = ExperimentSpec(test=["P03"], config=BaselineConfig(penalties=(0.01, 1.0)),
+                          config_name="baseline", window=WINDOW)
+    reports = []
+    summary = run_experiment(dataset, spec, out,
+                             progress=lambda *_: reports.append)
+    return out, summary, reports
+
+
+def test_the_baseline_learns_a_separable_toy_set(experiment):
+    _, summary, reports = experiment
+    assert summary["macro_f1"]["mean"] > 0.9  # chance is 1/4
+    assert summary["segment_evidence_accuracy"]["mean"] > 0.9
+    assert [r.penalty for r in reports] == [0.01, 1.0]  # progress: one report per C
+
+
+def test_an_experiment_writes_metrics_predictions_segments_and_a_checkpoint(experiment):
+    out, _, _ = experiment
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["config"] == "baseline" and metrics["fusion"] == "features"
+    fold = metrics["folds"][0]
+    for key in ("segment_vote_accuracy", "segment_vote_macro_f1", "segment_evidence_accuracy",
+                "segment_evidence_macro_f1"):
+        assert 0.0 <= fold[key] <= 1.0 and set(metrics[key]) == {"mean", "std"}
+    assert fold["penalty"] in (0.01, 1.0) and fold["penalties_tried"] == 2
+    assert metrics["segments"] == fold["segments"] == 20  # every gesture of P03 has windows
+    with (out / "predictions.csv").open() as handle:
+        assert list(csv.DictReader(handle))
+    with (out / "predictions_segments.csv").open() as handle:
+        rows = list(csv.DictReader(handle))
+    assert list(rows[0]) == ["participant", "session", "segment_start", "segment_end",
+                             "true_label", "vote_label", "evidence_label", "evidence_margin",
+                             "windows"]
+    assert len(rows) == 20 and {r["participant"] for r in rows} == {"P03"}
+    assert all(float(r["evidence_margin"]) >= 0 and int(r["windows"]) >= 1 for r in rows)
+    recognizer = Recognizer.load(out / "folds" / fold["fold"] / "checkpoint.pt")
+    assert recognizer.kind == "baseline" and recognizer.info["penalty"] == fold["penalty"]
+    assert recognizer.model.streams[0].stream_id == STREAMS[0]  # what the online backend reads
+
+
+def test_ablation_of_a_deep_config_ends_with_a_baseline_row(dataset, tmp_path):
+    spec = ExperimentSpec(test=["P03"], config=ModelConfig(width=8), config_name="tiny",
+                          window=WINDOW, train=TrainSettings(max_epochs=1, batch_size=64))
+    rows = run_ablation(dataset, spec, tmp_path, combinations=(("acc",),),
+                        baseline=BaselineConfig(penalties=(1.0,)))
+    assert [(r["modalities"], r["recognizer"]) for r in rows] == [("ACC", "tiny"),
+                                                                   ("ACC", "baseline")]
+    assert "| ACC | baseline | 1 |" in (tmp_path / "ablation.md").read_text()
+    plain = run_ablation(dataset, dataclasses.replace(spec, config=BaselineConfig(
+        penalties=(1.0,)), config_name="baseline"), tmp_path / "b", combinations=(("acc",),))
+    assert [r["recognizer"] for r in plain] == ["baseline"]  # no second baseline row
