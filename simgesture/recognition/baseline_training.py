@@ -1,6 +1,8 @@
 """Fitting the linear baseline: scikit-learn's multinomial logistic regression (L2) on the
 standardised window features, one fit per value of C in the config's grid, the one with the
-best validation macro F1 kept (ties: the lower validation log-loss). Like the deep model it
+best validation macro F1 kept (ties: the lower validation log-loss). The grid is walked from
+the strongest penalty up, each fit starting from the previous solution: the loss is strictly
+convex, so this reaches the same optimum in a fraction of the iterations. Like the deep model it
 trains and validates on gesture windows only; Null and sync windows are for rejection.
 
 The fitted coefficients are copied into the ``BaselineClassifier``'s parameters, so running and
@@ -71,25 +73,28 @@ def fit_baseline(recognizer: Recognizer, train: Windows, validation: Windows,
     x_val = (window_feature_matrix(recognizer, validation) - mean) / scale
     classes = len(recognizer.classes)
     best: tuple[float, float] = (-1.0, -np.inf)
-    best_fit: LogisticRegression | None = None
+    best_coefficients: tuple[np.ndarray, np.ndarray] | None = None
     best_penalty, history = 0.0, []
-    penalties = model.config.penalties
+    penalties = sorted(model.config.penalties)
+    # l1_ratio 0 is the L2 penalty; with L-BFGS and several classes the loss is multinomial.
+    fitted = LogisticRegression(l1_ratio=0.0, solver="lbfgs", max_iter=model.config.max_iter,
+                                warm_start=True, random_state=settings.seed)
     for index, penalty in enumerate(penalties, start=1):
         started = time.perf_counter()
-        fitted, converged = _fit_one(x_train, train.labels, penalty, model.config.max_iter,
-                                     settings.seed)
-        probabilities = _full_probabilities(fitted, x_val, classes)
+        converged = _fit(fitted.set_params(C=penalty), x_train, train.labels)
+        coefficients = _full_coefficients(fitted, classes)
+        probabilities = _probabilities(coefficients, x_val)
         f1 = macro_scores(validation.labels, probabilities.argmax(axis=1), classes)["macro_f1"]
         loss = float(-np.mean(np.log(np.maximum(
             probabilities[np.arange(len(validation)), validation.labels], 1e-12))))
         if (f1, -loss) > best:
-            best, best_fit, best_penalty = (f1, -loss), fitted, penalty
+            best, best_coefficients, best_penalty = (f1, -loss), coefficients, penalty
         report = PenaltyReport(index, len(penalties), penalty, f1, loss, best[0], best_penalty,
                                converged, time.perf_counter() - started)
         history.append(report)
         if on_penalty is not None:
             on_penalty(report)
-    _copy_into(model, best_fit, mean, scale, classes)
+    _copy_into(model, best_coefficients, mean, scale)
     model.eval()
     return history
 
@@ -100,22 +105,19 @@ def _baseline(recognizer: Recognizer) -> BaselineClassifier:
     return recognizer.model
 
 
-def _fit_one(x: np.ndarray, y: np.ndarray, penalty: float, max_iter: int,
-             seed: int) -> tuple[LogisticRegression, bool]:
-    # l1_ratio 0 is the L2 penalty; with L-BFGS and several classes the loss is multinomial.
-    fitted = LogisticRegression(C=penalty, l1_ratio=0.0, solver="lbfgs", max_iter=max_iter,
-                                random_state=seed)
+def _fit(fitted: LogisticRegression, x: np.ndarray, y: np.ndarray) -> bool:
+    """Fit in place; whether L-BFGS converged."""
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", ConvergenceWarning)
         fitted.fit(x, y)
-    return fitted, not any(issubclass(w.category, ConvergenceWarning) for w in caught)
+    return not any(issubclass(w.category, ConvergenceWarning) for w in caught)
 
 
 def _full_coefficients(fitted: LogisticRegression, classes: int
                        ) -> tuple[np.ndarray, np.ndarray]:
     """(classes, F) weights and (classes,) biases over the whole vocabulary: sklearn's are
     over the classes training had, and binary problems have one row."""
-    coef, intercept = fitted.coef_, fitted.intercept_
+    coef, intercept = fitted.coef_.copy(), fitted.intercept_.copy()
     if len(fitted.classes_) == 2:  # sigmoid(w·x + b) is the softmax of ±(w·x + b)/2
         coef, intercept = np.vstack([-coef / 2, coef / 2]), np.array([-1, 1]) * intercept / 2
     weight = np.zeros((classes, coef.shape[1]))
@@ -124,17 +126,17 @@ def _full_coefficients(fitted: LogisticRegression, classes: int
     return weight, bias
 
 
-def _full_probabilities(fitted: LogisticRegression, x: np.ndarray, classes: int) -> np.ndarray:
-    weight, bias = _full_coefficients(fitted, classes)
+def _probabilities(coefficients: tuple[np.ndarray, np.ndarray], x: np.ndarray) -> np.ndarray:
+    weight, bias = coefficients
     logits = x @ weight.T + bias
     logits -= logits.max(axis=1, keepdims=True)
     p = np.exp(logits)
     return p / p.sum(axis=1, keepdims=True)
 
 
-def _copy_into(model: BaselineClassifier, fitted: LogisticRegression, mean: np.ndarray,
-               scale: np.ndarray, classes: int) -> None:
-    weight, bias = _full_coefficients(fitted, classes)
+def _copy_into(model: BaselineClassifier, coefficients: tuple[np.ndarray, np.ndarray],
+               mean: np.ndarray, scale: np.ndarray) -> None:
+    weight, bias = coefficients
     with torch.no_grad():
         model.weight.copy_(torch.from_numpy(weight))
         model.bias.copy_(torch.from_numpy(bias))
