@@ -7,7 +7,9 @@ import pytest
 
 from simgesture.recognition.checkpoint import Recognizer
 from simgesture.recognition.config import ModelConfig
+from simgesture.recognition.decision import DecisionSettings
 from simgesture.recognition.experiment import ExperimentSpec, run_experiment
+from simgesture.recognition.operating_points import loop_settings, points_key
 from simgesture.recognition.training import TrainSettings
 from simgesture.streams.recorded import read_dataset
 from simgesture.streams.synth import synthesize_dataset
@@ -51,3 +53,18 @@ def test_writes_metrics_confusion_predictions_and_a_runnable_checkpoint(trained)
     recognizer = Recognizer.load(out / "folds" / "P01_S1" / "checkpoint.pt")
     assert recognizer.classes == list(dataset.manifest.classes)
     assert recognizer.info["fold"] == "P01_S1"
+
+
+def test_the_checkpoint_carries_operating_points_for_both_rules_into_the_loop(trained):
+    out, _, dataset = trained
+    recognizer = Recognizer.load(out / "folds" / "P01_S1" / "checkpoint.pt")
+    classes = recognizer.classes
+    agreement = loop_settings(recognizer.info, classes, DecisionSettings())
+    evidence = loop_settings(recognizer.info, classes, DecisionSettings(rule="evidence"))
+    assert agreement.rule == "agreement" and len(agreement.class_margins) == len(classes)
+    assert evidence.rule == "evidence" and len(evidence.class_margins) == len(classes)
+    # the evidence rule's Null hypothesis is the checkpoint's Null calibration
+    assert evidence.null_margins == tuple(recognizer.info["rejection_margins"][c]
+                                          for c in classes)
+    stored = recognizer.info[points_key("evidence")]["validation"]
+    assert stored["instances"] > 0 and 0.0 <= stored["recall"] <= 1.0
