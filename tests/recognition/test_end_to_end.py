@@ -56,7 +56,7 @@ def test_writes_metrics_confusion_predictions_and_a_runnable_checkpoint(trained)
 
 
 def test_the_checkpoint_carries_operating_points_for_both_rules_into_the_loop(trained):
-    out, _, dataset = trained
+    out, _, _ = trained
     recognizer = Recognizer.load(out / "folds" / "P01_S1" / "checkpoint.pt")
     classes = recognizer.classes
     agreement = loop_settings(recognizer.info, classes, DecisionSettings())
