@@ -10,6 +10,20 @@ from typing import Any, ClassVar
 FUSIONS = ("llr", "attention")
 
 
+def _from_dict(cls: type, data: dict[str, Any], what: str, tuples: dict[str, type]) -> Any:
+    """``cls`` from a checkpoint's dict: unknown keys refused, the ``tuples`` fields (stored
+    as lists) turned back into tuples of their element type."""
+    known = {f.name for f in dataclasses.fields(cls)}
+    unknown = sorted(set(data) - known)
+    if unknown:
+        raise ValueError(f"{what}: unknown keys {unknown}")
+    values = dict(data)
+    for name, kind in tuples.items():
+        if name in values:
+            values[name] = tuple(kind(v) for v in values[name])
+    return cls(**values)
+
+
 @dataclass(frozen=True)
 class ModelConfig:
     """Sizes of the per-modality encoders and the fusion."""
@@ -37,14 +51,7 @@ class ModelConfig:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> ModelConfig:
-        known = {f.name for f in dataclasses.fields(cls)}
-        unknown = sorted(set(data) - known)
-        if unknown:
-            raise ValueError(f"model config: unknown keys {unknown}")
-        values = dict(data)
-        if "strides" in values:
-            values["strides"] = tuple(values["strides"])
-        return cls(**values)
+        return _from_dict(cls, data, "model config", {"strides": int})
 
 
 NAMED_CONFIGS = {
@@ -89,14 +96,7 @@ class BaselineConfig:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> BaselineConfig:
-        known = {f.name for f in dataclasses.fields(cls)}
-        unknown = sorted(set(data) - known)
-        if unknown:
-            raise ValueError(f"baseline config: unknown keys {unknown}")
-        values = dict(data)
-        if "penalties" in values:
-            values["penalties"] = tuple(float(c) for c in values["penalties"])
-        return cls(**values)
+        return _from_dict(cls, data, "baseline config", {"penalties": float})
 
 
 AnyConfig = ModelConfig | BaselineConfig
