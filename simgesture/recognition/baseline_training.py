@@ -19,6 +19,7 @@ import numpy as np
 import torch
 from sklearn.exceptions import ConvergenceWarning
 from sklearn.linear_model import LogisticRegression
+from threadpoolctl import threadpool_limits
 
 from simgesture.recognition.baseline import BaselineClassifier
 from simgesture.recognition.checkpoint import Recognizer
@@ -81,7 +82,9 @@ def fit_baseline(recognizer: Recognizer, train: Windows, validation: Windows,
                                 warm_start=True, random_state=settings.seed)
     for index, penalty in enumerate(penalties, start=1):
         started = time.perf_counter()
-        converged = _fit(fitted.set_params(C=penalty), x_train, train.labels)
+        # One BLAS thread: L-BFGS's sums then come out the same on any machine.
+        with threadpool_limits(limits=1):
+            converged = _fit(fitted.set_params(C=penalty), x_train, train.labels)
         coefficients = _full_coefficients(fitted, classes)
         probabilities = _probabilities(coefficients, x_val)
         f1 = macro_scores(validation.labels, probabilities.argmax(axis=1), classes)["macro_f1"]
