@@ -10,6 +10,7 @@ from simgesture.recognition.config import ModelConfig
 from simgesture.recognition.decision import DecisionSettings
 from simgesture.recognition.experiment import ExperimentSpec, run_experiment
 from simgesture.recognition.operating_points import loop_settings, points_key
+from simgesture.recognition.tradeoff import main as tradeoff_main
 from simgesture.recognition.training import TrainSettings
 from simgesture.streams.recorded import read_dataset
 from simgesture.streams.synth import synthesize_dataset
@@ -68,3 +69,23 @@ def test_the_checkpoint_carries_operating_points_for_both_rules_into_the_loop(tr
                                           for c in classes)
     stored = recognizer.info[points_key("evidence")]["validation"]
     assert stored["instances"] > 0 and 0.0 <= stored["recall"] <= 1.0
+
+
+def test_operating_points_command_adds_evidence_points_to_a_checkpoint(trained, tmp_path):
+    out, _, _ = trained
+    checkpoint = out / "folds" / "P01_S1" / "checkpoint.pt"
+    source = Recognizer.load(checkpoint)
+    del source.info[points_key("evidence")]  # a checkpoint from before the evidence rule
+    older = source.save(tmp_path / "older.pt")
+    written = tmp_path / "with-evidence.pt"
+    code = tradeoff_main([str(older), str(out.parent / "data"), "--out", str(tmp_path / "op"),
+                          "--select", "P01/S2", "--rule", "evidence", "--write", str(written)])
+    assert code == 0
+    recognizer = Recognizer.load(written)
+    settings = loop_settings(recognizer.info, recognizer.classes,
+                             DecisionSettings(rule="evidence"))
+    assert settings.rule == "evidence" and len(settings.class_margins) == len(source.classes)
+    assert recognizer.info["operating_points"] == source.info["operating_points"]  # kept
+    report = json.loads((tmp_path / "op" / "operating_points.json").read_text())
+    assert report["selection_sessions"] == ["P01/S2"]
+    assert report["operating_points"]["rule"]["rule"] == "evidence"
