@@ -336,8 +336,10 @@ def build_parser() -> argparse.ArgumentParser:
     _add_study_arguments(study)
     study.add_argument("--conditions", required=True,
                        help="comma-separated: oracle, model[:CKPT], accuracy:P, "
-                            "confusion:FILE, swap:A>B[@P]; 'dangerous' adds a swap probe "
-                            "of every dangerous pair")
+                            "confusion:FILE, swap:A>B[@P], each optionally +agreement or "
+                            "+evidence (the decision rule it flies under, e.g. "
+                            "model,model+evidence); 'dangerous' adds a swap probe of every "
+                            "dangerous pair")
     study.add_argument("--out", required=True, help="study folder (resumed when it exists)")
     study.add_argument("--backend", choices=["local", "ray"], default="local")
     study.add_argument("--ray-address", default=None,

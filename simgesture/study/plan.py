@@ -9,6 +9,7 @@ from pathlib import Path
 
 from simgesture.missions.recognizers import canonical_recognizer
 from simgesture.missions.scenario import load_scenario
+from simgesture.recognition.decision import RULES
 from simgesture.vocabulary import Gesture
 
 RECORD_MODES = ("failures", "all", "none")
@@ -51,13 +52,22 @@ class StudySpec:
                 for seed in self.seeds]
 
 
+def split_rule(condition: str) -> tuple[str, str | None]:
+    """A condition as (recogniser, decision rule or None): ``model+evidence`` flies the model
+    under the evidence rule; a condition without ``+RULE`` leaves the rule to the study or
+    the scenario."""
+    recognizer, plus, rule = condition.rpartition("+")
+    return (recognizer, rule) if plus and rule in RULES else (condition, None)
+
+
 def swap_condition(source: Gesture, target: Gesture, probability: float) -> str:
     return f"swap:{source.label}>{target.label}@{probability:g}"
 
 
 def parse_conditions(text: str) -> tuple[str, ...]:
-    """Comma-separated recogniser strings, each checked and spelt one way; ``dangerous``
-    expands to a swap probe of every dangerous pair."""
+    """Comma-separated recogniser strings, each checked and spelt one way and optionally
+    followed by ``+agreement`` or ``+evidence`` (the decision rule it flies under);
+    ``dangerous`` expands to a swap probe of every dangerous pair."""
     conditions: list[str] = []
     for item in (part.strip() for part in text.split(",")):
         if not item:
@@ -66,7 +76,8 @@ def parse_conditions(text: str) -> tuple[str, ...]:
             conditions += [swap_condition(a, b, DANGEROUS_SWAP_PROBABILITY)
                            for a, b in DANGEROUS_SWAPS]
             continue
-        conditions.append(canonical_recognizer(item))
+        recognizer, rule = split_rule(item)
+        conditions.append(canonical_recognizer(recognizer) + (f"+{rule}" if rule else ""))
     if not conditions:
         raise ValueError("--conditions: give at least one condition")
     twice = sorted({c for c in conditions if conditions.count(c) > 1})

@@ -13,7 +13,7 @@ from typing import Any
 from simgesture.missions.episode import SCORE_TERMS
 from simgesture.missions.recognizers import parse_recognizer
 from simgesture.study.executors import run_local, run_ray
-from simgesture.study.plan import RECORD_MODES, StudySpec
+from simgesture.study.plan import RECORD_MODES, StudySpec, split_rule
 from simgesture.study.results import KEY_COLUMNS, ResultsTable
 from simgesture.study.worker import RunTask
 
@@ -57,7 +57,7 @@ def check_settings(spec: StudySpec, path: Path) -> None:
     limit or decision rule, an edited scenario, another checkpoint or confusion matrix
     behind a condition."""
     files = {c: str(choice.path) for c in spec.conditions
-             if (choice := parse_recognizer(c)).path is not None}
+             if (choice := parse_recognizer(split_rule(c)[0])).path is not None}
     settings = {"time_limit_s": spec.time_limit_s, "rule": spec.rule,
                 "scenarios": {n: _digest(p) for n, p in sorted(spec.scenarios.items())},
                 "files": {c: _digest(Path(f)) for c, f in sorted(files.items())}}

@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from simgesture.missions.recognizers import load_recognizer, parse_recognizer
-from simgesture.study.plan import RunKey, slug
+from simgesture.study.plan import RunKey, slug, split_rule
 
 
 @dataclass(frozen=True)
@@ -35,7 +35,7 @@ def warm_up(conditions: tuple[str, ...]) -> None:
 
     torch.set_num_threads(1)
     for condition in conditions:
-        choice = parse_recognizer(condition)
+        choice = parse_recognizer(split_rule(condition)[0])
         if choice.name == "model":
             load_recognizer(choice.path)
 
@@ -69,9 +69,10 @@ def execute(task: RunTask) -> dict[str, Any]:
         scenario = load_scenario(task.scenario_file)
         if task.time_limit_s is not None:
             scenario = dataclasses.replace(scenario, time_limit_s=task.time_limit_s)
+        recognizer, rule = split_rule(key.condition)
         scores = run_scenario(scenario, RunOptions(
-            recognizer=key.condition, seed=key.seed, out=out, camera_fps=task.camera_fps,
-            record=out is not None, rule=task.rule))
+            recognizer=recognizer, seed=key.seed, out=out, camera_fps=task.camera_fps,
+            record=out is not None, rule=rule or task.rule))
     except Exception as error:  # reported in the row: the sweep goes on
         last = traceback.extract_tb(error.__traceback__)[-1]
         row["error"] = f"{type(error).__name__}: {error} ({Path(last.filename).name}:" \

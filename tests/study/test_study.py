@@ -162,6 +162,16 @@ def test_the_study_rule_reaches_every_run(tmp_path):
     assert {row["rule"] for row in plain.rows.values()} == {"agreement"}  # the scenarios'
 
 
+def test_a_condition_can_name_its_rule_and_both_rules_share_one_study(tmp_path):
+    assert parse_conditions("model+evidence, oracle") == ("model+evidence", "oracle")
+    spec = dataclasses.replace(tiny_spec(("oracle", "oracle+evidence"), seeds=(0,)),
+                               time_limit_s=5.0)
+    table = run_study(spec, tmp_path, progress=False)
+    rules = {(row["condition"], row["rule"]) for row in table.rows.values()}
+    assert rules == {("oracle", "agreement"), ("oracle+evidence", "evidence")}
+    assert "oracle+evidence" in (tmp_path / "report.md").read_text()
+
+
 def test_conditions_are_checked_and_spelt_one_way(tmp_path):
     assert len(parse_conditions("oracle,dangerous")) > 10
     assert parse_conditions("swap:up>down, accuracy:0.90,model") == (
