@@ -45,6 +45,8 @@ from simgesture.recognition.replay import (
 )
 
 OFFSETS = np.arange(-3.0, 6.01, 0.5)
+# Evidence accumulates over hops: its margins are several windows' worth, and so are its steps.
+EVIDENCE_OFFSETS = 4.0 * OFFSETS
 
 
 def sweep(sessions: Sequence[HopScores], settings: DecisionSettings, margins: np.ndarray,
@@ -125,10 +127,12 @@ def run(recognizer: Recognizer, hops: dict[str, HopScores], select: list[str], o
             report[name]["held_out"] = _overall(loop_counts(held_out, settings_now))
     report["table"] = table(recognizer.classes, current,
                             loop_counts(chosen_on, with_margins(settings, current)), points)
-    curves = {name: sweep(chosen_on, settings, margins)
+    offsets = EVIDENCE_OFFSETS if settings.rule == "evidence" else OFFSETS
+    curves = {name: sweep(chosen_on, settings, margins, offsets)
               for name, margins in (("today's margins", current), ("chosen margins", chosen))}
-    report["figure"] = str(tradeoff_png(curves, OFFSETS, targets, out / "tradeoff.png",
-                                        f"trade-off on {len(chosen_on)} session(s)"))
+    report["figure"] = str(tradeoff_png(curves, offsets, targets, out / "tradeoff.png",
+                                        f"{settings.rule} rule: trade-off on {len(chosen_on)} "
+                                        "session(s)"))
     report["operating_points"] = points.to_info()
     out.mkdir(parents=True, exist_ok=True)
     (out / "operating_points.json").write_text(json.dumps(report, indent=2) + "\n")
