@@ -32,8 +32,7 @@ class WindowVerdict:
 
     @property
     def margin(self) -> float:
-        best = np.sort(self.scores)[-2:]
-        return float(best[1] - best[0])
+        return float(leads(self.scores)[1][0])
 
 
 @dataclass(frozen=True)
@@ -86,6 +85,14 @@ class DecisionSettings:
         return np.maximum(self.min_margin, own)
 
 
+def leads(scores: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per row of (H, N) scores or accumulated evidence: the leading class and its lead over
+    the runner-up."""
+    scores = np.atleast_2d(scores)
+    best = np.sort(scores, axis=1)[:, -2:]
+    return scores.argmax(axis=1), best[:, 1] - best[:, 0]
+
+
 LOW_PROBABILITY, SMALL_MARGIN = -1, -2  # what ``screen`` gives a window it rejects
 _REJECTED = {LOW_PROBABILITY: "rejected as Null: low probability",
              SMALL_MARGIN: "rejected as Null: small margin"}
@@ -98,9 +105,7 @@ def screen(scores: np.ndarray, probabilities: np.ndarray,
     and its margin threshold (the larger of ``min_margin`` and its class margin), else
     ``LOW_PROBABILITY`` or ``SMALL_MARGIN``."""
     scores, probabilities = np.atleast_2d(scores), np.atleast_2d(probabilities)
-    top = scores.argmax(axis=1)
-    best = np.sort(scores, axis=1)[:, -2:]
-    margin = best[:, 1] - best[:, 0]
+    top, margin = leads(scores)
     needed = settings.margins(scores.shape[1])[top]
     return np.where(probabilities[np.arange(len(top)), top] < settings.min_probability,
                     LOW_PROBABILITY, np.where(margin < needed, SMALL_MARGIN, top))

@@ -25,7 +25,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.signal import lfilter
 
-from simgesture.recognition.decision import Decision, DecisionSettings, WindowVerdict
+from simgesture.recognition.decision import Decision, DecisionSettings, WindowVerdict, leads
 from simgesture.vocabulary import GESTURES
 
 
@@ -56,13 +56,6 @@ def unreset(scores: np.ndarray, settings: DecisionSettings) -> np.ndarray:
     when the settings have ``null_margins``."""
     added = increments(with_null(scores, settings.null_margins), settings.evidence_cap)
     return lfilter([1.0], [1.0, -settings.leak], added, axis=0)
-
-
-def leads(evidence: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Per row of (H, N) evidence: the leading class and its lead over the runner-up."""
-    evidence = np.atleast_2d(evidence)
-    best = np.sort(evidence, axis=1)[:, -2:]
-    return evidence.argmax(axis=1), best[:, 1] - best[:, 0]
 
 
 def evidence_decisions(times: np.ndarray, scores: np.ndarray, settings: DecisionSettings,
@@ -133,9 +126,9 @@ class EvidenceRule:
         evidence = self._total - s.leak ** float(self._since_reset) * self._at_reset
         tops, lead_values = leads(evidence)
         top, lead = int(tops[0]), float(lead_values[0])
-        needed = float(_needed(s, len(scores))[top])
         if top == len(scores):
             return None, "evidence for Null", False
+        needed = float(s.margins(len(scores))[top])
         if lead < needed:
             return None, f"accumulating evidence ({lead:.1f} of {needed:.1f})", False
         if t - self._last_accept < s.refractory_s:

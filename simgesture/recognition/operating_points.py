@@ -32,8 +32,8 @@ from typing import Any
 import numpy as np
 
 from simgesture.recognition.checkpoint import Recognizer
-from simgesture.recognition.decision import DecisionSettings
-from simgesture.recognition.evidence import leads, unreset
+from simgesture.recognition.decision import DecisionSettings, leads
+from simgesture.recognition.evidence import unreset
 from simgesture.recognition.replay import (
     CREDIT_S,
     HopScores,
