@@ -220,11 +220,13 @@ def write_report(rows: list[Row], out: Path) -> Path:
     seeds = sorted({r["seed"] for r in rows})
     groups = _by(rows, "scenario", "condition")
     broken = sum(1 for r in rows if r.get("error"))
+    rules = sorted({r["rule"] for r in rows if r.get("rule")})
     text = ["# Misclassification-impact study", "",
             f"{len(rows)} runs: {len(scenarios)} scenarios × "
             f"{len({r['condition'] for r in rows})} conditions × {len(seeds)} seeds"
             + (f"; {broken} broke with an error and are left out of the rates (listed at "
-               "the end)." if broken else "."), ""]
+               "the end)." if broken else ".")
+            + (f" Decision rule: {', '.join(rules)}." if rules else ""), ""]
     if conditions:
         _figure_success(rows, conditions, scenarios, out / "success.png")
         text += ["## Mission success by scenario and condition", "",

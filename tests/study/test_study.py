@@ -158,6 +158,7 @@ def test_the_study_rule_reaches_every_run(tmp_path):
                                time_limit_s=5.0)
     table = run_study(spec, tmp_path, progress=False)
     assert {row["rule"] for row in table.rows.values()} == {"evidence"}
+    assert "Decision rule: evidence." in (tmp_path / "report.md").read_text()
     plain = run_study(dataclasses.replace(spec, rule=None), tmp_path / "plain", progress=False)
     assert {row["rule"] for row in plain.rows.values()} == {"agreement"}  # the scenarios'
 
