@@ -176,7 +176,7 @@ def _experiment_spec(args: argparse.Namespace, modalities: str | None = None):
     from simgesture.recognition.windows import WindowSettings
 
     try:
-        config = named_config(args.config, args.fusion)
+        config = named_config(args.config, args.fusion, args.null_class)
     except ValueError as error:
         raise SystemExit(f"simgesture: --config {args.config}: {error}") from None
     return ExperimentSpec(
@@ -277,6 +277,9 @@ def _add_experiment_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--config", choices=["compact", "paper", "baseline"], default="compact",
                         help="baseline: per-channel window statistics and logistic regression, "
                              "C chosen on validation (no epochs, schedule or device)")
+    parser.add_argument("--null-class", action=argparse.BooleanOptionalAction, default=None,
+                        help="deep configs: one more output, Null, trained on the windows of "
+                             "no gesture (default: on for compact, off for paper, the study's)")
     parser.add_argument("--window", type=float, default=3.0, help="window length, s")
     parser.add_argument("--step", type=float, default=1.0, help="window step, s")
     parser.add_argument("--threshold", type=float, default=0.75,

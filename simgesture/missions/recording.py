@@ -111,9 +111,12 @@ class EpisodeRecording:
             llr = None if verdicts[0].llr is None else np.stack([v.llr for v in verdicts])
             attention = (None if verdicts[0].attention is None
                          else np.stack([v.attention for v in verdicts]))
+            null = (None if verdicts[0].null is None
+                    else np.array([v.null for v in verdicts], dtype=float))
             r.recognition(np.array([t for t, _ in self._verdicts]),
                           np.stack([v.scores for v in verdicts]), self.classes, llr, attention,
-                          self.stream_ids if llr is not None or attention is not None else ())
+                          self.stream_ids if llr is not None or attention is not None else (),
+                          null)
             self._verdicts.clear()
         if self._decisions:
             r.decisions(np.array([t for t, _ in self._decisions]),

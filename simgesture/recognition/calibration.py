@@ -1,7 +1,8 @@
 """Null rejection calibrated on held-out data, one threshold per class.
 
-The classifier has no Null class (Null windows are not trained on), so a window is rejected
-when the fused-score margin between its top two classes is small. How small depends on the
+A classifier without a Null class never trains on Null windows, so a window is rejected when
+the fused-score margin between its top two classes is small; with a Null class, Null is one
+of those classes and a window it tops is no impostor of any gesture. How small depends on the
 model and on the class: a window that puts class c on top while nobody performs c anywhere in
 it (an *impostor* of c) is what would become a false activation. Each class's threshold is the
 margin that ``quantile`` of its impostors stay below (all of them by default). Windows that
@@ -14,14 +15,14 @@ from __future__ import annotations
 import numpy as np
 
 from simgesture.recognition.checkpoint import Recognizer
+from simgesture.recognition.decision import leads
 from simgesture.recognition.windows import Windows
 
 
 def fused_margins(recognizer: Recognizer, windows: Windows) -> tuple[np.ndarray, np.ndarray]:
-    """Per window: (top class, margin between the top two fused scores)."""
-    scores = recognizer.classify(windows.inputs).scores.numpy()
-    best = np.sort(scores, axis=1)
-    return scores.argmax(axis=1), best[:, -1] - best[:, -2]
+    """Per window: (top class, margin between the top two fused scores); Null, when the
+    recogniser has it, is class ``len(classes)``."""
+    return leads(recognizer.classify(windows.inputs).with_null().numpy())
 
 
 def rejection_margins(recognizer: Recognizer, windows: Windows, quantile: float = 1.0
@@ -34,7 +35,9 @@ def rejection_margins(recognizer: Recognizer, windows: Windows, quantile: float 
     if windows.touches is None:
         raise ValueError("calibration needs windows that record which classes they overlap")
     top, margins = fused_margins(recognizer, windows)
-    impostor = ~windows.touches[np.arange(len(top)), top]
+    gesture = top < len(recognizer.classes)
+    impostor = np.zeros(len(top), dtype=bool)
+    impostor[gesture] = ~windows.touches[np.flatnonzero(gesture), top[gesture]]
     if not impostor.any():
         return None
     thresholds = {}

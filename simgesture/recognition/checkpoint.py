@@ -58,6 +58,11 @@ class Recognizer:
         return self.model.config
 
     @property
+    def has_null(self) -> bool:
+        """Whether the model scores Null beside the gestures (``ModelConfig.null_class``)."""
+        return bool(getattr(self.config, "null_class", False))
+
+    @property
     def kind(self) -> str:
         """The checkpoint's kind: ``baseline`` (linear) or ``deep`` (fused encoders)."""
         return BASELINE if isinstance(self.model, BaselineClassifier) else DEEP
@@ -95,7 +100,7 @@ class Recognizer:
             values = [getattr(p, name) for p in parts]
             return None if values[0] is None else torch.cat(values)
         return RecognizerOutput(cat("scores"), cat("modality_logits"), cat("llr"),
-                                cat("attention"))
+                                cat("attention"), cat("null"))
 
     def save(self, path: str | Path) -> Path:
         path = Path(path)

@@ -35,6 +35,9 @@ class ModelConfig:
     fusion: str = "llr"  # "llr": summed log-likelihood ratios; "attention": across modalities
     attention_width: int = 0  # query/key size of attention fusion; 0 means width
     modality_dropout: float = 0.15  # training only: chance each modality is hidden per window
+    # One more output beside the gestures, trained on the windows of no gesture: the model's
+    # own Null hypothesis, so rejection need not be read from the gestures' margins alone.
+    null_class: bool = False
 
     def __post_init__(self) -> None:
         if self.fusion not in FUSIONS:
@@ -57,8 +60,8 @@ class ModelConfig:
 NAMED_CONFIGS = {
     # As released with the study: D = 256 (14.35 M parameters for eight modalities).
     "paper": ModelConfig(width=256),
-    # The default: an eighth of the width, ~2 % of the parameters and FLOPs.
-    "compact": ModelConfig(width=32),
+    # The default: an eighth of the width, ~2 % of the parameters and FLOPs, and a Null class.
+    "compact": ModelConfig(width=32, null_class=True),
 }
 
 
@@ -103,13 +106,20 @@ AnyConfig = ModelConfig | BaselineConfig
 CONFIG_NAMES = (*NAMED_CONFIGS, BASELINE)
 
 
-def named_config(name: str, fusion: str | None = None) -> AnyConfig:
-    """A named config; ``fusion`` (default llr) applies to the deep ones only."""
+def named_config(name: str, fusion: str | None = None, null_class: bool | None = None
+                 ) -> AnyConfig:
+    """A named config; ``fusion`` (default llr) and ``null_class`` (default: the config's)
+    apply to the deep ones only."""
     if name == BASELINE:
         if fusion is not None and fusion != BASELINE_FUSION:
             raise ValueError(f"the baseline has no fusion to choose (got {fusion!r}): it is one "
                              "linear classifier over every stream's features")
+        if null_class:
+            raise ValueError("the baseline has no Null class: it classifies gestures only")
         return BaselineConfig()
     if name not in NAMED_CONFIGS:
         raise ValueError(f"unknown config {name!r}; expected one of {sorted(CONFIG_NAMES)}")
-    return dataclasses.replace(NAMED_CONFIGS[name], fusion=fusion or "llr")
+    config = NAMED_CONFIGS[name]
+    return dataclasses.replace(config, fusion=fusion or "llr",
+                               null_class=config.null_class if null_class is None
+                               else null_class)

@@ -2,7 +2,9 @@
 
 ``AgreementRule``: the window's top class must pass probability and fused-score-margin
 thresholds (else: Null, rejected; the margin may differ per class), agree in k of the last n
-windows, and fall outside the refractory period after the last accepted command. The evidence
+windows, and fall outside the refractory period after the last accepted command. A recogniser
+with a Null class scores Null beside the gestures: a window it puts on Null is rejected, and
+Null counts as a runner-up in the margin. The evidence
 rule (``simgesture.recognition.evidence``) accumulates the windows' fused scores instead.
 """
 
@@ -21,18 +23,21 @@ class WindowVerdict:
     """What a backend makes of the window ending at ``time``."""
 
     time: float
-    scores: np.ndarray  # (N,) fused class scores
-    probabilities: np.ndarray  # (N,) softmax of the scores
+    scores: np.ndarray  # (N,) fused gesture scores
+    probabilities: np.ndarray  # (N[+1],) softmax of the scores (and Null's, last)
     llr: np.ndarray | None = None  # (M, N) per-modality LLRs (LLR fusion)
     attention: np.ndarray | None = None  # (M, M) attention weights (attention fusion)
+    null: float | None = None  # the fused score of Null, from a recogniser with a Null class
 
     @property
     def top(self) -> int:
+        """The top gesture (even where Null scores higher)."""
         return int(np.argmax(self.scores))
 
     @property
     def margin(self) -> float:
-        return float(leads(self.scores)[1][0])
+        """The top gesture's lead over the runner-up, Null included."""
+        return float(leads(with_null_column(self.scores, self.null))[1][0])
 
 
 @dataclass(frozen=True)
@@ -85,6 +90,28 @@ class DecisionSettings:
         return np.maximum(self.min_margin, own)
 
 
+def with_null_column(scores: np.ndarray, null: np.ndarray | float | None) -> np.ndarray:
+    """(…, N[+1]) gesture scores with the recogniser's Null score appended, when it has one."""
+    scores = np.asarray(scores, dtype=float)
+    if null is None:
+        return scores
+    null = np.asarray(null, dtype=float)
+    return np.concatenate([scores, null[..., None]], axis=-1)
+
+
+def gesture_evidence(scores: np.ndarray, null: np.ndarray | None = None) -> np.ndarray:
+    """(H,) how strongly each window speaks for some gesture: its top gesture score, less its
+    Null score when the recogniser has a Null class."""
+    top = np.atleast_2d(scores).max(axis=1)
+    return top if null is None else top - np.asarray(null, dtype=float)
+
+
+def softmax(scores: np.ndarray) -> np.ndarray:
+    """Softmax over the last axis."""
+    shifted = np.exp(scores - scores.max(axis=-1, keepdims=True))
+    return shifted / shifted.sum(axis=-1, keepdims=True)
+
+
 def leads(scores: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Per row of (H, N) scores or accumulated evidence: the leading class and its lead over
     the runner-up."""
@@ -93,22 +120,30 @@ def leads(scores: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return scores.argmax(axis=1), best[:, 1] - best[:, 0]
 
 
-LOW_PROBABILITY, SMALL_MARGIN = -1, -2  # what ``screen`` gives a window it rejects
+# What ``screen`` gives a window it rejects
+LOW_PROBABILITY, SMALL_MARGIN, NULL_ON_TOP = -1, -2, -3
 _REJECTED = {LOW_PROBABILITY: "rejected as Null: low probability",
-             SMALL_MARGIN: "rejected as Null: small margin"}
+             SMALL_MARGIN: "rejected as Null: small margin",
+             NULL_ON_TOP: "rejected: the recogniser scores Null highest"}
 
 
-def screen(scores: np.ndarray, probabilities: np.ndarray,
-           settings: DecisionSettings) -> np.ndarray:
+def screen(scores: np.ndarray, settings: DecisionSettings,
+           null: np.ndarray | None = None) -> np.ndarray:
     """The threshold half of the decision rule, for many windows at once: per row of (H, N)
-    fused scores and their probabilities, the top class where it passes ``min_probability``
-    and its margin threshold (the larger of ``min_margin`` and its class margin), else
-    ``LOW_PROBABILITY`` or ``SMALL_MARGIN``."""
-    scores, probabilities = np.atleast_2d(scores), np.atleast_2d(probabilities)
-    top, margin = leads(scores)
-    needed = settings.margins(scores.shape[1])[top]
-    return np.where(probabilities[np.arange(len(top)), top] < settings.min_probability,
-                    LOW_PROBABILITY, np.where(margin < needed, SMALL_MARGIN, top))
+    fused gesture scores (and (H,) Null scores, from a recogniser with a Null class), the top
+    class where it passes ``min_probability`` and its margin threshold (the larger of
+    ``min_margin`` and its class margin), else ``NULL_ON_TOP``, ``LOW_PROBABILITY`` or
+    ``SMALL_MARGIN``."""
+    scores = np.atleast_2d(scores)
+    full = with_null_column(scores, None if null is None else np.atleast_1d(null))
+    top, margin = leads(full)
+    gestures = scores.shape[1]
+    gesture_top = np.minimum(top, gestures - 1)
+    needed = settings.margins(gestures)[gesture_top]
+    probability = softmax(full)[np.arange(len(top)), top]
+    return np.where(top == gestures, NULL_ON_TOP,
+                    np.where(probability < settings.min_probability, LOW_PROBABILITY,
+                             np.where(margin < needed, SMALL_MARGIN, top)))
 
 
 class AgreementRule:
@@ -128,7 +163,7 @@ class AgreementRule:
         if verdict is None:
             self._recent.append(None)
             return Decision(t, None, "no window yet", None)
-        code = int(screen(verdict.scores, verdict.probabilities, self.settings)[0])
+        code = int(screen(verdict.scores, self.settings, verdict.null)[0])
         accepted, reason, repeat = self.admit(code, t)
         return Decision(t, None if accepted is None else GESTURES[accepted], reason, verdict,
                         repeat)

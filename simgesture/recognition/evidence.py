@@ -8,11 +8,13 @@ old windows fade (``DecisionSettings.half_life_s``). A class is decided when its
 evidence leads the runner-up's by its margin, outside the refractory period; the evidence is
 then reset. A consistent weak lead thus wins over one strong but isolated window.
 
-The recogniser knows only gestures: a window of no gesture still has a top class, and rest
-poses can favour one class for a long time. With ``null_margins`` the evidence holds one more
-hypothesis, Null, scored in each window at the runner-up's score plus the top class's Null
-margin (``with_null``): a window whose margin falls short of that speaks for Null, one above it
-for its top class by the excess. A class is then decided only when it leads Null too.
+A recogniser without a Null class knows only gestures: a window of no gesture still has a top
+class, and rest poses can favour one class for a long time. The evidence then holds one more
+hypothesis, Null, in either of two ways (``with_null``): the recogniser's own Null score, when
+it has a Null class; or, with ``null_margins``, a Null scored in each window at the runner-up's
+score plus the top class's Null margin (a window whose margin falls short of that speaks for
+Null, one above it for its top class by the excess). A class is then decided only when it
+leads Null too; Null itself is never decided.
 
 Kept in one form that both the online rule and the replay use: the evidence without resets,
 ``F_t = leak F_(t-1) + increment_t``, from which the evidence since a reset at hop r is
@@ -25,7 +27,13 @@ from __future__ import annotations
 import numpy as np
 from scipy.signal import lfilter
 
-from simgesture.recognition.decision import Decision, DecisionSettings, WindowVerdict, leads
+from simgesture.recognition.decision import (
+    Decision,
+    DecisionSettings,
+    WindowVerdict,
+    leads,
+    with_null_column,
+)
 from simgesture.vocabulary import GESTURES
 
 
@@ -36,10 +44,14 @@ def increments(scores: np.ndarray, cap: float) -> np.ndarray:
     return np.maximum(scores - scores.max(axis=-1, keepdims=True), -cap)
 
 
-def with_null(scores: np.ndarray, null_margins: tuple[float, ...] | None) -> np.ndarray:
-    """(…, N + 1) the scores with Null's appended (the runner-up's plus the top class's Null
-    margin); the scores as they are without ``null_margins``."""
+def with_null(scores: np.ndarray, null_margins: tuple[float, ...] | None,
+              null: np.ndarray | float | None = None) -> np.ndarray:
+    """(…, N + 1) the scores with Null's appended: the recogniser's own ``null`` score when
+    given, else the runner-up's plus the top class's Null margin; the scores as they are
+    with neither."""
     scores = np.asarray(scores, dtype=float)
+    if null is not None:
+        return with_null_column(scores, null)
     if null_margins is None:
         return scores
     margins = np.asarray(null_margins, dtype=float)
@@ -51,21 +63,23 @@ def with_null(scores: np.ndarray, null_margins: tuple[float, ...] | None) -> np.
     return np.concatenate([scores, null[..., None]], axis=-1)
 
 
-def unreset(scores: np.ndarray, settings: DecisionSettings) -> np.ndarray:
+def unreset(scores: np.ndarray, settings: DecisionSettings,
+            null: np.ndarray | None = None) -> np.ndarray:
     """(H, N[+1]) the accumulated evidence of successive windows, never reset; Null's last
-    when the settings have ``null_margins``."""
-    added = increments(with_null(scores, settings.null_margins), settings.evidence_cap)
+    when there is a Null hypothesis (``with_null``)."""
+    added = increments(with_null(scores, settings.null_margins, null), settings.evidence_cap)
     return lfilter([1.0], [1.0, -settings.leak], added, axis=0)
 
 
 def evidence_decisions(times: np.ndarray, scores: np.ndarray, settings: DecisionSettings,
-                       horizon: int = 64) -> tuple[np.ndarray, np.ndarray]:
-    """The decisions the evidence rule takes over a session's hops: (times, class indices).
-    Looks ``horizon`` hops ahead at a time, so a session costs about its length plus that
-    per decision."""
+                       horizon: int = 64, null: np.ndarray | None = None
+                       ) -> tuple[np.ndarray, np.ndarray]:
+    """The decisions the evidence rule takes over a session's hops: (times, class indices);
+    ``null``: the recogniser's Null scores, when it has a Null class. Looks ``horizon`` hops
+    ahead at a time, so a session costs about its length plus that per decision."""
     times = np.asarray(times, dtype=float)
-    total = unreset(scores, settings)
-    needed = _needed(settings, np.shape(scores)[1])
+    total = unreset(scores, settings, null)
+    needed = _needed(np.shape(scores)[1], settings, total.shape[1])
     decided_at: list[float] = []
     decided: list[int] = []
     reset, at_reset, last = -1, np.zeros(total.shape[1]), -np.inf
@@ -86,10 +100,10 @@ def evidence_decisions(times: np.ndarray, scores: np.ndarray, settings: Decision
     return np.array(decided_at, dtype=float), np.array(decided, dtype=int)
 
 
-def _needed(settings: DecisionSettings, classes: int) -> np.ndarray:
+def _needed(classes: int, settings: DecisionSettings, hypotheses: int) -> np.ndarray:
     """The lead each hypothesis needs to be decided: its margin; never for Null."""
     needed = settings.margins(classes)
-    return needed if settings.null_margins is None else np.append(needed, np.inf)
+    return needed if hypotheses == classes else np.append(needed, np.inf)
 
 
 class EvidenceRule:
@@ -108,15 +122,17 @@ class EvidenceRule:
         if verdict is None:
             self._last_gesture = None
             return Decision(t, None, "no window yet", None)
-        accepted, reason, repeat = self.admit(verdict.scores, t)
+        accepted, reason, repeat = self.admit(verdict.scores, t, verdict.null)
         return Decision(t, None if accepted is None else GESTURES[accepted], reason, verdict,
                         repeat)
 
-    def admit(self, scores: np.ndarray, t: float) -> tuple[int | None, str, bool]:
-        """One window's fused scores at time ``t`` → (the accepted class or None, the
-        reason, whether it repeats the last accepted class)."""
+    def admit(self, scores: np.ndarray, t: float, null: float | None = None
+              ) -> tuple[int | None, str, bool]:
+        """One window's fused scores (and its Null score, from a recogniser with a Null
+        class) at time ``t`` → (the accepted class or None, the reason, whether it repeats
+        the last accepted class)."""
         s = self.settings
-        extended = with_null(scores, s.null_margins)
+        extended = with_null(scores, s.null_margins, null)
         if len(extended) != len(self._total):  # a recogniser of another vocabulary
             self._total, self._at_reset = np.zeros(len(extended)), np.zeros(len(extended))
         if int(np.argmax(scores)) != self._last_gesture:

@@ -30,7 +30,7 @@ from simgesture.recognition.baseline_training import PenaltyReport, fit_baseline
 from simgesture.recognition.calibration import rejection_margins
 from simgesture.recognition.checkpoint import Recognizer
 from simgesture.recognition.config import AnyConfig, BaselineConfig, ModelConfig
-from simgesture.recognition.decision import RULES
+from simgesture.recognition.decision import RULES, gesture_evidence
 from simgesture.recognition.metrics import confusion_matrix, macro_scores, rejection_auroc
 from simgesture.recognition.normalisation import Standardiser
 from simgesture.recognition.operating_points import (
@@ -189,7 +189,8 @@ def run_experiment(dataset: Dataset, spec: ExperimentSpec, out: str | Path,
         recognizer.info = {"rejection_margins": margins}  # where the search starts
         validation_sessions = [sessions[k] for k in fold.validation]
         points = {rule: recalibrate(recognizer, validation_sessions, manifest,
-                                    calibration_settings(recognizer.info, classes, rule)
+                                    calibration_settings(recognizer.info, classes, rule,
+                                                         recognizer.has_null)
                                     ).to_info() for rule in RULES}
         test = Windows.concatenate([windows[k] for k in fold.test])
         output = recognizer.classify(test.inputs)
@@ -197,7 +198,7 @@ def run_experiment(dataset: Dataset, spec: ExperimentSpec, out: str | Path,
         predicted = scores.argmax(axis=1)
         gesture = test.kinds == GESTURE
         metrics = macro_scores(test.labels[gesture], predicted[gesture], len(classes))
-        top = scores.max(axis=1)
+        top = gesture_evidence(scores, None if output.null is None else output.null.numpy())
         metrics["null_rejection_auroc"] = rejection_auroc(top[gesture], top[~gesture])
         table = session_segments([sessions[k] for k in fold.test], classes)
         decisions = decide(scores, window_segments(test, table))
@@ -252,7 +253,8 @@ def _summary(results: list[dict[str, Any]], spec: ExperimentSpec,
              stream_ids: list[str]) -> dict[str, Any]:
     summary: dict[str, Any] = {
         "split": spec.split if not spec.test else "explicit", "config": spec.config_name,
-        "fusion": spec.config.fusion, "modalities": stream_ids,
+        "fusion": spec.config.fusion,
+        "null_class": bool(getattr(spec.config, "null_class", False)), "modalities": stream_ids,
         "window": {"length_s": spec.window.length_s, "step_s": spec.window.step_s,
                    "threshold": spec.window.threshold},
         "folds": results,

@@ -36,7 +36,8 @@ def macro_scores(true: np.ndarray, predicted: np.ndarray, classes: int) -> dict[
 
 
 def rejection_auroc(gesture_scores: np.ndarray, null_scores: np.ndarray) -> float:
-    """How well the top fused score separates gesture windows from Null ones (AUROC)."""
+    """How well a window's gesture evidence (``gesture_evidence``) separates gesture windows
+    from Null ones (AUROC)."""
     if not len(gesture_scores) or not len(null_scores):
         return float("nan")
     values = np.concatenate([gesture_scores, null_scores])

@@ -16,17 +16,26 @@ from simgesture.recognition.fusion import AttentionFusion, llr_fusion
 class RecognizerOutput:
     """What a forward pass decides, and why."""
 
-    scores: torch.Tensor  # (B, N) fused class scores (LLR sums, or attention logits)
-    modality_logits: torch.Tensor  # (B, M, N), LLR fusion's per-modality heads (else empty)
-    llr: torch.Tensor | None  # (B, M, N) per-modality LLRs (LLR fusion)
+    scores: torch.Tensor  # (B, N) fused gesture scores (LLR sums, or attention logits)
+    modality_logits: torch.Tensor  # (B, M, N[+1]), LLR fusion's per-modality heads (else empty)
+    llr: torch.Tensor | None  # (B, M, N) per-modality LLRs of the gestures (LLR fusion)
     attention: torch.Tensor | None  # (B, M, M) attention weights (attention fusion)
+    null: torch.Tensor | None = None  # (B,) the fused score of Null, for a model with a Null class
+
+    def with_null(self) -> torch.Tensor:
+        """(B, N[+1]) the fused scores of every output, Null's last when the model has one."""
+        return self.scores if self.null is None else torch.cat([self.scores, self.null[:, None]],
+                                                               dim=1)
 
 
 class GestureRecognizer(nn.Module):
     """Windows of modality streams → class scores over ``classes``.
 
     ``forward`` takes one tensor (B, T_i, C_i) per stream in ``streams`` order and a presence
-    mask (B, M); a missing stream may be passed as zeros with presence 0."""
+    mask (B, M); a missing stream may be passed as zeros with presence 0. With
+    ``config.null_class`` the heads have one output more, Null, whose fused score comes apart
+    from the gestures' (``RecognizerOutput.null``); each gesture's LLR is then against the other
+    gestures and Null."""
 
     def __init__(self, streams: list[StreamShape], classes: int, config: ModelConfig) -> None:
         super().__init__()
@@ -35,13 +44,14 @@ class GestureRecognizer(nn.Module):
         self.config = config
         self.encoders = EncoderBank(self.streams, config)
         m, d = len(streams), config.width
+        outputs = classes + config.null_class
         if config.fusion == "llr":
-            self.head_weight = nn.Parameter(torch.empty(m, d, classes))
-            self.head_bias = nn.Parameter(torch.zeros(m, classes))
+            self.head_weight = nn.Parameter(torch.empty(m, d, outputs))
+            self.head_bias = nn.Parameter(torch.zeros(m, outputs))
             nn.init.uniform_(self.head_weight, -d ** -0.5, d ** -0.5)
             self.fusion = None
         else:
-            self.fusion = AttentionFusion(m, d, classes, config.attention_width)
+            self.fusion = AttentionFusion(m, d, outputs, config.attention_width)
 
     def forward(self, inputs: list[torch.Tensor], present: torch.Tensor | None = None,
                 sequential: bool = False) -> RecognizerOutput:
@@ -52,9 +62,14 @@ class GestureRecognizer(nn.Module):
         if self.fusion is None:
             logits = torch.einsum("bmd,mdn->bmn", tokens, self.head_weight) + self.head_bias
             scores, llr = llr_fusion(logits, present)
-            return RecognizerOutput(scores, logits, llr, None)
+            return self._output(scores, logits, llr[..., :self.classes], None)
         scores, attention = self.fusion(tokens, present)
-        return RecognizerOutput(scores, tokens.new_zeros(0), None, attention)
+        return self._output(scores, tokens.new_zeros(0), None, attention)
+
+    def _output(self, scores: torch.Tensor, logits: torch.Tensor, llr: torch.Tensor | None,
+                attention: torch.Tensor | None) -> RecognizerOutput:
+        null = scores[:, self.classes] if self.config.null_class else None
+        return RecognizerOutput(scores[:, :self.classes], logits, llr, attention, null)
 
     def parameter_count(self) -> int:
         """Trainable parameters that take part in the computation."""

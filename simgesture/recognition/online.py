@@ -26,6 +26,8 @@ from simgesture.recognition.decision import (
     Decision,
     DecisionSettings,
     WindowVerdict,
+    softmax,
+    with_null_column,
 )
 from simgesture.recognition.evidence import EvidenceRule
 from simgesture.streams.live import StreamChunk
@@ -41,9 +43,10 @@ def _one_hot(index: int | None, classes: int, confidence: float = 8.0) -> np.nda
     return scores
 
 
-def _verdict(t: float, scores: np.ndarray, llr=None, attention=None) -> WindowVerdict:
-    shifted = np.exp(scores - scores.max())
-    return WindowVerdict(t, scores, shifted / shifted.sum(), llr, attention)
+def _verdict(t: float, scores: np.ndarray, llr=None, attention=None,
+             null: float | None = None) -> WindowVerdict:
+    return WindowVerdict(t, scores, softmax(with_null_column(scores, null)), llr, attention,
+                         null)
 
 
 class OracleBackend:
@@ -150,7 +153,8 @@ class ModelBackend:
         out = self.recognizer.classify(windows)
         return _verdict(t, out.scores[0].numpy().astype(float),
                         None if out.llr is None else out.llr[0].numpy(),
-                        None if out.attention is None else out.attention[0].numpy())
+                        None if out.attention is None else out.attention[0].numpy(),
+                        None if out.null is None else float(out.null[0]))
 
 
 def decision_rule(settings: DecisionSettings) -> AgreementRule | EvidenceRule:

@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 
 from simgesture.recognition.checkpoint import Recognizer
-from simgesture.recognition.decision import DecisionSettings, leads
+from simgesture.recognition.decision import DecisionSettings, leads, with_null_column
 from simgesture.recognition.evidence import unreset
 from simgesture.recognition.replay import (
     CREDIT_S,
@@ -179,8 +179,8 @@ def _leads(hops: HopScores, settings: DecisionSettings) -> tuple[np.ndarray, np.
     """Per hop, the class the rule would lean to and its lead: the window's own (agreement)
     or the accumulated evidence's, never reset (evidence)."""
     if settings.rule == "evidence":
-        return leads(unreset(hops.scores, settings))
-    return leads(hops.scores)
+        return leads(unreset(hops.scores, settings, hops.null))
+    return leads(with_null_column(hops.scores, hops.null))
 
 
 def candidate_margins(sessions: Sequence[HopScores], index: int,
@@ -307,14 +307,14 @@ def current_margins(recognizer: Recognizer, settings: DecisionSettings) -> np.nd
     return loop_settings(recognizer.info, recognizer.classes, settings).margins(n)
 
 
-def calibration_settings(info: dict[str, Any], classes: Sequence[str], rule: str
-                         ) -> DecisionSettings:
-    """The rule's default settings to choose operating points under; for the evidence rule,
-    with the checkpoint's Null calibration (``rejection_margins``) as its Null margins when
-    it has one."""
+def calibration_settings(info: dict[str, Any], classes: Sequence[str], rule: str,
+                         has_null: bool = False) -> DecisionSettings:
+    """The rule's default settings to choose operating points under; for the evidence rule of
+    a recogniser without a Null class (``has_null``), with the checkpoint's Null calibration
+    (``rejection_margins``) as its Null margins when it has one."""
     settings = DecisionSettings(rule=rule)
     calibrated = info.get("rejection_margins")
-    if rule != "evidence" or not calibrated:
+    if rule != "evidence" or not calibrated or has_null:
         return settings
     return replace(settings, null_margins=tuple(float(calibrated[c]) for c in classes))
 

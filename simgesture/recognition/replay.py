@@ -37,16 +37,12 @@ class HopScores:
 
     key: str  # "participant/session"
     times: np.ndarray  # (H,) s, the end of each window
-    scores: np.ndarray  # (H, N) fused class scores
+    scores: np.ndarray  # (H, N) fused gesture scores
     excluded: np.ndarray  # (H,) bool: the window touches a sync or unknown segment
     onsets: np.ndarray  # (G,) s, gesture instances
     ends: np.ndarray  # (G,) s
     classes: np.ndarray  # (G,) class index of each instance
-
-    @property
-    def probabilities(self) -> np.ndarray:
-        shifted = np.exp(self.scores - self.scores.max(axis=1, keepdims=True))
-        return shifted / shifted.sum(axis=1, keepdims=True)
+    null: np.ndarray | None = None  # (H,) fused Null scores, from a recogniser with a Null class
 
 
 def hop_scores(recognizer: Recognizer, session: Session, manifest: Manifest,
@@ -60,7 +56,9 @@ def hop_scores(recognizer: Recognizer, session: Session, manifest: Manifest,
     length = recognizer.window.length_s
     windows = session_windows(session, manifest, recognizer.stream_ids,
                               WindowSettings(length, hop_s, recognizer.window.threshold))
-    scores = recognizer.classify(windows.inputs).scores.numpy().astype(float)
+    output = recognizer.classify(windows.inputs)
+    scores = output.scores.numpy().astype(float)
+    null = None if output.null is None else output.null.numpy().astype(float)
     times = windows.starts + length
     known = [s for s in session.labels if s.label in recognizer.classes]
     other = [s for s in session.labels
@@ -70,15 +68,16 @@ def hop_scores(recognizer: Recognizer, session: Session, manifest: Manifest,
         excluded |= (times - length < s.end) & (times > s.start)
     return HopScores(session.key, times, scores, excluded,
                      np.array([s.start for s in known]), np.array([s.end for s in known]),
-                     np.array([recognizer.classes.index(s.label) for s in known], dtype=int))
+                     np.array([recognizer.classes.index(s.label) for s in known], dtype=int),
+                     null)
 
 
 def replay(hops: HopScores, settings: DecisionSettings) -> tuple[np.ndarray, np.ndarray]:
     """The decisions the rule of ``settings`` takes over a session's hops: (times, class
     indices)."""
     if settings.rule == "evidence":
-        return evidence_decisions(hops.times, hops.scores, settings)
-    codes = screen(hops.scores, hops.probabilities, settings)
+        return evidence_decisions(hops.times, hops.scores, settings, null=hops.null)
+    codes = screen(hops.scores, settings, hops.null)
     rule = AgreementRule(settings)
     times, classes = [], []
     for t, code in zip(hops.times.tolist(), codes.tolist(), strict=True):

@@ -168,7 +168,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             for k in ([item] if "/" in item else [k for k in keys if k.startswith(item + "/")]
                       or [item])]
         select = check_sessions(keys, wanted)
-        settings = calibration_settings(recognizer.info, recognizer.classes, args.rule)
+        settings = calibration_settings(recognizer.info, recognizer.classes, args.rule,
+                                        recognizer.has_null)
         targets = Targets(args.recall, args.fa_per_min, args.dangerous_share)
         hops = {}
         for i, session in enumerate(dataset.sessions, start=1):

@@ -14,13 +14,14 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
+import numpy as np
 import torch
 import torch.nn.functional as F
 
 from simgesture.recognition.checkpoint import Recognizer
 from simgesture.recognition.metrics import macro_scores
 from simgesture.recognition.model import GestureRecognizer
-from simgesture.recognition.windows import GESTURE, Windows
+from simgesture.recognition.windows import GESTURE, NULL, Windows
 from simgesture.streams.types import modality_of
 
 SCHEDULES = ("fast", "paper")
@@ -42,6 +43,10 @@ class TrainSettings:
     # channel), and a handful of training participants cannot cover it: each training window's
     # capacitance channels get a random gain exp(N(0, s)) and offset N(0, s), in standard units.
     glove_fit_jitter: float = 0.25
+    # A model with a Null class trains on Null windows too: each epoch draws afresh this many
+    # of them per gesture window (all of them, when there are fewer), so an epoch costs at most
+    # 1 + null_ratio times a gesture-only one while every Null window is seen over the epochs.
+    null_ratio: float = 0.5
 
     def __post_init__(self) -> None:
         if self.schedule not in SCHEDULES:
@@ -50,6 +55,8 @@ class TrainSettings:
             raise ValueError("max_epochs, batch_size and patience must be at least 1")
         if not self.learning_rate > 0:
             raise ValueError(f"learning_rate must be positive, got {self.learning_rate}")
+        if not self.null_ratio >= 0:
+            raise ValueError(f"null_ratio must be non-negative, got {self.null_ratio}")
 
     @classmethod
     def for_schedule(cls, schedule: str, **overrides) -> TrainSettings:
@@ -81,16 +88,36 @@ def gesture_only(windows: Windows) -> Windows:
     return windows.select(windows.kinds == GESTURE)
 
 
+def labelled_windows(windows: Windows, null_class: bool) -> Windows:
+    """What a model learns from: gesture windows, and Null ones (labelled with the Null
+    class's index, ``len(classes)``) for a model with a Null class. Sync windows never."""
+    if not null_class:
+        return gesture_only(windows)
+    return windows.select((windows.kinds == GESTURE) | (windows.kinds == NULL))
+
+
+def epoch_order(labels: np.ndarray, null_label: int, null_ratio: float,
+                generator: torch.Generator) -> torch.Tensor:
+    """One epoch's shuffled window indices: every gesture window, and at most ``null_ratio``
+    Null windows per gesture window, drawn afresh."""
+    null = torch.from_numpy(np.flatnonzero(labels == null_label))
+    gestures = torch.from_numpy(np.flatnonzero(labels != null_label))
+    keep = min(len(null), round(null_ratio * len(gestures)))
+    drawn = null[torch.randperm(len(null), generator=generator)[:keep]]
+    chosen = torch.cat([gestures, drawn])
+    return chosen[torch.randperm(len(chosen), generator=generator)]
+
+
 def predict_scores(recognizer: Recognizer, tensors: list[torch.Tensor], batch_size: int = 256
                    ) -> torch.Tensor:
-    """Fused class scores (N, classes) for already-normalised tensors (all modalities
-    present)."""
+    """Fused scores (N, classes[+1], Null's last) for already-normalised tensors (all
+    modalities present)."""
     recognizer.model.eval()
     out = []
     with torch.no_grad():
         for start in range(0, len(tensors[0]), batch_size):
             batch = [t[start:start + batch_size] for t in tensors]
-            out.append(recognizer.model(batch).scores)
+            out.append(recognizer.model(batch).with_null())
     return torch.cat(out)
 
 
@@ -123,24 +150,31 @@ def _scheduler(optimiser: torch.optim.Optimizer, settings: TrainSettings,
 
 def fit(recognizer: Recognizer, train: Windows, validation: Windows, settings: TrainSettings,
         on_epoch: Callable[[EpochReport], None] | None = None) -> list[EpochReport]:
-    """Train ``recognizer`` in place on gesture windows; returns the epoch history."""
+    """Train ``recognizer`` in place on gesture windows (and Null ones, for a model with a
+    Null class, validated on macro F1 over the gestures and Null); returns the epoch
+    history."""
     if not isinstance(recognizer.model, GestureRecognizer):
         raise TypeError("fit trains the deep model; the baseline has no epochs "
                         "(use baseline_training.fit_baseline)")
     torch.manual_seed(settings.seed)
     device = settings.torch_device()
     model = recognizer.model.to(device)
-    train, validation = gesture_only(train), gesture_only(validation)
-    if not len(train) or not len(validation):
+    null_class = recognizer.has_null
+    train = labelled_windows(train, null_class)
+    validation = labelled_windows(validation, null_class)
+    if not (train.kinds == GESTURE).any() or not (validation.kinds == GESTURE).any():
         raise ValueError("training and validation need gesture windows")
     x_train, _ = recognizer.tensors(train.inputs, device)
     y_train = torch.from_numpy(train.labels).to(device)
     x_val, _ = recognizer.tensors(validation.inputs, device)
     y_val = torch.from_numpy(validation.labels).to(device)
-    classes = len(recognizer.classes)
+    null_label = len(recognizer.classes)  # the Null windows' label: the Null class's index
+    classes = null_label + null_class
+    gestures = int((train.labels != null_label).sum())
+    per_epoch = gestures + min(len(train) - gestures, round(settings.null_ratio * gestures))
     optimiser = torch.optim.Adam(model.parameters(), lr=settings.learning_rate,
                                  betas=settings.betas)
-    scheduler = _scheduler(optimiser, settings, steps_per_epoch=-(-len(y_train)
+    scheduler = _scheduler(optimiser, settings, steps_per_epoch=-(-per_epoch
                                                                    // settings.batch_size))
     generator = torch.Generator().manual_seed(settings.seed)
     dropout = recognizer.config.modality_dropout
@@ -150,7 +184,8 @@ def fit(recognizer: Recognizer, train: Windows, validation: Windows, settings: T
     for epoch in range(1, settings.max_epochs + 1):
         started = time.perf_counter()
         model.train()
-        order = torch.randperm(len(y_train), generator=generator).to(device)
+        order = epoch_order(train.labels, null_label, settings.null_ratio,
+                            generator).to(device)
         total = 0.0
         for start in range(0, len(order), settings.batch_size):
             index = order[start:start + settings.batch_size]
@@ -161,7 +196,7 @@ def fit(recognizer: Recognizer, train: Windows, validation: Windows, settings: T
             batch = glove_fit_jitter([x[index] for x in x_train], gloves,
                                      settings.glove_fit_jitter, generator)
             batch = [x * present[:, i, None, None] for i, x in enumerate(batch)]
-            loss = F.cross_entropy(model(batch, present).scores, y_train[index])
+            loss = F.cross_entropy(model(batch, present).with_null(), y_train[index])
             optimiser.zero_grad()
             loss.backward()
             optimiser.step()
@@ -177,7 +212,7 @@ def fit(recognizer: Recognizer, train: Windows, validation: Windows, settings: T
         if (f1, -validation_loss) > (best_f1, -best_loss):
             best_f1, best_loss, best_epoch = f1, validation_loss, epoch
             best_state = copy.deepcopy(model.state_dict())
-        report = EpochReport(epoch, total / len(y_train), f1, best_f1, best_epoch,
+        report = EpochReport(epoch, total / len(order), f1, best_f1, best_epoch,
                              time.perf_counter() - started)
         history.append(report)
         if on_epoch is not None:

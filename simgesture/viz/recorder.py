@@ -412,9 +412,10 @@ class MissionRecorder:
 
     def recognition(self, times: np.ndarray, scores: np.ndarray, classes: Sequence[str],
                     llr: np.ndarray | None = None, attention: np.ndarray | None = None,
-                    stream_ids: Sequence[str] = ()) -> None:
+                    stream_ids: Sequence[str] = (), null: np.ndarray | None = None) -> None:
         """Recognition outputs per window: class scores (n, N); optionally per-modality LLRs
-        (n, M, N), of which the top class's is recorded, and attention weights (n, M, M);
+        (n, M, N), of which the top class's is recorded, attention weights (n, M, M), and the
+        Null score (n,) of a recogniser with a Null class, as one more score line;
         ``stream_ids`` names the M modalities."""
         self._check_open()
         t = _times(times, "recognition")
@@ -424,6 +425,9 @@ class MissionRecorder:
         for j, name in enumerate(names):
             self._buffer(f"recognition/scores/{_part(name)}", _scalar_columns, t,
                          s[:, j].copy(), line_name=name)
+        if null is not None:
+            self._buffer("recognition/scores/Null", _scalar_columns, t,
+                         _rows(null, len(t), "recognition null", ()), line_name="Null")
         if llr is not None or attention is not None:
             streams = _names(stream_ids, len(stream_ids), "recognition stream_ids")
             if not streams:

@@ -85,7 +85,7 @@ def record_run(path: Path, recording_id: str = "corridor-seed3", bump: float = 0
         attention = rng.dirichlet(np.ones(len(STREAMS)), size=(100, len(STREAMS)))
         rec.recognition(tr[:50], scores[:50], CLASSES, llr=llr[:50], stream_ids=STREAMS)
         rec.recognition(tr[50:], scores[50:], CLASSES, attention=attention[50:],
-                        stream_ids=STREAMS)
+                        stream_ids=STREAMS, null=rng.normal(size=50))  # a Null-class model
 
         rec.decisions([2.0, 6.5], ["up", "stop"])
         rec.events([2.0, 4.0, 6.5], ["accepted", "ignored", "rejected"],
@@ -175,6 +175,7 @@ def test_recording_reads_back_with_the_expected_entities(recording):
     for stream in STREAMS:
         assert rows[f"/recognition/llr/{stream}"] == 50
     assert rows["/recognition/attention"] == 50
+    assert rows["/recognition/scores/Null"] == 50
     assert rows["/recognition/decisions"] == 2
     assert rows["/teleop/events"] == 3
     assert rows["/teleop/state"] == 3
