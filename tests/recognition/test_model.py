@@ -109,3 +109,30 @@ def test_missing_or_damaged_checkpoints_are_clear_errors(tmp_path):
     torch.save({"format": "something-else"}, other)
     with pytest.raises(CheckpointError, match=r"not a simgesture-recognizer/1"):
         Recognizer.load(other)
+
+
+def test_the_batched_gru_computes_what_torch_nn_gru_computes_with_the_same_weights():
+    from simgesture.recognition.encoders import _gru_segment
+
+    torch.manual_seed(0)
+    steps, batch, inputs_width, hidden = 9, 4, 5, 6
+    reference = torch.nn.GRU(inputs_width, hidden, num_layers=2).eval()
+    x = torch.randn(steps, batch, inputs_width)
+    h0 = torch.randn(2, batch, hidden)
+    expected, expected_last = reference(x, h0)
+
+    def transposed(name):  # (3H, in) -> (M=1, in, 3H), gate order r, z, n kept
+        return getattr(reference, name).detach().T[None]
+
+    def bias(name):
+        return getattr(reference, name).detach()[None, None]
+
+    xp = (x @ reference.weight_ih_l0.detach().T + reference.bias_ih_l0.detach())[:, None]
+    with torch.no_grad():
+        out, h1, h2 = _gru_segment(xp, h0[0][None], h0[1][None],
+                                   transposed("weight_hh_l0"), bias("bias_hh_l0"),
+                                   transposed("weight_ih_l1"), bias("bias_ih_l1"),
+                                   transposed("weight_hh_l1"), bias("bias_hh_l1"))
+    assert torch.allclose(out[:, 0], expected, atol=1e-6)
+    assert torch.allclose(h1[0], expected_last[0], atol=1e-6)
+    assert torch.allclose(h2[0], expected_last[1], atol=1e-6)
