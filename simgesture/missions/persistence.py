@@ -6,16 +6,22 @@ scores or decisions. After an unanswered gesture it keeps watching for ``patienc
 answer still counts), then repeats it with an ``Emphasis`` that grows with each repeat, up to
 ``max_repeats`` in a row; an answer brings the next performance back to normal size. How
 patient a person is and how they exaggerate are ``Habits``, drawn per operator from its seed.
+
+People also learn from a mirrored answer. Left and Right have two side conventions (ICAO's
+marshaller faces the pilot, so its Left is the other's Right, arms the other way round): an
+operator who sees a Left answered by a turn to the right ``switch_after`` times in a row
+changes convention for Left and Right from then on (``Emphasis.other_convention``), and back
+again should the other convention be read the other way too.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from simgesture.streams.motions import NORMAL, Emphasis
+from simgesture.streams.motions import NORMAL, SIDE_CONVENTION_GESTURES, Emphasis
 from simgesture.vocabulary import COMMAND_TABLE, MOTIONS, Command, Gesture
 
 if TYPE_CHECKING:
@@ -44,6 +50,7 @@ class Habits:
     rest_s: float  # after giving up: the pause before starting over at normal size
     amplitude_gain: float  # per repeat, compounded (1.0: never larger)
     tempo_gain: float  # per repeat, compounded (1.0: never slower)
+    switch_after: int  # mirrored answers to a Left or Right in a row before changing sides
 
     @classmethod
     def draw(cls, rng: np.random.Generator) -> Habits:
@@ -53,8 +60,9 @@ class Habits:
         rest = float(rng.uniform(2.0, 5.0))
         amplitude, tempo = float(rng.uniform(1.1, 1.3)), float(rng.uniform(0.8, 0.9))
         manner = rng.choice(3, p=(0.3, 0.2, 0.5))  # larger only, slower only, both
+        switch_after = int(rng.integers(1, 4))
         return cls(patience, max_repeats, rest, 1.0 if manner == 1 else amplitude,
-                   1.0 if manner == 0 else tempo)
+                   1.0 if manner == 0 else tempo, switch_after)
 
     def emphasis(self, repeat: int, rng: np.random.Generator) -> Emphasis:
         """The ``repeat``-th repeat's emphasis: the gains compounded, jittered, capped."""
@@ -101,6 +109,7 @@ class _Attempt:
     performance: Performance
     before: MissionView
     answered: bool = False
+    mirrored: bool = False  # answered by the mirror gesture's command instead
     free_since: float | None = None  # the first look once the performance was over
 
 
@@ -116,6 +125,8 @@ class Persistence:
         self.habits, self._rng = habits, rng
         self._last: _Attempt | None = None
         self._earlier: Gesture | None = None
+        self.other_convention = False  # Left and Right now performed the other way round
+        self._mirrored_in_a_row = 0
 
     @property
     def last(self) -> Gesture | None:
@@ -141,13 +152,24 @@ class Persistence:
 
     def see(self, view: MissionView) -> None:
         attempt = self._last
-        if attempt and not attempt.answered:
-            command = self._table.get(attempt.performance.gesture)
-            attempt.answered = shows(command, attempt.before, view)
+        if not attempt or attempt.answered:
+            return
+        gesture = attempt.performance.gesture
+        attempt.answered = shows(self._table.get(gesture), attempt.before, view)
+        if gesture not in SIDE_CONVENTION_GESTURES:
+            return
+        if attempt.answered:
+            self._mirrored_in_a_row = 0
+        elif not attempt.mirrored and self._newly_mirrored(gesture, attempt.before, view):
+            attempt.mirrored = True
+            self._mirrored_in_a_row += 1
+            if self._mirrored_in_a_row >= self.habits.switch_after:
+                self.other_convention = not self.other_convention
+                self._mirrored_in_a_row = 0
 
     def start(self, gesture: Gesture, view: MissionView) -> Performance:
         """A first try of ``gesture``, at the usual size."""
-        return self._record(Performance(gesture), view)
+        return self._record(Performance(gesture, self._sided(gesture, NORMAL)), view)
 
     def repeat(self, view: MissionView) -> Performance | None:
         """The unanswered gesture again, emphasised; None while still waiting for a late
@@ -158,8 +180,9 @@ class Persistence:
         done = attempt.performance.repeat
         if done >= self.habits.max_repeats:
             return None
-        emphasis = self.habits.emphasis(done + 1, self._rng)
-        return self._record(Performance(attempt.performance.gesture, emphasis, done + 1), view)
+        gesture = attempt.performance.gesture
+        emphasis = self._sided(gesture, self.habits.emphasis(done + 1, self._rng))
+        return self._record(Performance(gesture, emphasis, done + 1), view)
 
     def ask(self, gesture: Gesture | None, view: MissionView) -> Performance | None:
         """``gesture``, as a person who wants it would give it: a first try, or, if it is
@@ -184,6 +207,17 @@ class Persistence:
         if attempt is not None and attempt.free_since is None:
             attempt.free_since = view.time
         return attempt
+
+    def _newly_mirrored(self, gesture: Gesture, before: MissionView, now: MissionView) -> bool:
+        """The vehicle does what the mirror of ``gesture`` asks for, and did not before."""
+        mirror = self._table.get(gesture.mirror)
+        return shows(mirror, before, now) and not shows(mirror, before, before)
+
+    def _sided(self, gesture: Gesture, emphasis: Emphasis) -> Emphasis:
+        """``emphasis`` in the side convention the person now uses for ``gesture``."""
+        if gesture not in SIDE_CONVENTION_GESTURES or not self.other_convention:
+            return emphasis
+        return replace(emphasis, other_convention=True)
 
     def _waited(self, view: MissionView) -> float:
         assert self._last is not None and self._last.free_since is not None

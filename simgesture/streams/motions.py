@@ -173,10 +173,15 @@ class MotionStyle:
 class Emphasis:
     """How one performance departs from the performer's usual: both factors multiply the
     ``MotionStyle``'s. Amplitude scales the repeated motions (beckoning, fanning, circling);
-    held gestures (Brake, Stop, Take Photo) are emphasised by tempo alone, held longer."""
+    held gestures (Brake, Stop, Take Photo) are emphasised by tempo alone, held longer. With
+    ``other_convention``, Left and Right are performed in the side convention the performer
+    does not usually use."""
 
     amplitude: float = 1.0  # > 1 is larger
     tempo: float = 1.0  # < 1 is slower
+    # Left and Right in the other side convention than the performer's usual (see
+    # ``SIDE_CONVENTION_GESTURES``): what a person does who has seen them read the other way.
+    other_convention: bool = False
 
     def __post_init__(self) -> None:
         for name in ("amplitude", "tempo"):
@@ -189,10 +194,15 @@ class Emphasis:
         if self == NORMAL:
             return style
         return dataclasses.replace(style, amplitude=style.amplitude * self.amplitude,
-                                   tempo=style.tempo * self.tempo)
+                                   tempo=style.tempo * self.tempo,
+                                   icao_convention=style.icao_convention
+                                   != self.other_convention)
 
 
 NORMAL = Emphasis()  # the performer's usual
+# The gestures whose side depends on the convention: ICAO's marshaller, facing the pilot,
+# performs Left with the arms the other way round from an operator turning egocentrically.
+SIDE_CONVENTION_GESTURES = frozenset({Gesture.LEFT, Gesture.RIGHT})
 
 
 class ClipBuilder:
@@ -430,7 +440,7 @@ def build_gesture(gesture: Gesture, style: MotionStyle, rng: np.random.Generator
         raise ValueError("Null is not a gesture to perform; use build_null")
     style = emphasis.applied_to(style)
     performed = gesture
-    if style.icao_convention and gesture in (Gesture.LEFT, Gesture.RIGHT):
+    if style.icao_convention and gesture in SIDE_CONVENTION_GESTURES:
         performed = gesture.mirror  # the marshaller's view: arms the other way round
     mirrored = performed not in _RIGHT_FORMS
     source = performed.mirror if mirrored else performed

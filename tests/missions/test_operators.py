@@ -5,11 +5,17 @@ import dataclasses
 import pytest
 
 from simgesture.missions.operators import MissionView, ReactiveOperator, ScriptedOperator
-from simgesture.missions.persistence import AMPLITUDE_CAP, TEMPO_FLOOR, Habits, persistence_for
+from simgesture.missions.persistence import (
+    AMPLITUDE_CAP,
+    TEMPO_FLOOR,
+    Habits,
+    Persistence,
+    persistence_for,
+)
 from simgesture.missions.scenario import ScriptedGesture, load_scenario
 from simgesture.paths import scenario_path
 from simgesture.streams.motions import NORMAL
-from simgesture.vocabulary import Gesture
+from simgesture.vocabulary import COMMAND_TABLE, Gesture
 
 QUAD = load_scenario(scenario_path("quadrotor_waypoints.toml"))
 ROVER = load_scenario(scenario_path("rover_slalom.toml"))
@@ -202,3 +208,44 @@ def test_operators_need_no_recogniser_to_decide(operator_class):
     assert list(parameters) == ["self", "view"]
     assert {f.name for f in dataclasses.fields(MissionView)}.isdisjoint(
         {"decision", "scores", "probabilities", "recognised"})
+
+
+def side_persistence(switch_after):
+    import numpy as np
+
+    habits = dataclasses.replace(persistence_for("quadrotor", 3).habits,
+                                 switch_after=switch_after)
+    return Persistence("quadrotor", habits, np.random.default_rng(0))
+
+
+TURN = {g: COMMAND_TABLE["quadrotor"][g].value for g in (Gesture.LEFT, Gesture.RIGHT)}
+
+
+def test_a_left_answered_by_a_right_turn_again_and_again_is_then_performed_the_other_way():
+    persistence = side_persistence(switch_after=2)
+    first = persistence.start(Gesture.LEFT, FLYING)
+    assert not first.emphasis.other_convention
+    persistence.see(at(FLYING, 3.0, moving_command=TURN[Gesture.RIGHT]))  # mirrored, once
+    again = persistence.start(Gesture.LEFT, at(FLYING, 6.0))
+    assert not again.emphasis.other_convention
+    persistence.see(at(FLYING, 9.0, moving_command=TURN[Gesture.RIGHT]))  # twice in a row
+    switched = persistence.start(Gesture.LEFT, at(FLYING, 12.0))
+    assert switched.emphasis.other_convention and switched.emphasis.amplitude == 1.0
+    # Right is performed in the new convention too; gestures without sides are not
+    assert persistence.start(Gesture.RIGHT, at(FLYING, 14.0)).emphasis.other_convention
+    assert persistence.start(Gesture.STRAIGHT, at(FLYING, 16.0)).emphasis == NORMAL
+
+
+def test_a_mirrored_turn_already_in_force_or_a_correct_answer_does_not_switch_sides():
+    persistence = side_persistence(switch_after=1)
+    turning_right = at(FLYING, 0.0, moving_command=TURN[Gesture.RIGHT])
+    persistence.start(Gesture.LEFT, turning_right)  # asked while it already turns right
+    persistence.see(at(turning_right, 3.0))
+    assert not persistence.start(Gesture.LEFT, at(FLYING, 6.0)).emphasis.other_convention
+    persistence.see(at(FLYING, 8.0, moving_command=TURN[Gesture.LEFT]))  # answered
+    assert not persistence.start(Gesture.LEFT, at(FLYING, 10.0)).emphasis.other_convention
+
+
+def test_each_person_changes_sides_after_their_own_number_of_mirrored_answers():
+    counts = {persistence_for("quadrotor", seed).habits.switch_after for seed in range(30)}
+    assert counts == {1, 2, 3}

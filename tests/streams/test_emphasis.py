@@ -65,3 +65,23 @@ def test_emphasis_rejects_what_is_not_a_positive_factor(bad):
         Emphasis(amplitude=bad)
     with pytest.raises(ValueError, match="Emphasis"):
         Emphasis(tempo=bad)
+
+
+@pytest.mark.parametrize("gesture", [Gesture.LEFT, Gesture.RIGHT])
+def test_the_other_side_convention_performs_what_the_other_convention_usually_does(gesture):
+    egocentric = MotionStyle(icao_convention=False)
+    icao = MotionStyle(icao_convention=True)
+    usual = build_gesture(gesture, icao, np.random.default_rng(4))
+    switched = build_gesture(gesture, icao, np.random.default_rng(4),
+                             Emphasis(other_convention=True))
+    other = build_gesture(gesture, egocentric, np.random.default_rng(4))
+    assert np.allclose(switched.poses, other.poses)
+    assert not np.allclose(usual.poses, other.poses)  # the conventions are mirror images
+
+
+def test_the_side_convention_leaves_gestures_without_a_side_convention_alone():
+    icao = MotionStyle(icao_convention=True)
+    usual = build_gesture(Gesture.STRAIGHT, icao, np.random.default_rng(4))
+    switched = build_gesture(Gesture.STRAIGHT, icao, np.random.default_rng(4),
+                             Emphasis(other_convention=True))
+    assert np.allclose(usual.poses, switched.poses)
