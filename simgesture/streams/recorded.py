@@ -1,4 +1,5 @@
-"""Reading datasets in the on-disk *recorded* format (``dataset.toml`` + CSV, see the format page).
+"""Reading datasets in the on-disk *recorded* format (``dataset.toml`` + CSV, specified in
+docs/recorded-format.md).
 
 Public API: ``read_manifest``, ``discover_sessions``, ``read_raw_session``, ``read_session``,
 ``read_dataset``, ``RecordedFormatError``, and (from ``synchronise`` and ``claps``, re-exported)
@@ -9,8 +10,11 @@ Conventions
   relative to the dataset root, then ``:line`` where one applies (1-based file line; the header is
   line 1), then the problem: ``P01/S1/watch_left.csv:1234: column 'accelerationX': 'abc' is not
   a number``.
-- Synchronisation, the resampling grid, repairs and the recording span: see ``synchronise``;
-  clap detection and anchoring: see ``claps``.
+- Synchronisation, the resampling grid, the timing limits (``rate_tolerance``, ``max_gap_s``),
+  repairs and the recording span: see ``synchronise``; clap detection and anchoring: see
+  ``claps``.
+- Bad sessions: ``read_dataset(..., skip_bad_sessions=True)`` leaves out each session it would
+  reject and keeps the message in ``Dataset.skipped``.
 """
 
 from __future__ import annotations
@@ -33,7 +37,7 @@ from simgesture.streams.claps import find_clap_bursts
 from simgesture.streams.errors import RecordedFormatError
 from simgesture.streams.errors import fail as _fail
 from simgesture.streams.errors import number_text as _num
-from simgesture.streams.synchronise import check_inside, common_span, synchronise
+from simgesture.streams.synchronise import check_inside, common_span, limit_problem, synchronise
 from simgesture.streams.types import (
     FORMAT_VERSION,
     SIDES,
@@ -63,9 +67,12 @@ LABELS_HEADER = ("start", "end", "label")
 # --------------------------------------------------------------------------------------------
 # Manifest
 
-_TOP_KEYS = ("format", "name", "classes", "null_label", "sync_label", "exclude", "sync", "devices")
+_LIMIT_KEYS = ("rate_tolerance", "max_gap_s")
+_TOP_KEYS = ("format", "name", "classes", "null_label", "sync_label", "exclude", *_LIMIT_KEYS,
+             "sync", "devices")
 _TOP_REQUIRED = ("format", "name", "classes", "devices")
-_DEVICE_KEYS = ("name", "side", "rate_hz", "time_column", "sync_columns", "modalities")
+_DEVICE_KEYS = ("name", "side", "rate_hz", "time_column", "sync_columns", *_LIMIT_KEYS,
+                "modalities")
 _DEVICE_REQUIRED = ("name", "side", "rate_hz", "modalities")
 _SYNC_KEYS = ("method",)
 
@@ -145,6 +152,7 @@ def _manifest_from_dict(data: dict[str, Any]) -> Manifest:
         exclude=exclude,
         sync_method=method,
         format=FORMAT_VERSION,
+        **_limits(data, "", fail),
     )
 
 
@@ -197,7 +205,22 @@ def _device_from_dict(
         modalities=modalities,
         time_column=time_column,
         sync_columns=sync_columns,
+        **_limits(item, f"{at}.", fail),
     )
+
+
+def _limits(
+    table: Mapping[str, Any], prefix: str, fail: Callable[[str], RecordedFormatError]
+) -> dict[str, float]:
+    """The timing limits a table sets (rate_tolerance, max_gap_s), checked."""
+    limits = {}
+    for key in _LIMIT_KEYS:
+        if key in table:
+            problem = limit_problem(f"{prefix}{key}", key, table[key])
+            if problem:
+                raise fail(problem)
+            limits[key] = float(table[key])
+    return limits
 
 
 def _check_keys(
@@ -543,25 +566,55 @@ def _check_labels(items: list[_Item], manifest: Manifest) -> tuple[Segment, ...]
 
 
 def read_session(
-    root: PathLike, manifest: Manifest, participant: str, session: str, max_gap_s: float = 0.25
+    root: PathLike,
+    manifest: Manifest,
+    participant: str,
+    session: str,
+    max_gap_s: float | None = None,
+    *,
+    rate_tolerance: float | None = None,
 ) -> Session:
-    """Read one session and synchronise it."""
+    """Read one session and synchronise it; ``max_gap_s`` and ``rate_tolerance`` override the
+    manifest's timing limits (None: the manifest's)."""
     raw = read_raw_session(root, manifest, participant, session)
     _, labels_where = _labels_file(Path(root) / participant / session, raw.key)
-    return synchronise(raw, manifest, max_gap_s, labels_file=labels_where)
+    return synchronise(
+        raw, manifest, max_gap_s, rate_tolerance=rate_tolerance, labels_file=labels_where
+    )
 
 
 def read_dataset(
     root: PathLike,
-    max_gap_s: float = 0.25,
+    max_gap_s: float | None = None,
     progress: Callable[[int, int, str], None] | None = None,
+    *,
+    rate_tolerance: float | None = None,
+    skip_bad_sessions: bool = False,
 ) -> Dataset:
-    """Read the manifest and every discovered session; ``progress(done, total, key)`` after each."""
+    """Read the manifest and every discovered session; ``progress(done, total, key)`` after each.
+
+    ``max_gap_s`` and ``rate_tolerance`` override the manifest's timing limits. With
+    ``skip_bad_sessions`` a session the reader rejects is left out and its error message kept in
+    ``Dataset.skipped``; when that leaves none, the dataset is rejected."""
     manifest = read_manifest(root)
     keys = discover_sessions(root, manifest)
-    sessions = []
+    sessions, skipped = [], []
     for done, (participant, session) in enumerate(keys, start=1):
-        sessions.append(read_session(root, manifest, participant, session, max_gap_s))
+        try:
+            sessions.append(read_session(
+                root, manifest, participant, session, max_gap_s, rate_tolerance=rate_tolerance
+            ))
+        except RecordedFormatError as error:
+            if not skip_bad_sessions:
+                raise
+            skipped.append(str(error))
         if progress is not None:
             progress(done, len(keys), f"{participant}/{session}")
-    return Dataset(manifest=manifest, sessions=tuple(sessions), root=str(root))
+    if keys and not sessions:
+        raise _fail(
+            str(root),
+            f"every session ({len(keys)}) was rejected and skipped; the first: {skipped[0]}",
+        )
+    return Dataset(
+        manifest=manifest, sessions=tuple(sessions), root=str(root), skipped=tuple(skipped)
+    )

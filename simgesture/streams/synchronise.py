@@ -5,8 +5,12 @@
   a session therefore shares the origin t = 0, and devices with the same rate share sample times.
 - Recording span: a label must lie inside the time covered by *every* device, widened by one
   nominal sample interval of that device at each end.
-- Repairs: intervals longer than 1.5 nominal intervals (and at most ``max_gap_s``) are filled by
-  the resampling's linear interpolation and reported, one line per device:
+- Timing limits: a device's measured rate (the median interval's) may differ from ``rate_hz`` by
+  ``rate_tolerance`` (a fraction) and no interval may exceed ``max_gap_s``; each is the caller's
+  override, else the device's value in the manifest, else the manifest's top-level one.
+- Repairs: intervals longer than 1.5 typical intervals (the nominal one, or the measured median
+  where the device samples slower) and at most ``max_gap_s`` are filled by the resampling's
+  linear interpolation and reported, one line per device:
   ``P01/S1/watch_left.csv: filled 3 gaps (longest 0.040 s) by interpolation``.
 """
 
@@ -31,24 +35,58 @@ from simgesture.streams.types import (
     Stream,
 )
 
-RATE_TOLERANCE = 0.2  # measured rate may differ from rate_hz by this fraction
-REPAIR_GAP_INTERVALS = 1.5  # an interval longer than this many nominal ones is a gap
+REPAIR_GAP_INTERVALS = 1.5  # an interval longer than this many typical ones is a gap
 
 _Item = tuple[Segment, str]  # a segment and where it was read (for messages)
+
+
+def limit_problem(field: str, key: str, value: object) -> str | None:
+    """Why ``value`` cannot be the timing limit ``key`` (rate_tolerance or max_gap_s), or None;
+    ``field`` names it in the message."""
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        return f"{field} must be a number, got {value!r}"
+    if key == "rate_tolerance" and not 0 < value < 1:
+        return f"{field} must be a fraction between 0 and 1 (0.2 is 20 %), got {value!r}"
+    if key == "max_gap_s" and not value > 0:
+        return f"{field} must be a positive number of seconds, got {value!r}"
+    return None
+
+
+def device_limits(
+    manifest: Manifest,
+    device: DeviceSpec,
+    rate_tolerance: float | None = None,
+    max_gap_s: float | None = None,
+) -> tuple[float, float]:
+    """``(rate_tolerance, max_gap_s)`` for one device: the override, else the device's, else
+    the manifest's."""
+    tolerance = (rate_tolerance, device.rate_tolerance, manifest.rate_tolerance)
+    gap = (max_gap_s, device.max_gap_s, manifest.max_gap_s)
+    return _first_set(tolerance), _first_set(gap)
+
+
+def _first_set(values: tuple[float | None, ...]) -> float:
+    return float(next(v for v in values if v is not None))
+
 
 def synchronise(
     raw: RawSession,
     manifest: Manifest,
-    max_gap_s: float = 0.25,
+    max_gap_s: float | None = None,
     *,
+    rate_tolerance: float | None = None,
     labels_file: str | None = None,
 ) -> Session:
     """Map every device to the reference timeline and resample its modalities onto the grid.
 
-    ``labels_file`` (relative path) only names the labels in messages; ``read_session`` sets it.
+    ``max_gap_s`` and ``rate_tolerance`` override the manifest's limits for every device (None:
+    the manifest's). ``labels_file`` (relative path) only names the labels in messages;
+    ``read_session`` sets it.
     """
-    if not max_gap_s > 0:
-        raise ValueError(f"max_gap_s must be positive, got {max_gap_s!r}")
+    for name, value in (("max_gap_s", max_gap_s), ("rate_tolerance", rate_tolerance)):
+        problem = None if value is None else limit_problem(name, name, value)
+        if problem:
+            raise ValueError(problem)
     key = raw.key
     labels_where = labels_file or f"{key}/labels"
     recordings = {d.name: _checked_recording(raw, d) for d in manifest.devices}
@@ -81,7 +119,8 @@ def synchronise(
     for device in manifest.devices:
         where = f"{key}/{device.name}.csv"
         reference = references[device.name]
-        repair = _check_timing(reference, device, where, max_gap_s)
+        limits = device_limits(manifest, device, rate_tolerance, max_gap_s)
+        repair = _check_timing(reference, device, where, *limits)
         if repair:
             repairs.append(repair)
         streams.update(_resample(recordings[device.name], reference, device, where))
@@ -114,27 +153,32 @@ def _checked_recording(raw: RawSession, device: DeviceSpec) -> DeviceRecording:
     return recording
 
 
-def _check_timing(reference: np.ndarray, device: DeviceSpec, where: str, max_gap_s: float) -> str:
+def _check_timing(
+    reference: np.ndarray, device: DeviceSpec, where: str, rate_tolerance: float, max_gap_s: float
+) -> str:
     """Reject a wrong rate, disorder or a long gap; describe the short gaps to be filled."""
     steps = np.diff(reference)
     bad = np.flatnonzero(steps <= 0)
     if bad.size:
         raise _fail(f"{where}:{int(bad[0]) + 3}", "time does not increase")
-    measured = 1.0 / float(np.median(steps))
-    if abs(measured - device.rate_hz) > RATE_TOLERANCE * device.rate_hz:
+    typical = float(np.median(steps))
+    measured = 1.0 / typical
+    if abs(measured - device.rate_hz) > rate_tolerance * device.rate_hz:
         raise _fail(
             where,
-            f"measured sample rate {measured:.2f} Hz is more than {RATE_TOLERANCE:.0%} off the "
-            f"declared rate_hz {device.rate_hz:g} Hz",
+            f"measured sample rate {measured:.2f} Hz is more than {rate_tolerance * 100:g}% off "
+            f"the declared rate_hz {device.rate_hz:g} Hz (rate_tolerance {rate_tolerance:g})",
         )
     long = np.flatnonzero(steps > max_gap_s)
     if long.size:
         i = int(long[0])
         raise _fail(
             f"{where}:{i + 3}",
-            f"gap of {steps[i]:.3f} s before this sample is longer than the {max_gap_s:g} s limit",
+            f"gap of {steps[i]:.3f} s before this sample is longer than the {max_gap_s:g} s limit "
+            "(max_gap_s)",
         )
-    short = steps > REPAIR_GAP_INTERVALS / device.rate_hz
+    # A device slower than declared has every interval above 1.5 nominal ones: not gaps.
+    short = steps > REPAIR_GAP_INTERVALS * max(typical, 1.0 / device.rate_hz)
     count = int(short.sum())
     if not count:
         return ""

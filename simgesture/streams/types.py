@@ -17,6 +17,8 @@ import numpy as np
 FORMAT_VERSION = "simgesture-recorded/1"
 SYNC_METHODS = ("none", "claps")
 SIDES = ("left", "right", "none")
+DEFAULT_RATE_TOLERANCE = 0.2  # a measured rate may differ from rate_hz by this fraction
+DEFAULT_MAX_GAP_S = 0.25  # longer intervals between samples are not filled
 
 
 @dataclass(frozen=True)
@@ -29,6 +31,8 @@ class DeviceSpec:
     modalities: Mapping[str, tuple[str, ...]]  # modality -> its columns, in order
     time_column: str = "time"
     sync_columns: tuple[str, ...] = ()
+    rate_tolerance: float | None = None  # None: the manifest's
+    max_gap_s: float | None = None  # None: the manifest's
 
     def stream_id(self, modality: str) -> str:
         return f"{self.name}.{modality}"
@@ -50,6 +54,8 @@ class Manifest:
     exclude: tuple[str, ...] = ()  # "participant/session" ids to skip
     sync_method: str = "none"
     format: str = FORMAT_VERSION
+    rate_tolerance: float = DEFAULT_RATE_TOLERANCE  # for devices that set none of their own
+    max_gap_s: float = DEFAULT_MAX_GAP_S
 
     def device(self, name: str) -> DeviceSpec:
         for device in self.devices:
@@ -167,3 +173,4 @@ class Dataset:
     manifest: Manifest
     sessions: tuple[Session, ...]
     root: str = ""
+    skipped: tuple[str, ...] = ()  # sessions left out as bad, one reason (error message) each

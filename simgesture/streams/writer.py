@@ -19,7 +19,14 @@ from typing import Any
 import numpy as np
 
 from simgesture.streams.recorded import MANIFEST_FILE, PathLike
-from simgesture.streams.types import DeviceRecording, DeviceSpec, Manifest, RawSession
+from simgesture.streams.types import (
+    DEFAULT_MAX_GAP_S,
+    DEFAULT_RATE_TOLERANCE,
+    DeviceRecording,
+    DeviceSpec,
+    Manifest,
+    RawSession,
+)
 
 DEFAULT_DECIMALS = 6
 
@@ -138,6 +145,11 @@ def manifest_to_dict(manifest: Manifest) -> dict[str, Any]:
         data["sync_label"] = manifest.sync_label
     if manifest.exclude:
         data["exclude"] = list(manifest.exclude)
+    # The defaults stay implicit, so that manifests without the keys are written as before.
+    if manifest.rate_tolerance != DEFAULT_RATE_TOLERANCE:
+        data["rate_tolerance"] = float(manifest.rate_tolerance)
+    if manifest.max_gap_s != DEFAULT_MAX_GAP_S:
+        data["max_gap_s"] = float(manifest.max_gap_s)
     data["sync"] = {"method": manifest.sync_method}
     devices = []
     for device in manifest.devices:
@@ -149,6 +161,10 @@ def manifest_to_dict(manifest: Manifest) -> dict[str, Any]:
         }
         if device.sync_columns:
             item["sync_columns"] = list(device.sync_columns)
+        if device.rate_tolerance is not None:
+            item["rate_tolerance"] = float(device.rate_tolerance)
+        if device.max_gap_s is not None:
+            item["max_gap_s"] = float(device.max_gap_s)
         item["modalities"] = {m: list(cols) for m, cols in device.modalities.items()}
         devices.append(item)
     data["devices"] = devices
