@@ -154,19 +154,53 @@ def _study(args: argparse.Namespace) -> int:
     return 0
 
 
-def _read_dataset(path: str):
+def _read_dataset(path: str, max_gap_s: float | None = None, rate_tolerance: float | None = None,
+                  skip_bad_sessions: bool = False):
+    """Read a dataset with a progress line; report repairs and skipped sessions on stderr."""
     from simgesture.streams.recorded import read_dataset
 
     def show(done: int, total: int, key: str) -> None:
         print(f"\rreading {path}: {done}/{total} sessions ({key})", end="", file=sys.stderr,
               flush=True)
 
-    dataset = read_dataset(path, progress=show)
-    print(file=sys.stderr)
+    try:
+        dataset = read_dataset(path, max_gap_s, show, rate_tolerance=rate_tolerance,
+                               skip_bad_sessions=skip_bad_sessions)
+    finally:
+        print(file=sys.stderr)
     for session in dataset.sessions:
         for repair in session.repairs:
             print(f"repaired: {repair}", file=sys.stderr)
+    for reason in dataset.skipped:
+        print(f"skipped: {reason}", file=sys.stderr)
+    if dataset.skipped:
+        total = len(dataset.skipped) + len(dataset.sessions)
+        print(f"skipped {len(dataset.skipped)} of {total} sessions (--skip-bad-sessions)",
+              file=sys.stderr)
     return dataset
+
+
+def _read_experiment_data(args: argparse.Namespace):
+    """The dataset of ``train``, ``ablate`` or ``curve``, under their reading flags."""
+    return _read_dataset(args.data, args.max_gap, args.rate_tolerance, args.skip_bad_sessions)
+
+
+def _timing_limit(key: str) -> Callable[[str], float]:
+    """An argparse type: a number the reader accepts as its timing limit ``key``."""
+
+    def parse(text: str) -> float:
+        from simgesture.streams.synchronise import limit_problem
+
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+        problem = limit_problem("the value", key, value)
+        if problem:
+            raise argparse.ArgumentTypeError(problem)
+        return value
+
+    return parse
 
 
 def _experiment_spec(args: argparse.Namespace, modalities: str | None = None):
@@ -196,7 +230,7 @@ def _experiment_spec(args: argparse.Namespace, modalities: str | None = None):
 def _train(args: argparse.Namespace) -> int:
     from simgesture.recognition.experiment import ProgressLine, run_experiment
 
-    summary = run_experiment(_read_dataset(args.data), _experiment_spec(args), args.out,
+    summary = run_experiment(_read_experiment_data(args), _experiment_spec(args), args.out,
                              progress=ProgressLine)
     f1 = summary["macro_f1"]
     print(f"{summary['split']} {summary['config']} {summary['fusion']}: macro F1 "
@@ -219,7 +253,7 @@ def _curve(args: argparse.Namespace) -> int:
 
     counts = [int(c) for c in args.counts.split(",") if c.strip()]
     study = _study_spec(args, None) if args.scenarios else None
-    points = population_curve(_read_dataset(args.data), _experiment_spec(args), counts, study,
+    points = population_curve(_read_experiment_data(args), _experiment_spec(args), counts, study,
                               Path(args.out), args.workers or os.cpu_count() or 1,
                               progress=ProgressLine)
     for p in points:
@@ -257,7 +291,7 @@ def _ablate(args: argparse.Namespace) -> int:
     from simgesture.recognition.config import BaselineConfig
     from simgesture.recognition.experiment import ProgressLine
 
-    rows = run_ablation(_read_dataset(args.data), _experiment_spec(args, modalities=""),
+    rows = run_ablation(_read_experiment_data(args), _experiment_spec(args, modalities=""),
                         args.out, progress=ProgressLine,
                         baseline=None if args.no_baseline else BaselineConfig())
     for row in rows:
@@ -269,6 +303,16 @@ def _ablate(args: argparse.Namespace) -> int:
 
 def _add_experiment_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("data", help="dataset folder (dataset.toml + sessions)")
+    parser.add_argument("--max-gap", type=_timing_limit("max_gap_s"), default=None, metavar="S",
+                        help="longest interval between a device's samples that is filled, s "
+                             "(default: the manifest's max_gap_s, else 0.25)")
+    parser.add_argument("--rate-tolerance", type=_timing_limit("rate_tolerance"), default=None,
+                        metavar="F",
+                        help="how far a session's measured sample rate may be from rate_hz, a "
+                             "fraction (default: the manifest's rate_tolerance, else 0.2)")
+    parser.add_argument("--skip-bad-sessions", action="store_true",
+                        help="leave out each session the reader rejects, with its reason, "
+                             "instead of stopping at the first")
     parser.add_argument("--split", choices=["loso", "lopo"], default="lopo")
     parser.add_argument("--test", default=None,
                         help="explicit split: comma-separated test participants (P02,P04)")
