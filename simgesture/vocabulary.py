@@ -1,5 +1,5 @@
 """The gesture vocabulary: 20 aircraft-marshalling classes plus Null (ids of the study's label
-map, see ../shared/reference/gestures.md)."""
+map; docs/gestures.md describes each, its confusions and its commands)."""
 
 from __future__ import annotations
 
@@ -66,7 +66,7 @@ _MIRROR = {**dict(_PAIRS), **{b: a for a, b in _PAIRS}}
 
 
 class Command(enum.Enum):
-    """What a gesture asks of a vehicle (see the command table of gestures.md)."""
+    """What a gesture asks of a vehicle (see the command table of docs/gestures.md)."""
 
     START = "start"  # quadrotor: arm and take off; rover: enable the motors
     CUT = "cut"  # quadrotor: land, then disarm (never in the air); rover: disable the motors

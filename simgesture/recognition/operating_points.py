@@ -44,7 +44,7 @@ from simgesture.recognition.replay import (
 )
 from simgesture.streams.types import Manifest, Session
 
-# The harmful side of each dangerous pair of the gesture reference ("Misclassification cost"):
+# The harmful side of each dangerous pair of docs/gestures.md ("What a misreading costs"):
 # an unintended engine start or cut, a descent near the ground, an approach to the operator, an
 # unintended brake release, a start of motion. Their partners (Brake, Stop, Up, Move Away)
 # stop the vehicle or take it away from the ground and the operator: falsely accepted they are

@@ -7,8 +7,8 @@ fanning, circling). ``build_gesture`` turns a gesture and a performer's ``Motion
 clip; the per-instance variation (cycle count, tempo within the table's ranges) comes from the
 generator it is given, and an ``Emphasis`` makes one performance larger or slower than the
 performer's usual (a person repeating a gesture that got no response). Angles follow the
-conventions documented in assets/operator/operator.xml; the poses and timings follow
-../shared/reference/gestures.md.
+conventions documented in assets/operator/operator.xml; docs/gestures.md lists the poses
+and timings.
 """
 
 from __future__ import annotations

@@ -14,7 +14,7 @@ from simgesture.vocabulary import Gesture
 
 RECORD_MODES = ("failures", "all", "none")
 
-# The pairs ../shared/reference/gestures.md calls dangerous or confusable, both directions
+# The pairs docs/gestures.md calls dangerous or confusable, both directions
 # where both can happen in a mission. ``--conditions dangerous`` probes each on its own.
 DANGEROUS_SWAPS = (
     (Gesture.ENGINE_START_LEFT, Gesture.CUT_ENGINE_LEFT),

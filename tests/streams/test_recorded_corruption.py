@@ -1,5 +1,6 @@
-"""Recorded format: every corruption the format page lists is rejected with a message naming the
-file and, where one applies, the line — never another exception, never silent acceptance.
+"""Recorded format: every corruption docs/recorded-format.md lists is rejected with a message
+naming the file and, where one applies, the line — never another exception, never silent
+acceptance.
 
 Each property copies a base dataset written once per module and corrupts one thing in it.
 """
