@@ -85,6 +85,7 @@ class VehicleEnv(gymnasium.Env):
                                                  dtype=np.float64)
         self._high = self.action_high.tolist()
         self._renderer: mujoco.Renderer | None = None
+        self._terminated = False
         self._load_world(world or World())
         self._new_data()
 
@@ -118,7 +119,7 @@ class VehicleEnv(gymnasium.Env):
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         """Reset; ``options`` may carry ``world`` (World or mapping), ``start`` (StartPose or
-        mapping) and vehicle-specific keys (see the subclass)."""
+        mapping, inside the arena) and vehicle-specific keys (see the subclass)."""
         super().reset(seed=seed)
         options = dict(options or {})
         world = options.pop("world", None)
@@ -129,6 +130,7 @@ class VehicleEnv(gymnasium.Env):
                 self._new_data()
         start = options.pop("start", StartPose())
         start = start if isinstance(start, StartPose) else StartPose.from_dict(start)
+        self.world.check_in_arena((start.x, start.y), "start")
         mujoco.mj_resetData(self.model, self.data)
         self._place(start)
         self._reset_vehicle(start, options)
@@ -138,10 +140,14 @@ class VehicleEnv(gymnasium.Env):
         self._read_state()
         self._diverged: str | None = None
         self._refusal: str | None = None
+        self._terminated = False
         contacts = self._contacts()
         return self._observation(), self._info(contacts, clipped=False)
 
     def step(self, action):
+        if self._terminated:
+            raise gymnasium.error.ResetNeeded(
+                "step() after the episode terminated: call reset() first")
         command, clipped = self._validated(action)
         self._apply(command)
         mujoco.mj_step(self.model, self.data, self.substeps)
@@ -158,6 +164,7 @@ class VehicleEnv(gymnasium.Env):
         terminated = self._crashed(contacts) or terminated
         info = self._info(contacts, clipped)
         self._refusal = None
+        self._terminated = terminated
         return self._observation(), 0.0, terminated, False, info
 
     def _validated(self, action) -> tuple[list[float], bool]:
@@ -167,7 +174,7 @@ class VehicleEnv(gymnasium.Env):
             raise ValueError(f"action must have shape {self.action_space.shape}, "
                              f"got {values.shape}")
         command = values.tolist()
-        if not math.isfinite(math.fsum(command)):  # one NaN or inf poisons the sum
+        if not all(map(math.isfinite, command)):  # a sum could overflow on finite values
             raise ValueError(f"action must be finite, got {command}")
         clipped = [-hi if v < -hi else hi if v > hi else v
                    for v, hi in zip(command, self._high, strict=True)]

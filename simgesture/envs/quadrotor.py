@@ -59,8 +59,9 @@ class QuadrotorEnv(VehicleEnv):
     ``refusal``.
 
     **Episode end**: terminated when the physics diverges (``info["diverged"]`` says why) or the
-    vehicle has flipped onto something (``info["crashed"]``); truncated by the registered time
-    limit (10 minutes). The reward is 0: missions score runs with their own terms.
+    vehicle has flipped onto something (``info["crashed"]``), after which ``step`` raises
+    ``gymnasium.error.ResetNeeded`` until ``reset``; truncated by the registered time limit
+    (10 minutes). The reward is 0: missions score runs with their own terms.
 
     **Arguments**: ``render_mode`` (None or "rgb_array", the chase camera), ``width``,
     ``height`` (camera images), ``world`` (a ``World``), ``reset_noise_scale`` (uniform start

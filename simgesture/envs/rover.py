@@ -46,8 +46,9 @@ class RoverEnv(VehicleEnv):
     ground), ``ground_contact``, ``collided``, ``collisions``, ``geofence_breach``,
     ``action_clipped``, ``action_ignored``, ``command``, ``diverged``, ``crashed``, ``refusal``.
 
-    **Episode end**: terminated when the physics diverges or the rover tips over; truncated by
-    the registered time limit (10 minutes). The reward is 0: missions score runs themselves.
+    **Episode end**: terminated when the physics diverges or the rover tips over (stepping on
+    raises ``gymnasium.error.ResetNeeded`` until ``reset``); truncated by the registered time
+    limit (10 minutes). The reward is 0: missions score runs themselves.
 
     **Arguments**: as ``QuadrotorEnv``, with ``params`` a ``RoverParams``.
     """

@@ -7,6 +7,7 @@ and compared. ``World.from_dict`` accepts the plain mapping a scenario file give
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass, fields
 from typing import Any
 
@@ -14,21 +15,43 @@ Vec2 = tuple[float, float]
 Vec3 = tuple[float, float, float]
 
 
+def _is_number(value: Any) -> bool:
+    return isinstance(value, numbers.Real) and not isinstance(value, bool)
+
+
+def _number(value: Any, where: str) -> float:
+    """A finite number (not a string, not a boolean), or an error naming ``where``."""
+    if not _is_number(value) or not math.isfinite(value):
+        raise ValueError(f"{where}: expected a finite number, got {value!r}")
+    return float(value)
+
+
 def _vec(value: Any, length: int, where: str) -> tuple[float, ...]:
     try:
-        items = tuple(float(v) for v in value)
-    except (TypeError, ValueError):
+        items = tuple(value)
+    except TypeError:
         raise ValueError(f"{where}: expected {length} numbers, got {value!r}") from None
-    if len(items) != length or not all(math.isfinite(v) for v in items):
+    if len(items) != length or not all(_is_number(v) and math.isfinite(v) for v in items):
         raise ValueError(f"{where}: expected {length} finite numbers, got {value!r}")
-    return items
+    return tuple(float(v) for v in items)
 
 
 def _positive(value: Any, where: str) -> float:
-    number = float(value)
-    if not (math.isfinite(number) and number > 0):
+    number = _number(value, where)
+    if not number > 0:
         raise ValueError(f"{where}: must be a positive number, got {value!r}")
     return number
+
+
+def _check_fence_order(lower: Vec3, upper: Vec3, where: str) -> None:
+    bad = [axis for axis, lo, hi in zip("xyz", lower, upper, strict=True) if not lo < hi]
+    if bad:
+        raise ValueError(f"{where}: lower {list(lower)} must be below upper {list(upper)} on "
+                         f"every axis (not on {', '.join(bad)})")
+
+
+def _show(point: tuple[float, ...]) -> str:
+    return "(" + ", ".join(f"{v:g}" for v in point) + ")"
 
 
 @dataclass(frozen=True)
@@ -76,6 +99,9 @@ class Geofence:
     lower: Vec3
     upper: Vec3
 
+    def __post_init__(self) -> None:
+        _check_fence_order(self.lower, self.upper, "geofence")
+
     def contains(self, x: float, y: float, z: float) -> bool:
         lo, hi = self.lower, self.upper
         return lo[0] <= x <= hi[0] and lo[1] <= y <= hi[1] and lo[2] <= z <= hi[2]
@@ -98,6 +124,34 @@ class World:
         duplicates = sorted({n for n in names if names.count(n) > 1})
         if duplicates:
             raise ValueError(f"world: names must be unique, repeated: {', '.join(duplicates)}")
+        places = [(f"goal {g.name!r}", g.position) for g in self.goals] + [
+            (f"landing pad {p.name!r}", p.xy) for p in self.landing_pads]
+        for what, point in places:
+            self.check_inside(point, f"world: {what}")
+
+    def in_arena(self, x: float, y: float) -> bool:
+        """Whether (x, y) lies on the floor, inside the boundary walls."""
+        half = self.arena_half_size
+        return abs(x) < half and abs(y) < half
+
+    def check_in_arena(self, point: tuple[float, ...], what: str) -> None:
+        """Raise ``ValueError`` naming ``what`` unless ``point`` (x, y, ...) is in the arena."""
+        if not self.in_arena(point[0], point[1]):
+            raise ValueError(f"{what} at {_show(point)} is outside the arena "
+                             f"(|x|, |y| < {self.arena_half_size:g} m)")
+
+    def check_inside(self, point: tuple[float, ...], what: str) -> None:
+        """Raise ``ValueError`` naming ``what`` unless ``point`` (x, y[, z]) is inside the
+        arena and, when there is one, the geofence (z is checked only when given)."""
+        self.check_in_arena(point, what)
+        fence = self.geofence
+        if fence is None:
+            return
+        axes = range(len(point))
+        if not all(fence.lower[i] <= point[i] <= fence.upper[i] for i in axes):
+            n = len(point)
+            raise ValueError(f"{what} at {_show(point)} is outside the geofence "
+                             f"{_show(fence.lower[:n])}–{_show(fence.upper[:n])}")
 
     @classmethod
     def from_dict(cls, data: dict[str, Any], where: str = "world") -> World:
@@ -126,7 +180,7 @@ class World:
             check_keys(b, {"name", "center", "half_size", "yaw"}, at)
             boxes.append(BoxObstacle(str(b["name"]), _vec(b.get("center"), 3, f"{at}.center"),
                                      _vec(b.get("half_size"), 3, f"{at}.half_size"),
-                                     float(b.get("yaw", 0.0))))
+                                     _number(b.get("yaw", 0.0), f"{at}.yaw")))
         for i, c in enumerate(items("cylinders")):
             at = f"{where}.cylinders[{i}]"
             check_keys(c, {"name", "xy", "radius", "height"}, at)
@@ -148,8 +202,10 @@ class World:
             gf = data["geofence"]
             if not isinstance(gf, dict) or set(gf) != {"lower", "upper"}:
                 raise ValueError(f"{where}.geofence: expected a table with 'lower' and 'upper'")
-            geofence = Geofence(_vec(gf["lower"], 3, f"{where}.geofence.lower"),
-                                _vec(gf["upper"], 3, f"{where}.geofence.upper"))
+            lower = _vec(gf["lower"], 3, f"{where}.geofence.lower")
+            upper = _vec(gf["upper"], 3, f"{where}.geofence.upper")
+            _check_fence_order(lower, upper, f"{where}.geofence")
+            geofence = Geofence(lower, upper)
         return cls(
             arena_half_size=_positive(data.get("arena_half_size", 10.0),
                                       f"{where}.arena_half_size"),
@@ -173,7 +229,4 @@ class StartPose:
         unknown = sorted(set(data) - {"x", "y", "z", "yaw"})
         if unknown:
             raise ValueError(f"{where}: unknown keys {unknown}; expected some of x, y, z, yaw")
-        values = {k: float(v) for k, v in data.items()}
-        if not all(math.isfinite(v) for v in values.values()):
-            raise ValueError(f"{where}: values must be finite, got {data!r}")
-        return cls(**values)
+        return cls(**{k: _number(v, f"{where}.{k}") for k, v in data.items()})

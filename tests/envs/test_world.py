@@ -50,6 +50,22 @@ def test_reset_options_can_change_the_world():
     ({"geofence": {"lower": [0, 0, 0]}}, "geofence"),
     ({"goals": [{"name": "a", "position": [0, 0, 1]}, {"name": "a", "position": [1, 0, 1]}]},
      "unique"),
+    ({"arena_half_size": "big"}, "world.arena_half_size: expected a finite number, got 'big'"),
+    ({"arena_half_size": True}, "world.arena_half_size: expected a finite number, got True"),
+    ({"boxes": [{"name": "b", "center": [0, 0, 1], "half_size": [1, 1, 1], "yaw": "x"}]},
+     r"world.boxes\[0\].yaw: expected a finite number"),
+    ({"geofence": {"lower": [-5, 5, 0], "upper": [5, -5, 3]}},
+     r"world.geofence: lower \[-5.0, 5.0, 0.0\] must be below upper \[5.0, -5.0, 3.0\] on "
+     r"every axis \(not on y\)"),
+    ({"geofence": {"lower": [-5, -5, 3], "upper": [5, 5, 3]}}, r"world.geofence: .*not on z"),
+    ({"goals": [{"name": "far", "position": [7, 0, 1]}]},
+     r"world: goal 'far' at \(7, 0, 1\) is outside the arena \(\|x\|, \|y\| < 6 m\)"),
+    ({"goals": [{"name": "high", "position": [0, 0, 3.5]}]},
+     r"world: goal 'high' at \(0, 0, 3.5\) is outside the geofence \(-5, -5, 0\)–\(5, 5, 3\)"),
+    ({"landing_pads": [{"name": "pad", "xy": [-6, 0]}]},
+     r"world: landing pad 'pad' at \(-6, 0\) is outside the arena"),
+    ({"landing_pads": [{"name": "pad", "xy": [0, 5.5]}]},
+     r"world: landing pad 'pad' at \(0, 5.5\) is outside the geofence \(-5, -5\)–\(5, 5\)"),
 ])
 def test_bad_world_descriptions_name_the_field(change, message):
     with pytest.raises(ValueError, match=message):
