@@ -24,8 +24,9 @@ from simgesture.envs.quadrotor import QuadrotorEnv
 from simgesture.envs.rover import RoverEnv
 from simgesture.envs.world import GoalMarker
 from simgesture.missions.operators import MissionView, ReactiveOperator, ScriptedOperator
-from simgesture.missions.recognizers import make_backend
+from simgesture.missions.recognizers import make_backend, parse_recognizer
 from simgesture.missions.scenario import RecognizerSpec, Scenario
+from simgesture.missions.scenario_checks import control_steps
 from simgesture.missions.scoring import (
     EventCounter,
     Trace,
@@ -63,6 +64,15 @@ class RunOptions:
     out: Path | None = None  # where score.json, photos/ and recording.rrd go
     camera_fps: float = 2.0  # onboard frames into the recording; 0 = no camera
     record: bool = True
+
+    def __post_init__(self) -> None:
+        if self.recognizer is not None:
+            parse_recognizer(self.recognizer)
+        if self.seed is not None and self.seed < 0:
+            raise ValueError(f"seed must be at least 0, got {self.seed}")
+        if not (math.isfinite(self.camera_fps) and self.camera_fps >= 0):
+            raise ValueError(f"camera_fps must be a finite number at least 0, got "
+                             f"{self.camera_fps}")
 
 
 def decision_settings(spec: RecognizerSpec, backend, rule: str | None = None
@@ -192,7 +202,7 @@ class Episode:
         second."""
         started = time.perf_counter()
         dt = self.env.control_dt
-        hop = round(self.recognizer.hop_s / dt)
+        hop = control_steps(self.recognizer.hop_s)
         steps = round(self.scenario.time_limit_s / dt)
         t = 0.0
         for step in range(1, steps + 1):

@@ -16,7 +16,6 @@ from pathlib import Path
 import numpy as np
 
 from simgesture.paths import asset_path
-from simgesture.recognition.online import ConfusionBackend, ModelBackend, OracleBackend
 from simgesture.vocabulary import GESTURES, Gesture
 
 BUNDLED_CHECKPOINT = ("recognizer", "compact_llr.pt")
@@ -46,6 +45,9 @@ def parse_recognizer(kind: str) -> RecognizerChoice:
     file) saying what is wrong otherwise."""
     name, _, argument = kind.strip().partition(":")
     if name == "model":
+        if kind.strip() != "model" and not argument.strip():
+            raise ValueError(f"recognizer {kind!r}: no checkpoint after 'model:' (give "
+                             "model:PATH, or model for the bundled one)")
         path = Path(argument) if argument else asset_path(*BUNDLED_CHECKPOINT)
         if not path.is_file():
             raise FileNotFoundError(f"recognizer {kind!r}: checkpoint not found: {path}")
@@ -55,8 +57,10 @@ def parse_recognizer(kind: str) -> RecognizerChoice:
     if name == "accuracy":
         return RecognizerChoice("accuracy", probability=_probability(argument, "accuracy:P"))
     if name == "confusion":
+        if not argument.strip():
+            raise ValueError(f"recognizer {kind!r}: no file after 'confusion:'")
         path = Path(argument)
-        if not argument or not path.is_file():
+        if not path.is_file():
             raise FileNotFoundError(f"recognizer {kind!r}: confusion matrix not found: {path}")
         return RecognizerChoice("confusion", path)
     if name == "swap":
@@ -107,6 +111,9 @@ def swap_matrix(source: Gesture, target: Gesture, probability: float) -> np.ndar
 
 def make_backend(kind: str, intended, delay_s: float, rng: np.random.Generator):
     """The recogniser backend ``kind`` names (see the module docstring)."""
+    # Here, not at the top: checking a string (a scenario being loaded) needs no torch.
+    from simgesture.recognition.online import ConfusionBackend, ModelBackend, OracleBackend
+
     choice = parse_recognizer(kind)
     if choice.name == "model":
         return ModelBackend(load_recognizer(choice.path))

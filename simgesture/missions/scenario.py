@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import Any
 
 from simgesture.envs.world import StartPose, World
+from simgesture.missions import scenario_checks as checks
 from simgesture.recognition.decision import RULES
 from simgesture.teleop.commander import CommanderSettings, Policy
 from simgesture.vocabulary import Gesture
@@ -206,17 +207,20 @@ def _scenario(data: dict[str, Any], path: str) -> Scenario:
                          f"{operator.kind!r}")
     if operator.kind == "scripted" and not operator.script:
         raise ValueError("operator.script: a scripted operator needs a script")
+    checks.check_operator(operator)
     recognizer = _dataclass_from(RecognizerSpec, data.get("recognizer", {}), "recognizer",
                                  {"agreement": lambda v, w: _pair(v, w, int)})
     if recognizer.rule not in RULES:
         raise ValueError(f"recognizer.rule: expected one of {', '.join(RULES)}, got "
                          f"{recognizer.rule!r}")
+    checks.check_recognizer(recognizer)
     mission = _dataclass_from(MissionSpec, data.get("mission", {}), "mission",
                               {"waypoints": _names, "photo_targets": _names,
                                "emergency": lambda v, w: tuple(
                                    _gesture(g, f"{w}[{i}]").label for i, g in
                                    enumerate(v if isinstance(v, list) else [v])),
                                "land_on": lambda v, w: _typed(v, str, w)})
+    checks.check_numbers("mission", mission)
     goal_names = {g.name for g in world.goals}
     for key in ("waypoints", "photo_targets"):
         missing = [n for n in getattr(mission, key) if n not in goal_names]
@@ -226,6 +230,7 @@ def _scenario(data: dict[str, Any], path: str) -> Scenario:
     if mission.land_on and mission.land_on not in {p.name for p in world.landing_pads}:
         raise ValueError(f"mission.land_on: no landing pad named {mission.land_on!r}")
     success = _dataclass_from(SuccessSpec, data.get("success", {}), "success")
+    checks.check_numbers("success", success)
     policy = _typed(data.get("policy", "momentary"), str, "policy")
     try:
         policy_value = Policy(policy)
@@ -234,13 +239,18 @@ def _scenario(data: dict[str, Any], path: str) -> Scenario:
     commander = _dataclass_from(CommanderSettings, data.get("commander", {}), "commander",
                                 {"policy": _policy_in_commander})
     commander = dataclasses.replace(commander, policy=policy_value)
+    checks.check_commander(commander)
     start = StartPose.from_dict(data.get("start", {}), "start")
+    checks.check_places(world, start, operator)
     time_limit = float(_typed(data["time_limit_s"], (int, float), "time_limit_s"))
     if time_limit <= 0:
         raise ValueError("time_limit_s: must be positive")
+    seed = _typed(data.get("seed", 0), int, "seed")
+    if seed < 0:
+        raise ValueError(f"seed: must be at least 0, got {seed}")
     return Scenario(
         name=_typed(data["name"], str, "name"), vehicle=vehicle, time_limit_s=time_limit,
         world=world, start=start, operator=operator, recognizer=recognizer, mission=mission,
         success=success, commander=commander,
         description=_typed(data.get("description", ""), str, "description"),
-        seed=_typed(data.get("seed", 0), int, "seed"), path=path)
+        seed=seed, path=path)

@@ -1,0 +1,88 @@
+"""What a scenario's values mean, checked when it is loaded (before any run starts): times,
+rates, speeds and altitudes positive; probabilities and limits in range; the recognition hop a
+whole number of control steps; the start, goals, pads and operator inside the arena and the
+geofence. Every error names the key."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import fields
+from typing import Any
+
+from simgesture.envs.registration import CONTROL_RATE_HZ
+from simgesture.missions.recognizers import parse_recognizer
+
+CONTROL_STEP_S = 1.0 / CONTROL_RATE_HZ
+
+# Keys that may be zero; every other number of these sections must be positive.
+_MAY_BE_ZERO = {
+    "operator": {"reaction_time_s", "participant_seed"},
+    "recognizer": {"delay_s", "refractory_s"},
+    "success": {"max_collisions", "max_geofence_breaches", "min_operator_distance"},
+    "commander": {"geofence_margin", "fence_lag_s", "min_altitude", "standoff"},
+}
+# Keys of any sign (a negative min_margin asks for the checkpoint's own margins), or whose
+# range is checked on its own.
+_ANY_SIGN = {"operator": {"yaw"}, "recognizer": {"min_margin", "min_probability"}}
+
+
+def control_steps(hop_s: float, where: str = "recognizer.hop_s") -> int:
+    """The control steps in one recognition hop: it must be a whole, positive number."""
+    steps = round(hop_s / CONTROL_STEP_S)
+    if steps < 1 or not math.isclose(steps * CONTROL_STEP_S, hop_s, rel_tol=1e-6):
+        raise ValueError(f"{where}: must be a positive multiple of the control step "
+                         f"{CONTROL_STEP_S:g} s, got {hop_s!r}")
+    return steps
+
+
+def check_numbers(section: str, spec: Any) -> None:
+    """Each number of a spec dataclass positive (or non-negative, or of any sign, as the
+    tables above say)."""
+    zero_ok, any_sign = _MAY_BE_ZERO.get(section, set()), _ANY_SIGN.get(section, set())
+    for f in fields(spec):
+        value = getattr(spec, f.name)
+        if isinstance(value, bool) or not isinstance(value, int | float) or f.name in any_sign:
+            continue
+        if value < 0 or (value == 0 and f.name not in zero_ok):
+            least = "at least 0" if f.name in zero_ok else "positive"
+            raise ValueError(f"{section}.{f.name}: must be {least}, got {value!r}")
+
+
+def check_recognizer(spec: Any) -> None:
+    """The recogniser's kind, hop, probability floor and agreement rule."""
+    try:
+        parse_recognizer(spec.kind)
+    except (ValueError, OSError) as error:
+        raise ValueError(f"recognizer.kind: {error}") from None
+    check_numbers("recognizer", spec)
+    control_steps(spec.hop_s)
+    if not 0.0 <= spec.min_probability < 1.0:
+        raise ValueError(f"recognizer.min_probability: must be in [0, 1), got "
+                         f"{spec.min_probability!r}")
+    k, n = spec.agreement
+    if not 1 <= k <= n:
+        raise ValueError(f"recognizer.agreement: [k, n] (k of the last n windows) needs "
+                         f"1 <= k <= n, got [{k}, {n}]")
+
+
+def check_commander(settings: Any) -> None:
+    """The commander's speeds, rates, times and distances; Slow Down's floor at most 1."""
+    check_numbers("commander", settings)
+    if settings.speed_floor > 1:
+        raise ValueError(f"commander.speed_floor: must be at most 1, got {settings.speed_floor}")
+
+
+def check_operator(operator: Any) -> None:
+    """The operator's times and seed."""
+    check_numbers("operator", operator)
+    for i, step in enumerate(operator.script):
+        if step.at < 0:
+            raise ValueError(f"operator.script[{i}].at: must be at least 0, got {step.at!r}")
+
+
+def check_places(world: Any, start: Any, operator: Any) -> None:
+    """The start and the operator inside the arena and, the start, inside the geofence (the
+    world itself checks its goals and pads)."""
+    xyz = (start.x, start.y) if start.z is None else (start.x, start.y, start.z)
+    world.check_inside(xyz, "start")
+    world.check_in_arena(operator.position, "operator.position")
