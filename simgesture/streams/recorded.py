@@ -55,6 +55,7 @@ PathLike = str | os.PathLike[str]
 MANIFEST_FILE = "dataset.toml"
 LABEL_FILES = ("labels.csv", "labels.json")
 LABELS_HEADER = ("start", "end", "label")
+MAX_MAGNITUDE = 1e6  # no wearable sensor reads beyond this, in any unit
 
 
 
@@ -254,6 +255,10 @@ def discover_sessions(root: PathLike, manifest: Manifest) -> list[tuple[str, str
             if any((session / name).is_file() for name in LABEL_FILES):
                 found.append((participant.name, session.name))
     excluded = set(manifest.exclude)
+    unknown = [item for item in manifest.exclude if tuple(item.split("/")) not in found]
+    if unknown:
+        raise _fail(MANIFEST_FILE, f"exclude entry {unknown[0]!r} names no session (no "
+                    f"folder {unknown[0]}/ with a labels file)")
     return [(p, s) for p, s in found if f"{p}/{s}" not in excluded]
 
 
@@ -341,6 +346,7 @@ def _read_device_csv(path: Path, where: str, device: DeviceSpec) -> DeviceRecord
     values = None if '"' in text else _parse_fast(body, len(header), usecols)
     if values is None:
         values = _parse_slow(body, len(header), usecols, names, where)
+    _check_magnitudes(values, names, usecols, device.time_column, where)
 
     time = np.ascontiguousarray(values[:, names.index(device.time_column)])
     steps = np.diff(time)
@@ -357,6 +363,23 @@ def _read_device_csv(path: Path, where: str, device: DeviceSpec) -> DeviceRecord
         if name != device.time_column
     }
     return DeviceRecording(device=device.name, time=time, columns=columns)
+
+
+def _check_magnitudes(
+    values: np.ndarray, names: list[str], usecols: list[int], time_column: str, where: str
+) -> None:
+    """No sensor value beyond ``MAX_MAGNITUDE`` (the first one, row-major, is reported)."""
+    data = [j for j, name in enumerate(names) if name != time_column]
+    beyond = np.abs(values[:, data]) > MAX_MAGNITUDE
+    if not beyond.any():
+        return
+    row, k = np.unravel_index(int(np.argmax(beyond)), beyond.shape)
+    j = data[k]
+    raise _fail(
+        f"{where}:{row + 2}:{usecols[j] + 1}",
+        f"column {names[j]!r}: {_num(values[row, j])} is not a physical reading "
+        f"(beyond ±{MAX_MAGNITUDE:,.0f})",
+    )
 
 
 def _parse_fast(body: list[str], n_fields: int, usecols: list[int]) -> np.ndarray | None:
