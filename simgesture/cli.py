@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from collections.abc import Callable, Sequence
 
@@ -233,14 +234,18 @@ def _add_study_arguments(parser: argparse.ArgumentParser, required: bool = True)
     parser.add_argument("--scenarios", nargs="+", required=required,
                         help="scenario files or globs (scenarios/*.toml), or shipped names")
     parser.add_argument("--seeds", type=int, default=10, help="seeds per scenario and condition")
-    parser.add_argument("--seed-offset", type=int, default=0, help="first seed")
-    parser.add_argument("--workers", type=int, default=0, help="default: every core")
+    parser.add_argument("--seed-offset", type=int, default=0,
+                        help="first seed (each scenario and condition flies seeds "
+                             "offset .. offset + seeds - 1)")
+    parser.add_argument("--workers", type=int, default=0,
+                        help="worker processes (default: 0, every core)")
     parser.add_argument("--record", choices=["failures", "all", "none"], default="failures",
                         help="which runs keep a Rerun recording")
     parser.add_argument("--camera-fps", type=float, default=0.0,
                         help="onboard camera frames in kept recordings")
     parser.add_argument("--time-limit", type=float, default=None,
-                        help="override every scenario's time limit, s")
+                        help="override every scenario's time limit, s (default: each "
+                             "scenario's own)")
     _add_rule_argument(parser)
 
 
@@ -269,9 +274,12 @@ def _ablate(args: argparse.Namespace) -> int:
 
 def _add_experiment_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("data", help="dataset folder (dataset.toml + sessions)")
-    parser.add_argument("--split", choices=["loso", "lopo"], default="lopo")
+    parser.add_argument("--split", choices=["loso", "lopo"], default="lopo",
+                        help="cross-validation folds: lopo leaves one participant out, loso "
+                             "one session")
     parser.add_argument("--test", default=None,
-                        help="explicit split: comma-separated test participants (P02,P04)")
+                        help="explicit split: comma-separated test participants (P02,P04); "
+                             "default: the --split folds")
     parser.add_argument("--fusion", choices=["llr", "attention"], default=None,
                         help="deep configs only (default: llr)")
     parser.add_argument("--config", choices=["compact", "paper", "baseline"], default="compact",
@@ -296,15 +304,39 @@ def _add_experiment_arguments(parser: argparse.ArgumentParser) -> None:
                         help="default: the schedule's, 128 or 32")
     parser.add_argument("--lr", type=float, default=None,
                         help="(peak) learning rate (default: the schedule's, 3e-3 or 1e-4)")
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--seed", type=int, default=0,
+                        help="seed of initialisation, shuffling and sampling")
     parser.add_argument("--device", default="auto", help="auto (CUDA when present), cpu, cuda")
-    parser.add_argument("--folds", default=None, help="run only these folds (comma-separated)")
+    parser.add_argument("--folds", default=None,
+                        help="run only these folds (comma-separated names; default: all)")
     parser.add_argument("--validation-participants", type=int, default=1,
                         help="with --test: validate (early stopping, operating points) on "
                              "this many of the other participants, the first in sorted order")
     parser.add_argument("--participants", default=None,
                         help="use only these participants (comma-separated ids; default: all)")
     parser.add_argument("--out", required=True, help="output folder")
+
+
+class _HelpWithDefaults(argparse.HelpFormatter):
+    """Option help that ends with the option's default, unless the help already names it (or
+    there is none to show: a flag, a None the help explains, a required option)."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        help_text = action.help or ""
+        if ("default" in help_text or action.default is None or action.default is False
+                or action.default is argparse.SUPPRESS or action.required
+                or not action.option_strings):
+            return help_text
+        return f"{help_text} (default: %(default)s)"
+
+
+def _check_numbers(args: argparse.Namespace) -> None:
+    """Seeds and frame rates must be finite and at least 0, whichever command takes them."""
+    for name in ("seed", "seed_offset", "camera_fps"):
+        value = getattr(args, name, None)
+        if value is not None and not (value >= 0 and math.isfinite(value)):
+            flag = "--" + name.replace("_", "-")
+            raise ValueError(f"{flag} must be a finite number at least 0, got {value}")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -320,22 +352,27 @@ def build_parser() -> argparse.ArgumentParser:
                       help="folder for chase- and onboard-camera snapshots (PNG)")
     demo.set_defaults(handler=_demo)
 
-    run = commands.add_parser("run", help="fly or drive a mission headless, scored and recorded")
+    run = commands.add_parser("run", help="fly or drive a mission headless, scored and recorded",
+                              formatter_class=_HelpWithDefaults)
     run.add_argument("scenario", help="a scenario .toml, or the name of a shipped one")
     run.add_argument("--recognizer", default=None,
                      help="model[:CKPT] | oracle | confusion:FILE | accuracy:P "
                           "(default: the scenario's)")
-    run.add_argument("--seed", type=int, default=None, help="default: the scenario's")
+    run.add_argument("--seed", type=int, default=None,
+                     help="the run's seed (operator, session, recogniser draws); default: "
+                          "the scenario's")
     _add_rule_argument(run)
     run.add_argument("--out", default=None, help="output folder (default: runs/<scenario>)")
     camera = run.add_mutually_exclusive_group()
     camera.add_argument("--camera-fps", type=float, default=2.0,
                         help="onboard camera frames per second in the recording")
-    camera.add_argument("--no-camera", action="store_true")
+    camera.add_argument("--no-camera", action="store_true",
+                        help="no onboard camera frames in the recording")
     run.set_defaults(handler=_run)
 
     study = commands.add_parser(
-        "study", help="sweep scenarios x recognisers x seeds; results.csv and report.md")
+        "study", help="sweep scenarios x recognisers x seeds; results.csv and report.md",
+        formatter_class=_HelpWithDefaults)
     _add_study_arguments(study)
     study.add_argument("--conditions", required=True,
                        help="comma-separated: oracle, model[:CKPT], accuracy:P, "
@@ -344,7 +381,8 @@ def build_parser() -> argparse.ArgumentParser:
                             "model,model+evidence); 'dangerous' adds a swap probe of every "
                             "dangerous pair")
     study.add_argument("--out", required=True, help="study folder (resumed when it exists)")
-    study.add_argument("--backend", choices=["local", "ray"], default="local")
+    study.add_argument("--backend", choices=["local", "ray"], default="local",
+                       help="local: a process pool on this machine; ray: a Ray cluster")
     study.add_argument("--ray-address", default=None,
                        help="an existing Ray cluster (default: start a local one)")
     study.set_defaults(handler=_study)
@@ -367,14 +405,17 @@ def build_parser() -> argparse.ArgumentParser:
     imported.set_defaults(handler=_import_dataset)
 
     train = commands.add_parser(
-        "train", help="cross-validated training of the fused recogniser on a dataset")
+        "train", help="cross-validated training of the fused recogniser on a dataset",
+        formatter_class=_HelpWithDefaults)
     _add_experiment_arguments(train)
     train.add_argument("--modalities", default=None,
-                       help="stream ids (watch_left.acc) or sensor kinds (acc), comma-separated")
+                       help="stream ids (watch_left.acc) or sensor kinds (acc), "
+                            "comma-separated (default: every stream of the dataset)")
     train.set_defaults(handler=_train)
 
     ablate = commands.add_parser(
-        "ablate", help="the study's modality ablation: one run per sensor combination")
+        "ablate", help="the study's modality ablation: one run per sensor combination",
+        formatter_class=_HelpWithDefaults)
     _add_experiment_arguments(ablate)
     ablate.add_argument("--no-baseline", action="store_true",
                         help="leave out the table's last row: the linear baseline on every "
@@ -382,10 +423,12 @@ def build_parser() -> argparse.ArgumentParser:
     ablate.set_defaults(handler=_ablate)
 
     curve = commands.add_parser(
-        "curve", help="held-out macro F1 and mission success against training participants")
+        "curve", help="held-out macro F1 and mission success against training participants",
+        formatter_class=_HelpWithDefaults)
     _add_experiment_arguments(curve)
     curve.add_argument("--modalities", default=None,
-                       help="stream ids (watch_left.acc) or sensor kinds (acc), comma-separated")
+                       help="stream ids (watch_left.acc) or sensor kinds (acc), "
+                            "comma-separated (default: every stream of the dataset)")
     curve.add_argument("--counts", default="6,12,24,40",
                        help="training participant counts, comma-separated (each must leave "
                             "the test and validation participants out)")
@@ -421,6 +464,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return importlib.import_module(_PASS_THROUGH[argv[0]]).main(argv[1:])
     args = build_parser().parse_args(argv)
     try:
+        _check_numbers(args)
         return args.handler(args)
     # scenario, checkpoint and results-file errors; a missing optional extra; a worker pool
     # that broke (a crashed worker process)

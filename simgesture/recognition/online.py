@@ -73,8 +73,10 @@ class ConfusionBackend:
                  rng: np.random.Generator, delay_s: float = 1.0) -> None:
         matrix = np.asarray(matrix, dtype=float)
         n = len(GESTURES)
-        if matrix.shape != (n, n) or np.any(matrix < 0) or np.any(matrix.sum(axis=1) <= 0):
-            raise ValueError(f"confusion matrix must be {n}x{n} non-negative rows with mass")
+        if (matrix.shape != (n, n) or not np.isfinite(matrix).all() or np.any(matrix < 0)
+                or np.any(matrix.sum(axis=1) <= 0)):
+            raise ValueError(f"confusion matrix must be {n}x{n} finite, non-negative rows "
+                             "with mass")
         self.matrix = matrix / matrix.sum(axis=1, keepdims=True)
         self.intended, self.rng, self.delay_s = intended, rng, delay_s
         self._drawn: dict[int, int] = {}
@@ -99,13 +101,12 @@ class ConfusionBackend:
         with path.open(newline="") as handle:
             rows = list(csv.reader(handle))
         names = [g.label for g in GESTURES]
-        if not rows or rows[0][1:] != names or [r[0] for r in rows[1:]] != names:
+        if (not rows or rows[0][1:] != names or [r[0] for r in rows[1:]] != names
+                or any(len(r) != len(names) + 1 for r in rows[1:])):
             raise ValueError(f"{path}: expected a 20-class confusion matrix with the "
                              "vocabulary's class names as header and first column")
-        try:
-            counts = np.array([[float(v) for v in r[1:]] for r in rows[1:]])
-        except ValueError as error:
-            raise ValueError(f"{path}: {error}") from None
+        counts = np.array([[_count(v, f"{path}:{i + 2}: column {names[j]!r}")
+                            for j, v in enumerate(r[1:])] for i, r in enumerate(rows[1:])])
         counts[counts.sum(axis=1) == 0] = np.eye(len(names))[counts.sum(axis=1) == 0]
         return cls(intended, counts, rng, delay_s)
 
@@ -120,6 +121,17 @@ class ConfusionBackend:
         if instance not in self._drawn:
             self._drawn[instance] = int(self.rng.choice(len(GESTURES), p=self.matrix[gesture]))
         return _verdict(t, _one_hot(self._drawn[instance], len(GESTURES)))
+
+
+def _count(cell: str, where: str) -> float:
+    """One cell of a confusion matrix: a finite, non-negative count."""
+    try:
+        value = float(cell)
+    except ValueError:
+        raise ValueError(f"{where}: {cell!r} is not a number") from None
+    if not (np.isfinite(value) and value >= 0):
+        raise ValueError(f"{where}: {cell!r} is not a finite, non-negative count")
+    return value
 
 
 class ModelBackend:
