@@ -96,10 +96,10 @@ class RunProgress:
 
 
 def _run(args: argparse.Namespace) -> int:
-    import json
     from pathlib import Path
 
-    from simgesture.missions.episode import RunOptions, jsonable, run_scenario
+    from simgesture.jsonio import dumps
+    from simgesture.missions.episode import RunOptions, run_scenario
     from simgesture.missions.scenario import load_scenario
 
     scenario = load_scenario(_scenario_file(args.scenario))
@@ -113,10 +113,12 @@ def _run(args: argparse.Namespace) -> int:
             camera_fps=0.0 if args.no_camera else args.camera_fps), progress)
     finally:
         progress.close()
-    print(json.dumps(jsonable({k: scores[k] for k in RUN_SUMMARY}), indent=2))
+    print(dumps({k: scores[k] for k in RUN_SUMMARY}))
     if not scores["success"]:
         print(f"mission failed: {scores['failure_reason']}", file=sys.stderr)
-    print(f"written to {out}/ (score.json, recording.rrd, photos/)", file=sys.stderr)
+    photos = scores["photos_taken"]
+    written = ["score.json", "recording.rrd", *([f"{photos} photos in photos/"] if photos else [])]
+    print(f"written to {out}/ ({', '.join(written)})", file=sys.stderr)
     return 0
 
 

@@ -1,11 +1,18 @@
-"""``simgesture run``'s progress line and its summary: a line only on a terminal."""
+"""``simgesture run``: its progress line (only on a terminal), its strict JSON summary, and
+the files it says it wrote."""
 
 import io
 import json
 import math
+from pathlib import Path
 
-from simgesture.cli import RunProgress
+import numpy as np
+
+from simgesture.cli import RunProgress, main
+from simgesture.jsonio import dumps, write_json
 from simgesture.missions.episode import jsonable
+
+SHORT = Path(__file__).parent / "study" / "short_quadrotor.toml"
 
 RUNNING = {"goals_completed": 1.0, "commands_accepted": 14.0}
 
@@ -33,3 +40,32 @@ def test_the_progress_line_is_drawn_only_on_a_terminal(monkeypatch):
 def test_non_finite_numbers_are_null_in_the_json():
     text = json.dumps(jsonable({"recall": math.nan, "closest": math.inf, "goals": 2}))
     assert json.loads(text) == {"recall": None, "closest": None, "goals": 2}
+
+
+def strict_json(text: str):
+    """``text`` parsed as strict JSON: NaN or Infinity fail."""
+    def refuse(constant: str):
+        raise AssertionError(f"{constant} in the JSON")
+
+    return json.loads(text, parse_constant=refuse)
+
+
+def test_json_is_strict_however_deeply_the_nan_sits(tmp_path):
+    value = {"a": [math.nan, {"b": -math.inf}], "c": np.float32(1.5), "d": (np.int64(2), 3.0)}
+    assert strict_json(dumps(value)) == {"a": [None, {"b": None}], "c": 1.5, "d": [2, 3.0]}
+    write_json(tmp_path / "deep" / "x.json", value)
+    assert strict_json((tmp_path / "deep" / "x.json").read_text()) == strict_json(dumps(value))
+
+
+def test_a_reused_out_folder_keeps_no_stale_photos(tmp_path, capsys):
+    out = tmp_path / "run"
+    (out / "photos").mkdir(parents=True)
+    (out / "photos" / "photo_00_0012.50s.png").write_bytes(b"an earlier run's")
+    assert main(["run", str(SHORT), "--recognizer", "oracle", "--no-camera",
+                 "--out", str(out)]) == 0
+    captured = capsys.readouterr()
+    summary = strict_json(captured.out)
+    assert summary["success"] and summary["recognizer"] == "oracle"
+    assert strict_json((out / "score.json").read_text())["photos_taken"] == 0
+    assert not (out / "photos").exists()
+    assert captured.err.strip().splitlines()[-1] == f"written to {out}/ (score.json, recording.rrd)"

@@ -8,7 +8,6 @@ commander; whenever the synthetic operator is free, the operator picks the next 
 
 from __future__ import annotations
 
-import json
 import math
 import time
 from collections.abc import Callable
@@ -23,6 +22,7 @@ from simgesture.envs.controllers import yaw_of
 from simgesture.envs.quadrotor import QuadrotorEnv
 from simgesture.envs.rover import RoverEnv
 from simgesture.envs.world import GoalMarker
+from simgesture.jsonio import finite, write_json
 from simgesture.missions.operators import MissionView, ReactiveOperator, ScriptedOperator
 from simgesture.missions.recognizers import make_backend
 from simgesture.missions.scenario import RecognizerSpec, Scenario
@@ -474,22 +474,29 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions(),
         episode.env.close()
     if options.out is not None:
         out = Path(options.out)
-        out.mkdir(parents=True, exist_ok=True)
-        (out / "score.json").write_text(json.dumps(jsonable(scores), indent=2) + "\n")
-        if episode.photos:
-            import imageio.v3 as iio
-
-            (out / "photos").mkdir(exist_ok=True)
-            for i, (t, image, _) in enumerate(episode.photos):
-                iio.imwrite(out / "photos" / f"photo_{i:02d}_{t:07.2f}s.png", image)
+        write_json(out / "score.json", scores)
+        write_photos(out / "photos", [(t, image) for t, image, _ in episode.photos])
     return scores
+
+
+def write_photos(folder: Path, photos: list[tuple[float, np.ndarray]]) -> list[Path]:
+    """The mission's photos as ``folder/photo_<i>_<t>s.png``, in place of any photos an earlier
+    run left there (other files are kept); the folder only while it holds something."""
+    for stale in folder.glob("photo_*.png"):
+        stale.unlink()
+    written = []
+    if photos:
+        import imageio.v3 as iio
+
+        folder.mkdir(parents=True, exist_ok=True)
+        for i, (t, image) in enumerate(photos):
+            written.append(folder / f"photo_{i:02d}_{t:07.2f}s.png")
+            iio.imwrite(written[-1], image)
+    elif folder.is_dir() and not any(folder.iterdir()):
+        folder.rmdir()
+    return written
 
 
 def jsonable(scores: dict[str, Any]) -> dict[str, Any]:
     """``scores`` with every non-finite number as None, so that the JSON is valid."""
-    def clean(v: Any) -> Any:
-        if isinstance(v, float) and not math.isfinite(v):
-            return None
-        return v
-
-    return {k: clean(v) for k, v in scores.items()}
+    return finite(scores)

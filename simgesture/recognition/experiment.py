@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import csv
 import dataclasses
-import json
 import sys
 import time
 from collections.abc import Callable
@@ -26,6 +25,7 @@ from typing import Any
 import numpy as np
 import torch
 
+from simgesture.jsonio import write_json
 from simgesture.recognition.baseline_training import PenaltyReport, fit_baseline
 from simgesture.recognition.calibration import rejection_margins
 from simgesture.recognition.checkpoint import Recognizer
@@ -214,7 +214,7 @@ def run_experiment(dataset: Dataset, spec: ExperimentSpec, out: str | Path,
                            **outcome, "rejection_margins": margins,
                            **{points_key(rule): info for rule, info in points.items()}}
         recognizer.save(fold_dir / "checkpoint.pt")
-        _write_json(fold_dir / "metrics.json", metrics)
+        write_json(fold_dir / "metrics.json", metrics)
         results.append(metrics)
         labels = [*classes, manifest.null_label or "Null"]
         for i in range(len(test)):
@@ -223,7 +223,7 @@ def run_experiment(dataset: Dataset, spec: ExperimentSpec, out: str | Path,
                          classes[predicted[i]], f"{scores[i, predicted[i]]:.4f}"])
         segment_rows.extend(_segment_rows(table, decisions, classes))
     summary = _summary(results, spec, stream_ids)
-    _write_json(out / "metrics.json", summary)
+    write_json(out / "metrics.json", summary)
     _write_csv(out / "confusion.csv", [["true \\ predicted", *classes]]
                + [[c, *map(str, row)] for c, row in zip(classes, confusion, strict=True)])
     _write_csv(out / "predictions.csv", [["participant", "session", "window_start",
@@ -271,11 +271,6 @@ def _summary(results: list[dict[str, Any]], spec: ExperimentSpec,
 def _nan_stat(stat: Callable[[np.ndarray], float], values: np.ndarray) -> float:
     """``stat`` over the finite values; NaN (without numpy's warning) when there are none."""
     return float(stat(values)) if np.isfinite(values).any() else float("nan")
-
-
-def _write_json(path: Path, data: dict[str, Any]) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(data, indent=2) + "\n")
 
 
 def _write_csv(path: Path, rows: list[list[str]]) -> None:

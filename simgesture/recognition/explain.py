@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import argparse
 import csv
-import json
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -33,6 +32,7 @@ from typing import Any
 
 import numpy as np
 
+from simgesture.jsonio import write_json
 from simgesture.recognition.checkpoint import BASELINE, CheckpointError, Recognizer
 from simgesture.recognition.heatmap import heatmap_png
 from simgesture.recognition.windows import GESTURE, Windows, session_windows
@@ -203,9 +203,9 @@ def explain(recognizer: Recognizer, dataset: Dataset, out: str | Path,
         by_class = {c: {"windows": int(sizes[i]),
                         "attention": None if not sizes[i] else att["by_class"][i].tolist()}
                     for i, c in enumerate(classes)}
-        (out / "attention_by_class.json").write_text(json.dumps(
-            {"stream_ids": streams, "rows": "query modality", "columns": "key modality",
-             "classes": by_class}, indent=2) + "\n")
+        write_json(out / "attention_by_class.json",
+                   {"stream_ids": streams, "rows": "query modality", "columns": "key modality",
+                    "classes": by_class})
         files += [
             _matrix_csv(out / "attention_mean.csv", "query \\ key", streams, streams,
                         att["mean"]),
@@ -229,7 +229,7 @@ def explain(recognizer: Recognizer, dataset: Dataset, out: str | Path,
             "received_by_class": _rows(classes, streams, att["received_by_class"]),
         }
     summary["files"] = sorted([p.name for p in files] + ["explain.json"])
-    (out / "explain.json").write_text(json.dumps(summary, indent=2) + "\n")
+    write_json(out / "explain.json", summary)
     return summary
 
 

@@ -17,7 +17,6 @@ rule's are kept apart, ``operating_points.points_key``).
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -25,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from simgesture.jsonio import write_json
 from simgesture.recognition.checkpoint import CheckpointError, Recognizer
 from simgesture.recognition.decision import RULES, DecisionSettings
 from simgesture.recognition.explain import check_sessions, check_streams
@@ -135,7 +135,7 @@ def run(recognizer: Recognizer, hops: dict[str, HopScores], select: list[str], o
                                         "session(s)"))
     report["operating_points"] = points.to_info()
     out.mkdir(parents=True, exist_ok=True)
-    (out / "operating_points.json").write_text(json.dumps(report, indent=2) + "\n")
+    write_json(out / "operating_points.json", report)
     return report
 
 

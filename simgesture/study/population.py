@@ -73,11 +73,17 @@ def population_curve(dataset: Dataset, spec: ExperimentSpec, counts: list[int],
             rows = list(table.rows.values())
         rate = success_rate(rows)
         recalls = [r["recall"] for r in rows if r.get("recall") is not None]
-        points.append(CurvePoint(count, fold["macro_f1"], fold["null_rejection_auroc"],
+        points.append(CurvePoint(count, _number(fold["macro_f1"]),
+                                 _number(fold["null_rejection_auroc"]),
                                  rate.runs, rate.successes,
                                  sum(recalls) / len(recalls) if recalls else None))
         _write(points, out)
     return points
+
+
+def _number(value: float | None) -> float:
+    """A figure of ``metrics.json``, where JSON has null for NaN."""
+    return float("nan") if value is None else float(value)
 
 
 def _trained(dataset: Dataset, spec: ExperimentSpec, out: Path,

@@ -10,6 +10,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from simgesture.jsonio import write_json
 from simgesture.missions.episode import SCORE_TERMS
 from simgesture.missions.recognizers import parse_recognizer
 from simgesture.study.executors import run_local, run_ray
@@ -76,7 +77,7 @@ def check_settings(spec: StudySpec, path: Path) -> None:
                                  "use another --out")
         for section in ("scenarios", "files"):
             settings[section] = {**before.get(section, {}), **settings[section]}
-    path.write_text(json.dumps(settings, indent=2) + "\n")
+    write_json(path, settings)
 
 
 def run_study(spec: StudySpec, out: Path, workers: int = 1, backend: str = "local",
