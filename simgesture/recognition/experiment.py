@@ -82,6 +82,18 @@ def make_folds(keys: list[str], split: str, test: list[str] | None,
     raise ValueError(f"--split must be loso or lopo (or give --test), got {split!r}")
 
 
+def select_folds(folds: list[Fold], names: list[str] | None) -> list[Fold]:
+    """The folds named (all for None or none named), in split order; a name that is no
+    fold's is an error listing the folds there are."""
+    if not names:
+        return folds
+    unknown = [n for n in names if n not in {f.name for f in folds}]
+    if unknown:
+        raise ValueError(f"--folds: no fold {', '.join(map(repr, unknown))}; the folds are "
+                         f"{', '.join(f.name for f in folds)}")
+    return [f for f in folds if f.name in names]
+
+
 @dataclass
 class ExperimentSpec:
     split: str = "lopo"
@@ -153,11 +165,10 @@ def run_experiment(dataset: Dataset, spec: ExperimentSpec, out: str | Path,
     dataset = select_participants(dataset, spec.participants)
     manifest = dataset.manifest
     stream_ids = resolve_modalities(manifest, spec.modalities)
-    windows = dataset_windows(dataset, stream_ids, spec.window)
     sessions = {s.key: s for s in dataset.sessions}
-    folds = make_folds(sorted(sessions), spec.split, spec.test, spec.validation_participants)
-    if spec.folds:
-        folds = [f for f in folds if f.name in spec.folds]
+    folds = select_folds(make_folds(sorted(sessions), spec.split, spec.test,
+                                    spec.validation_participants), spec.folds)
+    windows = dataset_windows(dataset, stream_ids, spec.window)
     classes = list(manifest.classes)
     first = dataset.sessions[0]
     channels = [first.streams[s].values.shape[1] for s in stream_ids]

@@ -72,6 +72,7 @@ _SYNC_KEYS = ("method",)
 
 def read_manifest(root: PathLike) -> Manifest:
     """Read and validate ``<root>/dataset.toml``."""
+    _check_dataset_folder(Path(root))
     text = _read_text(Path(root) / MANIFEST_FILE, MANIFEST_FILE)
     try:
         data = tomllib.loads(text)
@@ -83,6 +84,17 @@ def read_manifest(root: PathLike) -> Manifest:
             raise _fail(where, f"invalid TOML: {message[: at.start()]}") from None
         raise _fail(MANIFEST_FILE, f"invalid TOML: {message}") from None
     return _manifest_from_dict(data)
+
+
+def _check_dataset_folder(root: Path) -> None:
+    """A folder that holds a manifest, or an error naming the folder and what it lacks."""
+    if not root.is_dir():
+        raise _fail(str(root), "dataset folder not found")
+    if not (root / MANIFEST_FILE).exists():
+        raise _fail(str(root), f"not a dataset folder: it has no {MANIFEST_FILE} (a dataset "
+                               f"folder holds {MANIFEST_FILE}, the manifest, and a "
+                               "<participant>/<session>/ folder of device CSVs and labels per "
+                               "session; simgesture synth or import-dataset writes one)")
 
 
 def _manifest_from_dict(data: dict[str, Any]) -> Manifest:

@@ -197,7 +197,7 @@ def test_main_writes_next_to_the_checkpoint_by_default(data_root, tmp_path, caps
     ("no checkpoint", "checkpoint not found"),
     ("unknown session", "unknown session(s) P09/S1"),
     ("missing stream", "lacks the checkpoint's stream(s) watch_left.quat"),
-    ("no dataset", "dataset.toml: file not found"),
+    ("no dataset", "nowhere: dataset folder not found"),
 ])
 def test_main_reports_problems_clearly(data_root, tmp_path, capsys, problem, message):
     streams = [*STREAMS, "watch_left.quat"] if problem == "missing stream" else STREAMS

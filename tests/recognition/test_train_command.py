@@ -1,0 +1,62 @@
+"""``simgesture train`` refuses what it cannot train on with one clear line, writing nothing."""
+
+import numpy as np
+import pytest
+
+from simgesture.cli import main
+from simgesture.streams.types import DeviceRecording, DeviceSpec, Manifest, RawSession, Segment
+from simgesture.streams.writer import write_manifest, write_raw_session
+
+MANIFEST = Manifest(name="small", classes=("Up", "Down"), null_label="Null",
+                    devices=(DeviceSpec("watch_left", "left", 50.0,
+                                        {"acc": ("ax", "ay", "az")}),))
+
+
+def session(participant: str, seed: int) -> RawSession:
+    """6 s of noise: Up, Null, Down, Null."""
+    rng = np.random.default_rng(seed)
+    time = np.arange(300) / 50.0
+    recording = DeviceRecording("watch_left", time,
+                                {c: rng.normal(size=len(time)) for c in ("ax", "ay", "az")})
+    labels = (Segment(0.0, 1.5, "Up"), Segment(1.5, 3.0, "Null"), Segment(3.0, 4.5, "Down"),
+              Segment(4.5, 5.9, "Null"))
+    return RawSession(participant, "S1", {"watch_left": recording}, labels)
+
+
+@pytest.fixture(scope="module")
+def data_root(tmp_path_factory):
+    root = tmp_path_factory.mktemp("small-dataset")
+    write_manifest(root, MANIFEST)
+    for seed, participant in enumerate(("P01", "P02", "P03")):
+        write_raw_session(root, MANIFEST, session(participant, seed))
+    return root
+
+
+def refused(capsys, argv: list[str]) -> str:
+    """The one error line of a command that must exit 2."""
+    assert main(argv) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert lines and "Traceback" not in "\n".join(lines)
+    return lines[-1]
+
+
+def test_an_unknown_fold_is_an_error_that_lists_the_folds(data_root, tmp_path, capsys):
+    out = tmp_path / "out"
+    line = refused(capsys, ["train", str(data_root), "--folds", "0", "--out", str(out)])
+    assert line.startswith("simgesture train: error: --folds: no fold '0'")
+    assert line.endswith("the folds are P01, P02, P03")
+    line = refused(capsys, ["train", str(data_root), "--folds", "P02,P9", "--out", str(out)])
+    assert "no fold 'P9'" in line and "'P02'" not in line
+    assert not out.exists()
+
+
+def test_a_folder_without_a_manifest_is_named(tmp_path, capsys):
+    folder = tmp_path / "recordings"
+    (folder / "P01" / "S1").mkdir(parents=True)
+    out = tmp_path / "out"
+    line = refused(capsys, ["train", str(folder), "--out", str(out)])
+    assert line.startswith(f"simgesture train: error: {folder}: not a dataset folder")
+    assert "no dataset.toml" in line and "<participant>/<session>/" in line
+    line = refused(capsys, ["train", str(tmp_path / "nowhere"), "--out", str(out)])
+    assert line == f"simgesture train: error: {tmp_path / 'nowhere'}: dataset folder not found"
+    assert not out.exists()
