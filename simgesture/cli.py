@@ -6,6 +6,8 @@ import argparse
 import sys
 from collections.abc import Callable, Sequence
 
+from simgesture.study.interrupt import StudyInterrupted
+
 
 def _demo(args: argparse.Namespace) -> int:
     from simgesture.demo import run_demo
@@ -429,6 +431,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (ValueError, OSError, ImportError, RuntimeError) as error:
         print(f"simgesture {args.command}: error: {error}", file=sys.stderr)
         return 2
+    except StudyInterrupted as stop:  # SIGINT or SIGTERM: workers ended, finished rows kept
+        print(f"simgesture {args.command}: {stop}", file=sys.stderr)
+        return stop.exit_status
 
 
 if __name__ == "__main__":

@@ -2,15 +2,18 @@
 
 Both hand each finished row to ``on_row`` as it arrives. A worker process warms up once —
 torch pinned to one thread, the model checkpoints loaded — and then runs many missions.
+Whatever stops a study (a signal, an error), its workers are ended before it returns.
 """
 
 from __future__ import annotations
 
+import signal
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import Future, ProcessPoolExecutor, as_completed
 from multiprocessing import get_context
 from typing import Any
 
+from simgesture.study.interrupt import reclaim_signals
 from simgesture.study.worker import RunTask, execute, warm_up
 
 OnRow = Callable[[dict[str, Any]], None]
@@ -26,15 +29,45 @@ def run_local(tasks: list[RunTask], workers: int, conditions: tuple[str, ...],
             on_row(execute(task))
         return
     pool = ProcessPoolExecutor(max_workers=min(workers, len(tasks)),
-                               mp_context=get_context("spawn"), initializer=warm_up,
+                               mp_context=get_context("spawn"), initializer=_pool_worker,
                                initargs=(conditions,))
+    pending: set[Future] = set()
     try:
-        for future in as_completed([pool.submit(execute, task) for task in tasks]):
+        pending = {pool.submit(execute, task) for task in tasks}
+        for future in as_completed(pending):
+            pending.discard(future)
             on_row(future.result())
+    except KeyboardInterrupt:  # a signal: the runs already finished are rows too
+        _stop(pool)
+        for future in pending:
+            if future.done() and not future.cancelled() and future.exception() is None:
+                on_row(future.result())
+        raise
     except BaseException:
-        pool.shutdown(cancel_futures=True)  # stop at once, not after every queued run
+        _stop(pool)
         raise
     pool.shutdown()
+
+
+def _pool_worker(conditions: tuple[str, ...]) -> None:
+    """A pool worker leaves Ctrl-C (which a terminal sends its whole process group) to the
+    study, which ends its workers itself."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    warm_up(conditions)
+
+
+def _stop(pool: ProcessPoolExecutor) -> None:
+    """Cancel the queued runs and end the worker processes now, mid-run (a resumed study does
+    those runs again), rather than after every run in progress."""
+    processes = list((getattr(pool, "_processes", None) or {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    for process in processes:
+        process.terminate()
+    for process in processes:
+        process.join(timeout=5)
+        if process.is_alive():
+            process.kill()
+            process.join()
 
 
 class RayUnavailable(ImportError):
@@ -58,6 +91,7 @@ def run_ray(tasks: list[RunTask], workers: int, conditions: tuple[str, ...], on_
     if started_here:
         ray.init(address=address, num_cpus=None if address else workers,
                  include_dashboard=False, log_to_driver=False, configure_logging=False)
+        reclaim_signals()  # ray.init sets a SIGTERM handler of its own
 
     @ray.remote(num_cpus=1)
     class StudyWorker:
@@ -67,14 +101,18 @@ def run_ray(tasks: list[RunTask], workers: int, conditions: tuple[str, ...], on_
         def run(self, task: RunTask) -> dict[str, Any]:
             return execute(task)
 
+    actors: list[Any] = []
     try:
         # no more actors than runs, nor than the cluster has CPUs: surplus ones never start
         capacity = int(ray.cluster_resources().get("CPU", 1))
-        actors = max(1, min(workers, len(tasks), capacity))
-        pool = ActorPool([StudyWorker.remote(conditions) for _ in range(actors)])
+        count = max(1, min(workers, len(tasks), capacity))
+        actors = [StudyWorker.remote(conditions) for _ in range(count)]
+        pool = ActorPool(actors)
         for row in pool.map_unordered(lambda actor, task: actor.run.remote(task), tasks):
             on_row(row)
     finally:
+        for actor in actors:  # mid-run ones too, on a cluster as on a local instance
+            ray.kill(actor)
         if started_here:
             ray.shutdown()
 

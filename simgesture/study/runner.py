@@ -1,5 +1,6 @@
 """Run a study: plan the runs, skip those already in ``results.csv``, execute the rest on the
-chosen backend with a progress line, then write the report."""
+chosen backend with a progress line, then write the report. SIGINT or SIGTERM stops the
+workers and keeps every finished row: the same study run again resumes."""
 
 from __future__ import annotations
 
@@ -14,6 +15,7 @@ from simgesture.jsonio import write_json
 from simgesture.missions.episode import SCORE_TERMS
 from simgesture.missions.recognizers import parse_recognizer
 from simgesture.study.executors import run_local, run_ray
+from simgesture.study.interrupt import SignalGuard, StudyInterrupted
 from simgesture.study.plan import RECORD_MODES, StudySpec, split_rule
 from simgesture.study.results import KEY_COLUMNS, ResultsTable
 from simgesture.study.worker import RunTask
@@ -98,21 +100,31 @@ def run_study(spec: StudySpec, out: Path, workers: int = 1, backend: str = "loca
                      spec.camera_fps, spec.time_limit_s, spec.rule)
              for key in runs if key not in table or table.rows[key].get("error")]  # errors: again
     shown = StudyProgress(len(runs), done) if progress else None
+    guard = SignalGuard()
 
     def on_row(row: dict[str, Any]) -> None:
-        table.append(row)
-        if shown is not None:
-            shown(row)
+        with guard.held():  # a signal now waits for the row to be whole
+            table.append(row)
+            if shown is not None:
+                shown(row)
 
-    try:
-        if tasks and backend == "ray":
-            run_ray(tasks, workers, spec.conditions, on_row, ray_address)
-        elif tasks:
-            run_local(tasks, workers, spec.conditions, on_row)
-    finally:
-        if shown is not None:
-            shown.close()
-    table.finish()
+    stopped = None
+    with guard:  # the workers stopped, the rows kept: then a second signal may end us
+        try:
+            if tasks and backend == "ray":
+                run_ray(tasks, workers, spec.conditions, on_row, ray_address)
+            elif tasks:
+                run_local(tasks, workers, spec.conditions, on_row)
+        except StudyInterrupted as stop:
+            stopped = stop
+        finally:
+            if shown is not None:
+                shown.close()
+        table.finish()
+    if stopped is not None:
+        kept = sum(1 for k in runs if k in table and not table.rows[k].get("error"))
+        raise StudyInterrupted(stopped.signum, f"{stopped}: {kept} of {len(runs)} runs done, "
+                               f"in {table.path}; run the same command again to resume")
     from simgesture.study.report import write_report
 
     write_report([table.rows[k] for k in sorted(runs)], out)
