@@ -18,7 +18,7 @@ from simgesture.study.executors import run_local, run_ray
 from simgesture.study.interrupt import SignalGuard, StudyInterrupted
 from simgesture.study.plan import RECORD_MODES, StudySpec, split_rule
 from simgesture.study.results import KEY_COLUMNS, ResultsTable
-from simgesture.study.worker import RunTask
+from simgesture.study.worker import RunTask, discard
 
 COLUMNS = [*KEY_COLUMNS, "rule", *SCORE_TERMS, "error", "recording"]
 
@@ -122,6 +122,9 @@ def run_study(spec: StudySpec, out: Path, workers: int = 1, backend: str = "loca
                 shown.close()
         table.finish()
     if stopped is not None:
+        for task in tasks:
+            if task.key not in table or table.rows[task.key].get("error"):
+                discard(task)
         kept = sum(1 for k in runs if k in table and not table.rows[k].get("error"))
         raise StudyInterrupted(stopped.signum, f"{stopped}: {kept} of {len(runs)} runs done, "
                                f"in {table.path}; run the same command again to resume")

@@ -56,6 +56,12 @@ def _remove(folder: Path, up_to: Path) -> None:
             break
 
 
+def discard(task: RunTask) -> None:
+    """Remove what a run stopped midway left of its recording (a resumed study redoes it)."""
+    if task.recordings is not None:
+        _remove(run_directory(task.recordings, task.key), up_to=task.recordings)
+
+
 def execute(task: RunTask) -> dict[str, Any]:
     """The run's row: its key, every score term, the recording kept (if any) and any error."""
     from simgesture.missions.episode import RunOptions, run_scenario

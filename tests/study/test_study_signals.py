@@ -8,6 +8,7 @@ import signal
 import subprocess
 import sys
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
@@ -19,14 +20,14 @@ from simgesture.study.runner import run_study
 
 HERE = Path(__file__).parent
 SCENARIOS = [HERE / "short_quadrotor.toml", HERE / "short_rover.toml"]
-SEEDS = 6
+SEEDS = 3
 pytestmark = pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc")
 
 
 def study_command(out: Path) -> list[str]:
     return [sys.executable, "-m", "simgesture.cli", "study", "--scenarios",
             *map(str, SCENARIOS), "--conditions", "oracle", "--seeds", str(SEEDS),
-            "--workers", "2", "--record", "none", "--time-limit", "6", "--out", str(out)]
+            "--workers", "2", "--record", "all", "--time-limit", "4", "--out", str(out)]
 
 
 def environment() -> dict[str, str]:
@@ -42,6 +43,13 @@ def rows(out: Path) -> list[dict[str, str]]:
         return []
     with path.open(newline="") as handle:
         return [r for r in csv.DictReader(handle) if None not in r.values()]
+
+
+def recordings(out: Path) -> set[str]:
+    """Every run folder under ``recordings/``, as the rows name their recordings; a folder
+    with no recording in it counts too."""
+    folders = (p for p in (out / "recordings").glob("*/*/*") if p.is_dir())
+    return {str((p / "recording.rrd").relative_to(out)) for p in folders}
 
 
 def process_identity(pid: int) -> tuple[int, str, str] | None:
@@ -78,33 +86,41 @@ def survivors(processes: dict[int, str], within_s: float = 15.0) -> list[int]:
         time.sleep(0.2)
 
 
-def interrupt_after_a_new_row(out: Path, signum: int) -> tuple[int, str, list[dict[str, str]]]:
-    """Start the study, wait for one more row than it had, send ``signum`` to the study's
-    process alone; its exit status, its stderr, and the rows there were just before the
-    signal. (Its output goes to a file: orphaned workers would hold a pipe open.)"""
-    before = len(rows(out))
+@contextlib.contextmanager
+def running_study(out: Path) -> Iterator[tuple[subprocess.Popen, Path]]:
+    """The study command started in a session of its own, and the file its stderr goes to
+    (not a pipe: orphaned workers would hold it open); whatever happens, nothing of it
+    outlives the block."""
     log = out.parent / "stderr.txt"
     with log.open("w") as stderr:
         study = subprocess.Popen(study_command(out), env=environment(),
                                  stdout=subprocess.DEVNULL, stderr=stderr,
                                  start_new_session=True)
-    workers: dict[int, str] = {}
     try:
-        deadline = time.monotonic() + 120
+        yield study, log
+    finally:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(study.pid, signal.SIGKILL)
+        study.wait()
+
+
+def interrupt_after_a_new_row(out: Path, signum: int) -> tuple[int, str, list[dict[str, str]]]:
+    """Start the study, wait for one more row than it had, send ``signum`` to the study's
+    process alone; its exit status, its stderr, and the rows there were just before the
+    signal."""
+    before = len(rows(out))
+    with running_study(out) as (study, log):
+        deadline = time.monotonic() + 300
         while len(rows(out)) <= before:
             assert study.poll() is None, log.read_text()
-            assert time.monotonic() < deadline, "no row within 120 s"
+            assert time.monotonic() < deadline, "no row within 300 s"
             time.sleep(0.1)
         seen = rows(out)
         workers = descendants(study.pid)
         assert len(workers) >= 2  # the pool's two workers at least
         study.send_signal(signum)
-        study.wait(timeout=60)
+        study.wait(timeout=120)
         left = survivors(workers)
-    finally:
-        with contextlib.suppress(ProcessLookupError):  # nothing of it outlives the test
-            os.killpg(study.pid, signal.SIGKILL)
-        study.wait()
     assert left == [], f"workers {left} outlived the study"
     return study.returncode, log.read_text(), seen
 
@@ -124,15 +140,16 @@ def test_a_signalled_study_stops_its_workers_keeps_its_rows_and_resumes(tmp_path
                            "run the same command again to resume")
         for row in [*kept, *seen]:  # every finished row kept as it was written
             assert row in now
+        assert recordings(out) == {r["recording"] for r in now}  # none half-written
         assert len(now) < total  # stopped, not finished
         kept = now
-    finished = subprocess.run(study_command(out), env=environment(), capture_output=True,
-                              text=True, timeout=300)
-    assert finished.returncode == 0, finished.stderr
+    with running_study(out) as (study, log):
+        assert study.wait(timeout=600) == 0, log.read_text()
     final = rows(out)
     keys = [(r["scenario"], r["condition"], r["seed"]) for r in final]
     assert len(keys) == len(set(keys)) == total
     assert all(row in final for row in kept)
+    assert recordings(out) == {r["recording"] for r in final}
     assert not any(r["error"] for r in final)
 
 
