@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import csv
 import dataclasses
-import json
 import sys
 import time
 from collections.abc import Callable
@@ -26,6 +25,7 @@ from typing import Any
 import numpy as np
 import torch
 
+from simgesture.jsonio import write_json
 from simgesture.recognition.baseline_training import PenaltyReport, fit_baseline
 from simgesture.recognition.calibration import rejection_margins
 from simgesture.recognition.checkpoint import Recognizer
@@ -80,6 +80,18 @@ def make_folds(keys: list[str], split: str, test: list[str] | None,
     if split == "lopo":
         return lopo_folds(keys)
     raise ValueError(f"--split must be loso or lopo (or give --test), got {split!r}")
+
+
+def select_folds(folds: list[Fold], names: list[str] | None) -> list[Fold]:
+    """The folds named (all for None or none named), in split order; a name that is no
+    fold's is an error listing the folds there are."""
+    if not names:
+        return folds
+    unknown = [n for n in names if n not in {f.name for f in folds}]
+    if unknown:
+        raise ValueError(f"--folds: no fold {', '.join(map(repr, unknown))}; the folds are "
+                         f"{', '.join(f.name for f in folds)}")
+    return [f for f in folds if f.name in names]
 
 
 @dataclass
@@ -153,11 +165,10 @@ def run_experiment(dataset: Dataset, spec: ExperimentSpec, out: str | Path,
     dataset = select_participants(dataset, spec.participants)
     manifest = dataset.manifest
     stream_ids = resolve_modalities(manifest, spec.modalities)
-    windows = dataset_windows(dataset, stream_ids, spec.window)
     sessions = {s.key: s for s in dataset.sessions}
-    folds = make_folds(sorted(sessions), spec.split, spec.test, spec.validation_participants)
-    if spec.folds:
-        folds = [f for f in folds if f.name in spec.folds]
+    folds = select_folds(make_folds(sorted(sessions), spec.split, spec.test,
+                                    spec.validation_participants), spec.folds)
+    windows = dataset_windows(dataset, stream_ids, spec.window)
     classes = list(manifest.classes)
     first = dataset.sessions[0]
     channels = [first.streams[s].values.shape[1] for s in stream_ids]
@@ -214,7 +225,7 @@ def run_experiment(dataset: Dataset, spec: ExperimentSpec, out: str | Path,
                            **outcome, "rejection_margins": margins,
                            **{points_key(rule): info for rule, info in points.items()}}
         recognizer.save(fold_dir / "checkpoint.pt")
-        _write_json(fold_dir / "metrics.json", metrics)
+        write_json(fold_dir / "metrics.json", metrics)
         results.append(metrics)
         labels = [*classes, manifest.null_label or "Null"]
         for i in range(len(test)):
@@ -223,7 +234,7 @@ def run_experiment(dataset: Dataset, spec: ExperimentSpec, out: str | Path,
                          classes[predicted[i]], f"{scores[i, predicted[i]]:.4f}"])
         segment_rows.extend(_segment_rows(table, decisions, classes))
     summary = _summary(results, spec, stream_ids)
-    _write_json(out / "metrics.json", summary)
+    write_json(out / "metrics.json", summary)
     _write_csv(out / "confusion.csv", [["true \\ predicted", *classes]]
                + [[c, *map(str, row)] for c, row in zip(classes, confusion, strict=True)])
     _write_csv(out / "predictions.csv", [["participant", "session", "window_start",
@@ -271,11 +282,6 @@ def _summary(results: list[dict[str, Any]], spec: ExperimentSpec,
 def _nan_stat(stat: Callable[[np.ndarray], float], values: np.ndarray) -> float:
     """``stat`` over the finite values; NaN (without numpy's warning) when there are none."""
     return float(stat(values)) if np.isfinite(values).any() else float("nan")
-
-
-def _write_json(path: Path, data: dict[str, Any]) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(data, indent=2) + "\n")
 
 
 def _write_csv(path: Path, rows: list[list[str]]) -> None:
