@@ -331,8 +331,10 @@ def test_bad_manifest_is_rejected(tmp_path: Path, case: str, change, message: st
 
 
 def test_invalid_or_missing_toml_names_the_file(tmp_path: Path) -> None:
-    with pytest.raises(RecordedFormatError, match=r"^dataset\.toml: file not found"):
+    with pytest.raises(RecordedFormatError,
+                       match=r"not a dataset folder: it has no dataset\.toml") as error:
         read_manifest(tmp_path)
+    assert str(error.value).startswith(str(tmp_path))  # the folder, named
     (tmp_path / "dataset.toml").write_text('format = "simgesture-recorded/1"\nname = \n')
     with pytest.raises(RecordedFormatError, match=r"^dataset\.toml:2:\d+: invalid TOML"):
         read_manifest(tmp_path)
