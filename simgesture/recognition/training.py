@@ -96,13 +96,18 @@ def labelled_windows(windows: Windows, null_class: bool) -> Windows:
     return windows.select((windows.kinds == GESTURE) | (windows.kinds == NULL))
 
 
+def null_draw(gestures: int, nulls: int, null_ratio: float) -> int:
+    """How many of ``nulls`` Null windows an epoch of ``gestures`` gesture windows draws."""
+    return min(nulls, round(null_ratio * gestures))
+
+
 def epoch_order(labels: np.ndarray, null_label: int, null_ratio: float,
                 generator: torch.Generator) -> torch.Tensor:
     """One epoch's shuffled window indices: every gesture window, and at most ``null_ratio``
     Null windows per gesture window, drawn afresh."""
     null = torch.from_numpy(np.flatnonzero(labels == null_label))
     gestures = torch.from_numpy(np.flatnonzero(labels != null_label))
-    keep = min(len(null), round(null_ratio * len(gestures)))
+    keep = null_draw(len(gestures), len(null), null_ratio)
     drawn = null[torch.randperm(len(null), generator=generator)[:keep]]
     chosen = torch.cat([gestures, drawn])
     return chosen[torch.randperm(len(chosen), generator=generator)]
@@ -171,7 +176,7 @@ def fit(recognizer: Recognizer, train: Windows, validation: Windows, settings: T
     null_label = len(recognizer.classes)  # the Null windows' label: the Null class's index
     classes = null_label + null_class
     gestures = int((train.labels != null_label).sum())
-    per_epoch = gestures + min(len(train) - gestures, round(settings.null_ratio * gestures))
+    per_epoch = gestures + null_draw(gestures, len(train) - gestures, settings.null_ratio)
     optimiser = torch.optim.Adam(model.parameters(), lr=settings.learning_rate,
                                  betas=settings.betas)
     scheduler = _scheduler(optimiser, settings, steps_per_epoch=-(-per_epoch
