@@ -296,12 +296,13 @@ def _add_rule_argument(parser: argparse.ArgumentParser) -> None:
 
 
 def _ablate(args: argparse.Namespace) -> int:
-    from simgesture.recognition.ablation import run_ablation
+    from simgesture.recognition.ablation import parse_combinations, run_ablation
     from simgesture.recognition.config import BaselineConfig
     from simgesture.recognition.experiment import ProgressLine
 
     rows = run_ablation(_read_experiment_data(args), _experiment_spec(args, modalities=""),
                         args.out, progress=ProgressLine,
+                        combinations=parse_combinations(args.combinations),
                         baseline=None if args.no_baseline else BaselineConfig())
     for row in rows:
         print(f"{row['modalities']:22s} {row['recognizer']:9s} macro F1 "
@@ -465,6 +466,9 @@ def build_parser() -> argparse.ArgumentParser:
         "ablate", help="the study's modality ablation: one run per sensor combination",
         formatter_class=_HelpWithDefaults)
     _add_experiment_arguments(ablate)
+    ablate.add_argument("--combinations", default=None,
+                        help="the sensor combinations to run, comma-separated "
+                             "(CAP+ACC+GYRO+QUAT,ACC,...; default: the study's 11)")
     ablate.add_argument("--no-baseline", action="store_true",
                         help="leave out the table's last row: the linear baseline on every "
                              "sensor, under the same folds")
@@ -488,6 +492,10 @@ def build_parser() -> argparse.ArgumentParser:
     commands.add_parser(  # parsed by simgesture.recognition.tradeoff (see _PASS_THROUGH)
         "operating-points",
         help="choose a checkpoint's per-class operating points for the loop; trade-off PNG")
+    commands.add_parser(  # parsed by simgesture.recognition.results_table (see _PASS_THROUGH)
+        "results-table", help="cross-validated runs side by side, as a Markdown table")
+    commands.add_parser(  # parsed by simgesture.recognition.export (see _PASS_THROUGH)
+        "export", help="write a checkpoint as one ONNX graph and a JSON sidecar")
     commands.add_parser(  # parsed by simgesture.viz.view (see _PASS_THROUGH)
         "view", help="open a recording (.rrd) in the Rerun viewer")
 
@@ -501,6 +509,8 @@ def build_parser() -> argparse.ArgumentParser:
 # Commands that parse their own arguments (so that their --help is their own).
 _PASS_THROUGH = {"explain": "simgesture.recognition.explain",
                  "operating-points": "simgesture.recognition.tradeoff",
+                 "export": "simgesture.recognition.export",
+                 "results-table": "simgesture.recognition.results_table",
                  "view": "simgesture.viz.view"}
 
 

@@ -11,9 +11,11 @@ classes — it reports:
   counted), for the batched encoders and for ``sequential=True``;
 * batch-1 latency per window on one thread, in inference mode, for the batched encoders and
   for ``sequential=True`` (the same weights evaluated one modality after another), and their
-  ratio, the batched encoders' speed-up. The GRU recurrence is TorchScript, which specialises
-  over its first calls: each mode is warmed up first. A figure is the best of several repeats
-  of the median over batches of calls (noise only ever slows a run down);
+  ratio, the batched encoders' speed-up; and, unless ``--no-onnx``, the same weights exported
+  with ``simgesture export`` and run by onnxruntime on one thread (normalisation inside the
+  graph, as deployed). The GRU recurrence is TorchScript, which specialises over its first
+  calls: each mode is warmed up first. A figure is the best of several repeats of the median
+  over batches of calls (noise only ever slows a run down);
 * training time: Adam (lr 1e-4) steps on batches of 32 random windows, cross-entropy on the
   fused scores, in train mode, on a stated number of threads; given per step, per 1,000
   training windows and per epoch of ``--epoch-windows`` windows (optimisation only: no data
@@ -21,7 +23,8 @@ classes — it reports:
   config) is timed on a couple of single steps only.
 
 Then one line per config against the compact config's targets (≤ 0.5 M parameters,
-≤ 0.1 GFLOP and ≤ 3 ms per window, batched), and the compact/paper ratios.
+≤ 0.1 GFLOP and ≤ 3 ms per window, batched and in onnxruntime, whose moonshot is ≤ 1 ms), and
+the compact/paper ratios.
 
 Last (unless ``--no-schedules``), the training schedules on real training
 (``simgesture.benchmarks.schedules``): seconds per 1,000 training windows, epochs to converge
@@ -34,10 +37,13 @@ from __future__ import annotations
 import argparse
 import math
 import statistics
+import tempfile
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
+from pathlib import Path
 
+import numpy as np
 import torch
 import torch.nn.functional as F
 from torch.utils.flop_counter import FlopCounterMode
@@ -52,6 +58,7 @@ LEARNING_RATE = 1e-4  # as TrainSettings
 TARGET_PARAMETERS = 0.5e6
 TARGET_GFLOP = 0.1
 TARGET_LATENCY_MS = 3.0
+MOONSHOT_LATENCY_MS = 1.0
 
 
 def standard_streams() -> list[StreamShape]:
@@ -89,36 +96,62 @@ def flops_per_window(model: GestureRecognizer, inputs: list[torch.Tensor],
     return float(counter.get_total_flops())
 
 
-def latencies(model: GestureRecognizer, inputs: list[torch.Tensor], repeats: int, warmup: int,
-              batches: int, batch_seconds: float) -> dict[bool, float]:
-    """Seconds per batch-1 forward pass on one thread, keyed by ``sequential``.
+def best_per_call(runners: dict[str, Callable[[], object]], repeats: int, warmup: int,
+                  batches: int, batch_seconds: float) -> dict[str, float]:
+    """Seconds per call of each runner, on one thread, in inference mode.
 
-    Each mode is warmed up with ``warmup`` calls, whose last half sizes a batch of calls to
+    Each runner is warmed up with ``warmup`` calls, whose last half sizes a batch of calls to
     about ``batch_seconds``. Per repeat, the median per-call time over ``batches`` batches; the
-    best repeat counts. The modes alternate within a repeat, so drift hits both alike."""
-    model.eval()
-    modes = (False, True)
-    calls: dict[bool, int] = {}
-    best = dict.fromkeys(modes, math.inf)
+    best repeat counts. The runners alternate within a repeat, so drift hits all alike."""
+    calls: dict[str, int] = {}
+    best = dict.fromkeys(runners, math.inf)
     with _threads(1), torch.inference_mode():
-        for sequential in modes:
+        for name, run in runners.items():
             times = []
             for _ in range(warmup):
                 start = time.perf_counter()
-                model(inputs, sequential=sequential)
+                run()
                 times.append(time.perf_counter() - start)
             estimate = statistics.median(times[len(times) // 2:])
-            calls[sequential] = max(1, round(batch_seconds / estimate))
+            calls[name] = max(1, round(batch_seconds / estimate))
         for _ in range(repeats):
-            for sequential in modes:
+            for name, run in runners.items():
                 per_call = []
                 for _ in range(batches):
                     start = time.perf_counter()
-                    for _ in range(calls[sequential]):
-                        model(inputs, sequential=sequential)
-                    per_call.append((time.perf_counter() - start) / calls[sequential])
-                best[sequential] = min(best[sequential], statistics.median(per_call))
+                    for _ in range(calls[name]):
+                        run()
+                    per_call.append((time.perf_counter() - start) / calls[name])
+                best[name] = min(best[name], statistics.median(per_call))
     return best
+
+
+def onnx_runner(model: GestureRecognizer, inputs: list[torch.Tensor], folder: Path
+                ) -> Callable[[], object] | None:
+    """A batch-1 call of ``model`` exported to ONNX and run by onnxruntime on one thread
+    (normalisation inside the graph, as deployed); None without onnxruntime."""
+    try:
+        import onnxruntime  # noqa: F401  (only its presence is checked here)
+    except ImportError:
+        return None
+    from simgesture.recognition.checkpoint import Recognizer
+    from simgesture.recognition.deployed import OnnxRecognizer
+    from simgesture.recognition.export import export_onnx
+    from simgesture.recognition.normalisation import Standardiser
+    from simgesture.recognition.windows import WindowSettings
+
+    ids = [s.stream_id for s in model.streams]
+    identity = Standardiser({s.stream_id: np.zeros(s.channels, np.float32)
+                             for s in model.streams},
+                            {s.stream_id: np.ones(s.channels, np.float32)
+                             for s in model.streams})
+    window = WindowSettings()
+    recognizer = Recognizer(model, ids, [s.length / window.length_s for s in model.streams],
+                            [f"c{i}" for i in range(model.classes)], identity, window)
+    export_onnx(recognizer, folder / "model.onnx")
+    deployed = OnnxRecognizer.load(folder / "model.onnx", threads=1)
+    feeds = deployed.feeds({i: x.numpy() for i, x in zip(ids, inputs, strict=True)})
+    return lambda: deployed.run(feeds)
 
 
 def train_step_seconds(model: GestureRecognizer, streams: list[StreamShape], threads: int,
@@ -163,8 +196,15 @@ def bench_config(name: str, fusion: str, args: argparse.Namespace,
     streams = standard_streams()
     model = GestureRecognizer(streams, CLASSES, named_config(name, fusion=fusion))
     window = random_inputs(streams, 1, generator)
-    latency = latencies(model, window, args.repeats, args.warmup, args.batches,
-                        args.batch_seconds)
+    model.eval()
+    runners = {"batched": lambda: model(window), "sequential": lambda: model(window,
+                                                                             sequential=True)}
+    with tempfile.TemporaryDirectory() as folder:
+        onnx = None if args.no_onnx else onnx_runner(model, window, Path(folder))
+        if onnx is not None:
+            runners["onnxruntime"] = onnx
+        latency = best_per_call(runners, args.repeats, args.warmup, args.batches,
+                                args.batch_seconds)
     step_s, timed_steps = train_step_seconds(
         model, streams, train_threads, args.train_warmup, args.train_steps, args.repeats,
         args.slow_step, generator)
@@ -173,14 +213,23 @@ def bench_config(name: str, fusion: str, args: argparse.Namespace,
         "parameters": float(model.parameter_count()),
         "gflop": flops_per_window(model, window, sequential=False) / 1e9,
         "gflop_sequential": flops_per_window(model, window, sequential=True) / 1e9,
-        "latency_ms": latency[False] * 1e3,
-        "latency_sequential_ms": latency[True] * 1e3,
-        "speedup": latency[True] / latency[False],
+        "latency_ms": latency["batched"] * 1e3,
+        "latency_sequential_ms": latency["sequential"] * 1e3,
+        "latency_onnx_ms": latency.get("onnxruntime", math.nan) * 1e3,
+        "speedup": latency["sequential"] / latency["batched"],
         "train_step_s": step_s,
         "train_steps_timed": float(timed_steps),
         "train_s_per_1k": step_s / BATCH * 1000,
         "train_s_per_epoch": step_s / BATCH * args.epoch_windows,
     }
+
+
+def _onnxruntime_version() -> str:
+    try:
+        import onnxruntime
+    except ImportError:
+        return "(not installed: pip install 'simgesture[onnx]')"
+    return onnxruntime.__version__
 
 
 def _target_line(r: dict[str, float | str]) -> str:
@@ -195,6 +244,12 @@ def _target_line(r: dict[str, float | str]) -> str:
         check("batched latency", float(r["latency_ms"]), TARGET_LATENCY_MS,
               lambda v: f"{v:.3g} ms"),
     ]
+    if math.isfinite(float(r["latency_onnx_ms"])):
+        onnx = float(r["latency_onnx_ms"])
+        moonshot = "met" if onnx <= MOONSHOT_LATENCY_MS else "not met"
+        checks.append(check("onnxruntime latency", onnx, TARGET_LATENCY_MS,
+                            lambda v: f"{v:.3g} ms")
+                      + f" (moonshot <= {MOONSHOT_LATENCY_MS:g} ms {moonshot})")
     return f"{r['config']:8s} vs compact targets: " + "; ".join(checks)
 
 
@@ -225,6 +280,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--slow-step", type=float, default=1.0,
                         help="a first training step slower than this (s) gets 1 step a repeat, "
                              "at most 2 repeats")
+    parser.add_argument("--no-onnx", action="store_true",
+                        help="skip exporting each config to ONNX and timing it in onnxruntime")
     parser.add_argument("--no-schedules", action="store_true",
                         help="skip the real-training comparison of the schedules (minutes)")
     parser.add_argument("--paper-epochs", type=int, default=None,
@@ -253,13 +310,14 @@ def main(argv: list[str] | None = None) -> None:
     print(f"recognizer, {args.fusion} fusion, {CLASSES} classes, {len(streams)} streams per "
           f"3.0 s window: {len(watch)} watch x {watch[0].length} samples, {len(glove)} glove x "
           f"{glove[0].length}; torch {torch.__version__}")
-    print(f"latency: batch 1, 1 thread, inference mode, {args.warmup} warm-up calls per mode, "
-          f"best of {args.repeats} repeats of the median of {args.batches} batches of calls")
+    print(f"latency: batch 1, 1 thread, inference mode (torch batched and sequential; the same "
+          f"weights in onnxruntime {_onnxruntime_version()}), {args.warmup} warm-up calls per "
+          f"mode, best of {args.repeats} repeats of the median of {args.batches} batches of calls")
     print(f"training: Adam lr {LEARNING_RATE:g}, batch {BATCH}, random inputs, {train_threads} "
           f"thread(s) ({thread_source}); epoch = {args.epoch_windows} windows, "
           "optimisation only")
     header = (f"{'config':8s} {'params':>9s} {'GFLOP/win':>9s} {'(seq)':>7s} "
-              f"{'batched ms':>10s} {'seq ms':>8s} {'speed-up':>8s} {'s/step':>7s} "
+              f"{'batched ms':>10s} {'seq ms':>8s} {'onnx ms':>8s} {'speed-up':>8s} {'s/step':>7s} "
               f"{'(steps)':>7s} {'s/1k win':>8s} {'s/epoch':>8s}")
     print(header)
     results = []
@@ -268,7 +326,8 @@ def main(argv: list[str] | None = None) -> None:
         results.append(r)
         print(f"{r['config']:8s} {r['parameters'] / 1e6:7.3f} M {r['gflop']:9.4f} "
               f"{r['gflop_sequential']:7.4f} {r['latency_ms']:10.2f} "
-              f"{r['latency_sequential_ms']:8.2f} {r['speedup']:7.2f}x "
+              f"{r['latency_sequential_ms']:8.2f} {r['latency_onnx_ms']:8.2f} "
+              f"{r['speedup']:7.2f}x "
               f"{r['train_step_s']:7.3f} {int(r['train_steps_timed']):7d} "
               f"{r['train_s_per_1k']:8.2f} {r['train_s_per_epoch']:8.2f}", flush=True)
     for r in results:

@@ -1,6 +1,7 @@
 """Which recogniser a mission runs with, from one string.
 
-``model[:CKPT]`` (a checkpoint, the bundled one by default), ``oracle``, ``accuracy:P``
+``model[:CKPT]`` (a checkpoint, the bundled one by default; a ``.onnx`` file written by
+``simgesture export`` runs through onnxruntime), ``oracle``, ``accuracy:P``
 (uniform confusion at accuracy P), ``confusion:FILE`` (a confusion matrix as ``simgesture
 train`` writes it) or ``swap:A>B[@P]`` (gesture A read as B with probability P, 1 by default;
 everything else read correctly). ``parse_recognizer`` checks a string without building
@@ -95,7 +96,12 @@ def canonical_recognizer(kind: str) -> str:
 
 @lru_cache(maxsize=8)
 def load_recognizer(path: Path):
-    """A checkpoint, loaded once per process: a worker running many missions shares it."""
+    """A checkpoint (or an exported ``.onnx`` model), loaded once per process: a worker
+    running many missions shares it."""
+    if path.suffix == ".onnx":
+        from simgesture.recognition.deployed import OnnxRecognizer
+
+        return OnnxRecognizer.load(path)
     from simgesture.recognition.checkpoint import Recognizer
 
     return Recognizer.load(path)

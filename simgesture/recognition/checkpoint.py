@@ -58,6 +58,11 @@ class Recognizer:
         return self.model.config
 
     @property
+    def shapes(self) -> list[StreamShape]:
+        """Each stream's window (samples × channels), in ``stream_ids`` order."""
+        return list(self.model.streams)
+
+    @property
     def has_null(self) -> bool:
         """Whether the model scores Null beside the gestures (``ModelConfig.null_class``)."""
         return bool(getattr(self.config, "null_class", False))

@@ -73,7 +73,15 @@ def _scripted(function):
         return function
 
 
-_gru_segment = _scripted(_gru_segment)
+_gru_segment_scripted = _scripted(_gru_segment)
+
+
+def _recurrence():
+    """The scripted recurrence, except while exporting (ONNX, tracing, compiling): exporters
+    follow the eager Python, whose loop over time steps they unroll into the graph."""
+    if torch.onnx.is_in_onnx_export() or torch.jit.is_tracing() or torch.compiler.is_compiling():
+        return _gru_segment
+    return _gru_segment_scripted
 
 
 class EncoderBank(nn.Module):
@@ -207,7 +215,7 @@ class EncoderBank(nn.Module):
         pieces, finals = [], [None] * m
         t = 0
         for active, until in self._segments(lengths):
-            out, h1a, h2a = _gru_segment(
+            out, h1a, h2a = _recurrence()(
                 xp[t:until, :active], h1[:active], h2[:active],
                 self.gru_w_hh[0][first:first + active], self.gru_b_hh[0][first:first + active],
                 self.gru_w_ih[1][first:first + active], self.gru_b_ih[1][first:first + active],

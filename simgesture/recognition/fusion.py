@@ -17,7 +17,8 @@ def log_likelihood_ratios(logits: torch.Tensor) -> torch.Tensor:
     never a difference of exponentials."""
     n = logits.shape[-1]
     others = logits.unsqueeze(-2).expand(*logits.shape[:-1], n, n)
-    diagonal = torch.eye(n, dtype=torch.bool, device=logits.device)
+    # eye in the logits' dtype, then bool: onnxruntime has no boolean EyeLike.
+    diagonal = torch.eye(n, dtype=logits.dtype, device=logits.device).bool()
     return logits - torch.logsumexp(others.masked_fill(diagonal, float("-inf")), dim=-1)
 
 

@@ -139,7 +139,7 @@ class ModelBackend:
 
     def __init__(self, recognizer: Recognizer) -> None:
         self.recognizer = recognizer
-        self._lengths = {s.stream_id: s.length for s in recognizer.model.streams}
+        self._lengths = {s.stream_id: s.length for s in recognizer.shapes}
         self._buffers: dict[str, deque[np.ndarray]] = {s: deque() for s in self._lengths}
         self._counts = dict.fromkeys(self._lengths, 0)
         self._ends: dict[str, float] = {}

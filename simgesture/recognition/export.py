@@ -1,0 +1,141 @@
+"""``simgesture export``: a trained recogniser as one ONNX graph and a JSON sidecar.
+
+The graph holds the whole recogniser, normalisation included. Its inputs are one raw window
+per stream, ``(batch, samples, channels)`` and named by stream id, and ``present``, the
+``(batch, streams)`` mask of the streams that are there (an absent stream may be fed as zeros).
+Its outputs are ``scores`` (the fused gesture scores), then, where the model has them,
+``null`` (the fused Null score), ``llr`` (per-stream log-likelihood ratios, LLR fusion) and
+``attention`` (the weights across streams, attention fusion).
+
+The sidecar, ``<model>.onnx.json``, says what the graph needs to be read: the classes, the
+streams with their rates and window lengths, the window settings and the checkpoint's
+calibrated operating points. ``simgesture.recognition.deployed`` runs the pair.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import warnings
+from pathlib import Path
+from typing import Any
+
+import torch
+from torch import nn
+
+from simgesture.jsonio import write_json
+from simgesture.recognition.checkpoint import CheckpointError, Recognizer
+
+SIDECAR_FORMAT = "simgesture-onnx/1"
+PRESENT_INPUT = "present"
+OPSET = 18
+OUTPUT_ORDER = ("scores", "null", "llr", "attention")
+
+
+def sidecar_path(model_path: str | Path) -> Path:
+    """Where the sidecar of ``model_path`` lives: beside it, ``.json`` appended."""
+    model_path = Path(model_path)
+    return model_path.with_name(model_path.name + ".json")
+
+
+class _Graph(nn.Module):
+    """The recogniser as the graph computes it: standardise each present stream, run the
+    model, return its outputs as a flat tuple in ``outputs`` order."""
+
+    def __init__(self, recognizer: Recognizer) -> None:
+        super().__init__()
+        self.model = recognizer.model
+        self.streams = len(recognizer.stream_ids)
+        standardiser = recognizer.standardiser
+        for i, stream_id in enumerate(recognizer.stream_ids):
+            self.register_buffer(f"mean_{i}", torch.from_numpy(standardiser.mean[stream_id]))
+            self.register_buffer(f"std_{i}", torch.from_numpy(standardiser.std[stream_id]))
+        probe = self._run(*self.example(recognizer, batch=2))
+        self.outputs = tuple(name for name in OUTPUT_ORDER if probe.get(name) is not None)
+
+    @staticmethod
+    def example(recognizer: Recognizer, batch: int) -> tuple[torch.Tensor, ...]:
+        generator = torch.Generator().manual_seed(0)
+        windows = [torch.randn(batch, s.length, s.channels, generator=generator)
+                   for s in recognizer.shapes]
+        return (*windows, torch.ones(batch, len(windows)))
+
+    def _run(self, *inputs: torch.Tensor) -> dict[str, torch.Tensor | None]:
+        *windows, present = inputs
+        normalised = [(x - getattr(self, f"mean_{i}")) / getattr(self, f"std_{i}")
+                      * present[:, i, None, None] for i, x in enumerate(windows)]
+        out = self.model(normalised, present)
+        return {"scores": out.scores, "null": out.null, "llr": out.llr,
+                "attention": out.attention}
+
+    def forward(self, *inputs: torch.Tensor) -> tuple[torch.Tensor, ...]:
+        out = self._run(*inputs)
+        return tuple(out[name] for name in self.outputs)
+
+
+def export_onnx(recognizer: Recognizer, path: str | Path, source: str = "") -> Path:
+    """Write ``recognizer`` to ``path`` as one ONNX graph (batch size free) and its sidecar
+    beside it; ``source`` names the checkpoint in the sidecar. Returns the sidecar's path."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    recognizer.model.eval()
+    graph = _Graph(recognizer).eval()
+    inputs = [*recognizer.stream_ids, PRESENT_INPUT]
+    batch = {0: "batch"}
+    with warnings.catch_warnings(), torch.no_grad():
+        # The tracer warns that Python loops and shape reads are baked into the graph: they
+        # are, on purpose (window lengths and stream counts are fixed per recogniser).
+        warnings.simplefilter("ignore", torch.jit.TracerWarning)
+        # torch marks this (TorchScript) exporter deprecated. Its torch.export successor takes
+        # about 7 minutes on the unrolled recurrence here and writes a graph 1.8x the size.
+        warnings.simplefilter("ignore", DeprecationWarning)
+        torch.onnx.export(graph, _Graph.example(recognizer, batch=2), str(path), dynamo=False,
+                          input_names=inputs, output_names=list(graph.outputs),
+                          dynamic_axes={name: batch for name in (*inputs, *graph.outputs)},
+                          opset_version=OPSET)
+    sidecar = sidecar_path(path)
+    write_json(sidecar, sidecar_document(recognizer, graph.outputs, path.name, source))
+    return sidecar
+
+
+def sidecar_document(recognizer: Recognizer, outputs: tuple[str, ...], model_file: str,
+                     source: str) -> dict[str, Any]:
+    window = recognizer.window
+    return {
+        "format": SIDECAR_FORMAT,
+        "model": model_file,
+        "source_checkpoint": source,
+        "kind": recognizer.kind,
+        "config": recognizer.config.to_dict(),
+        "classes": list(recognizer.classes),
+        "null_class": recognizer.has_null,
+        "streams": [{"id": s.stream_id, "channels": s.channels, "samples": s.length,
+                     "rate_hz": rate}
+                    for s, rate in zip(recognizer.shapes, recognizer.rates_hz, strict=True)],
+        "present_input": PRESENT_INPUT,
+        "outputs": list(outputs),
+        "window": {"length_s": window.length_s, "step_s": window.step_s,
+                   "threshold": window.threshold},
+        "info": recognizer.info,
+        "opset": OPSET,
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        prog="simgesture export", description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("checkpoint", help="a recogniser checkpoint (.pt)")
+    parser.add_argument("--out", required=True, help="the ONNX file to write (e.g. model.onnx)")
+    args = parser.parse_args(argv)
+    out = Path(args.out)
+    if out.suffix != ".onnx":
+        parser.error(f"--out: {out} should end in .onnx (missions pick the runtime by it)")
+    try:
+        recognizer = Recognizer.load(args.checkpoint)
+    except CheckpointError as error:
+        print(f"simgesture export: {error}", file=sys.stderr)
+        return 2
+    sidecar = export_onnx(recognizer, out, source=Path(args.checkpoint).name)
+    print(f"wrote {out} ({out.stat().st_size / 1e6:.2f} MB) and {sidecar}")
+    return 0
