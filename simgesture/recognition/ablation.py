@@ -1,17 +1,22 @@
 """``simgesture ablate``: the study's modality ablation, one cross-validated run per sensor
 combination (a sensor kind means both sides), and the F1 table. Unless the ablation is of the
 baseline itself, the table ends with a row for the linear baseline on the first combination
-(every sensor), under the same folds: the floor the deep model is to be read against."""
+(every sensor), under the same folds: the floor the deep model is to be read against.
+
+A combination whose run is already in the output folder, finished with the same settings and
+folds, is read back rather than trained again: an interrupted ablation resumes, and one split
+across processes (``--combinations``) assembles its table in a last run over them all."""
 
 from __future__ import annotations
 
 import dataclasses
+import sys
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 from simgesture.recognition.config import BASELINE, BaselineConfig
-from simgesture.recognition.experiment import ExperimentSpec, run_experiment
+from simgesture.recognition.experiment import ExperimentSpec, finished_run, run_experiment
 from simgesture.recognition.training import EpochReport
 from simgesture.streams.types import Dataset
 
@@ -36,6 +41,20 @@ def combination_name(kinds: tuple[str, ...]) -> str:
     return "+".join(k.upper().replace("CAPA", "CAP") for k in kinds)
 
 
+def parse_combinations(spec: str | None) -> tuple[tuple[str, ...], ...]:
+    """Combinations by name (``CAP+ACC+GYRO+QUAT,ACC``, any case), in the study's order; all
+    of them for None or an empty spec."""
+    if not spec or not spec.strip():
+        return COMBINATIONS
+    by_name = {combination_name(kinds): kinds for kinds in COMBINATIONS}
+    names = [part.strip().upper() for part in spec.split(",") if part.strip()]
+    unknown = [n for n in names if n not in by_name]
+    if unknown:
+        raise ValueError(f"--combinations: unknown {', '.join(unknown)}; the study's are "
+                         f"{', '.join(by_name)}")
+    return tuple(kinds for name, kinds in by_name.items() if name in names)
+
+
 def run_ablation(dataset: Dataset, spec: ExperimentSpec, out: str | Path,
                  progress: Callable[[str, int, int, int], Callable[[EpochReport], None]]
                  | None = None,
@@ -52,9 +71,12 @@ def run_ablation(dataset: Dataset, spec: ExperimentSpec, out: str | Path,
                      f"{BASELINE}-{combination_name(kinds)}"))
     rows = []
     for kinds, run_spec, folder in runs:
-        summary = run_experiment(
-            dataset, dataclasses.replace(run_spec, modalities=",".join(kinds)), out / folder,
-            progress)
+        run_spec = dataclasses.replace(run_spec, modalities=",".join(kinds))
+        summary = finished_run(dataset, run_spec, out / folder)
+        if summary is None:
+            summary = run_experiment(dataset, run_spec, out / folder, progress)
+        else:
+            print(f"{folder}: finished before, read back from {out / folder}", file=sys.stderr)
         rows.append({"modalities": combination_name(kinds), "recognizer": run_spec.config_name,
                      "streams": len(summary["modalities"]),
                      "macro_f1_mean": summary["macro_f1"]["mean"],

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import csv
 import dataclasses
+import json
 import sys
 import time
 from collections.abc import Callable
@@ -260,16 +261,43 @@ def _segment_rows(table: SegmentTable, decisions: SegmentDecisions,
     return rows
 
 
-def _summary(results: list[dict[str, Any]], spec: ExperimentSpec,
-             stream_ids: list[str]) -> dict[str, Any]:
-    summary: dict[str, Any] = {
+def summary_header(spec: ExperimentSpec, stream_ids: list[str]) -> dict[str, Any]:
+    """What a run was: split, recogniser, streams, windows and training settings."""
+    return {
         "split": spec.split if not spec.test else "explicit", "config": spec.config_name,
         "fusion": spec.config.fusion,
         "null_class": bool(getattr(spec.config, "null_class", False)), "modalities": stream_ids,
         "window": {"length_s": spec.window.length_s, "step_s": spec.window.step_s,
                    "threshold": spec.window.threshold},
-        "folds": results,
+        "train": run_settings(spec),
     }
+
+
+def finished_run(dataset: Dataset, spec: ExperimentSpec, out: str | Path) -> dict[str, Any] | None:
+    """The summary in ``out/metrics.json`` when that run is the one ``spec`` describes on
+    ``dataset`` (same settings, streams and folds, every fold done); None otherwise."""
+    path = Path(out) / "metrics.json"
+    if not path.is_file():
+        return None
+    try:
+        summary = json.loads(path.read_text())
+    except ValueError:
+        return None
+    dataset = select_participants(dataset, spec.participants)
+    stream_ids = resolve_modalities(dataset.manifest, spec.modalities)
+    folds = select_folds(make_folds(sorted(s.key for s in dataset.sessions), spec.split,
+                                    spec.test, spec.validation_participants), spec.folds)
+    header = json.loads(json.dumps(summary_header(spec, stream_ids)))  # as JSON has it
+    planned = [[f.name, list(f.train), list(f.validation), list(f.test)] for f in folds]
+    done = [[r.get("fold"), r.get("train_sessions"), r.get("validation_sessions"),
+             r.get("test_sessions")] for r in summary.get("folds", [])]
+    same = all(summary.get(key) == value for key, value in header.items())
+    return summary if same and done == planned else None
+
+
+def _summary(results: list[dict[str, Any]], spec: ExperimentSpec,
+             stream_ids: list[str]) -> dict[str, Any]:
+    summary: dict[str, Any] = {**summary_header(spec, stream_ids), "folds": results}
     for key in ("macro_f1", "macro_precision", "macro_recall", "accuracy",
                 "null_rejection_auroc", *SEGMENT_KEYS):
         values = np.array([r[key] for r in results], dtype=float)
@@ -277,6 +305,14 @@ def _summary(results: list[dict[str, Any]], spec: ExperimentSpec,
                         "std": _nan_stat(np.nanstd, values)}
     summary["segments"] = int(sum(r["segments"] for r in results))
     return summary
+
+
+def run_settings(spec: ExperimentSpec) -> dict[str, Any]:
+    """The training settings a run's results depend on (the device is not one of them)."""
+    settings = dataclasses.asdict(spec.train)
+    settings.pop("device")
+    settings["betas"] = list(settings["betas"])
+    return settings
 
 
 def _nan_stat(stat: Callable[[np.ndarray], float], values: np.ndarray) -> float:

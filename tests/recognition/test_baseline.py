@@ -3,13 +3,14 @@
 import csv
 import dataclasses
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
 import torch
 
 from simgesture.paths import asset_path
-from simgesture.recognition.ablation import run_ablation
+from simgesture.recognition.ablation import COMBINATIONS, parse_combinations, run_ablation
 from simgesture.recognition.baseline import window_features
 from simgesture.recognition.checkpoint import CheckpointError, Recognizer
 from simgesture.recognition.config import BaselineConfig, ModelConfig, named_config
@@ -200,3 +201,29 @@ def test_ablation_of_a_deep_config_ends_with_a_baseline_row(dataset, tmp_path):
     plain = run_ablation(dataset, dataclasses.replace(spec, config=BaselineConfig(
         penalties=(1.0,)), config_name="baseline"), tmp_path / "b", combinations=(("acc",),))
     assert [r["recognizer"] for r in plain] == ["baseline"]  # no second baseline row
+
+
+def test_an_ablation_reads_back_the_runs_it_finished_and_reruns_changed_ones(
+        dataset, tmp_path, monkeypatch):
+    spec = ExperimentSpec(test=["P03"], config=BaselineConfig(penalties=(1.0,)),
+                          config_name="baseline", window=WINDOW)
+    first = run_ablation(dataset, spec, tmp_path, combinations=(("acc",), ("gyro",)))
+    trained = []
+
+    def counting(dataset, spec, out, progress=None):
+        trained.append(Path(out).name)
+        return run_experiment(dataset, spec, out, progress)
+
+    monkeypatch.setattr("simgesture.recognition.ablation.run_experiment", counting)
+    again = run_ablation(dataset, spec, tmp_path, combinations=(("acc",), ("gyro",)))
+    assert trained == [] and again == first  # both read back
+    shorter = dataclasses.replace(spec, window=WindowSettings(length_s=1.0, step_s=0.25))
+    run_ablation(dataset, shorter, tmp_path, combinations=(("acc",),))
+    assert trained == ["ACC"]  # other windows: not the same run
+
+
+def test_ablation_combinations_are_named_as_in_the_table():
+    assert parse_combinations("cap, ACC+gyro+QUAT") == (("acc", "gyro", "quat"), ("capa",))
+    assert parse_combinations(None) == COMBINATIONS and len(COMBINATIONS) == 11
+    with pytest.raises(ValueError, match="unknown GYRO\\+CAP; the study's are CAP\\+ACC"):
+        parse_combinations("gyro+cap")
