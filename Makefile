@@ -32,13 +32,13 @@ bench: setup
 
 # The study's tables on a synthetic dataset shaped like the study's (docs/results.md). Each run
 # is its own target, on one thread, so `make -j2 results` runs two at a time. The defaults are
-# what docs/results.md reports: a shorter one-cycle schedule, a LOSO fold per participant and
+# what docs/results.md reports: a shorter one-cycle schedule, four of the 24 LOSO folds and
 # three of the ablation's rows. `make -j2 results RESULTS_EPOCHS=40 LOSO_FOLDS= ABLATION=all`
 # runs the whole set at the default schedule (about 12 h on 2 cores).
 RESULTS_DATA ?= data/synth-6x4
 RESULTS ?= runs/results
 RESULTS_EPOCHS ?= 12
-LOSO_FOLDS ?= P01_S1,P02_S2,P03_S3,P04_S4,P05_S1,P06_S2
+LOSO_FOLDS ?= P01_S1,P02_S2,P03_S3,P04_S4
 ABLATION ?= CAP+ACC+GYRO+QUAT ACC+GYRO+QUAT CAP
 ALL_COMBINATIONS := CAP+ACC+GYRO+QUAT CAP+ACC+GYRO CAP+ACC+QUAT ACC+GYRO+QUAT ACC+QUAT \
 	ACC+GYRO CAP+QUAT CAP+ACC CAP ACC GYRO

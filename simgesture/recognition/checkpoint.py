@@ -28,6 +28,26 @@ class CheckpointError(ValueError):
     """A checkpoint that is missing, unreadable or not a simgesture recogniser."""
 
 
+def present_streams(shapes: list[StreamShape], inputs: dict[str, np.ndarray]
+                    ) -> tuple[list[np.ndarray], np.ndarray]:
+    """Raw windows per stream id (N, T, C) → one array per stream of ``shapes`` and the
+    (N, streams) presence mask; a stream missing from ``inputs`` is zeros, marked absent. A
+    window of the wrong shape is an error naming the stream."""
+    count = len(next(iter(inputs.values())))
+    windows, present = [], np.ones((count, len(shapes)), np.float32)
+    for i, shape in enumerate(shapes):
+        values = inputs.get(shape.stream_id)
+        if values is None:
+            windows.append(np.zeros((count, shape.length, shape.channels), np.float32))
+            present[:, i] = 0.0
+            continue
+        if values.shape[1:] != (shape.length, shape.channels):
+            raise ValueError(f"stream {shape.stream_id}: windows must be "
+                             f"{shape.length} x {shape.channels}, got {values.shape[1:]}")
+        windows.append(np.ascontiguousarray(values, dtype=np.float32))
+    return windows, present
+
+
 @dataclass
 class Recognizer:
     """A model and the metadata that makes its inputs and outputs meaningful."""
@@ -76,20 +96,11 @@ class Recognizer:
                 device: str | torch.device = "cpu") -> tuple[list[torch.Tensor], torch.Tensor]:
         """Raw windows per stream (N, T, C) → normalised tensors and the presence mask; a
         stream missing from ``inputs`` is absent (zeros, presence 0)."""
-        count = len(next(iter(inputs.values())))
-        tensors, present = [], torch.ones(count, len(self.stream_ids))
-        for i, shape in enumerate(self.model.streams):
-            values = inputs.get(shape.stream_id)
-            if values is None:
-                tensors.append(torch.zeros(count, shape.length, shape.channels, device=device))
-                present[:, i] = 0.0
-                continue
-            if values.shape[1:] != (shape.length, shape.channels):
-                raise ValueError(f"stream {shape.stream_id}: windows must be "
-                                 f"{shape.length} x {shape.channels}, got {values.shape[1:]}")
-            tensors.append(torch.from_numpy(
-                self.standardiser.apply(shape.stream_id, values)).to(device))
-        return tensors, present.to(device)
+        windows, present = present_streams(self.shapes, inputs)
+        tensors = [torch.from_numpy(self.standardiser.apply(s.stream_id, w)
+                                    if s.stream_id in inputs else w).to(device)
+                   for s, w in zip(self.shapes, windows, strict=True)]
+        return tensors, torch.from_numpy(present).to(device)
 
     @torch.inference_mode()  # lighter than no_grad: matters at batch 1 in missions
     def classify(self, inputs: dict[str, np.ndarray], batch_size: int = 256) -> RecognizerOutput:

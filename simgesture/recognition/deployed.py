@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from simgesture.recognition.checkpoint import CheckpointError
+from simgesture.recognition.checkpoint import CheckpointError, present_streams
 from simgesture.recognition.encoders import StreamShape
 from simgesture.recognition.export import SIDECAR_FORMAT, sidecar_path
 from simgesture.recognition.model import RecognizerOutput
@@ -100,21 +100,8 @@ class OnnxRecognizer:
     def feeds(self, inputs: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
         """Raw windows per stream (N, T, C) → the graph's inputs; a stream missing from
         ``inputs`` is fed as zeros and marked absent."""
-        count = len(next(iter(inputs.values())))
-        feeds, present = {}, np.ones((count, len(self.shapes)), np.float32)
-        for i, shape in enumerate(self.shapes):
-            values = inputs.get(shape.stream_id)
-            if values is None:
-                feeds[shape.stream_id] = np.zeros((count, shape.length, shape.channels),
-                                                  np.float32)
-                present[:, i] = 0.0
-                continue
-            if values.shape[1:] != (shape.length, shape.channels):
-                raise ValueError(f"stream {shape.stream_id}: windows must be "
-                                 f"{shape.length} x {shape.channels}, got {values.shape[1:]}")
-            feeds[shape.stream_id] = np.ascontiguousarray(values, dtype=np.float32)
-        feeds[self.present_input] = present
-        return feeds
+        windows, present = present_streams(self.shapes, inputs)
+        return {**dict(zip(self.stream_ids, windows, strict=True)), self.present_input: present}
 
     def run(self, feeds: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
         """The graph's outputs by name, for ready-made ``feeds``."""
