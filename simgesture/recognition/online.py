@@ -17,6 +17,7 @@ import csv
 from collections import deque
 from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -32,6 +33,9 @@ from simgesture.recognition.decision import (
 from simgesture.recognition.evidence import EvidenceRule
 from simgesture.streams.live import StreamChunk
 from simgesture.vocabulary import GESTURES, Gesture
+
+if TYPE_CHECKING:
+    from simgesture.recognition.deployed import OnnxRecognizer
 
 IntendedGesture = Callable[[float], tuple[Gesture, int] | None]  # (gesture, instance id) at t
 
@@ -135,9 +139,10 @@ def _count(cell: str, where: str) -> float:
 
 
 class ModelBackend:
-    """A trained recogniser on the latest window of every stream."""
+    """A trained recogniser on the latest window of every stream: a checkpoint, or a graph
+    exported from one and run by onnxruntime."""
 
-    def __init__(self, recognizer: Recognizer) -> None:
+    def __init__(self, recognizer: Recognizer | OnnxRecognizer) -> None:
         self.recognizer = recognizer
         self._lengths = {s.stream_id: s.length for s in recognizer.shapes}
         self._buffers: dict[str, deque[np.ndarray]] = {s: deque() for s in self._lengths}
