@@ -32,20 +32,23 @@ bench: setup
 
 # The study's tables on a synthetic dataset shaped like the study's (docs/results.md). Each run
 # is its own target, on one thread, so `make -j2 results` runs two at a time. The defaults are
-# what docs/results.md reports: a shorter one-cycle schedule, four of the 24 LOSO folds and
-# three of the ablation's rows. `make -j2 results RESULTS_EPOCHS=40 LOSO_FOLDS= ABLATION=all`
+# what docs/results.md reports: a shorter one-cycle schedule, four of the 24 LOSO folds (two for
+# attention) and three of the ablation's rows.
+# `make -j2 results RESULTS_EPOCHS=40 LOSO_FOLDS= LOSO_ATTENTION_FOLDS= ABLATION=all`
 # runs the whole set at the default schedule (about 12 h on 2 cores).
 RESULTS_DATA ?= data/synth-6x4
 RESULTS ?= runs/results
 RESULTS_EPOCHS ?= 12
 LOSO_FOLDS ?= P01_S1,P02_S2,P03_S3,P04_S4
+LOSO_ATTENTION_FOLDS ?= P01_S1,P02_S2
 ABLATION ?= CAP+ACC+GYRO+QUAT ACC+GYRO+QUAT CAP
 ALL_COMBINATIONS := CAP+ACC+GYRO+QUAT CAP+ACC+GYRO CAP+ACC+QUAT ACC+GYRO+QUAT ACC+QUAT \
 	ACC+GYRO CAP+QUAT CAP+ACC CAP ACC GYRO
 COMBINATIONS := $(if $(filter all,$(ABLATION)),$(ALL_COMBINATIONS),$(ABLATION))
 ONE_THREAD := OMP_NUM_THREADS=1 MKL_NUM_THREADS=1
 TRAIN := $(ONE_THREAD) $(BIN)/simgesture train $(RESULTS_DATA) --epochs $(RESULTS_EPOCHS)
-LOSO := --split loso $(if $(LOSO_FOLDS),--folds $(LOSO_FOLDS))
+loso_folds = $(if $(filter attention,$(1)),$(LOSO_ATTENTION_FOLDS),$(LOSO_FOLDS))
+loso = --split loso $(if $(call loso_folds,$(1)),--folds $(call loso_folds,$(1)))
 ABLATE := $(ONE_THREAD) $(BIN)/simgesture ablate $(RESULTS_DATA) --split lopo --fusion llr \
 	--epochs $(RESULTS_EPOCHS) --out $(RESULTS)/ablation
 TABLE_RUNS := lopo-llr lopo-attention loso-llr loso-attention lopo-baseline loso-baseline
@@ -62,7 +65,7 @@ $(RESULTS)/lopo-%/metrics.json: $(RESULTS_DATA)/dataset.toml
 		--out $(RESULTS)/lopo-$*
 
 $(RESULTS)/loso-%/metrics.json: $(RESULTS_DATA)/dataset.toml
-	$(TRAIN) $(LOSO) $(if $(filter baseline,$*),--config baseline,--fusion $*) \
+	$(TRAIN) $(call loso,$*) $(if $(filter baseline,$*),--config baseline,--fusion $*) \
 		--out $(RESULTS)/loso-$*
 
 # The ablation's every-sensor rows are the LOPO runs themselves (read back, not trained again).
