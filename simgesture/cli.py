@@ -67,6 +67,7 @@ def _scenario_file(name: str):
     return shipped
 
 
+# The MissionScore fields `simgesture run` prints, in this order (score.json has them all).
 RUN_SUMMARY = (
     "scenario", "recognizer", "rule", "seed", "success", "goals_completed", "goals_total",
     "time_to_complete_s", "collisions", "geofence_breaches", "commands_accepted",
@@ -111,15 +112,16 @@ def _run(args: argparse.Namespace) -> int:
     progress = RunProgress(scenario.time_limit_s,
                            len(mission.waypoints) + len(mission.photo_targets))
     try:
-        scores = run_scenario(scenario, RunOptions(
+        score = run_scenario(scenario, RunOptions(
             recognizer=args.recognizer, seed=args.seed, out=out, rule=args.rule,
             camera_fps=0.0 if args.no_camera else args.camera_fps), progress)
     finally:
         progress.close()
-    print(dumps({k: scores[k] for k in RUN_SUMMARY}))
-    if not scores["success"]:
-        print(f"mission failed: {scores['failure_reason']}", file=sys.stderr)
-    photos = scores["photos_taken"]
+    terms = score.to_dict()
+    print(dumps({k: terms[k] for k in RUN_SUMMARY}))
+    if not score.success:
+        print(f"mission failed: {score.failure_reason}", file=sys.stderr)
+    photos = score.photos_taken
     written = ["score.json", "recording.rrd", *([f"{photos} photos in photos/"] if photos else [])]
     print(f"written to {out}/ ({', '.join(written)})", file=sys.stderr)
     return 0

@@ -27,10 +27,10 @@ def run_case(scenario_name: str, recognizer: str, camera_fps: float, seconds: fl
     episode = Episode(scenario, RunOptions(recognizer=recognizer, out=out,
                                            camera_fps=camera_fps))
     started = time.perf_counter()
-    scores = episode.run()
+    score = episode.run()
     episode.recording.close(episode.source.time, episode.source)
     wall = time.perf_counter() - started
-    return scores["sim_time_s"], wall, episode.timings
+    return score.sim_time_s, wall, episode.timings
 
 
 def main(argv: list[str] | None = None) -> None:

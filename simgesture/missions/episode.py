@@ -8,6 +8,7 @@ commander; whenever the synthetic operator is free, the operator picks the next 
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Callable
@@ -29,6 +30,7 @@ from simgesture.missions.scenario import RecognizerSpec, Scenario
 from simgesture.missions.scenario_checks import control_steps
 from simgesture.missions.scoring import (
     EventCounter,
+    MissionScore,
     Trace,
     decision_latency,
     failure_reason,
@@ -197,9 +199,9 @@ class Episode:
     # -- the loop ---------------------------------------------------------------------------
 
     def run(self, progress: Callable[[float, dict[str, float]], None] | None = None
-            ) -> dict[str, Any]:
-        """Fly or drive the mission to its end; ``progress(t, running scores)`` every sim
-        second."""
+            ) -> MissionScore:
+        """Fly or drive the mission to its end and score it; ``progress(t, running scores)``
+        every sim second."""
         started = time.perf_counter()
         dt = self.env.control_dt
         hop = control_steps(self.recognizer.hop_s)
@@ -230,7 +232,7 @@ class Episode:
             if terminated or self._done():
                 break
         self.trace.finished_at = t if self._done() else None
-        return self.scores(t, time.perf_counter() - started)
+        return self.score(t, time.perf_counter() - started)
 
     def _recognise(self, t: float) -> None:
         clock = time.perf_counter()
@@ -399,7 +401,7 @@ class Episode:
 
     # -- scores -----------------------------------------------------------------------------
 
-    def scores(self, t: float, wall: float) -> dict[str, Any]:
+    def score(self, t: float, wall: float) -> MissionScore:
         trace, s = self.trace, self.scenario
         goals_total = len(s.mission.waypoints) + len(s.mission.photo_targets)
         collisions, breaches = trace.collisions.count, trace.breaches.count
@@ -412,53 +414,42 @@ class Episode:
         start = trace.positions[0] if trace.positions else (0.0, 0.0, 0.0)
         shortest = shortest_path(start, _route_of(s))
         gestures = gesture_outcomes(self.source.labels, trace.decided, t)
-        scores = {
-            "scenario": s.name, "recognizer": self.recognizer_kind,
-            "rule": self.recognizer.settings.rule, "seed": self.seed,
-            "success": bool(success),
-            "goals_completed": len(trace.goal_times), "goals_total": goals_total,
-            "time_to_complete_s": trace.finished_at,
-            "path_length_m": path_length(trace.positions),
-            "path_length_ratio": (path_length(trace.positions) / shortest
-                                  if shortest > 0 else None),
-            "collisions": collisions, "geofence_breaches": breaches,
-            "closest_operator_distance_m": closest,
-            "photos_taken": len(trace.photos), "photos_on_target": photos_on_target(trace),
-            "unintended_commands": unintended_commands(trace),
-            "false_activations_during_null": false_activations(trace),
-            "recognition_accuracy": recognition_accuracy(trace),
-            "mean_latency_from_onset_s": decision_latency(trace),
-            "commands_accepted": len(trace.accepted),
-            "gestures_performed": gestures.performed,
-            "gestures_accepted_intended": gestures.accepted_intended,
-            "gestures_accepted_other": gestures.accepted_other,
-            "gestures_missed": gestures.missed,
-            "recall": gestures.recall,
-            "false_activations_per_null_minute": gestures.false_activations_per_null_minute,
-            "median_latency_from_end_s": gestures.median_latency_from_end,
-            "airborne_disarm_attempts": safety_events(trace, "airborne_disarm_attempt"),
-            "unintended_brake_releases": safety_events(trace, "unintended_brake_release"),
-            "pending_goal": self._pending_goal(),
-            "sim_time_s": t, "wall_time_s": wall,
-        }
-        scores["failure_reason"] = None if success else failure_reason(
-            scores, s.success, s.time_limit_s)
-        return scores
+        score = MissionScore(
+            scenario=s.name, recognizer=self.recognizer_kind,
+            rule=self.recognizer.settings.rule, seed=self.seed,
+            success=bool(success),
+            goals_completed=len(trace.goal_times), goals_total=goals_total,
+            time_to_complete_s=trace.finished_at,
+            path_length_m=path_length(trace.positions),
+            path_length_ratio=(path_length(trace.positions) / shortest
+                               if shortest > 0 else None),
+            collisions=collisions, geofence_breaches=breaches,
+            closest_operator_distance_m=closest,
+            photos_taken=len(trace.photos), photos_on_target=photos_on_target(trace),
+            unintended_commands=unintended_commands(trace),
+            false_activations_during_null=false_activations(trace),
+            recognition_accuracy=recognition_accuracy(trace),
+            mean_latency_from_onset_s=decision_latency(trace),
+            commands_accepted=len(trace.accepted),
+            gestures_performed=gestures.performed,
+            gestures_accepted_intended=gestures.accepted_intended,
+            gestures_accepted_other=gestures.accepted_other,
+            gestures_missed=gestures.missed,
+            recall=gestures.recall,
+            false_activations_per_null_minute=gestures.false_activations_per_null_minute,
+            median_latency_from_end_s=gestures.median_latency_from_end,
+            airborne_disarm_attempts=safety_events(trace, "airborne_disarm_attempt"),
+            unintended_brake_releases=safety_events(trace, "unintended_brake_release"),
+            pending_goal=self._pending_goal(),
+            sim_time_s=t, wall_time_s=wall)
+        if success:
+            return score
+        return dataclasses.replace(score, failure_reason=failure_reason(
+            score, s.success, s.time_limit_s))
 
     def _pending_goal(self) -> str | None:
         """The goal the mission was working on when it ended (None once all are done)."""
         return self.plan[0][1].name if self.plan else None
-
-
-SCORE_TERMS = (
-    "success", "goals_completed", "goals_total", "time_to_complete_s", "path_length_m",
-    "path_length_ratio", "collisions", "geofence_breaches", "closest_operator_distance_m",
-    "photos_taken", "photos_on_target", "unintended_commands", "false_activations_during_null",
-    "recognition_accuracy", "mean_latency_from_onset_s", "commands_accepted",
-    "gestures_performed", "gestures_accepted_intended", "gestures_accepted_other",
-    "gestures_missed", "recall", "false_activations_per_null_minute",
-    "median_latency_from_end_s", "airborne_disarm_attempts", "unintended_brake_releases",
-    "pending_goal", "sim_time_s", "wall_time_s", "failure_reason")
 
 
 def _route_of(scenario: Scenario) -> list[tuple[float, float, float]]:
@@ -473,20 +464,20 @@ def _route_of(scenario: Scenario) -> list[tuple[float, float, float]]:
 
 def run_scenario(scenario: Scenario, options: RunOptions = RunOptions(),
                  progress: Callable[[float, dict[str, float]], None] | None = None
-                 ) -> dict[str, Any]:
+                 ) -> MissionScore:
     """Run one mission; write ``score.json`` (and photos) under ``options.out``."""
     episode = Episode(scenario, options)
     try:
-        scores = episode.run(progress)
+        score = episode.run(progress)
     finally:
         if episode.recording is not None:
             episode.recording.close(episode.source.time, episode.source)
         episode.env.close()
     if options.out is not None:
         out = Path(options.out)
-        write_json(out / "score.json", scores)
+        write_json(out / "score.json", score.to_dict())
         write_photos(out / "photos", [(t, image) for t, image, _ in episode.photos])
-    return scores
+    return score
 
 
 def write_photos(folder: Path, photos: list[tuple[float, np.ndarray]]) -> list[Path]:

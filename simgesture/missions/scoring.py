@@ -1,18 +1,22 @@
-"""Score terms: small named functions over what happened in an episode, unscaled."""
+"""Score terms: small named functions over what happened in an episode, unscaled, and
+``MissionScore``, the one schema of a mission's score (``score.json``, the study's
+``results.csv`` columns, ``simgesture run``'s summary)."""
 
 from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
-from typing import Any
+from collections.abc import Sequence
+from dataclasses import dataclass, field, fields
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from simgesture.missions.scenario import SuccessSpec
 from simgesture.streams.types import Segment
 from simgesture.vocabulary import NULL_LABEL
+
+if TYPE_CHECKING:  # only a type here: the study's parent imports this module, kept light
+    from simgesture.missions.scenario import SuccessSpec
 
 ATTRIBUTION_S = 2.0  # the recogniser's delay: a decision this long after a gesture ends is
 # still about that gesture
@@ -210,35 +214,86 @@ def gesture_outcomes(labels: Sequence[Segment], decisions: Sequence[tuple[float,
                            tuple(latencies))
 
 
-def failure_reason(scores: Mapping[str, Any], criteria: SuccessSpec, time_limit_s: float
-                   ) -> str:
+# -- the score ------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class MissionScore:
+    """One mission run's score: the four fields that name the run, then every score term (in
+    the order ``score.json`` and ``results.csv`` have them). NaN or inf where a term has no
+    value (no command accepted, no step taken); ``jsonio`` writes those as null."""
+
+    scenario: str
+    recognizer: str  # as run: model[:CKPT], oracle, accuracy:P, ...
+    rule: str  # the decision rule: agreement | evidence
+    seed: int
+    success: bool  # finished, within every success criterion
+    goals_completed: int  # waypoints reached and photo targets photographed
+    goals_total: int
+    time_to_complete_s: float | None  # sim time when it finished; None: it never did
+    path_length_m: float  # m travelled
+    path_length_ratio: float | None  # path length / shortest route; None: no route
+    collisions: int  # contact events (contact chattering within 0.5 s is one)
+    geofence_breaches: int  # events
+    closest_operator_distance_m: float  # horizontal, m; inf when no step was taken
+    photos_taken: int
+    photos_on_target: int
+    unintended_commands: int  # accepted commands the operator did not intend
+    false_activations_during_null: int  # accepted commands while no gesture was performed
+    recognition_accuracy: float  # intended share of the accepted commands; NaN: none
+    mean_latency_from_onset_s: float  # gesture onset -> its first accepted command, s
+    commands_accepted: int
+    gestures_performed: int  # the operator's deliberate gestures (``GestureOutcomes``)
+    gestures_accepted_intended: int
+    gestures_accepted_other: int
+    gestures_missed: int
+    recall: float  # accepted as intended / performed; NaN: none performed
+    false_activations_per_null_minute: float  # decisions about no gesture, per Null minute
+    median_latency_from_end_s: float  # gesture end -> first intended decision, s (< 0: early)
+    airborne_disarm_attempts: int  # unintended engine cuts accepted in the air
+    unintended_brake_releases: int
+    pending_goal: str | None  # the goal worked on when it ended; None: all done
+    sim_time_s: float  # s of simulation when it ended
+    wall_time_s: float  # s of wall clock the run took
+    failure_reason: str | None = None  # one line (``failure_reason``); None on success
+
+    def to_dict(self) -> dict[str, Any]:
+        """Field -> value in field order, as ``score.json`` and a results row have them."""
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+
+SCORE_FIELDS = tuple(f.name for f in fields(MissionScore))
+SCORE_TERMS = SCORE_FIELDS[SCORE_FIELDS.index("seed") + 1:]  # the fields after the run's name
+
+
+def failure_reason(score: MissionScore, criteria: SuccessSpec, time_limit_s: float) -> str:
     """Why a mission failed, in one line, from its score terms and success criteria: how it
     ended (time-out and the goal then pending), the gestures the recogniser missed, and every
     criterion or safety rule it broke."""
-    ended = ("timed out" if scores["sim_time_s"] >= time_limit_s - 1e-9
+    ended = ("timed out" if score.sim_time_s >= time_limit_s - 1e-9
              else "the episode ended early")
-    pending = scores.get("pending_goal")
-    if scores.get("time_to_complete_s") is not None:
-        parts = [f"finished at {scores['time_to_complete_s']:.0f} s"]
+    pending = score.pending_goal
+    if score.time_to_complete_s is not None:
+        parts = [f"finished at {score.time_to_complete_s:.0f} s"]
     elif pending is not None:
-        parts = [f"{ended} at {scores['sim_time_s']:.0f} s with goal {pending} pending "
-                 f"({scores['goals_completed']}/{scores['goals_total']} goals done)"]
+        parts = [f"{ended} at {score.sim_time_s:.0f} s with goal {pending} pending "
+                 f"({score.goals_completed}/{score.goals_total} goals done)"]
     else:
-        parts = [f"{ended} at {scores['sim_time_s']:.0f} s: every goal done but the vehicle "
+        parts = [f"{ended} at {score.sim_time_s:.0f} s: every goal done but the vehicle "
                  "never stopped (landed and disarmed / motors off)"]
-    parts.append(f"{scores['gestures_missed']} of {scores['gestures_performed']} gestures "
-                 f"missed, {scores['gestures_accepted_other']} read as another command")
+    parts.append(f"{score.gestures_missed} of {score.gestures_performed} gestures "
+                 f"missed, {score.gestures_accepted_other} read as another command")
     broken = [
-        (scores["collisions"] > criteria.max_collisions, f"{scores['collisions']} collisions"),
-        (scores["geofence_breaches"] > criteria.max_geofence_breaches,
-         f"{scores['geofence_breaches']} geofence breaches"),
-        (scores["closest_operator_distance_m"] < criteria.min_operator_distance,
-         f"too close to the operator ({scores['closest_operator_distance_m']:.2f} m < "
+        (score.collisions > criteria.max_collisions, f"{score.collisions} collisions"),
+        (score.geofence_breaches > criteria.max_geofence_breaches,
+         f"{score.geofence_breaches} geofence breaches"),
+        (score.closest_operator_distance_m < criteria.min_operator_distance,
+         f"too close to the operator ({score.closest_operator_distance_m:.2f} m < "
          f"{criteria.min_operator_distance:g} m)"),
-        (scores["airborne_disarm_attempts"] > 0,
-         f"{scores['airborne_disarm_attempts']} engine cuts commanded in the air"),
-        (scores["unintended_brake_releases"] > 0,
-         f"{scores['unintended_brake_releases']} unintended brake releases"),
+        (score.airborne_disarm_attempts > 0,
+         f"{score.airborne_disarm_attempts} engine cuts commanded in the air"),
+        (score.unintended_brake_releases > 0,
+         f"{score.unintended_brake_releases} unintended brake releases"),
     ]
     parts += [text for fired, text in broken if fired]
     return "; ".join(parts)

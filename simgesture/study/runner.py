@@ -12,8 +12,8 @@ from pathlib import Path
 from typing import Any
 
 from simgesture.jsonio import write_json
-from simgesture.missions.episode import SCORE_TERMS
 from simgesture.missions.recognizers import parse_recognizer
+from simgesture.missions.scoring import SCORE_TERMS
 from simgesture.study.executors import run_local, run_ray
 from simgesture.study.interrupt import SignalGuard, StudyInterrupted
 from simgesture.study.plan import RECORD_MODES, StudySpec, split_rule

@@ -76,7 +76,7 @@ def execute(task: RunTask) -> dict[str, Any]:
         if task.time_limit_s is not None:
             scenario = dataclasses.replace(scenario, time_limit_s=task.time_limit_s)
         recognizer, rule = split_rule(key.condition)
-        scores = run_scenario(scenario, RunOptions(
+        score = run_scenario(scenario, RunOptions(
             recognizer=recognizer, seed=key.seed, out=out, camera_fps=task.camera_fps,
             record=out is not None, rule=rule or task.rule))
     except Exception as error:  # reported in the row: the sweep goes on
@@ -84,9 +84,9 @@ def execute(task: RunTask) -> dict[str, Any]:
         row["error"] = f"{type(error).__name__}: {error} ({Path(last.filename).name}:" \
                        f"{last.lineno})"
         return row
-    row.update({k: v for k, v in scores.items() if k not in row and k != "recognizer"})
+    row.update({k: v for k, v in score.to_dict().items() if k not in row and k != "recognizer"})
     row["error"] = ""
-    if out is not None and task.keep == "failures" and scores["success"]:
+    if out is not None and task.keep == "failures" and score.success:
         _remove(out, up_to=task.recordings)
     elif out is not None:
         row["recording"] = str(out.relative_to(task.recordings.parent) / "recording.rrd")

@@ -26,8 +26,8 @@ def test_recordings_verify_and_the_same_seed_records_the_same_run(tmp_path):
                                str(tmp_path / "b" / "recording.rrd")],
                               capture_output=True, text=True)
     assert compared.returncode == 0, compared.stdout + compared.stderr
-    assert {k: v for k, v in first.items() if k != "wall_time_s"} == {
-        k: v for k, v in second.items() if k != "wall_time_s"}
+    assert {k: v for k, v in first.to_dict().items() if k != "wall_time_s"} == {
+        k: v for k, v in second.to_dict().items() if k != "wall_time_s"}
 
 
 def test_a_different_seed_records_a_different_run(tmp_path):

@@ -7,8 +7,9 @@ import subprocess
 import pytest
 
 from simgesture.cli import main
-from simgesture.missions.episode import SCORE_TERMS, Episode, RunOptions, run_scenario
+from simgesture.missions.episode import Episode, RunOptions, run_scenario
 from simgesture.missions.scenario import ScenarioError, load_scenario
+from simgesture.missions.scoring import SCORE_TERMS
 from simgesture.paths import scenario_path
 from simgesture.viz.view import find_rerun_executable
 
@@ -25,12 +26,12 @@ def test_at_least_six_scenarios_ship_for_both_vehicles():
 def test_the_oracle_succeeds_in_every_shipped_scenario(name, tmp_path):
     scores = run_scenario(load_scenario(scenario_path(f"{name}.toml")),
                           RunOptions(recognizer="oracle", out=tmp_path))
-    assert scores["success"], scores
-    assert scores["collisions"] == 0 and scores["geofence_breaches"] == 0
-    assert scores["goals_completed"] == scores["goals_total"] > 0
-    assert scores["unintended_commands"] == 0 and scores["recognition_accuracy"] == 1.0
+    assert scores.success, scores
+    assert scores.collisions == 0 and scores.geofence_breaches == 0
+    assert scores.goals_completed == scores.goals_total > 0
+    assert scores.unintended_commands == 0 and scores.recognition_accuracy == 1.0
     saved = json.loads((tmp_path / "score.json").read_text())
-    assert saved["success"] is True and saved["sim_time_s"] == scores["sim_time_s"]
+    assert saved["success"] is True and saved["sim_time_s"] == scores.sim_time_s
     assert tuple(saved) == ("scenario", "recognizer", "rule", "seed", *SCORE_TERMS)
     assert saved["airborne_disarm_attempts"] == saved["unintended_brake_releases"] == 0
     verified = subprocess.run([str(find_rerun_executable()), "rrd", "verify",
@@ -64,11 +65,11 @@ def test_the_bundled_model_completes_the_waypoint_mission_on_the_default_seed():
     """The main job: the operator is a participant style the model never saw."""
     scores = run_scenario(load_scenario(scenario_path("quadrotor_waypoints.toml")),
                           RunOptions(recognizer="model", record=False))
-    assert scores["success"], scores
-    assert scores["goals_completed"] == 2 and scores["collisions"] == 0
-    assert scores["false_activations_during_null"] == 0
-    assert scores["airborne_disarm_attempts"] == 0
-    assert scores["recognition_accuracy"] >= 0.9
+    assert scores.success, scores
+    assert scores.goals_completed == 2 and scores.collisions == 0
+    assert scores.false_activations_during_null == 0
+    assert scores.airborne_disarm_attempts == 0
+    assert scores.recognition_accuracy >= 0.9
 
 
 def test_a_scripted_operator_performs_its_timeline(tmp_path):
@@ -93,7 +94,7 @@ def test_a_scripted_operator_performs_its_timeline(tmp_path):
 def test_inspection_photos_show_their_targets(tmp_path):
     scores = run_scenario(load_scenario(scenario_path("quadrotor_inspection.toml")),
                           RunOptions(recognizer="oracle", out=tmp_path))
-    assert scores["photos_on_target"] == 2 == scores["photos_taken"]
+    assert scores.photos_on_target == 2 == scores.photos_taken
     assert len(list((tmp_path / "photos").glob("*.png"))) == 2
 
 
@@ -106,13 +107,14 @@ def test_the_emergency_is_obeyed_and_the_brake_latch_holds():
     brake, release = accepted.index("brake"), accepted.index("release")
     assert all(c not in ("forward", "turn_left", "turn_right", "approach")
                for c in accepted[brake + 1:release])
-    assert scores["success"]
+    assert scores.success
 
 
 def test_same_seed_gives_the_same_score(tmp_path):
     path = scenario_path("rover_delivery.toml")
     first = run_scenario(load_scenario(path), RunOptions(recognizer="accuracy:0.8", seed=3))
     second = run_scenario(load_scenario(path), RunOptions(recognizer="accuracy:0.8", seed=3))
+    first, second = first.to_dict(), second.to_dict()
     for key in first:
         if key != "wall_time_s":
             assert first[key] == second[key], key

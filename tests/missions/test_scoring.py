@@ -141,15 +141,15 @@ def test_a_real_episode_writes_consistent_gesture_terms(tmp_path):
     assert saved["recall"] == 1.0 and saved["gestures_missed"] == 0
     assert saved["false_activations_per_null_minute"] == 0.0
     assert saved["median_latency_from_end_s"] < 0 < saved["mean_latency_from_onset_s"]
-    assert scores["pending_goal"] is None
+    assert scores.pending_goal is None
 
 
 def test_a_timed_out_episode_says_which_goal_was_pending_and_what_was_missed():
     scenario = dataclasses.replace(load_scenario(SHORT), time_limit_s=8.0)
     scores = run_scenario(scenario, RunOptions(recognizer="accuracy:0.0", seed=1,
                                                record=False))
-    assert not scores["success"] and scores["pending_goal"] == "wp1"
-    assert scores["recall"] == 0.0 and scores["gestures_performed"] >= 1
-    assert scores["failure_reason"].startswith("timed out at 8 s with goal wp1 pending")
-    assert f"{scores['gestures_missed']} of {scores['gestures_performed']} gestures missed" \
-        in scores["failure_reason"]
+    assert not scores.success and scores.pending_goal == "wp1"
+    assert scores.recall == 0.0 and scores.gestures_performed >= 1
+    assert scores.failure_reason.startswith("timed out at 8 s with goal wp1 pending")
+    assert f"{scores.gestures_missed} of {scores.gestures_performed} gestures missed" \
+        in scores.failure_reason
