@@ -12,6 +12,7 @@ from simgesture.envs.base import VehicleEnv
 from simgesture.envs.quadrotor import QuadrotorEnv
 from simgesture.envs.rover import RoverEnv
 from simgesture.envs.world import BoxObstacle, Geofence, GoalMarker, World
+from simgesture.vocabulary import Vehicle
 
 DEMO_WORLD = World(
     arena_half_size=8.0,
@@ -88,7 +89,7 @@ def run_demo(out: str | None = None, seed: int = 0) -> list[str]:
         steps += 1
     report.append(f"  armed and took off to {obs[2]:.2f} m in {steps * quad.control_dt:.1f} s")
     _run_legs(quad, QUADROTOR_SCRIPT, report)
-    _snapshot(quad, out_dir, "quadrotor")
+    _snapshot(quad, out_dir, Vehicle.QUADROTOR)
     quad.land()
     steps = 0
     while quad.mode.name != "LANDED" and steps < 2000:
@@ -103,7 +104,7 @@ def run_demo(out: str | None = None, seed: int = 0) -> list[str]:
     rover.reset(seed=seed)
     rover.enable_motors()
     _run_legs(rover, ROVER_SCRIPT, report)
-    _snapshot(rover, out_dir, "rover")
+    _snapshot(rover, out_dir, Vehicle.ROVER)
     rover.close()
     if out_dir is not None:
         report.append(f"snapshots written to {out_dir}/")

@@ -1,5 +1,6 @@
 """The gesture vocabulary: 20 aircraft-marshalling classes plus Null (ids of the study's label
-map; docs/gestures.md describes each, its confusions and its commands)."""
+map; docs/gestures.md describes each, its confusions and its commands), and the vehicles the
+commands drive."""
 
 from __future__ import annotations
 
@@ -65,6 +66,13 @@ _PAIRS = ((Gesture.BRAKE_FIRE_LEFT, Gesture.BRAKE_FIRE_RIGHT),
 _MIRROR = {**dict(_PAIRS), **{b: a for a, b in _PAIRS}}
 
 
+class Vehicle(enum.StrEnum):
+    """A vehicle kind, a string as scenario files, JSON and the vehicle models name it."""
+
+    QUADROTOR = "quadrotor"
+    ROVER = "rover"
+
+
 class Command(enum.Enum):
     """What a gesture asks of a vehicle (see the command table of docs/gestures.md)."""
 
@@ -102,7 +110,7 @@ _COMMON = {
     Gesture.BRAKE_FIRE_LEFT: Command.HAZARD_LEFT, Gesture.BRAKE_FIRE_RIGHT: Command.HAZARD_RIGHT,
     Gesture.NEGATIVE: Command.CANCEL, Gesture.TAKE_PHOTO: Command.PHOTO,
 }
-COMMAND_TABLE: dict[str, dict[Gesture, Command]] = {
-    "quadrotor": {**_COMMON, Gesture.UP: Command.CLIMB, Gesture.DOWN: Command.DESCEND},
-    "rover": dict(_COMMON),  # Up and Down mean nothing to a ground vehicle
+COMMAND_TABLE: dict[Vehicle, dict[Gesture, Command]] = {
+    Vehicle.QUADROTOR: {**_COMMON, Gesture.UP: Command.CLIMB, Gesture.DOWN: Command.DESCEND},
+    Vehicle.ROVER: dict(_COMMON),  # Up and Down mean nothing to a ground vehicle
 }

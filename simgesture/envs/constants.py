@@ -1,10 +1,12 @@
 """Every MJCF name used from Python, in one place."""
 
-# Vehicle models (relative to assets/) and the name each is attached under.
+from simgesture.vocabulary import Vehicle
+
+# Vehicle models (relative to assets/) and the name each is attached under: its vehicle's.
 QUADROTOR_XML = ("quadrotor", "quadrotor.xml")
 ROVER_XML = ("rover", "rover.xml")
-QUADROTOR = "quadrotor"
-ROVER = "rover"
+QUADROTOR = Vehicle.QUADROTOR
+ROVER = Vehicle.ROVER
 
 # Inside a vehicle model (prefixed with "<vehicle>/" once attached).
 ROOT_JOINT = "root"

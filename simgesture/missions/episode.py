@@ -49,7 +49,7 @@ from simgesture.streams.devices import standard_devices
 from simgesture.streams.live import SyntheticSource
 from simgesture.streams.participants import make_participant, make_session
 from simgesture.teleop.commander import Commander, Request, VehicleState
-from simgesture.vocabulary import GESTURES, Gesture
+from simgesture.vocabulary import GESTURES, Gesture, Vehicle
 
 CAMERA_FOV_DEG = 75.0  # the onboard camera's fovy in assets/*/*.xml
 CONTACT_CHATTER_S = 0.5  # contacts closer together than this are one collision
@@ -121,7 +121,7 @@ class Episode:
         self.scenario, self.options = scenario, options
         self.seed = scenario.seed if options.seed is None else options.seed
         self.rng = np.random.default_rng((self.seed, 7))
-        env_class = QuadrotorEnv if scenario.vehicle == "quadrotor" else RoverEnv
+        env_class = QuadrotorEnv if scenario.vehicle == Vehicle.QUADROTOR else RoverEnv
         self.env = env_class(world=scenario.world)
         self.obs, self.info = self.env.reset(seed=self.seed, options={"start": scenario.start})
         devices = standard_devices()
@@ -189,7 +189,7 @@ class Episode:
                 target = (goal.position[0] - back * math.cos(v.yaw),
                           goal.position[1] - back * math.sin(v.yaw),
                           self.scenario.mission.cruise_altitude
-                          if self.scenario.vehicle == "quadrotor" else goal.position[2])
+                          if self.scenario.vehicle == Vehicle.QUADROTOR else goal.position[2])
                 radius = 1.0
         return MissionView(t, v.position, v.yaw, float(math.hypot(*self.obs[7:9])),
                            float(self.obs[12]), v.mode, v.armed, target, radius, photo,
@@ -375,7 +375,7 @@ class Episode:
         if self.plan and self.plan[0][0] in ("waypoint", "pad"):
             kind, goal = self.plan[0]
             reach = (math.dist(position, goal.position)
-                     if self.scenario.vehicle == "quadrotor" and kind == "waypoint"
+                     if self.scenario.vehicle == Vehicle.QUADROTOR and kind == "waypoint"
                      else math.dist(position[:2], goal.position[:2]))
             slow = math.hypot(*self.obs[7:9]) < 0.15
             if reach <= goal.radius and (kind == "waypoint" or slow):  # stop on a pad
@@ -389,7 +389,7 @@ class Episode:
         if self.plan or not self._started:
             return False
         mode = self.info["mode"]
-        if self.scenario.vehicle == "quadrotor":
+        if self.scenario.vehicle == Vehicle.QUADROTOR:
             if mode != "DISARMED":
                 return False
             pad = self.scenario.mission.land_on

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 from simgesture.envs.controllers import wrap_angle
 from simgesture.missions.persistence import HAZARDS, Performance, persistence_for
 from simgesture.missions.scenario import Scenario
-from simgesture.vocabulary import COMMAND_TABLE, MOTIONS, Command, Gesture
+from simgesture.vocabulary import COMMAND_TABLE, MOTIONS, Command, Gesture, Vehicle
 
 ROVER_HALF_WIDTH = 0.2  # m, chassis half-length (the wider of its half-extents)
 ROVER_STOP_LATENCY_S = 2.0  # s from starting a Stop until it is decided and obeyed
@@ -89,7 +89,7 @@ class ReactiveOperator:
     def __init__(self, scenario: Scenario, gesture_s: float = 4.0,
                  seed: int | None = None) -> None:
         self.scenario = scenario
-        self.quad = scenario.vehicle == "quadrotor"
+        self.quad = scenario.vehicle == Vehicle.QUADROTOR
         self.settings = scenario.commander
         self.gesture_s = gesture_s
         self._emergency = [Gesture.from_label(g) for g in scenario.mission.emergency]

@@ -22,7 +22,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from simgesture.streams.motions import NORMAL, SIDE_CONVENTION_GESTURES, Emphasis
-from simgesture.vocabulary import COMMAND_TABLE, MOTIONS, Command, Gesture
+from simgesture.vocabulary import COMMAND_TABLE, MOTIONS, Command, Gesture, Vehicle
 
 if TYPE_CHECKING:
     from simgesture.missions.operators import MissionView
@@ -120,7 +120,7 @@ class Persistence:
     (``repeat`` and ``ask`` look first). ``start`` a new gesture; ``repeat`` the last one if
     it went unanswered; ``ask`` does whichever a reactive person would."""
 
-    def __init__(self, vehicle: str, habits: Habits, rng: np.random.Generator) -> None:
+    def __init__(self, vehicle: Vehicle, habits: Habits, rng: np.random.Generator) -> None:
         self._table = COMMAND_TABLE[vehicle]
         self.habits, self._rng = habits, rng
         self._last: _Attempt | None = None
@@ -230,7 +230,7 @@ class Persistence:
         return performance
 
 
-def persistence_for(vehicle: str, seed: int) -> Persistence:
+def persistence_for(vehicle: Vehicle, seed: int) -> Persistence:
     """The persistence of the operator of episode ``seed``: its own generator (stream 11, apart
     from the episode's others) draws its habits and then every repeat's jitter."""
     rng = np.random.default_rng((seed, 11))

@@ -17,6 +17,7 @@ from simgesture.streams.live import StreamChunk, SyntheticSource
 from simgesture.streams.operator import SKELETON_SITES
 from simgesture.streams.quaternion import from_axis_angle, rotate
 from simgesture.streams.types import modality_of
+from simgesture.vocabulary import Vehicle
 
 
 def _bones() -> list[tuple[int, int]]:
@@ -57,8 +58,8 @@ class EpisodeRecording:
         self._verdicts: list = []
         self._decisions: list[tuple[float, str]] = []
         self._events: list = []
-        self._setpoint_names = (["vx", "vy", "vz", "yaw_rate"] if scenario.vehicle == "quadrotor"
-                                else ["v", "omega"])
+        self._setpoint_names = (["vx", "vy", "vz", "yaw_rate"]
+                                if scenario.vehicle == Vehicle.QUADROTOR else ["v", "omega"])
         self._state: str | None = None
         yaw = scenario.operator.yaw
         self._operator_rotation = from_axis_angle(np.array([0.0, 0.0, 1.0]), yaw)

@@ -14,7 +14,7 @@ from simgesture.envs.world import StartPose, World
 from simgesture.missions import scenario_checks as checks
 from simgesture.recognition.decision import RULES
 from simgesture.teleop.commander import CommanderSettings, Policy
-from simgesture.vocabulary import Gesture
+from simgesture.vocabulary import Gesture, Vehicle
 
 
 class ScenarioError(ValueError):
@@ -72,7 +72,7 @@ class SuccessSpec:
 @dataclass(frozen=True)
 class Scenario:
     name: str
-    vehicle: str
+    vehicle: Vehicle
     time_limit_s: float
     world: World
     start: StartPose
@@ -191,14 +191,20 @@ def _policy_in_commander(value: Any, where: str) -> Any:
     raise ValueError(f"{where}: set the command policy with the top-level 'policy' key")
 
 
+def _vehicle(name: str) -> Vehicle:
+    try:
+        return Vehicle(name)
+    except ValueError:
+        expected = " or ".join(repr(v.value) for v in Vehicle)
+        raise ValueError(f"vehicle: expected {expected}, got {name!r}") from None
+
+
 def _scenario(data: dict[str, Any], path: str) -> Scenario:
     _check(data, _TOP, "scenario")
     for key in ("name", "vehicle", "time_limit_s"):
         if key not in data:
             raise ValueError(f"missing key {key!r}")
-    vehicle = _typed(data["vehicle"], str, "vehicle")
-    if vehicle not in ("quadrotor", "rover"):
-        raise ValueError(f"vehicle: expected 'quadrotor' or 'rover', got {vehicle!r}")
+    vehicle = _vehicle(_typed(data["vehicle"], str, "vehicle"))
     world = World.from_dict(data.get("world", {}), "world")
     operator = _dataclass_from(OperatorSpec, data.get("operator", {}), "operator",
                                {"position": _pair, "script": _script})

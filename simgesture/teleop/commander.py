@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 
 from simgesture.envs.controllers import wrap_angle
 from simgesture.envs.world import Geofence
-from simgesture.vocabulary import COMMAND_TABLE, MOTIONS, Command, Gesture
+from simgesture.vocabulary import COMMAND_TABLE, MOTIONS, Command, Gesture, Vehicle
 
 
 class Policy(enum.Enum):
@@ -95,16 +95,19 @@ class _Motion:
 
 @dataclass
 class Commander:
-    """The state machine for ``vehicle`` ("quadrotor" or "rover")."""
+    """The state machine for ``vehicle`` (a ``Vehicle`` or its name, "quadrotor" or
+    "rover")."""
 
-    vehicle: str
+    vehicle: Vehicle
     settings: CommanderSettings = field(default_factory=CommanderSettings)
     operator_xy: tuple[float, float] = (0.0, 0.0)
     geofence: Geofence | None = None
 
     def __post_init__(self) -> None:
-        if self.vehicle not in COMMAND_TABLE:
-            raise ValueError(f"unknown vehicle {self.vehicle!r}")
+        try:
+            self.vehicle = Vehicle(self.vehicle)
+        except ValueError:
+            raise ValueError(f"unknown vehicle {self.vehicle!r}") from None
         self.table = COMMAND_TABLE[self.vehicle]
         self.brake_latched = False
         self.speed_scale = 1.0
@@ -112,7 +115,7 @@ class Commander:
         self.disarm_on_touchdown = False
         self.last_command: Command | None = None
         self._previous_scale = 1.0
-        self._setpoint = [0.0] * (4 if self.vehicle == "quadrotor" else 2)
+        self._setpoint = [0.0] * (4 if self.vehicle is Vehicle.QUADROTOR else 2)
         self.holding_reason: str | None = None
 
     @property
@@ -149,7 +152,7 @@ class Commander:
     def _apply(self, t: float, gesture: Gesture, command: Command,
                vehicle: VehicleState) -> tuple[list[Event], list[Request]]:
         accept = [self._event(t, "accepted", gesture, command, "")]
-        quad = self.vehicle == "quadrotor"
+        quad = self.vehicle is Vehicle.QUADROTOR
         if command is Command.START:
             if vehicle.armed:
                 return [self._event(t, "ignored", gesture, command, "already started")], []
@@ -209,9 +212,9 @@ class Commander:
     def _motion_refusal(self, vehicle: VehicleState) -> str:
         if self.brake_latched:
             return "brake latched: release the brake first"
-        if self.vehicle == "quadrotor" and vehicle.mode != "FLYING":
+        if self.vehicle is Vehicle.QUADROTOR and vehicle.mode != "FLYING":
             return f"not flying ({vehicle.mode})"
-        if self.vehicle == "rover" and vehicle.mode != "ENABLED":
+        if self.vehicle is Vehicle.ROVER and vehicle.mode != "ENABLED":
             return f"motors not enabled ({vehicle.mode})"
         return ""
 
@@ -251,7 +254,7 @@ class Commander:
         """The velocity action for this control step (rate-limited, geofence-clamped)."""
         target = self._target(vehicle)
         s = self.settings
-        limits = ([s.accel_limit] * 3 + [s.yaw_accel_limit] if self.vehicle == "quadrotor"
+        limits = ([s.accel_limit] * 3 + [s.yaw_accel_limit] if self.vehicle is Vehicle.QUADROTOR
                   else [s.accel_limit, s.yaw_accel_limit])
         self._setpoint = [current + max(-lim * dt, min(lim * dt, goal - current))
                           for current, goal, lim in zip(self._setpoint, target, limits,
@@ -260,7 +263,7 @@ class Commander:
 
     def _target(self, v: VehicleState) -> list[float]:
         s = self.settings
-        quad = self.vehicle == "quadrotor"
+        quad = self.vehicle is Vehicle.QUADROTOR
         speed = s.cruise_speed * self.speed_scale
         m = self.motion.command if self.motion else None
         forward = turn = climb = lateral = 0.0  # body frame: forward, left, up, yaw rate

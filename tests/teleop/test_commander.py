@@ -12,7 +12,7 @@ from simgesture.teleop.commander import (
     Request,
     VehicleState,
 )
-from simgesture.vocabulary import Gesture
+from simgesture.vocabulary import COMMAND_TABLE, Gesture, Vehicle
 
 FLYING = VehicleState((0.0, 0.0, 1.5), 0.0, "FLYING", airborne=True, armed=True)
 LANDED = VehicleState((0.0, 0.0, 0.09), 0.0, "LANDED", airborne=False, armed=True)
@@ -24,6 +24,13 @@ def settle(commander, vehicle, seconds=3.0, dt=0.01):
     for _ in range(round(seconds / dt)):
         action = commander.setpoint(vehicle, dt)
     return action
+
+
+def test_the_vehicle_is_a_vehicle_or_its_name_and_another_is_a_clear_error():
+    assert Commander("rover").vehicle is Vehicle.ROVER
+    assert Commander(Vehicle.QUADROTOR).table is COMMAND_TABLE["quadrotor"]
+    with pytest.raises(ValueError, match="unknown vehicle 'boat'"):
+        Commander("boat")
 
 
 def test_cut_engine_in_the_air_lands_first_and_disarms_only_on_touchdown():
