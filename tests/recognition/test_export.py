@@ -131,7 +131,7 @@ def test_a_mission_decides_the_same_with_the_onnx_model(tmp_path):
     for name, recognizer in (("checkpoint", f"model:{BUNDLED}"),
                              ("onnx", f"model:{tmp_path / 'm.onnx'}")):
         episode = Episode(scenario, RunOptions(recognizer=recognizer, record=False))
-        scores = episode.run()
+        scores = episode.run().to_dict()
         runs[name] = (scores, [(d.time, d.gesture, d.reason) for d in episode.decisions])
     (checkpoint_scores, checkpoint_decisions), (onnx_scores, onnx_decisions) = runs.values()
     assert any(gesture is not None for _, gesture, _ in checkpoint_decisions)
