@@ -20,6 +20,7 @@ from simgesture.envs import constants as names
 from simgesture.envs import scene as scene_lib
 from simgesture.envs.registration import CONTROL_RATE_HZ
 from simgesture.envs.world import StartPose, World
+from simgesture.rotation import yaw_to_quat
 
 
 @dataclass(frozen=True)
@@ -298,7 +299,7 @@ class VehicleEnv(gymnasium.Env):
         yaw = start.yaw + float(jitter[2])
         a = self._qpos
         self.data.qpos[a:a + 3] = (start.x + jitter[0], start.y + jitter[1], z)
-        self.data.qpos[a + 3:a + 7] = scene_lib.yaw_to_quat(yaw)
+        self.data.qpos[a + 3:a + 7] = yaw_to_quat(yaw)
         self._read_state()
 
     # -- per vehicle ------------------------------------------------------------------------

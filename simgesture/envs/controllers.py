@@ -9,6 +9,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from simgesture.rotation import wrap_angle, yaw_of
+
 GRAVITY = 9.81
 
 
@@ -18,16 +20,6 @@ def _clamp(value: float, low: float, high: float) -> float:
 
 def _slew(current: float, target: float, max_change: float) -> float:
     return current + _clamp(target - current, -max_change, max_change)
-
-
-def wrap_angle(angle: float) -> float:
-    """Angle wrapped to [-pi, pi)."""
-    return (angle + math.pi) % (2.0 * math.pi) - math.pi
-
-
-def yaw_of(qw: float, qx: float, qy: float, qz: float) -> float:
-    """Heading (rotation about world z) of a unit quaternion (w, x, y, z)."""
-    return math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
 
 
 @dataclass(frozen=True)

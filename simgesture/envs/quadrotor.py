@@ -11,9 +11,10 @@ import numpy as np
 
 from simgesture.envs import constants as names
 from simgesture.envs.base import ContactReadout, VehicleEnv, observation_box
-from simgesture.envs.controllers import QuadrotorParams, QuadrotorVelocityController, yaw_of
+from simgesture.envs.controllers import QuadrotorParams, QuadrotorVelocityController
 from simgesture.envs.scene import VehicleSpec
 from simgesture.envs.world import StartPose
+from simgesture.rotation import yaw_of
 
 DEFAULT_HOVER_HEIGHT = 1.5  # m
 TAKEOFF_SPEED = 0.8  # m/s

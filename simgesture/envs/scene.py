@@ -8,7 +8,6 @@ compiles the result. ``Scene`` keeps the compiled model with the ids the envs re
 from __future__ import annotations
 
 import functools
-import math
 from dataclasses import dataclass
 
 import mujoco
@@ -163,8 +162,3 @@ def compose_scene(vehicle: VehicleSpec, world: World) -> Scene:
         root_joint_qposadr=int(model.jnt_qposadr[joint]),
         root_joint_dofadr=int(model.jnt_dofadr[joint]),
     )
-
-
-def yaw_to_quat(yaw: float) -> tuple[float, float, float, float]:
-    """Unit quaternion (w, x, y, z) of a rotation by ``yaw`` about world z."""
-    return (math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2))

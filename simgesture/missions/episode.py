@@ -18,7 +18,6 @@ from typing import Any
 import numpy as np
 
 from simgesture.envs import constants as names
-from simgesture.envs.controllers import yaw_of
 from simgesture.envs.quadrotor import QuadrotorEnv
 from simgesture.envs.rover import RoverEnv
 from simgesture.envs.world import GoalMarker
@@ -43,6 +42,7 @@ from simgesture.missions.scoring import (
 )
 from simgesture.recognition.decision import DecisionSettings
 from simgesture.recognition.online import ModelBackend, OnlineRecognizer
+from simgesture.rotation import yaw_of
 from simgesture.streams.devices import standard_devices
 from simgesture.streams.live import SyntheticSource
 from simgesture.streams.participants import make_participant, make_session

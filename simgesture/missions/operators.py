@@ -18,9 +18,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from simgesture.envs.controllers import wrap_angle
 from simgesture.missions.persistence import HAZARDS, Performance, persistence_for
 from simgesture.missions.scenario import Scenario
+from simgesture.rotation import wrap_angle
 from simgesture.vocabulary import COMMAND_TABLE, MOTIONS, Command, Gesture
 
 ROVER_HALF_WIDTH = 0.2  # m, chassis half-length (the wider of its half-extents)

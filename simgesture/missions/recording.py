@@ -13,9 +13,9 @@ from pathlib import Path
 import numpy as np
 
 from simgesture.missions.scenario import Scenario
+from simgesture.rotation import from_axis_angle, rotate
 from simgesture.streams.live import StreamChunk, SyntheticSource
 from simgesture.streams.operator import SKELETON_SITES
-from simgesture.streams.quaternion import from_axis_angle, rotate
 from simgesture.streams.types import modality_of
 
 

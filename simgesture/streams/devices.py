@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from simgesture.streams import quaternion as quat
+from simgesture import rotation
 from simgesture.streams.operator import ImuReadings
 from simgesture.streams.participants import DeviceClock
 from simgesture.streams.types import DeviceSpec, Manifest
@@ -104,19 +104,19 @@ class _Imu:
     def read(self, readings: ImuReadings, times: np.ndarray) -> dict[str, np.ndarray]:
         """Site readings → device axes with noise and bias: acc (g), gyro, quat."""
         noise, rng, n = self.noise, self.rng, len(times)
-        inverse_mount = quat.conjugate(self.mount)
-        acc = quat.rotate(inverse_mount, readings.acc) / STANDARD_GRAVITY
+        inverse_mount = rotation.conjugate(self.mount)
+        acc = rotation.rotate(inverse_mount, readings.acc) / STANDARD_GRAVITY
         acc += self.acc_bias + rng.normal(0.0, noise.acc_noise, (n, 3))
-        gyro = quat.rotate(inverse_mount, readings.gyro)
+        gyro = rotation.rotate(inverse_mount, readings.gyro)
         gyro += self.gyro_bias + rng.normal(0.0, noise.gyro_noise, (n, 3))
         previous = times[0] if self.last_time is None else self.last_time
         steps = rng.normal(0.0, 1.0, n) * noise.heading_walk * np.sqrt(
             np.diff(times, prepend=previous))
         yaw = self.yaw + np.cumsum(steps)
         self.yaw, self.last_time = float(yaw[-1]), float(times[-1])
-        heading = quat.from_axis_angle(np.array([0.0, 0.0, 1.0]), yaw)
-        orientation = quat.multiply(quat.multiply(heading, readings.quat), self.mount)
-        return {"acc": acc, "gyro": gyro, "quat": quat.canonical(orientation)}
+        heading = rotation.from_axis_angle(np.array([0.0, 0.0, 1.0]), yaw)
+        orientation = rotation.multiply(rotation.multiply(heading, readings.quat), self.mount)
+        return {"acc": acc, "gyro": gyro, "quat": rotation.canonical(orientation)}
 
 
 class Watch:
@@ -124,7 +124,7 @@ class Watch:
 
     def __init__(self, strap: float, rng: np.random.Generator,
                  noise: ImuNoise = ImuNoise()) -> None:
-        self._imu = _Imu(quat.from_axis_angle(np.array([1.0, 0.0, 0.0]), strap), noise, rng)
+        self._imu = _Imu(rotation.from_axis_angle(np.array([1.0, 0.0, 0.0]), strap), noise, rng)
 
     def modalities(self, readings: ImuReadings, times: np.ndarray) -> dict[str, np.ndarray]:
         """acc (N, 3) g, gyro (N, 3) rad/s, quat (N, 4), rounded to the written precision."""

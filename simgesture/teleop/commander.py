@@ -15,8 +15,8 @@ import enum
 import math
 from dataclasses import dataclass, field
 
-from simgesture.envs.controllers import wrap_angle
 from simgesture.envs.world import Geofence
+from simgesture.rotation import wrap_angle
 from simgesture.vocabulary import COMMAND_TABLE, MOTIONS, Command, Gesture
 
 

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from simgesture.streams import quaternion as quat
+from simgesture import rotation as quat
 from simgesture.streams.devices import ImuNoise, Watch
 from simgesture.streams.motions import MotionStyle, build_gesture
 from simgesture.streams.operator import ARM, FINGERS, OperatorBody

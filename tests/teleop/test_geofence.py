@@ -6,10 +6,10 @@ import math
 import numpy as np
 import pytest
 
-from simgesture.envs.controllers import yaw_of
 from simgesture.envs.quadrotor import QuadrotorEnv
 from simgesture.envs.rover import RoverEnv
 from simgesture.envs.world import Geofence, World
+from simgesture.rotation import yaw_of
 from simgesture.teleop.commander import Commander, CommanderSettings, Policy, VehicleState
 from simgesture.vocabulary import Gesture
 

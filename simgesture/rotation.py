@@ -1,8 +1,38 @@
-"""Vectorised unit-quaternion helpers, (w, x, y, z) order, last axis of length 4."""
+"""Rotations: unit quaternions in (w, x, y, z) order, and headings (rotations about world z).
+
+Two forms, for two callers:
+- plain Python floats (``wrap_angle``, ``yaw_of``, ``yaw_to_quat``) for the vehicles'
+  per-step control, where NumPy's per-call overhead on a handful of numbers would dominate
+  (see ``simgesture.envs.controllers``);
+- vectorised NumPy (the rest), on the last axis of length 4 (quaternions) or 3 (vectors), for
+  whole sensor streams.
+"""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+
+# ---- plain floats -------------------------------------------------------------------------
+
+
+def wrap_angle(angle: float) -> float:
+    """Angle wrapped to [-pi, pi)."""
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def yaw_of(qw: float, qx: float, qy: float, qz: float) -> float:
+    """Heading (rotation about world z) of a unit quaternion (w, x, y, z)."""
+    return math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+
+
+def yaw_to_quat(yaw: float) -> tuple[float, float, float, float]:
+    """Unit quaternion (w, x, y, z) of a rotation by ``yaw`` about world z."""
+    return (math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2))
+
+
+# ---- NumPy, vectorised --------------------------------------------------------------------
 
 
 def multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
