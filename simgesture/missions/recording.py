@@ -14,9 +14,9 @@ import numpy as np
 
 from simgesture.missions.scenario import Scenario
 from simgesture.rotation import from_axis_angle, rotate
-from simgesture.streams.live import StreamChunk, SyntheticSource
+from simgesture.streams.live import SyntheticSource
 from simgesture.streams.operator import SKELETON_SITES
-from simgesture.streams.types import modality_of
+from simgesture.streams.types import StreamChunk, modality_of
 
 
 def _bones() -> list[tuple[int, int]]:

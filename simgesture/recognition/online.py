@@ -31,7 +31,7 @@ from simgesture.recognition.decision import (
     with_null_column,
 )
 from simgesture.recognition.evidence import EvidenceRule
-from simgesture.streams.live import StreamChunk
+from simgesture.streams.types import StreamChunk
 from simgesture.vocabulary import GESTURES, Gesture
 
 if TYPE_CHECKING:

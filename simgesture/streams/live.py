@@ -9,7 +9,6 @@ with the units and sample grids of a synchronised ``Stream`` (sample k of a stre
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -17,24 +16,9 @@ from simgesture.streams.devices import standard_devices
 from simgesture.streams.motions import NORMAL, Emphasis, build_gesture, build_null
 from simgesture.streams.participants import ParticipantStyle, SessionConditions
 from simgesture.streams.protocol import Sway, Timeline
-from simgesture.streams.types import DeviceSpec, Segment, Session
+from simgesture.streams.types import DeviceSpec, Segment, Session, StreamChunk
 from simgesture.streams.wearer import Wearer
 from simgesture.vocabulary import NULL_LABEL, Gesture
-
-
-@dataclass(frozen=True)
-class StreamChunk:
-    """Consecutive samples of one stream: sample i at ``start + i / rate_hz``."""
-
-    stream_id: str
-    start: float
-    rate_hz: float
-    values: np.ndarray  # (n, C)
-
-    @property
-    def end(self) -> float:
-        """Reference time just after the last sample."""
-        return self.start + len(self.values) / self.rate_hz
 
 
 def _first_index_at_or_after(t: float, rate_hz: float) -> int:

@@ -4,7 +4,9 @@ Two levels:
 - *raw*: what a dataset stores — each device's samples on its own clock (``DeviceRecording``)
   and the labels on the session's reference timeline (``RawSession``);
 - *synchronised*: every modality resampled to its device's nominal rate on the reference
-  timeline (``Stream``), which is all that preprocessing, training and missions ever see.
+  timeline (``Stream``), which is all that preprocessing, training and missions ever see;
+  live sources (``simgesture.streams.live``) deliver the same samples chunk by chunk
+  (``StreamChunk``).
 """
 
 from __future__ import annotations
@@ -138,6 +140,21 @@ class Stream:
     @property
     def modality(self) -> str:
         return modality_of(self.stream_id)
+
+
+@dataclass(frozen=True)
+class StreamChunk:
+    """Consecutive samples of one stream: sample i at ``start + i / rate_hz``."""
+
+    stream_id: str
+    start: float
+    rate_hz: float
+    values: np.ndarray  # (n, C)
+
+    @property
+    def end(self) -> float:
+        """Reference time just after the last sample."""
+        return self.start + len(self.values) / self.rate_hz
 
 
 def device_of(stream_id: str) -> str:
