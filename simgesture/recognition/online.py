@@ -147,7 +147,6 @@ class ModelBackend:
         self._lengths = {s.stream_id: s.length for s in recognizer.shapes}
         self._buffers: dict[str, deque[np.ndarray]] = {s: deque() for s in self._lengths}
         self._counts = dict.fromkeys(self._lengths, 0)
-        self._ends: dict[str, float] = {}
 
     def ingest(self, chunks: list[StreamChunk]) -> None:
         for chunk in chunks:
@@ -159,7 +158,6 @@ class ModelBackend:
             need = self._lengths[chunk.stream_id]
             while self._counts[chunk.stream_id] - len(buffer[0]) >= need:
                 self._counts[chunk.stream_id] -= len(buffer.popleft())
-            self._ends[chunk.stream_id] = chunk.end
 
     def verdict(self, t: float) -> WindowVerdict | None:
         windows = {}
