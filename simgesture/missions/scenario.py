@@ -55,7 +55,6 @@ class RecognizerSpec:
 class MissionSpec:
     waypoints: tuple[str, ...] = ()  # goal names, in order
     photo_targets: tuple[str, ...] = ()  # goal names to photograph
-    finish: str = "land"  # quadrotor: "land" (landed and disarmed); rover: "stop"
     land_on: str | None = None  # a landing pad name the vehicle must finish on
     emergency: tuple[str, ...] = ()  # gestures the operator must get obeyed mid-mission
     cruise_altitude: float = 1.5
@@ -85,6 +84,10 @@ class Scenario:
     seed: int = 0
     path: str = field(default="", compare=False)
 
+
+# How a mission ends follows from the vehicle (missions.episode): the quadrotor lands and
+# disarms, the rover stops. Files may still say so in ``mission.finish``; it must agree.
+_FINISH = {"quadrotor": "land", "rover": "stop"}
 
 _TOP = {"name", "description", "vehicle", "time_limit_s", "seed", "policy", "world", "start",
         "operator", "recognizer", "mission", "success", "commander"}
@@ -191,6 +194,17 @@ def _policy_in_commander(value: Any, where: str) -> Any:
     raise ValueError(f"{where}: set the command policy with the top-level 'policy' key")
 
 
+def _without_finish(table: Any, vehicle: str) -> Any:
+    """The mission table less ``finish``, which may only repeat the vehicle's own ending."""
+    if not isinstance(table, dict) or "finish" not in table:
+        return table
+    finish = _typed(table["finish"], str, "mission.finish")
+    if finish != _FINISH[vehicle]:
+        raise ValueError(f"mission.finish: a {vehicle} mission ends with {_FINISH[vehicle]!r} "
+                         f"(set by the vehicle; the key may be left out), got {finish!r}")
+    return {k: v for k, v in table.items() if k != "finish"}
+
+
 def _scenario(data: dict[str, Any], path: str) -> Scenario:
     _check(data, _TOP, "scenario")
     for key in ("name", "vehicle", "time_limit_s"):
@@ -214,7 +228,8 @@ def _scenario(data: dict[str, Any], path: str) -> Scenario:
         raise ValueError(f"recognizer.rule: expected one of {', '.join(RULES)}, got "
                          f"{recognizer.rule!r}")
     checks.check_recognizer(recognizer)
-    mission = _dataclass_from(MissionSpec, data.get("mission", {}), "mission",
+    mission = _dataclass_from(MissionSpec, _without_finish(data.get("mission", {}), vehicle),
+                              "mission",
                               {"waypoints": _names, "photo_targets": _names,
                                "emergency": lambda v, w: tuple(
                                    _gesture(g, f"{w}[{i}]").label for i, g in

@@ -53,8 +53,6 @@ script = [
   { at = 26.0, gesture = "Straight" },
   { at = 32.0, gesture = "Cut Engine Right" },
 ]
-[mission]
-finish = "stop"
 [world]
 arena_half_size = 10.0
 """
@@ -134,12 +132,23 @@ GOOD = scenario_path("quadrotor_waypoints.toml").read_text()
     (("[mission]", "[commander]\npolicy = \"latched\"\n[mission]"), "top-level 'policy'"),
     (("kind = \"model\"", "kind = \"model\"\nrule = \"vote\""),
      "recognizer.rule: expected one of agreement, evidence"),
+    (("[mission]", "[mission]\nfinish = \"stop\""),
+     "mission.finish: a quadrotor mission ends with 'land'"),
 ])
 def test_malformed_scenarios_are_clear_errors(tmp_path, change, message):
     path = tmp_path / "bad.toml"
     path.write_text(GOOD.replace(*change, 1))
     with pytest.raises(ScenarioError, match=message):
         load_scenario(path)
+
+
+def test_a_mission_finish_that_repeats_the_vehicle_is_accepted(tmp_path):
+    """Older files name how the mission ends; the vehicle decides it, so it changes nothing."""
+    text = scenario_path("rover_delivery.toml").read_text()
+    assert 'finish = "stop"' in text
+    path = tmp_path / "without.toml"
+    path.write_text(text.replace('finish = "stop"\n', ""))
+    assert load_scenario(path) == load_scenario(scenario_path("rover_delivery.toml"))
 
 
 def test_run_command_reports_bad_input_without_a_traceback(tmp_path, capsys):
