@@ -12,7 +12,7 @@ from typing import Any
 
 from simgesture.envs.world import StartPose, World
 from simgesture.missions import scenario_checks as checks
-from simgesture.recognition.decision import RULES
+from simgesture.recognition.decision import RULES, DecisionSettings
 from simgesture.teleop.commander import CommanderSettings, Policy
 from simgesture.vocabulary import Gesture
 
@@ -39,16 +39,20 @@ class OperatorSpec:
 
 @dataclass(frozen=True)
 class RecognizerSpec:
+    """The recogniser and its decision rule. The rule's defaults are ``DecisionSettings``' own,
+    except ``min_margin``'s: by default, the checkpoint's own margins."""
+
     kind: str = "model"  # model[:CKPT] | oracle | confusion:FILE | accuracy:P
     delay_s: float = 1.0  # oracle and confusion backends
-    hop_s: float = 0.25
-    min_probability: float = 0.6
+    hop_s: float = DecisionSettings.hop_s
+    min_probability: float = DecisionSettings.min_probability
     min_margin: float = -1.0  # < 0: the checkpoint's own margins for the rule
-    agreement: tuple[int, int] = (3, 4)  # agreement rule
-    refractory_s: float = 1.5
-    rule: str = "agreement"  # "agreement" (k of n windows) | "evidence" (accumulated)
-    half_life_s: float = 1.0  # evidence rule (a calibrated checkpoint brings its own)
-    evidence_cap: float = 4.0  # evidence rule (a calibrated checkpoint brings its own)
+    agreement: tuple[int, int] = DecisionSettings.agreement  # agreement rule
+    refractory_s: float = DecisionSettings.refractory_s
+    rule: str = DecisionSettings.rule  # "agreement" (k of n windows) | "evidence" (accumulated)
+    # Evidence rule (a calibrated checkpoint brings its own):
+    half_life_s: float = DecisionSettings.half_life_s
+    evidence_cap: float = DecisionSettings.evidence_cap
 
 
 @dataclass(frozen=True)
