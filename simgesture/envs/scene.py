@@ -15,7 +15,7 @@ import numpy as np
 from dm_control import mjcf
 
 from simgesture.envs import constants as names
-from simgesture.envs.world import World
+from simgesture.envs.world import WALL_HALF_THICKNESS, World
 from simgesture.paths import asset_path
 
 # Geom categories, for classifying contacts with one array lookup.
@@ -71,7 +71,7 @@ def _add_arena(root: mjcf.RootElement, world: World) -> None:
     root.worldbody.find("body", names.GROUND_BODY).add(
         "geom", name=names.FLOOR, type="plane", size=[half, half, 0.1],
                        material=floor_material, friction=[1.0, 0.02, 0.001])
-    thickness, height = 0.1, world.wall_height
+    thickness, height = WALL_HALF_THICKNESS, world.wall_height
     boundary = root.worldbody.find("body", names.SOLID_BODY)
     offset, z = half + thickness, height / 2
     long_side, short_side = [half + 2 * thickness, thickness, z], [thickness, half, z]

@@ -107,6 +107,10 @@ class Geofence:
         return lo[0] <= x <= hi[0] and lo[1] <= y <= hi[1] and lo[2] <= z <= hi[2]
 
 
+WALL_HALF_THICKNESS = 0.1
+"""m: half the thickness of the arena's boundary walls, which stand just outside the floor."""
+
+
 @dataclass(frozen=True)
 class World:
     """The arena (a square floor with boundary walls) and what stands in it."""

@@ -62,6 +62,7 @@ import numpy as np
 import pyarrow as pa
 import rerun as rr
 
+from simgesture.envs.world import WALL_HALF_THICKNESS
 from simgesture.viz.blueprint import TIMELINE, mission_blueprint, send_blueprint, stream_path
 
 if TYPE_CHECKING:
@@ -69,9 +70,6 @@ if TYPE_CHECKING:
 
 TRAIL_PIECE_SAMPLES = 10
 """Vehicle poses per piece of the trail line (one ``world/trajectory`` row per piece)."""
-
-WALL_HALF_THICKNESS = 0.1
-"""As the MuJoCo scene builds the boundary walls (simgesture.envs.scene)."""
 
 EVENT_LEVELS: Mapping[str, str] = {
     "accepted": rr.TextLogLevel.INFO, "rejected": rr.TextLogLevel.WARN,
