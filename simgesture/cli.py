@@ -10,13 +10,6 @@ from collections.abc import Callable, Sequence
 from simgesture.study.interrupt import StudyInterrupted
 
 
-def _demo(args: argparse.Namespace) -> int:
-    from simgesture.demo import run_demo
-
-    run_demo(out=args.out, seed=args.seed)
-    return 0
-
-
 def _bench(args: argparse.Namespace) -> int:
     from simgesture.benchmarks import envs, mission, recognizer, study, synth
 
@@ -393,13 +386,6 @@ def build_parser() -> argparse.ArgumentParser:
         prog="simgesture",
         description="Drive a MuJoCo quadrotor and rover by wearable-sensed arm gestures.")
     commands = parser.add_subparsers(dest="command", required=True)
-
-    demo = commands.add_parser(
-        "demo", help="fly and drive a scripted velocity profile headless and report it")
-    demo.add_argument("--seed", type=int, default=0)
-    demo.add_argument("--out", default=None,
-                      help="folder for chase- and onboard-camera snapshots (PNG)")
-    demo.set_defaults(handler=_demo)
 
     run = commands.add_parser("run", help="fly or drive a mission headless, scored and recorded",
                               formatter_class=_HelpWithDefaults)

@@ -5,7 +5,6 @@ import sys
 
 import pytest
 
-from simgesture.cli import main
 from simgesture.paths import asset_path, data_path, scenario_path
 
 
@@ -20,14 +19,7 @@ def test_unknown_data_kind_is_a_clear_error():
         data_path("models")
 
 
-def test_demo_command_flies_and_drives(capsys):
-    assert main(["demo"]) == 0
-    out = capsys.readouterr().out
-    assert "took off to 1.5" in out and "disarmed: True" in out
-    assert "rover:" in out and "[ok]" in out
-
-
 def test_console_script_is_installed():
     result = subprocess.run([sys.executable, "-m", "simgesture.cli", "--help"],
                             capture_output=True, text=True, check=True)
-    assert "demo" in result.stdout and "bench" in result.stdout
+    assert "study" in result.stdout and "bench" in result.stdout
