@@ -8,7 +8,6 @@ compiles the result. ``Scene`` keeps the compiled model with the ids the envs re
 from __future__ import annotations
 
 import functools
-import math
 from dataclasses import dataclass
 
 import mujoco
@@ -16,7 +15,7 @@ import numpy as np
 from dm_control import mjcf
 
 from simgesture.envs import constants as names
-from simgesture.envs.world import World
+from simgesture.envs.world import WALL_HALF_THICKNESS, World
 from simgesture.paths import asset_path
 
 # Geom categories, for classifying contacts with one array lookup.
@@ -72,7 +71,7 @@ def _add_arena(root: mjcf.RootElement, world: World) -> None:
     root.worldbody.find("body", names.GROUND_BODY).add(
         "geom", name=names.FLOOR, type="plane", size=[half, half, 0.1],
                        material=floor_material, friction=[1.0, 0.02, 0.001])
-    thickness, height = 0.1, world.wall_height
+    thickness, height = WALL_HALF_THICKNESS, world.wall_height
     boundary = root.worldbody.find("body", names.SOLID_BODY)
     offset, z = half + thickness, height / 2
     long_side, short_side = [half + 2 * thickness, thickness, z], [thickness, half, z]
@@ -163,8 +162,3 @@ def compose_scene(vehicle: VehicleSpec, world: World) -> Scene:
         root_joint_qposadr=int(model.jnt_qposadr[joint]),
         root_joint_dofadr=int(model.jnt_dofadr[joint]),
     )
-
-
-def yaw_to_quat(yaw: float) -> tuple[float, float, float, float]:
-    """Unit quaternion (w, x, y, z) of a rotation by ``yaw`` about world z."""
-    return (math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2))

@@ -12,7 +12,7 @@ from typing import Any
 
 from simgesture.envs.world import StartPose, World
 from simgesture.missions import scenario_checks as checks
-from simgesture.recognition.decision import RULES
+from simgesture.recognition.decision import RULES, DecisionSettings
 from simgesture.teleop.commander import CommanderSettings, Policy
 from simgesture.vocabulary import Gesture, Vehicle
 
@@ -39,23 +39,26 @@ class OperatorSpec:
 
 @dataclass(frozen=True)
 class RecognizerSpec:
+    """The recogniser and its decision rule. The rule's defaults are ``DecisionSettings``' own,
+    except ``min_margin``'s: by default, the checkpoint's own margins."""
+
     kind: str = "model"  # model[:CKPT] | oracle | confusion:FILE | accuracy:P
     delay_s: float = 1.0  # oracle and confusion backends
-    hop_s: float = 0.25
-    min_probability: float = 0.6
+    hop_s: float = DecisionSettings.hop_s
+    min_probability: float = DecisionSettings.min_probability
     min_margin: float = -1.0  # < 0: the checkpoint's own margins for the rule
-    agreement: tuple[int, int] = (3, 4)  # agreement rule
-    refractory_s: float = 1.5
-    rule: str = "agreement"  # "agreement" (k of n windows) | "evidence" (accumulated)
-    half_life_s: float = 1.0  # evidence rule (a calibrated checkpoint brings its own)
-    evidence_cap: float = 4.0  # evidence rule (a calibrated checkpoint brings its own)
+    agreement: tuple[int, int] = DecisionSettings.agreement  # agreement rule
+    refractory_s: float = DecisionSettings.refractory_s
+    rule: str = DecisionSettings.rule  # "agreement" (k of n windows) | "evidence" (accumulated)
+    # Evidence rule (a calibrated checkpoint brings its own):
+    half_life_s: float = DecisionSettings.half_life_s
+    evidence_cap: float = DecisionSettings.evidence_cap
 
 
 @dataclass(frozen=True)
 class MissionSpec:
     waypoints: tuple[str, ...] = ()  # goal names, in order
     photo_targets: tuple[str, ...] = ()  # goal names to photograph
-    finish: str = "land"  # quadrotor: "land" (landed and disarmed); rover: "stop"
     land_on: str | None = None  # a landing pad name the vehicle must finish on
     emergency: tuple[str, ...] = ()  # gestures the operator must get obeyed mid-mission
     cruise_altitude: float = 1.5
@@ -85,6 +88,10 @@ class Scenario:
     seed: int = 0
     path: str = field(default="", compare=False)
 
+
+# How a mission ends follows from the vehicle (missions.episode): the quadrotor lands and
+# disarms, the rover stops. Files may still say so in ``mission.finish``; it must agree.
+_FINISH = {Vehicle.QUADROTOR: "land", Vehicle.ROVER: "stop"}
 
 _TOP = {"name", "description", "vehicle", "time_limit_s", "seed", "policy", "world", "start",
         "operator", "recognizer", "mission", "success", "commander"}
@@ -199,6 +206,17 @@ def _vehicle(name: str) -> Vehicle:
         raise ValueError(f"vehicle: expected {expected}, got {name!r}") from None
 
 
+def _without_finish(table: Any, vehicle: str) -> Any:
+    """The mission table less ``finish``, which may only repeat the vehicle's own ending."""
+    if not isinstance(table, dict) or "finish" not in table:
+        return table
+    finish = _typed(table["finish"], str, "mission.finish")
+    if finish != _FINISH[vehicle]:
+        raise ValueError(f"mission.finish: a {vehicle} mission ends with {_FINISH[vehicle]!r} "
+                         f"(set by the vehicle; the key may be left out), got {finish!r}")
+    return {k: v for k, v in table.items() if k != "finish"}
+
+
 def _scenario(data: dict[str, Any], path: str) -> Scenario:
     _check(data, _TOP, "scenario")
     for key in ("name", "vehicle", "time_limit_s"):
@@ -220,7 +238,8 @@ def _scenario(data: dict[str, Any], path: str) -> Scenario:
         raise ValueError(f"recognizer.rule: expected one of {', '.join(RULES)}, got "
                          f"{recognizer.rule!r}")
     checks.check_recognizer(recognizer)
-    mission = _dataclass_from(MissionSpec, data.get("mission", {}), "mission",
+    mission = _dataclass_from(MissionSpec, _without_finish(data.get("mission", {}), vehicle),
+                              "mission",
                               {"waypoints": _names, "photo_targets": _names,
                                "emergency": lambda v, w: tuple(
                                    _gesture(g, f"{w}[{i}]").label for i, g in
