@@ -206,7 +206,7 @@ def _vehicle(name: str) -> Vehicle:
         raise ValueError(f"vehicle: expected {expected}, got {name!r}") from None
 
 
-def _without_finish(table: Any, vehicle: str) -> Any:
+def _without_finish(table: Any, vehicle: Vehicle) -> Any:
     """The mission table less ``finish``, which may only repeat the vehicle's own ending."""
     if not isinstance(table, dict) or "finish" not in table:
         return table
