@@ -8,6 +8,7 @@ here; what a mission wants from them is the mission's business.
 from __future__ import annotations
 
 import copy
+import enum
 import math
 from dataclasses import dataclass
 from typing import Any, ClassVar
@@ -20,7 +21,7 @@ from simgesture.envs import constants as names
 from simgesture.envs import scene as scene_lib
 from simgesture.envs.registration import CONTROL_RATE_HZ
 from simgesture.envs.world import StartPose, World
-from simgesture.rotation import yaw_to_quat
+from simgesture.rotation import yaw_of, yaw_to_quat
 
 
 @dataclass(frozen=True)
@@ -35,6 +36,11 @@ class StateLimits:
 
 
 STATE_LIMITS = StateLimits()
+# Geom groups a line of sight hits (``sees``): scene geoms and the vehicles' collision geoms,
+# not visual-only geoms nor the geofence, which is a rule, not a wall.
+_SIGHT_GROUPS = (0, 1, scene_lib.COLLISION_GROUP)
+_SIGHT_MASK = np.array([g in _SIGHT_GROUPS for g in range(mujoco.mjNGROUP)], dtype=np.uint8)
+SIGHT_RANGE = 12.0  # m: how far ``sees`` looks by default
 # MuJoCo resets the state itself when it meets these; the env must still end the episode.
 _INSTABILITY_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
                          mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADCTRL)
@@ -58,6 +64,37 @@ class ContactReadout:
 
     ground: bool
     collisions: tuple[str, ...]  # names of obstacles and walls in contact
+
+
+@dataclass(frozen=True)
+class VehicleReadout:
+    """The vehicle as of the last ``step`` or ``reset``, by name: the observation's common
+    entries and the info's status flags (the same numbers)."""
+
+    position: tuple[float, float, float]  # m, world
+    quaternion: tuple[float, float, float, float]  # w x y z, body→world
+    velocity: tuple[float, float, float]  # m/s, world
+    angular_velocity: tuple[float, float, float]  # rad/s, body
+    mode: enum.IntEnum  # the vehicle's FlightMode or DriveMode
+    armed: bool
+    airborne: bool
+    collided: bool
+    geofence_breach: bool
+
+    @property
+    def yaw(self) -> float:
+        """Heading (rad about world z)."""
+        return yaw_of(*self.quaternion)
+
+    @property
+    def ground_speed(self) -> float:
+        """Horizontal speed (m/s)."""
+        return math.hypot(self.velocity[0], self.velocity[1])
+
+    @property
+    def yaw_rate(self) -> float:
+        """Body angular velocity about z (rad/s)."""
+        return self.angular_velocity[2]
 
 
 class VehicleEnv(gymnasium.Env):
@@ -105,6 +142,7 @@ class VehicleEnv(gymnasium.Env):
         self._geom_category = self.scene.geom_category
         self._touch = self.scene.touch_sensors
         self._onboard_camera = self.scene.id(mujoco.mjtObj.mjOBJ_CAMERA, names.ONBOARD_CAMERA)
+        self._base_body = self.model.body(f"{self.scene.vehicle}/{names.BASE_BODY}").id
         self._chase_camera = self.scene.id(mujoco.mjtObj.mjOBJ_CAMERA, names.CHASE_CAMERA)
         self._accelerometer = self._sensor_slice(names.ACCELEROMETER)
         if self._renderer is not None:
@@ -143,7 +181,9 @@ class VehicleEnv(gymnasium.Env):
         self._refusal: str | None = None
         self._terminated = False
         contacts = self._contacts()
-        return self._observation(), self._info(contacts, clipped=False)
+        info = self._info(contacts, clipped=False)
+        self._readout = self._make_readout(info)
+        return self._observation(), info
 
     def step(self, action):
         if self._terminated:
@@ -164,6 +204,7 @@ class VehicleEnv(gymnasium.Env):
         self._after_step(contacts)
         terminated = self._crashed(contacts) or terminated
         info = self._info(contacts, clipped)
+        self._readout = self._make_readout(info)
         self._refusal = None
         self._terminated = terminated
         return self._observation(), 0.0, terminated, False, info
@@ -216,6 +257,39 @@ class VehicleEnv(gymnasium.Env):
     @property
     def sim_time(self) -> float:
         return float(self.data.time)
+
+    def readout(self) -> VehicleReadout:
+        """The vehicle as of the last ``step`` or ``reset`` (a mode change requested since then
+        shows from the next step on, as in the observation)."""
+        return self._readout
+
+    def _make_readout(self, info: dict[str, Any]) -> VehicleReadout:
+        qpos, qvel = self._pose_state()
+        return VehicleReadout(tuple(qpos[0:3]), tuple(qpos[3:7]), tuple(qvel[0:3]),
+                              tuple(qvel[3:6]), self.mode, bool(info["armed"]),
+                              bool(info["airborne"]), bool(info["collided"]),
+                              bool(info["geofence_breach"]))
+
+    def sees(self, point, max_range: float = SIGHT_RANGE) -> bool:
+        """Whether ``point`` (world, m) is within ``max_range`` of the onboard camera, inside
+        its field of view, and nothing solid is in between (the vehicle itself aside)."""
+        camera = self._onboard_camera
+        origin = self.data.cam_xpos[camera].copy()
+        rotation = self.data.cam_xmat[camera].reshape(3, 3)
+        offset = np.asarray(point) - origin
+        local = rotation.T @ offset  # camera looks along -z, y up
+        depth = -local[2]
+        if depth <= 0 or np.linalg.norm(offset) > max_range:
+            return False
+        half = math.radians(float(self.model.cam_fovy[camera])) / 2
+        aspect = self.width / self.height
+        if abs(local[1] / depth) > math.tan(half) or abs(local[0] / depth) > math.tan(
+                half) * aspect:
+            return False
+        geom = np.array([-1], dtype=np.int32)
+        distance = mujoco.mj_ray(self.model, self.data, origin, offset / np.linalg.norm(offset),
+                                 _SIGHT_MASK, 1, self._base_body, geom)
+        return distance < 0 or distance >= np.linalg.norm(offset) - 0.05
 
     def _new_data(self) -> None:
         self.data = mujoco.MjData(self.model)
@@ -305,6 +379,7 @@ class VehicleEnv(gymnasium.Env):
     # -- per vehicle ------------------------------------------------------------------------
 
     ground_clearance: ClassVar[float]  # root height when resting on the floor
+    mode: enum.IntEnum  # the vehicle's current FlightMode or DriveMode
 
     def _reset_vehicle(self, start: StartPose, options: dict[str, Any]) -> None:
         raise NotImplementedError

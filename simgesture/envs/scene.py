@@ -21,6 +21,12 @@ from simgesture.paths import asset_path
 # Geom categories, for classifying contacts with one array lookup.
 OTHER, VEHICLE, FLOOR, WALL, OBSTACLE, PAD = range(6)
 
+# Geom groups (MuJoCo's ``group``): the vehicles' visual-only geoms (assets/*/*.xml), their
+# collision geoms, and the geofence's faint box.
+VISUAL_GROUP = 2
+COLLISION_GROUP = 3
+GEOFENCE_GROUP = 4
+
 
 @dataclass(frozen=True)
 class VehicleSpec:
@@ -105,7 +111,7 @@ def _add_world_objects(root: mjcf.RootElement, world: World) -> None:
         lo, hi = np.array(world.geofence.lower), np.array(world.geofence.upper)
         # A faint, non-colliding box: the fence is a rule, not a wall.
         root.worldbody.add("geom", name=names.GEOFENCE, type="box", pos=list((lo + hi) / 2),
-                           size=list((hi - lo) / 2), contype=0, conaffinity=0, group=4,
+                           size=list((hi - lo) / 2), contype=0, conaffinity=0, group=GEOFENCE_GROUP,
                            rgba=[1.0, 0.2, 0.2, 0.04])
 
 
