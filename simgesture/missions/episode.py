@@ -18,12 +18,11 @@ from typing import Any
 
 import numpy as np
 
-from simgesture.envs import constants as names
 from simgesture.envs.quadrotor import QuadrotorEnv
 from simgesture.envs.rover import RoverEnv
-from simgesture.envs.world import GoalMarker
 from simgesture.jsonio import finite, write_json
 from simgesture.missions.operators import MissionView, ReactiveOperator, ScriptedOperator
+from simgesture.missions.progress import MissionProgress, route_of
 from simgesture.missions.recognizers import make_backend, parse_recognizer
 from simgesture.missions.scenario import RecognizerSpec, Scenario
 from simgesture.missions.scenario_checks import control_steps
@@ -44,16 +43,13 @@ from simgesture.missions.scoring import (
 )
 from simgesture.recognition.decision import DecisionSettings
 from simgesture.recognition.online import ModelBackend, OnlineRecognizer
-from simgesture.rotation import yaw_of
 from simgesture.streams.devices import standard_devices
 from simgesture.streams.live import SyntheticSource
 from simgesture.streams.participants import make_participant, make_session
 from simgesture.teleop.commander import Commander, Request, VehicleState
 from simgesture.vocabulary import GESTURES, Gesture, Vehicle
 
-CAMERA_FOV_DEG = 75.0  # the onboard camera's fovy in assets/*/*.xml
 CONTACT_CHATTER_S = 0.5  # contacts closer together than this are one collision
-PHOTO_DISTANCE = 4.0  # m: how far in front of a target the operator brings the camera
 LOOK_S = 0.25  # s between the operator's looks at the vehicle while performing
 PROGRESS_STEPS = 100  # control steps (1 s) between progress reports
 
@@ -123,7 +119,8 @@ class Episode:
         self.rng = np.random.default_rng((self.seed, 7))
         env_class = QuadrotorEnv if scenario.vehicle == Vehicle.QUADROTOR else RoverEnv
         self.env = env_class(world=scenario.world)
-        self.obs, self.info = self.env.reset(seed=self.seed, options={"start": scenario.start})
+        self.env.reset(seed=self.seed, options={"start": scenario.start})
+        self.vehicle = self.env.readout()
         devices = standard_devices()
         # Each seed is another operator (a style the bundled recogniser never saw: the
         # scenario's participant_seed draws them) in another session.
@@ -144,18 +141,10 @@ class Episode:
         self.events: list[Any] = []
         self.decisions: list[Any] = []
         self.photos: list[tuple[float, np.ndarray, bool]] = []
-        goals = {g.name: g for g in scenario.world.goals}
-        self.plan = [("waypoint", goals[n]) for n in scenario.mission.waypoints] + [
-            ("photo", goals[n]) for n in scenario.mission.photo_targets]
-        if scenario.mission.land_on:  # fly over the pad last, then land
-            mission = scenario.mission
-            pad = next(p for p in scenario.world.landing_pads if p.name == mission.land_on)
-            over = (*pad.xy, mission.cruise_altitude)
-            self.plan.append(("pad", GoalMarker(pad.name, over, 0.7 * pad.radius)))
+        self.progress = MissionProgress(scenario)
         self._next_choice = self._next_look = 0.0
         self._last_decision = self._last_sample = 0.0
         self._logged_events = 0
-        self._started = False
         self.timings = dict.fromkeys(("synthesis", "recognition", "control_and_physics",
                                       "recording", "operator"), 0.0)
         self.recording = None
@@ -172,29 +161,16 @@ class Episode:
     # -- readouts ---------------------------------------------------------------------------
 
     def vehicle_state(self) -> VehicleState:
-        obs, info = self.obs, self.info
-        return VehicleState((float(obs[0]), float(obs[1]), float(obs[2])),
-                            yaw_of(*obs[3:7]), info["mode"], bool(info["airborne"]),
-                            bool(info["armed"]), (float(obs[7]), float(obs[8]), float(obs[9])))
+        v = self.vehicle
+        return VehicleState(v.position, v.yaw, v.mode.name, v.airborne, v.armed, v.velocity)
 
     def view(self, t: float) -> MissionView:
-        v = self.vehicle_state()
-        target, radius, photo, precise = None, 0.0, False, False
-        if self.plan:
-            kind, goal = self.plan[0]
-            target, radius, photo = goal.position, goal.radius, kind == "photo"
-            precise = kind == "pad"
-            if kind == "photo":  # a viewpoint in front of the target, facing it
-                back = PHOTO_DISTANCE
-                target = (goal.position[0] - back * math.cos(v.yaw),
-                          goal.position[1] - back * math.sin(v.yaw),
-                          self.scenario.mission.cruise_altitude
-                          if self.scenario.vehicle == Vehicle.QUADROTOR else goal.position[2])
-                radius = 1.0
-        return MissionView(t, v.position, v.yaw, float(math.hypot(*self.obs[7:9])),
-                           float(self.obs[12]), v.mode, v.armed, target, radius, photo,
-                           not self.plan, self.commander.state, precise,
-                           self.commander.speed_scale)
+        v = self.vehicle
+        target = self.progress.target(v.yaw)
+        return MissionView(t, v.position, v.yaw, v.ground_speed, v.yaw_rate, v.mode.name,
+                           v.armed, *(target or (None, 0.0, False, False))[:3],
+                           target is None, self.commander.state,
+                           target is not None and target.precise, self.commander.speed_scale)
 
     # -- the loop ---------------------------------------------------------------------------
 
@@ -219,19 +195,21 @@ class Episode:
                                                    self._last_sample)
             self._log(events, requests, t)
             action = self.commander.setpoint(self.vehicle_state(), dt)
-            self.obs, _, terminated, _, self.info = self.env.step(np.array(action))
+            _, _, terminated, _, _ = self.env.step(np.array(action))
+            self.vehicle = self.env.readout()
             self._score_step(t)
             self.timings["control_and_physics"] += time.perf_counter() - clock
             if self.recording is not None:
                 clock = time.perf_counter()
-                self.recording.step(t, self.obs[0:3], self.obs[3:7], action,
-                                    f"{self.info['mode']} / {self.commander.state}")
+                v = self.vehicle
+                self.recording.step(t, np.array(v.position), np.array(v.quaternion), action,
+                                    f"{v.mode.name} / {self.commander.state}")
                 self.timings["recording"] += time.perf_counter() - clock
             if progress is not None and step % PROGRESS_STEPS == 0:
                 progress(t, self._running_scores())
-            if terminated or self._done():
+            if terminated or self.progress.done(self.vehicle):
                 break
-        self.trace.finished_at = t if self._done() else None
+        self.trace.finished_at = t if self.progress.done(self.vehicle) else None
         return self.score(t, time.perf_counter() - started)
 
     def _recognise(self, t: float) -> None:
@@ -285,7 +263,7 @@ class Episode:
     def _note_safety_event(self, t: float, unintended: Gesture) -> None:
         """The dangerous misreadings: an engine cut in the air, a brake released."""
         cut_engine = (Gesture.CUT_ENGINE_LEFT, Gesture.CUT_ENGINE_RIGHT)
-        if unintended in cut_engine and self.info["airborne"]:
+        if unintended in cut_engine and self.vehicle.airborne:
             self.trace.safety_events.append((t, "airborne_disarm_attempt"))
         elif unintended is Gesture.RELEASE_BRAKE:
             self.trace.safety_events.append((t, "unintended_brake_release"))
@@ -329,75 +307,25 @@ class Episode:
 
     def _take_photo(self, t: float) -> None:
         image = self.env.onboard_image()
-        target = self.plan[0][1] if self.plan and self.plan[0][0] == "photo" else None
-        shows = target is not None and self._in_view(target.position)
+        target = self.progress.photo_target()
+        shows = target is not None and self.env.sees(target.position)
         self.photos.append((t, image, shows))
         self.trace.photos.append((t, shows))
         if self.recording is not None:
             self.recording.photo(t, image, f"photo_{len(self.photos) - 1:02d}")
         if shows:
-            self.trace.goal_times[target.name] = t
-            self.plan.pop(0)
-
-    def _in_view(self, point: tuple[float, float, float], max_range: float = 12.0) -> bool:
-        """The point is inside the onboard camera's field of view and nothing solid is
-        in between."""
-        import mujoco
-
-        env = self.env
-        camera = env.onboard_camera
-        origin = env.data.cam_xpos[camera].copy()
-        rotation = env.data.cam_xmat[camera].reshape(3, 3)
-        offset = np.asarray(point) - origin
-        local = rotation.T @ offset  # camera looks along -z, y up
-        depth = -local[2]
-        if depth <= 0 or np.linalg.norm(offset) > max_range:
-            return False
-        half = math.radians(CAMERA_FOV_DEG) / 2
-        aspect = env.width / env.height
-        if abs(local[1] / depth) > math.tan(half) or abs(local[0] / depth) > math.tan(
-                half) * aspect:
-            return False
-        geom = np.array([-1], dtype=np.int32)
-        solid = np.array([1, 1, 0, 1, 0, 0], dtype=np.uint8)  # not visuals (2), not fence (4)
-        own_body = env.model.body(f"{env.scene.vehicle}/{names.BASE_BODY}").id
-        distance = mujoco.mj_ray(env.model, env.data, origin, offset / np.linalg.norm(offset),
-                                 solid, 1, own_body, geom)
-        return distance < 0 or distance >= np.linalg.norm(offset) - 0.05
+            self.trace.goal_times[self.progress.photographed()] = t
 
     def _score_step(self, t: float) -> None:
-        position = (float(self.obs[0]), float(self.obs[1]), float(self.obs[2]))
+        position = self.vehicle.position
         self.trace.positions.append(position)
-        self.trace.collisions.update(bool(self.info["collided"]))
-        self.trace.breaches.update(bool(self.info["geofence_breach"]))
+        self.trace.collisions.update(self.vehicle.collided)
+        self.trace.breaches.update(self.vehicle.geofence_breach)
         ox, oy = self.scenario.operator.position
         self.trace.operator_distances.append(math.hypot(position[0] - ox, position[1] - oy))
-        if self.plan and self.plan[0][0] in ("waypoint", "pad"):
-            kind, goal = self.plan[0]
-            reach = (math.dist(position, goal.position)
-                     if self.scenario.vehicle == Vehicle.QUADROTOR and kind == "waypoint"
-                     else math.dist(position[:2], goal.position[:2]))
-            slow = math.hypot(*self.obs[7:9]) < 0.15
-            if reach <= goal.radius and (kind == "waypoint" or slow):  # stop on a pad
-                if kind == "waypoint":
-                    self.trace.goal_times[goal.name] = t
-                self.plan.pop(0)
-
-    def _done(self) -> bool:
-        """Every goal done and the vehicle started, then stopped (landed and disarmed)."""
-        self._started = self._started or bool(self.info["armed"])
-        if self.plan or not self._started:
-            return False
-        mode = self.info["mode"]
-        if self.scenario.vehicle == Vehicle.QUADROTOR:
-            if mode != "DISARMED":
-                return False
-            pad = self.scenario.mission.land_on
-            if pad:
-                target = next(p for p in self.scenario.world.landing_pads if p.name == pad)
-                return math.dist(self.obs[:2], target.xy) <= target.radius
-            return True
-        return mode == "DISABLED"
+        reached = self.progress.reached(self.vehicle)
+        if reached is not None:
+            self.trace.goal_times[reached] = t
 
     # -- scores -----------------------------------------------------------------------------
 
@@ -412,7 +340,7 @@ class Episode:
                    and closest >= s.success.min_operator_distance
                    and (len(trace.goal_times) == goals_total or not s.success.require_all_goals))
         start = trace.positions[0] if trace.positions else (0.0, 0.0, 0.0)
-        shortest = shortest_path(start, _route_of(s))
+        shortest = shortest_path(start, route_of(s))
         gestures = gesture_outcomes(self.source.labels, trace.decided, t)
         score = MissionScore(
             scenario=s.name, recognizer=self.recognizer_kind,
@@ -440,26 +368,12 @@ class Episode:
             median_latency_from_end_s=gestures.median_latency_from_end,
             airborne_disarm_attempts=safety_events(trace, "airborne_disarm_attempt"),
             unintended_brake_releases=safety_events(trace, "unintended_brake_release"),
-            pending_goal=self._pending_goal(),
+            pending_goal=self.progress.pending_goal,
             sim_time_s=t, wall_time_s=wall)
         if success:
             return score
         return dataclasses.replace(score, failure_reason=failure_reason(
             score, s.success, s.time_limit_s))
-
-    def _pending_goal(self) -> str | None:
-        """The goal the mission was working on when it ended (None once all are done)."""
-        return self.plan[0][1].name if self.plan else None
-
-
-def _route_of(scenario: Scenario) -> list[tuple[float, float, float]]:
-    """The mission's goals in order (waypoints, photo targets, then the pad to land on)."""
-    goals = {g.name: g.position for g in scenario.world.goals}
-    route = [goals[n] for n in (*scenario.mission.waypoints, *scenario.mission.photo_targets)]
-    if scenario.mission.land_on:
-        pad = next(p for p in scenario.world.landing_pads if p.name == scenario.mission.land_on)
-        route.append((*pad.xy, scenario.mission.cruise_altitude))
-    return route
 
 
 def run_scenario(scenario: Scenario, options: RunOptions = RunOptions(),

@@ -7,6 +7,7 @@ import subprocess
 import pytest
 
 from simgesture.cli import main
+from simgesture.envs.rover import DriveMode
 from simgesture.missions.episode import Episode, RunOptions, run_scenario
 from simgesture.missions.scenario import ScenarioError, load_scenario
 from simgesture.missions.scoring import SCORE_TERMS
@@ -85,8 +86,8 @@ def test_a_scripted_operator_performs_its_timeline(tmp_path):
     after_brake = [e for e in episode.events if e.gesture == "Straight" and e.time > 26.0]
     assert after_brake and all(e.kind == "rejected" and "brake latched" in e.reason
                                for e in after_brake)
-    assert episode.info["mode"] == "DISABLED"  # cut at the end
-    assert episode.obs[0] > 1.0  # it drove forward before the brake
+    assert episode.vehicle.mode is DriveMode.DISABLED  # cut at the end
+    assert episode.vehicle.position[0] > 1.0  # it drove forward before the brake
 
 
 def test_inspection_photos_show_their_targets(tmp_path):
