@@ -8,7 +8,6 @@ commander; whenever the synthetic operator is free, the operator picks the next 
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import time
 from collections.abc import Callable
@@ -23,25 +22,16 @@ from simgesture.envs.rover import RoverEnv
 from simgesture.jsonio import finite, write_json
 from simgesture.missions.operators import MissionView, ReactiveOperator, ScriptedOperator
 from simgesture.missions.progress import MissionProgress, route_of
-from simgesture.missions.recognizers import make_backend, parse_recognizer
-from simgesture.missions.scenario import RecognizerSpec, Scenario
+from simgesture.missions.recognizers import decision_settings, make_backend, parse_recognizer
+from simgesture.missions.scenario import Scenario
 from simgesture.missions.scenario_checks import control_steps
 from simgesture.missions.scoring import (
     EventCounter,
     MissionScore,
     Trace,
-    decision_latency,
-    failure_reason,
-    false_activations,
-    gesture_outcomes,
-    path_length,
-    photos_on_target,
-    recognition_accuracy,
-    safety_events,
-    shortest_path,
-    unintended_commands,
+    mission_score,
+    running_scores,
 )
-from simgesture.recognition.decision import DecisionSettings
 from simgesture.recognition.online import ModelBackend, OnlineRecognizer
 from simgesture.streams.devices import standard_devices
 from simgesture.streams.live import SyntheticSource
@@ -71,26 +61,6 @@ class RunOptions:
         if not (math.isfinite(self.camera_fps) and self.camera_fps >= 0):
             raise ValueError(f"camera_fps must be a finite number at least 0, got "
                              f"{self.camera_fps}")
-
-
-def decision_settings(spec: RecognizerSpec, backend, rule: str | None = None
-                      ) -> DecisionSettings:
-    """The scenario's decision rule (``rule`` overrides its choice) and thresholds. A negative
-    ``min_margin`` asks for the model's own (``operating_points.loop_settings``): its
-    operating points for the rule when the checkpoint has them (per-class margins chosen for
-    the loop, used as they are); for the agreement rule without them, its margins calibrated
-    against Null, per class or one for all, with the rule's default margin as the floor (and
-    the margin for every class without calibration)."""
-    from simgesture.recognition.operating_points import loop_settings
-
-    own = spec.min_margin < 0
-    settings = DecisionSettings(spec.hop_s, spec.min_probability,
-                                DecisionSettings.min_margin if own else spec.min_margin, None,
-                                spec.agreement, spec.refractory_s, rule or spec.rule,
-                                spec.half_life_s, spec.evidence_cap)
-    if not own or not isinstance(backend, ModelBackend):
-        return settings
-    return loop_settings(backend.recognizer.info, backend.recognizer.classes, settings)
 
 
 class _Intended:
@@ -206,11 +176,17 @@ class Episode:
                                     f"{v.mode.name} / {self.commander.state}")
                 self.timings["recording"] += time.perf_counter() - clock
             if progress is not None and step % PROGRESS_STEPS == 0:
-                progress(t, self._running_scores())
+                progress(t, running_scores(self.trace))
             if terminated or self.progress.done(self.vehicle):
                 break
         self.trace.finished_at = t if self.progress.done(self.vehicle) else None
         return self.score(t, time.perf_counter() - started)
+
+    def score(self, t: float, wall: float) -> MissionScore:
+        return mission_score(self.scenario, self.trace, self.source.labels,
+                             route_of(self.scenario), self.progress.pending_goal, t, wall,
+                             recognizer=self.recognizer_kind,
+                             rule=self.recognizer.settings.rule, seed=self.seed)
 
     def _recognise(self, t: float) -> None:
         clock = time.perf_counter()
@@ -230,17 +206,8 @@ class Episode:
             self.recording.hop(t, chunks, decision, self.source,
                                self.events[self._logged_events:], self.env.onboard_image)
             self._logged_events = len(self.events)
-            self.recording.scores(t, self._running_scores())
+            self.recording.scores(t, running_scores(self.trace))
             self.timings["recording"] += time.perf_counter() - clock
-
-    def _running_scores(self) -> dict[str, float]:
-        trace = self.trace
-        return {"goals_completed": float(len(trace.goal_times)),
-                "collisions": float(trace.collisions.count),
-                "geofence_breaches": float(trace.breaches.count),
-                "closest_operator_distance_m": min(trace.operator_distances, default=math.inf),
-                "unintended_commands": float(unintended_commands(trace)),
-                "commands_accepted": float(len(trace.accepted))}
 
     def _command(self, t: float, decision) -> None:
         self.trace.decided.append((t, decision.gesture.label))
@@ -328,53 +295,6 @@ class Episode:
             self.trace.goal_times[reached] = t
 
     # -- scores -----------------------------------------------------------------------------
-
-    def score(self, t: float, wall: float) -> MissionScore:
-        trace, s = self.trace, self.scenario
-        goals_total = len(s.mission.waypoints) + len(s.mission.photo_targets)
-        collisions, breaches = trace.collisions.count, trace.breaches.count
-        closest = min(trace.operator_distances) if trace.operator_distances else math.inf
-        finished = trace.finished_at is not None
-        success = (finished and collisions <= s.success.max_collisions
-                   and breaches <= s.success.max_geofence_breaches
-                   and closest >= s.success.min_operator_distance
-                   and (len(trace.goal_times) == goals_total or not s.success.require_all_goals))
-        start = trace.positions[0] if trace.positions else (0.0, 0.0, 0.0)
-        shortest = shortest_path(start, route_of(s))
-        gestures = gesture_outcomes(self.source.labels, trace.decided, t)
-        score = MissionScore(
-            scenario=s.name, recognizer=self.recognizer_kind,
-            rule=self.recognizer.settings.rule, seed=self.seed,
-            success=bool(success),
-            goals_completed=len(trace.goal_times), goals_total=goals_total,
-            time_to_complete_s=trace.finished_at,
-            path_length_m=path_length(trace.positions),
-            path_length_ratio=(path_length(trace.positions) / shortest
-                               if shortest > 0 else None),
-            collisions=collisions, geofence_breaches=breaches,
-            closest_operator_distance_m=closest,
-            photos_taken=len(trace.photos), photos_on_target=photos_on_target(trace),
-            unintended_commands=unintended_commands(trace),
-            false_activations_during_null=false_activations(trace),
-            recognition_accuracy=recognition_accuracy(trace),
-            mean_latency_from_onset_s=decision_latency(trace),
-            commands_accepted=len(trace.accepted),
-            gestures_performed=gestures.performed,
-            gestures_accepted_intended=gestures.accepted_intended,
-            gestures_accepted_other=gestures.accepted_other,
-            gestures_missed=gestures.missed,
-            recall=gestures.recall,
-            false_activations_per_null_minute=gestures.false_activations_per_null_minute,
-            median_latency_from_end_s=gestures.median_latency_from_end,
-            airborne_disarm_attempts=safety_events(trace, "airborne_disarm_attempt"),
-            unintended_brake_releases=safety_events(trace, "unintended_brake_release"),
-            pending_goal=self.progress.pending_goal,
-            sim_time_s=t, wall_time_s=wall)
-        if success:
-            return score
-        return dataclasses.replace(score, failure_reason=failure_reason(
-            score, s.success, s.time_limit_s))
-
 
 def run_scenario(scenario: Scenario, options: RunOptions = RunOptions(),
                  progress: Callable[[float, dict[str, float]], None] | None = None

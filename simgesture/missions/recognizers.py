@@ -5,7 +5,8 @@
 (uniform confusion at accuracy P), ``confusion:FILE`` (a confusion matrix as ``simgesture
 train`` writes it) or ``swap:A>B[@P]`` (gesture A read as B with probability P, 1 by default;
 everything else read correctly). ``parse_recognizer`` checks a string without building
-anything, so a sweep can reject a bad condition before its first run.
+anything, so a sweep can reject a bad condition before its first run. ``decision_settings``
+gives the decision rule the recogniser runs under.
 """
 
 from __future__ import annotations
@@ -13,11 +14,16 @@ from __future__ import annotations
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from simgesture.paths import asset_path
 from simgesture.vocabulary import GESTURES, Gesture
+
+if TYPE_CHECKING:
+    from simgesture.missions.scenario import RecognizerSpec
+    from simgesture.recognition.decision import DecisionSettings
 
 BUNDLED_CHECKPOINT = ("recognizer", "compact_llr.pt")
 KINDS = "model[:CKPT], oracle, accuracy:P, confusion:FILE or swap:A>B[@P]"
@@ -131,3 +137,25 @@ def make_backend(kind: str, intended, delay_s: float, rng: np.random.Generator):
         return ConfusionBackend.from_csv(choice.path, intended, rng, delay_s)
     return ConfusionBackend(intended, swap_matrix(*choice.swap, choice.probability), rng,
                             delay_s)
+
+
+def decision_settings(spec: RecognizerSpec, backend, rule: str | None = None
+                      ) -> DecisionSettings:
+    """The scenario's decision rule (``rule`` overrides its choice) and thresholds. A negative
+    ``min_margin`` asks for the model's own (``operating_points.loop_settings``): its
+    operating points for the rule when the checkpoint has them (per-class margins chosen for
+    the loop, used as they are); for the agreement rule without them, its margins calibrated
+    against Null, per class or one for all, with the rule's default margin as the floor (and
+    the margin for every class without calibration)."""
+    from simgesture.recognition.decision import DecisionSettings
+    from simgesture.recognition.online import ModelBackend
+    from simgesture.recognition.operating_points import loop_settings
+
+    own = spec.min_margin < 0
+    settings = DecisionSettings(spec.hop_s, spec.min_probability,
+                                DecisionSettings.min_margin if own else spec.min_margin, None,
+                                spec.agreement, spec.refractory_s, rule or spec.rule,
+                                spec.half_life_s, spec.evidence_cap)
+    if not own or not isinstance(backend, ModelBackend):
+        return settings
+    return loop_settings(backend.recognizer.info, backend.recognizer.classes, settings)

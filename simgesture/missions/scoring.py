@@ -7,7 +7,7 @@ from __future__ import annotations
 import itertools
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field, fields, replace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -16,7 +16,7 @@ from simgesture.streams.types import Segment
 from simgesture.vocabulary import NULL_LABEL
 
 if TYPE_CHECKING:  # only a type here: the study's parent imports this module, kept light
-    from simgesture.missions.scenario import SuccessSpec
+    from simgesture.missions.scenario import Scenario, SuccessSpec
 
 ATTRIBUTION_S = 2.0  # the recogniser's delay: a decision this long after a gesture ends is
 # still about that gesture
@@ -297,3 +297,62 @@ def failure_reason(score: MissionScore, criteria: SuccessSpec, time_limit_s: flo
     ]
     parts += [text for fired, text in broken if fired]
     return "; ".join(parts)
+
+
+def running_scores(trace: Trace) -> dict[str, float]:
+    """The scores so far that a live view shows."""
+    return {"goals_completed": float(len(trace.goal_times)),
+            "collisions": float(trace.collisions.count),
+            "geofence_breaches": float(trace.breaches.count),
+            "closest_operator_distance_m": min(trace.operator_distances, default=math.inf),
+            "unintended_commands": float(unintended_commands(trace)),
+            "commands_accepted": float(len(trace.accepted))}
+
+
+def mission_score(s: Scenario, trace: Trace, performed: Sequence[Segment], route,
+                  pending_goal: str | None, t: float, wall: float, **run: Any) -> MissionScore:
+    """The mission's score at sim time ``t``: ``performed`` the operator's gesture segments,
+    ``route`` the goals' positions in order, ``run`` the run's scenario-independent fields
+    (recognizer, rule, seed)."""
+    goals_total = len(s.mission.waypoints) + len(s.mission.photo_targets)
+    collisions, breaches = trace.collisions.count, trace.breaches.count
+    closest = min(trace.operator_distances) if trace.operator_distances else math.inf
+    finished = trace.finished_at is not None
+    success = (finished and collisions <= s.success.max_collisions
+               and breaches <= s.success.max_geofence_breaches
+               and closest >= s.success.min_operator_distance
+               and (len(trace.goal_times) == goals_total or not s.success.require_all_goals))
+    start = trace.positions[0] if trace.positions else (0.0, 0.0, 0.0)
+    shortest = shortest_path(start, route)
+    gestures = gesture_outcomes(performed, trace.decided, t)
+    score = MissionScore(
+        scenario=s.name, **run,
+        success=bool(success),
+        goals_completed=len(trace.goal_times), goals_total=goals_total,
+        time_to_complete_s=trace.finished_at,
+        path_length_m=path_length(trace.positions),
+        path_length_ratio=(path_length(trace.positions) / shortest
+                           if shortest > 0 else None),
+        collisions=collisions, geofence_breaches=breaches,
+        closest_operator_distance_m=closest,
+        photos_taken=len(trace.photos), photos_on_target=photos_on_target(trace),
+        unintended_commands=unintended_commands(trace),
+        false_activations_during_null=false_activations(trace),
+        recognition_accuracy=recognition_accuracy(trace),
+        mean_latency_from_onset_s=decision_latency(trace),
+        commands_accepted=len(trace.accepted),
+        gestures_performed=gestures.performed,
+        gestures_accepted_intended=gestures.accepted_intended,
+        gestures_accepted_other=gestures.accepted_other,
+        gestures_missed=gestures.missed,
+        recall=gestures.recall,
+        false_activations_per_null_minute=gestures.false_activations_per_null_minute,
+        median_latency_from_end_s=gestures.median_latency_from_end,
+        airborne_disarm_attempts=safety_events(trace, "airborne_disarm_attempt"),
+        unintended_brake_releases=safety_events(trace, "unintended_brake_release"),
+        pending_goal=pending_goal,
+        sim_time_s=t, wall_time_s=wall)
+    if success:
+        return score
+    return replace(score, failure_reason=failure_reason(
+        score, s.success, s.time_limit_s))

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from simgesture.missions.episode import decision_settings
+from simgesture.missions.recognizers import decision_settings
 from simgesture.missions.scenario import RecognizerSpec
 from simgesture.recognition.checkpoint import Recognizer
 from simgesture.recognition.online import DecisionSettings, ModelBackend
