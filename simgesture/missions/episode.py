@@ -22,7 +22,12 @@ from simgesture.envs.rover import RoverEnv
 from simgesture.jsonio import finite, write_json
 from simgesture.missions.operators import MissionView, ReactiveOperator, ScriptedOperator
 from simgesture.missions.progress import MissionProgress, route_of
-from simgesture.missions.recognizers import decision_settings, make_backend, parse_recognizer
+from simgesture.missions.recognizers import (
+    Intended,
+    decision_settings,
+    make_backend,
+    parse_recognizer,
+)
 from simgesture.missions.scenario import Scenario
 from simgesture.missions.scenario_checks import control_steps
 from simgesture.missions.scoring import (
@@ -63,23 +68,6 @@ class RunOptions:
                              f"{self.camera_fps}")
 
 
-class _Intended:
-    """The gesture the synthetic operator is performing at any time: (gesture, instance)."""
-
-    def __init__(self, source: SyntheticSource) -> None:
-        self.source = source
-
-    def __call__(self, t: float) -> tuple[Gesture, int] | None:
-        for index, segment in enumerate(reversed(self.source.labels)):
-            if segment.start <= t < segment.end:
-                if segment.label == "Null":
-                    return None
-                return Gesture.from_label(segment.label), len(self.source.labels) - 1 - index
-            if segment.end <= t:
-                return None
-        return None
-
-
 class Episode:
     """One mission run."""
 
@@ -97,7 +85,7 @@ class Episode:
         style = make_participant(self.seed, scenario.operator.participant_seed)
         conditions = make_session(style, 0, 0, self.seed, tuple(d.name for d in devices))
         self.source = SyntheticSource(style, conditions)
-        self.intended = _Intended(self.source)
+        self.intended = Intended(self.source)
         r = scenario.recognizer
         kind = options.recognizer or r.kind
         self.recognizer_kind = kind
@@ -308,28 +296,12 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions(),
             episode.recording.close(episode.source.time, episode.source)
         episode.env.close()
     if options.out is not None:
+        from simgesture.missions.recording import write_photos
+
         out = Path(options.out)
         write_json(out / "score.json", score.to_dict())
         write_photos(out / "photos", [(t, image) for t, image, _ in episode.photos])
     return score
-
-
-def write_photos(folder: Path, photos: list[tuple[float, np.ndarray]]) -> list[Path]:
-    """The mission's photos as ``folder/photo_<i>_<t>s.png``, in place of any photos an earlier
-    run left there (other files are kept); the folder only while it holds something."""
-    for stale in folder.glob("photo_*.png"):
-        stale.unlink()
-    written = []
-    if photos:
-        import imageio.v3 as iio
-
-        folder.mkdir(parents=True, exist_ok=True)
-        for i, (t, image) in enumerate(photos):
-            written.append(folder / f"photo_{i:02d}_{t:07.2f}s.png")
-            iio.imwrite(written[-1], image)
-    elif folder.is_dir() and not any(folder.iterdir()):
-        folder.rmdir()
-    return written
 
 
 def jsonable(scores: dict[str, Any]) -> dict[str, Any]:

@@ -24,6 +24,7 @@ from simgesture.vocabulary import GESTURES, Gesture
 if TYPE_CHECKING:
     from simgesture.missions.scenario import RecognizerSpec
     from simgesture.recognition.decision import DecisionSettings
+    from simgesture.streams.live import SyntheticSource
 
 BUNDLED_CHECKPOINT = ("recognizer", "compact_llr.pt")
 KINDS = "model[:CKPT], oracle, accuracy:P, confusion:FILE or swap:A>B[@P]"
@@ -159,3 +160,21 @@ def decision_settings(spec: RecognizerSpec, backend, rule: str | None = None
     if not own or not isinstance(backend, ModelBackend):
         return settings
     return loop_settings(backend.recognizer.info, backend.recognizer.classes, settings)
+
+
+class Intended:
+    """The gesture the synthetic operator is performing at any time: (gesture, instance) —
+    what the oracle-like recognisers read, and the truth a decision is scored against."""
+
+    def __init__(self, source: SyntheticSource) -> None:
+        self.source = source
+
+    def __call__(self, t: float) -> tuple[Gesture, int] | None:
+        for index, segment in enumerate(reversed(self.source.labels)):
+            if segment.start <= t < segment.end:
+                if segment.label == "Null":
+                    return None
+                return Gesture.from_label(segment.label), len(self.source.labels) - 1 - index
+            if segment.end <= t:
+                return None
+        return None

@@ -2,6 +2,7 @@
 
 The episode loop hands over plain values as they happen; this module keeps them in small
 buffers and passes whole batches to ``viz.MissionRecorder`` (which only imports rerun there).
+The onboard photos are written as PNG files beside it (``write_photos``).
 """
 
 from __future__ import annotations
@@ -146,3 +147,20 @@ class EpisodeRecording:
         self._send(t, source)
         self.recorder.close()
 
+
+def write_photos(folder: Path, photos: list[tuple[float, np.ndarray]]) -> list[Path]:
+    """The mission's photos as ``folder/photo_<i>_<t>s.png``, in place of any photos an earlier
+    run left there (other files are kept); the folder only while it holds something."""
+    for stale in folder.glob("photo_*.png"):
+        stale.unlink()
+    written = []
+    if photos:
+        import imageio.v3 as iio
+
+        folder.mkdir(parents=True, exist_ok=True)
+        for i, (t, image) in enumerate(photos):
+            written.append(folder / f"photo_{i:02d}_{t:07.2f}s.png")
+            iio.imwrite(written[-1], image)
+    elif folder.is_dir() and not any(folder.iterdir()):
+        folder.rmdir()
+    return written
