@@ -10,13 +10,6 @@ from collections.abc import Callable, Sequence
 from simgesture.study.interrupt import StudyInterrupted
 
 
-def _demo(args: argparse.Namespace) -> int:
-    from simgesture.demo import run_demo
-
-    run_demo(out=args.out, seed=args.seed)
-    return 0
-
-
 def _bench(args: argparse.Namespace) -> int:
     from simgesture.benchmarks import envs, mission, recognizer, study, synth
 
@@ -67,6 +60,7 @@ def _scenario_file(name: str):
     return shipped
 
 
+# The MissionScore fields `simgesture run` prints, in this order (score.json has them all).
 RUN_SUMMARY = (
     "scenario", "recognizer", "rule", "seed", "success", "goals_completed", "goals_total",
     "time_to_complete_s", "collisions", "geofence_breaches", "commands_accepted",
@@ -111,15 +105,16 @@ def _run(args: argparse.Namespace) -> int:
     progress = RunProgress(scenario.time_limit_s,
                            len(mission.waypoints) + len(mission.photo_targets))
     try:
-        scores = run_scenario(scenario, RunOptions(
+        score = run_scenario(scenario, RunOptions(
             recognizer=args.recognizer, seed=args.seed, out=out, rule=args.rule,
             camera_fps=0.0 if args.no_camera else args.camera_fps), progress)
     finally:
         progress.close()
-    print(dumps({k: scores[k] for k in RUN_SUMMARY}))
-    if not scores["success"]:
-        print(f"mission failed: {scores['failure_reason']}", file=sys.stderr)
-    photos = scores["photos_taken"]
+    terms = score.to_dict()
+    print(dumps({k: terms[k] for k in RUN_SUMMARY}))
+    if not score.success:
+        print(f"mission failed: {score.failure_reason}", file=sys.stderr)
+    photos = score.photos_taken
     written = ["score.json", "recording.rrd", *([f"{photos} photos in photos/"] if photos else [])]
     print(f"written to {out}/ ({', '.join(written)})", file=sys.stderr)
     return 0
@@ -393,13 +388,6 @@ def build_parser() -> argparse.ArgumentParser:
         prog="simgesture",
         description="Drive a MuJoCo quadrotor and rover by wearable-sensed arm gestures.")
     commands = parser.add_subparsers(dest="command", required=True)
-
-    demo = commands.add_parser(
-        "demo", help="fly and drive a scripted velocity profile headless and report it")
-    demo.add_argument("--seed", type=int, default=0)
-    demo.add_argument("--out", default=None,
-                      help="folder for chase- and onboard-camera snapshots (PNG)")
-    demo.set_defaults(handler=_demo)
 
     run = commands.add_parser("run", help="fly or drive a mission headless, scored and recorded",
                               formatter_class=_HelpWithDefaults)

@@ -8,7 +8,6 @@ compiles the result. ``Scene`` keeps the compiled model with the ids the envs re
 from __future__ import annotations
 
 import functools
-import math
 from dataclasses import dataclass
 
 import mujoco
@@ -16,11 +15,17 @@ import numpy as np
 from dm_control import mjcf
 
 from simgesture.envs import constants as names
-from simgesture.envs.world import World
+from simgesture.envs.world import WALL_HALF_THICKNESS, World
 from simgesture.paths import asset_path
 
 # Geom categories, for classifying contacts with one array lookup.
 OTHER, VEHICLE, FLOOR, WALL, OBSTACLE, PAD = range(6)
+
+# Geom groups (MuJoCo's ``group``): the vehicles' visual-only geoms (assets/*/*.xml), their
+# collision geoms, and the geofence's faint box.
+VISUAL_GROUP = 2
+COLLISION_GROUP = 3
+GEOFENCE_GROUP = 4
 
 
 @dataclass(frozen=True)
@@ -72,7 +77,7 @@ def _add_arena(root: mjcf.RootElement, world: World) -> None:
     root.worldbody.find("body", names.GROUND_BODY).add(
         "geom", name=names.FLOOR, type="plane", size=[half, half, 0.1],
                        material=floor_material, friction=[1.0, 0.02, 0.001])
-    thickness, height = 0.1, world.wall_height
+    thickness, height = WALL_HALF_THICKNESS, world.wall_height
     boundary = root.worldbody.find("body", names.SOLID_BODY)
     offset, z = half + thickness, height / 2
     long_side, short_side = [half + 2 * thickness, thickness, z], [thickness, half, z]
@@ -106,7 +111,7 @@ def _add_world_objects(root: mjcf.RootElement, world: World) -> None:
         lo, hi = np.array(world.geofence.lower), np.array(world.geofence.upper)
         # A faint, non-colliding box: the fence is a rule, not a wall.
         root.worldbody.add("geom", name=names.GEOFENCE, type="box", pos=list((lo + hi) / 2),
-                           size=list((hi - lo) / 2), contype=0, conaffinity=0, group=4,
+                           size=list((hi - lo) / 2), contype=0, conaffinity=0, group=GEOFENCE_GROUP,
                            rgba=[1.0, 0.2, 0.2, 0.04])
 
 
@@ -163,8 +168,3 @@ def compose_scene(vehicle: VehicleSpec, world: World) -> Scene:
         root_joint_qposadr=int(model.jnt_qposadr[joint]),
         root_joint_dofadr=int(model.jnt_dofadr[joint]),
     )
-
-
-def yaw_to_quat(yaw: float) -> tuple[float, float, float, float]:
-    """Unit quaternion (w, x, y, z) of a rotation by ``yaw`` about world z."""
-    return (math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2))

@@ -2,6 +2,7 @@
 
 The episode loop hands over plain values as they happen; this module keeps them in small
 buffers and passes whole batches to ``viz.MissionRecorder`` (which only imports rerun there).
+The onboard photos are written as PNG files beside it (``write_photos``).
 """
 
 from __future__ import annotations
@@ -13,10 +14,11 @@ from pathlib import Path
 import numpy as np
 
 from simgesture.missions.scenario import Scenario
-from simgesture.streams.live import StreamChunk, SyntheticSource
+from simgesture.rotation import from_axis_angle, rotate
+from simgesture.streams.live import SyntheticSource
 from simgesture.streams.operator import SKELETON_SITES
-from simgesture.streams.quaternion import from_axis_angle, rotate
-from simgesture.streams.types import modality_of
+from simgesture.streams.types import StreamChunk, modality_of
+from simgesture.vocabulary import Vehicle
 
 
 def _bones() -> list[tuple[int, int]]:
@@ -57,8 +59,8 @@ class EpisodeRecording:
         self._verdicts: list = []
         self._decisions: list[tuple[float, str]] = []
         self._events: list = []
-        self._setpoint_names = (["vx", "vy", "vz", "yaw_rate"] if scenario.vehicle == "quadrotor"
-                                else ["v", "omega"])
+        self._setpoint_names = (["vx", "vy", "vz", "yaw_rate"]
+                                if scenario.vehicle == Vehicle.QUADROTOR else ["v", "omega"])
         self._state: str | None = None
         yaw = scenario.operator.yaw
         self._operator_rotation = from_axis_angle(np.array([0.0, 0.0, 1.0]), yaw)
@@ -145,3 +147,20 @@ class EpisodeRecording:
         self._send(t, source)
         self.recorder.close()
 
+
+def write_photos(folder: Path, photos: list[tuple[float, np.ndarray]]) -> list[Path]:
+    """The mission's photos as ``folder/photo_<i>_<t>s.png``, in place of any photos an earlier
+    run left there (other files are kept); the folder only while it holds something."""
+    for stale in folder.glob("photo_*.png"):
+        stale.unlink()
+    written = []
+    if photos:
+        import imageio.v3 as iio
+
+        folder.mkdir(parents=True, exist_ok=True)
+        for i, (t, image) in enumerate(photos):
+            written.append(folder / f"photo_{i:02d}_{t:07.2f}s.png")
+            iio.imwrite(written[-1], image)
+    elif folder.is_dir() and not any(folder.iterdir()):
+        folder.rmdir()
+    return written

@@ -7,8 +7,10 @@ import subprocess
 import pytest
 
 from simgesture.cli import main
-from simgesture.missions.episode import SCORE_TERMS, Episode, RunOptions, run_scenario
+from simgesture.envs.rover import DriveMode
+from simgesture.missions.episode import Episode, RunOptions, run_scenario
 from simgesture.missions.scenario import ScenarioError, load_scenario
+from simgesture.missions.scoring import SCORE_TERMS
 from simgesture.paths import scenario_path
 from simgesture.viz.view import find_rerun_executable
 
@@ -25,12 +27,12 @@ def test_at_least_six_scenarios_ship_for_both_vehicles():
 def test_the_oracle_succeeds_in_every_shipped_scenario(name, tmp_path):
     scores = run_scenario(load_scenario(scenario_path(f"{name}.toml")),
                           RunOptions(recognizer="oracle", out=tmp_path))
-    assert scores["success"], scores
-    assert scores["collisions"] == 0 and scores["geofence_breaches"] == 0
-    assert scores["goals_completed"] == scores["goals_total"] > 0
-    assert scores["unintended_commands"] == 0 and scores["recognition_accuracy"] == 1.0
+    assert scores.success, scores
+    assert scores.collisions == 0 and scores.geofence_breaches == 0
+    assert scores.goals_completed == scores.goals_total > 0
+    assert scores.unintended_commands == 0 and scores.recognition_accuracy == 1.0
     saved = json.loads((tmp_path / "score.json").read_text())
-    assert saved["success"] is True and saved["sim_time_s"] == scores["sim_time_s"]
+    assert saved["success"] is True and saved["sim_time_s"] == scores.sim_time_s
     assert tuple(saved) == ("scenario", "recognizer", "rule", "seed", *SCORE_TERMS)
     assert saved["airborne_disarm_attempts"] == saved["unintended_brake_releases"] == 0
     verified = subprocess.run([str(find_rerun_executable()), "rrd", "verify",
@@ -53,8 +55,6 @@ script = [
   { at = 26.0, gesture = "Straight" },
   { at = 32.0, gesture = "Cut Engine Right" },
 ]
-[mission]
-finish = "stop"
 [world]
 arena_half_size = 10.0
 """
@@ -64,11 +64,11 @@ def test_the_bundled_model_completes_the_waypoint_mission_on_the_default_seed():
     """The main job: the operator is a participant style the model never saw."""
     scores = run_scenario(load_scenario(scenario_path("quadrotor_waypoints.toml")),
                           RunOptions(recognizer="model", record=False))
-    assert scores["success"], scores
-    assert scores["goals_completed"] == 2 and scores["collisions"] == 0
-    assert scores["false_activations_during_null"] == 0
-    assert scores["airborne_disarm_attempts"] == 0
-    assert scores["recognition_accuracy"] >= 0.9
+    assert scores.success, scores
+    assert scores.goals_completed == 2 and scores.collisions == 0
+    assert scores.false_activations_during_null == 0
+    assert scores.airborne_disarm_attempts == 0
+    assert scores.recognition_accuracy >= 0.9
 
 
 def test_a_scripted_operator_performs_its_timeline(tmp_path):
@@ -86,14 +86,14 @@ def test_a_scripted_operator_performs_its_timeline(tmp_path):
     after_brake = [e for e in episode.events if e.gesture == "Straight" and e.time > 26.0]
     assert after_brake and all(e.kind == "rejected" and "brake latched" in e.reason
                                for e in after_brake)
-    assert episode.info["mode"] == "DISABLED"  # cut at the end
-    assert episode.obs[0] > 1.0  # it drove forward before the brake
+    assert episode.vehicle.mode is DriveMode.DISABLED  # cut at the end
+    assert episode.vehicle.position[0] > 1.0  # it drove forward before the brake
 
 
 def test_inspection_photos_show_their_targets(tmp_path):
     scores = run_scenario(load_scenario(scenario_path("quadrotor_inspection.toml")),
                           RunOptions(recognizer="oracle", out=tmp_path))
-    assert scores["photos_on_target"] == 2 == scores["photos_taken"]
+    assert scores.photos_on_target == 2 == scores.photos_taken
     assert len(list((tmp_path / "photos").glob("*.png"))) == 2
 
 
@@ -106,13 +106,14 @@ def test_the_emergency_is_obeyed_and_the_brake_latch_holds():
     brake, release = accepted.index("brake"), accepted.index("release")
     assert all(c not in ("forward", "turn_left", "turn_right", "approach")
                for c in accepted[brake + 1:release])
-    assert scores["success"]
+    assert scores.success
 
 
 def test_same_seed_gives_the_same_score(tmp_path):
     path = scenario_path("rover_delivery.toml")
     first = run_scenario(load_scenario(path), RunOptions(recognizer="accuracy:0.8", seed=3))
     second = run_scenario(load_scenario(path), RunOptions(recognizer="accuracy:0.8", seed=3))
+    first, second = first.to_dict(), second.to_dict()
     for key in first:
         if key != "wall_time_s":
             assert first[key] == second[key], key
@@ -134,12 +135,23 @@ GOOD = scenario_path("quadrotor_waypoints.toml").read_text()
     (("[mission]", "[commander]\npolicy = \"latched\"\n[mission]"), "top-level 'policy'"),
     (("kind = \"model\"", "kind = \"model\"\nrule = \"vote\""),
      "recognizer.rule: expected one of agreement, evidence"),
+    (("[mission]", "[mission]\nfinish = \"stop\""),
+     "mission.finish: a quadrotor mission ends with 'land'"),
 ])
 def test_malformed_scenarios_are_clear_errors(tmp_path, change, message):
     path = tmp_path / "bad.toml"
     path.write_text(GOOD.replace(*change, 1))
     with pytest.raises(ScenarioError, match=message):
         load_scenario(path)
+
+
+def test_a_mission_finish_that_repeats_the_vehicle_is_accepted(tmp_path):
+    """Older files name how the mission ends; the vehicle decides it, so it changes nothing."""
+    text = scenario_path("rover_delivery.toml").read_text()
+    assert 'finish = "stop"' in text
+    path = tmp_path / "without.toml"
+    path.write_text(text.replace('finish = "stop"\n', ""))
+    assert load_scenario(path) == load_scenario(scenario_path("rover_delivery.toml"))
 
 
 def test_run_command_reports_bad_input_without_a_traceback(tmp_path, capsys):
