@@ -9,8 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from simgesture.cli import RunProgress, main
-from simgesture.jsonio import dumps, write_json
-from simgesture.missions.episode import jsonable
+from simgesture.jsonio import dumps, finite, write_json
 
 SHORT = Path(__file__).parent / "study" / "short_quadrotor.toml"
 
@@ -38,7 +37,7 @@ def test_the_progress_line_is_drawn_only_on_a_terminal(monkeypatch):
 
 
 def test_non_finite_numbers_are_null_in_the_json():
-    text = json.dumps(jsonable({"recall": math.nan, "closest": math.inf, "goals": 2}))
+    text = json.dumps(finite({"recall": math.nan, "closest": math.inf, "goals": 2}))
     assert json.loads(text) == {"recall": None, "closest": None, "goals": 2}
 
 

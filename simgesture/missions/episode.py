@@ -19,7 +19,7 @@ import numpy as np
 
 from simgesture.envs.quadrotor import QuadrotorEnv
 from simgesture.envs.rover import RoverEnv
-from simgesture.jsonio import finite, write_json
+from simgesture.jsonio import write_json
 from simgesture.missions.operators import MissionView, ReactiveOperator, ScriptedOperator
 from simgesture.missions.progress import MissionProgress, route_of
 from simgesture.missions.recognizers import (
@@ -36,13 +36,14 @@ from simgesture.missions.scoring import (
     Trace,
     mission_score,
     running_scores,
+    safety_event,
 )
 from simgesture.recognition.online import ModelBackend, OnlineRecognizer
 from simgesture.streams.devices import standard_devices
 from simgesture.streams.live import SyntheticSource
 from simgesture.streams.participants import make_participant, make_session
 from simgesture.teleop.commander import Commander, Request, VehicleState
-from simgesture.vocabulary import GESTURES, Gesture, Vehicle
+from simgesture.vocabulary import GESTURES, Vehicle
 
 CONTACT_CHATTER_S = 0.5  # contacts closer together than this are one collision
 LOOK_S = 0.25  # s between the operator's looks at the vehicle while performing
@@ -119,8 +120,7 @@ class Episode:
     # -- readouts ---------------------------------------------------------------------------
 
     def vehicle_state(self) -> VehicleState:
-        v = self.vehicle
-        return VehicleState(v.position, v.yaw, v.mode.name, v.airborne, v.armed, v.velocity)
+        return VehicleState.of(self.vehicle)
 
     def view(self, t: float) -> MissionView:
         v = self.vehicle
@@ -208,20 +208,14 @@ class Episode:
             self.trace.accepted.append((t, decision.gesture.label,
                                         truth[0].label if truth else None))
             if truth is None or truth[0] is not decision.gesture:
-                self._note_safety_event(t, decision.gesture)
+                kind = safety_event(decision.gesture, self.vehicle.airborne)
+                if kind is not None:
+                    self.trace.safety_events.append((t, kind))
             if truth and truth[0] is decision.gesture and truth[1] not in self.trace.onsets:
                 onset = self.source.labels[truth[1]].start
                 self.trace.onsets[truth[1]] = onset
                 self.trace.latencies.append(t - onset)
         self._log(events, requests, t)
-
-    def _note_safety_event(self, t: float, unintended: Gesture) -> None:
-        """The dangerous misreadings: an engine cut in the air, a brake released."""
-        cut_engine = (Gesture.CUT_ENGINE_LEFT, Gesture.CUT_ENGINE_RIGHT)
-        if unintended in cut_engine and self.vehicle.airborne:
-            self.trace.safety_events.append((t, "airborne_disarm_attempt"))
-        elif unintended is Gesture.RELEASE_BRAKE:
-            self.trace.safety_events.append((t, "unintended_brake_release"))
 
     def _choose_gesture(self, t: float) -> None:
         busy = t < self._next_choice or self.source.busy_until > t
@@ -302,8 +296,3 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions(),
         write_json(out / "score.json", score.to_dict())
         write_photos(out / "photos", [(t, image) for t, image, _ in episode.photos])
     return score
-
-
-def jsonable(scores: dict[str, Any]) -> dict[str, Any]:
-    """``scores`` with every non-finite number as None, so that the JSON is valid."""
-    return finite(scores)

@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from simgesture.streams.types import Segment
-from simgesture.vocabulary import NULL_LABEL
+from simgesture.vocabulary import NULL_LABEL, Gesture
 
 if TYPE_CHECKING:  # only a type here: the study's parent imports this module, kept light
     from simgesture.missions.scenario import Scenario, SuccessSpec
@@ -97,6 +97,16 @@ def recognition_accuracy(trace: Trace) -> float:
 def decision_latency(trace: Trace) -> float:
     """Mean time from a gesture's onset to the first command the commander accepted for it."""
     return float(np.mean(trace.latencies)) if trace.latencies else float("nan")
+
+
+def safety_event(unintended: Gesture, airborne: bool) -> str | None:
+    """The kind of danger in accepting ``unintended`` (a command the operator did not give):
+    an engine cut in the air, or a brake released; None for the others."""
+    if unintended in (Gesture.CUT_ENGINE_LEFT, Gesture.CUT_ENGINE_RIGHT) and airborne:
+        return "airborne_disarm_attempt"
+    if unintended is Gesture.RELEASE_BRAKE:
+        return "unintended_brake_release"
+    return None
 
 
 def photos_on_target(trace: Trace) -> int:

@@ -63,6 +63,12 @@ class VehicleState:
     armed: bool
     velocity: tuple[float, float, float] = (0.0, 0.0, 0.0)  # m/s, world frame
 
+    @classmethod
+    def of(cls, readout) -> VehicleState:
+        """The state an env's ``VehicleReadout`` (``env.readout()``) gives."""
+        return cls(readout.position, readout.yaw, readout.mode.name, readout.airborne,
+                   readout.armed, readout.velocity)
+
 
 @dataclass(frozen=True)
 class CommanderSettings:

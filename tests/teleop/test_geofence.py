@@ -9,7 +9,6 @@ import pytest
 from simgesture.envs.quadrotor import QuadrotorEnv
 from simgesture.envs.rover import RoverEnv
 from simgesture.envs.world import Geofence, World
-from simgesture.rotation import yaw_of
 from simgesture.teleop.commander import Commander, CommanderSettings, Policy, VehicleState
 from simgesture.vocabulary import Gesture
 
@@ -21,12 +20,6 @@ REFRESH_S = 0.5  # a momentary motion, recognised again this often
 HEADINGS = [k * math.pi / 4 for k in range(8)]  # faces and the diagonals into corners
 
 
-def vehicle_state(obs: np.ndarray, info: dict) -> VehicleState:
-    return VehicleState((float(obs[0]), float(obs[1]), float(obs[2])), yaw_of(*obs[3:7]),
-                        info["mode"], bool(info["airborne"]), bool(info["armed"]),
-                        (float(obs[7]), float(obs[8]), float(obs[9])))
-
-
 def drive_at_fence(vehicle: str, gesture: Gesture, yaw: float, policy: Policy,
                    seconds: float = 9.0) -> tuple[int, float]:
     """Perform ``gesture`` for ``seconds`` from the fence's centre, heading ``yaw``; return
@@ -34,8 +27,7 @@ def drive_at_fence(vehicle: str, gesture: Gesture, yaw: float, policy: Policy,
     quad, fence = vehicle == "quadrotor", FENCES[vehicle]
     env = (QuadrotorEnv if quad else RoverEnv)(world=World(geofence=fence))
     start = {"yaw": yaw, "z": START_Z} if quad else {"yaw": yaw}
-    obs, info = env.reset(seed=0, options={"start_mode": "hover" if quad else "enabled",
-                                           "start": start})
+    env.reset(seed=0, options={"start_mode": "hover" if quad else "enabled", "start": start})
     commander = Commander(vehicle, CommanderSettings(policy=policy), geofence=fence)
     dt = env.control_dt
     refresh = round(REFRESH_S / dt)
@@ -43,14 +35,15 @@ def drive_at_fence(vehicle: str, gesture: Gesture, yaw: float, policy: Policy,
     axes = 3 if quad else 2
     for step in range(round(seconds / dt)):
         t = step * dt
-        state = vehicle_state(obs, info)
+        state = VehicleState.of(env.readout())
         if step % refresh == 0:
             commander.on_gesture(t, gesture, state, repeat=step > 0)
         commander.tick(t, state, t, t)
-        obs, _, terminated, _, info = env.step(np.array(commander.setpoint(state, dt)))
+        _, _, terminated, _, info = env.step(np.array(commander.setpoint(state, dt)))
         assert not terminated
         breaches += info["geofence_breach"]
-        closest = min(closest, *(min(obs[i] - fence.lower[i], fence.upper[i] - obs[i])
+        position = env.readout().position
+        closest = min(closest, *(min(position[i] - fence.lower[i], fence.upper[i] - position[i])
                                  for i in range(axes)))
     env.close()
     return breaches, closest
