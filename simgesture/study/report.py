@@ -16,6 +16,8 @@ from typing import Any
 
 import numpy as np
 
+from simgesture.study.plan import split_rule
+
 Row = dict[str, Any]
 
 
@@ -54,7 +56,9 @@ def success_rate(rows: Iterable[Row]) -> Rate:
 
 
 def nominal_accuracy(condition: str) -> float | None:
-    """The accuracy a condition stands for: 1 for the oracle, P for ``accuracy:P``."""
+    """The accuracy a condition stands for: 1 for the oracle, P for ``accuracy:P`` (under
+    any decision rule, ``accuracy:P+evidence``)."""
+    condition = split_rule(condition)[0]
     if condition == "oracle":
         return 1.0
     if condition.startswith("accuracy:"):
@@ -106,68 +110,211 @@ def criticality(rows: list[Row]) -> list[dict[str, Any]]:
     return entries
 
 
-def _figure_success(rows: list[Row], conditions: list[str], scenarios: list[str],
-                    path: Path) -> None:
+def _pyplot():
     import matplotlib
 
-    matplotlib.use("Agg")
+    matplotlib.use("Agg")  # headless: the study runs on machines with no display
     import matplotlib.pyplot as plt
 
+    return plt
+
+
+def _save(fig: Any, path: Path) -> None:
+    """The figure as ``path`` (PNG) and as the same name with ``.svg`` beside it."""
+    fig.savefig(path, dpi=110, bbox_inches="tight")
+    fig.savefig(path.with_suffix(".svg"), bbox_inches="tight", metadata={"Date": None})
+
+
+def _offsets(count: int, width: float) -> np.ndarray:
+    """Where each of ``count`` grouped bars sits about its group's centre."""
+    return (np.arange(count) - (count - 1) / 2) * width
+
+
+def _figure_success(rows: list[Row], conditions: list[str], scenarios: list[str],
+                    path: Path) -> None:
+    """Grouped bars: success per scenario and condition, Wilson 95 % intervals, n above each
+    bar, the legend above the axes (off the data)."""
+    plt = _pyplot()
     groups = _by(rows, "scenario", "condition")
     width = 0.8 / max(1, len(conditions))
-    fig, ax = plt.subplots(figsize=(max(6.0, 1.6 * len(scenarios)), 4.0))
-    for i, condition in enumerate(conditions):
+    fig, ax = plt.subplots(figsize=(max(6.0, 0.45 * len(conditions) * len(scenarios) + 2),
+                                    4.2))
+    for x, condition in zip(_offsets(len(conditions), width), conditions, strict=True):
         rates = [success_rate(groups.get((s, condition), [])) for s in scenarios]
         values = np.array([r.value for r in rates])
         low = np.array([r.interval[0] for r in rates])
         high = np.array([r.interval[1] for r in rates])
-        x = np.arange(len(scenarios)) + (i - (len(conditions) - 1) / 2) * width
-        ax.bar(x, values, width, label=condition,
+        xs = np.arange(len(scenarios)) + x
+        ax.bar(xs, np.nan_to_num(values), width, label=condition,
                yerr=np.clip(np.nan_to_num([values - low, high - values]), 0.0, None),
-               capsize=2)
+               capsize=2, error_kw={"linewidth": 0.8})
+        for xi, top, rate in zip(xs, np.nan_to_num(high), rates, strict=True):
+            ax.text(xi, top + 0.015, f"n={rate.runs}", ha="center", va="bottom",
+                    fontsize=6, rotation=90 if len(conditions) > 3 else 0)
     ax.set_xticks(np.arange(len(scenarios)), scenarios, rotation=20, ha="right")
-    ax.set_ylabel("mission success (95 % CI)")
-    ax.set_ylim(0, 1.05)
-    ax.legend(fontsize=7, ncol=min(4, len(conditions)))
+    ax.set_ylabel("mission success (Wilson 95 % CI)")
+    ax.set_ylim(0, 1.18)
+    ax.set_yticks(np.linspace(0, 1, 6))
+    ax.legend(fontsize=7, ncol=min(4, len(conditions)), loc="lower center",
+              bbox_to_anchor=(0.5, 1.01), frameon=False, title="condition",
+              title_fontsize=7)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    _save(fig, path)
     plt.close(fig)
 
 
-def _figure_accuracy(rows: list[Row], scenarios: list[str], path: Path) -> bool:
-    """Success and time to complete against recognition accuracy; False without data."""
-    import matplotlib
+def _finite(values: Iterable[Any]) -> list[float]:
+    return [float(v) for v in values if isinstance(v, int | float) and not isinstance(v, bool)
+            and math.isfinite(v)]
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
-    graded = [r for r in rows if nominal_accuracy(r["condition"]) is not None]
-    if not graded:
+def completion_times(rows: Iterable[Row]) -> list[float]:
+    """Times to complete of the successful runs that have one."""
+    return _finite(r.get("time_to_complete_s") for r in rows
+                   if r.get("success") is True and not r.get("error"))
+
+
+def _quartiles(values: list[float]) -> str:
+    """``median [Q1, Q3] (n=N)``, or ``– (n=0)``."""
+    if not values:
+        return "– (n=0)"
+    q1, median, q3 = np.percentile(values, [25, 50, 75])
+    return f"{median:.1f} [{q1:.1f}, {q3:.1f}] (n={len(values)})"
+
+
+def _figure_time(rows: list[Row], conditions: list[str], scenarios: list[str],
+                 path: Path) -> bool:
+    """Box plots with every run's point over them: time to complete per scenario and
+    condition, successful runs only, n under each box; False without a completed run."""
+    groups = _by(rows, "scenario", "condition")
+    times = {(s, c): completion_times(groups.get((s, c), [])) for s in scenarios
+             for c in conditions}
+    if not any(times.values()):
         return False
-    fig, (top, bottom) = plt.subplots(2, 1, figsize=(6.5, 6.5), sharex=True)
-    for scenario in [*scenarios, None]:
-        mine = [r for r in graded if scenario is None or r["scenario"] == scenario]
-        levels = sorted({nominal_accuracy(r["condition"]) for r in mine})
-        by_level = {a: [r for r in mine if nominal_accuracy(r["condition"]) == a]
-                    for a in levels}
-        style = {"color": "black", "linewidth": 2.5} if scenario is None else {"alpha": 0.6}
-        label = "all scenarios" if scenario is None else scenario
-        top.plot(levels, [success_rate(by_level[a]).value for a in levels], "o-",
-                 label=label, **style)
-        bottom.plot(levels, [_mean(r.get("time_to_complete_s") for r in by_level[a]
-                                   if r.get("success")) for a in levels], "o-", **style)
-    model = [r for r in rows if r["condition"].startswith("model")]
-    if model:
-        accuracy = _mean(r.get("recognition_accuracy") for r in model)
-        top.plot([accuracy], [success_rate(model).value], "k*", markersize=14,
-                 label="model (in-loop accuracy)")
-    top.set_ylabel("mission success")
-    top.set_ylim(-0.02, 1.05)
-    top.legend(fontsize=7)
-    bottom.set_ylabel("time to complete, s\n(successful runs)")
-    bottom.set_xlabel("recognition accuracy (oracle = 1; accuracy:P = P)")
+    plt = _pyplot()
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    width = 0.8 / max(1, len(conditions))
+    fig, ax = plt.subplots(figsize=(max(6.0, 0.45 * len(conditions) * len(scenarios) + 2),
+                                    4.2))
+    rng = np.random.default_rng(0)  # the strip's jitter, the same every time
+    highest = max(max(v) for v in times.values() if v)
+    for i, (x, condition) in enumerate(zip(_offsets(len(conditions), width), conditions,
+                                           strict=True)):
+        colour = colours[i % len(colours)]
+        for j, scenario in enumerate(scenarios):
+            values = times[(scenario, condition)]
+            xi = j + x
+            if values:
+                ax.boxplot([values], positions=[xi], widths=0.8 * width, showfliers=False,
+                           manage_ticks=False, medianprops={"color": "black"},
+                           boxprops={"color": colour}, whiskerprops={"color": colour},
+                           capprops={"color": colour})
+                jitter = rng.uniform(-0.25, 0.25, len(values)) * width
+                ax.plot(xi + jitter, values, "o", color=colour, markersize=3, alpha=0.7)
+            ax.text(xi, -0.04, f"n={len(values)}", transform=ax.get_xaxis_transform(),
+                    ha="center", va="top", fontsize=6,
+                    rotation=90 if len(conditions) > 3 else 0)
+        ax.plot([], [], "s", color=colour, label=condition)
+    ax.set_xticks(np.arange(len(scenarios)), scenarios, rotation=20, ha="right")
+    ax.tick_params(axis="x", pad=22 if len(conditions) > 3 else 12)
+    ax.set_ylabel("time to complete, s (successful runs)\nbox: median and IQR, "
+                  "whiskers 1.5 IQR")
+    ax.set_ylim(0, 1.08 * highest)
+    ax.legend(fontsize=7, ncol=min(4, len(conditions)), loc="lower center",
+              bbox_to_anchor=(0.5, 1.01), frameon=False, title="condition",
+              title_fontsize=7)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    _save(fig, path)
+    plt.close(fig)
+    return True
+
+
+def measured_accuracy(rows: Iterable[Row]) -> tuple[float, float, int]:
+    """The in-loop recognition accuracy (``recognition_accuracy``: the share of the accepted
+    commands that were the intended gesture) over runs: (mean, standard error, runs that
+    have one). A run that accepted no command has none; a run that broke is left out."""
+    values = _finite(r.get("recognition_accuracy") for r in rows if not r.get("error"))
+    if not values:
+        return (math.nan, math.nan, 0)
+    error = float(np.std(values, ddof=1) / math.sqrt(len(values))) if len(values) > 1 else 0.0
+    return (float(np.mean(values)), error, len(values))
+
+
+MARKERS = ("s", "^", "D", "v", "P", "X", "<", ">")
+LINESTYLES = ("-", "--", "-.", ":")
+
+
+def _figure_accuracy(rows: list[Row], scenarios: list[str], path: Path) -> bool:
+    """Success (Wilson 95 % CI) and time to complete (median, IQR) against the measured
+    in-loop recognition accuracy (mean ± SE over runs), one line per scenario over the
+    graded conditions (oracle, accuracy:P) in order of their set accuracy, all scenarios
+    pooled behind them; any other condition but a swap (a model, a condition naming its
+    rule) as a pooled star. False without a graded or model condition."""
+    usable = [r for r in rows if not is_swap(r["condition"]) and not r.get("error")]
+    graded = [r for r in usable if nominal_accuracy(r["condition"]) is not None
+              and split_rule(r["condition"])[1] is None]  # a line: one rule, the study's
+    others = sorted({r["condition"] for r in usable} - {r["condition"] for r in graded})
+    if not graded and not others:
+        return False
+    plt = _pyplot()
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(7.0, 7.0), sharex=True)
+
+    def draw(points: list[list[Row]], style: dict[str, Any], label: str) -> None:
+        """One series: a point per group of runs."""
+        xs, xerr, ys, yerr, ts, terr = [], [], [], [[], []], [], [[], []]
+        for runs in points:
+            accuracy, error, _ = measured_accuracy(runs)
+            rate = success_rate(runs)
+            low, high = rate.interval
+            times = completion_times(runs)
+            q1, median, q3 = (np.percentile(times, [25, 50, 75]) if times
+                              else (math.nan,) * 3)
+            xs.append(accuracy)
+            xerr.append(error)
+            ys.append(rate.value)
+            yerr[0].append(max(0.0, rate.value - low))
+            yerr[1].append(max(0.0, high - rate.value))
+            ts.append(median)
+            terr[0].append(median - q1)
+            terr[1].append(q3 - median)
+        top.errorbar(xs, ys, xerr=xerr, yerr=yerr, label=label, capsize=2, **style)
+        bottom.errorbar(xs, ts, xerr=xerr, yerr=terr, capsize=2, **style)
+
+    if graded:
+        for i, scenario in enumerate([None, *scenarios]):
+            mine = [r for r in graded if scenario is None or r["scenario"] == scenario]
+            by_level = _by(mine, "condition")
+            levels = sorted(by_level, key=lambda c: nominal_accuracy(c[0]) or 0.0)
+            if scenario is None:
+                style = {"color": "black", "marker": "o", "markersize": 11,
+                         "markerfacecolor": "none", "markeredgewidth": 1.5,
+                         "linestyle": ":", "linewidth": 2.0, "zorder": 1, "elinewidth": 0.8}
+                label = "all scenarios (pooled)"
+            else:
+                k = i - 1
+                style = {"color": colours[k % len(colours)],
+                         "marker": MARKERS[k % len(MARKERS)], "markersize": 5,
+                         "linestyle": LINESTYLES[k % len(LINESTYLES)], "linewidth": 1.2,
+                         "zorder": 3, "elinewidth": 0.8}
+                label = scenario
+            draw([by_level[c] for c in levels], style, label)
+    for j, condition in enumerate(others):
+        style = {"color": "black" if j == 0 else colours[(len(scenarios) + j) % len(colours)],
+                 "marker": "*", "markersize": 13, "linestyle": "none", "zorder": 4,
+                 "elinewidth": 0.8}
+        draw([[r for r in usable if r["condition"] == condition]], style,
+             f"{condition} (pooled)")
+    top.set_ylabel("mission success (Wilson 95 % CI)")
+    top.set_ylim(-0.03, 1.05)
+    top.legend(fontsize=7, loc="lower center", bbox_to_anchor=(0.5, 1.01), frameon=False,
+               ncol=3)
+    bottom.set_ylabel("time to complete, s\n(successful runs: median, IQR)")
+    bottom.set_xlabel("measured in-loop recognition accuracy (accepted commands that were "
+                      "intended;\nmean ± SE over runs); lines join oracle and accuracy:P "
+                      "in order of the set P")
+    fig.tight_layout()
+    _save(fig, path)
     plt.close(fig)
     return True
 
@@ -212,8 +359,48 @@ def _median(values: Iterable[Any]) -> float:
     return float(np.median(numbers)) if numbers else math.nan
 
 
+SAFETY_NAMES = {"airborne_disarm_attempts": "airborne disarm attempts",
+                "unintended_brake_releases": "unintended brake releases",
+                "collisions": "collisions", "geofence_breaches": "geofence breaches"}
+
+
+def safety_counts(rows: Iterable[Row]) -> tuple[dict[str, int], int]:
+    """Each safety term's total over the runs that did not break, and how many runs."""
+    rows = [r for r in rows if not r.get("error")]
+    return {t: sum(int(r.get(t) or 0) for r in rows) for t in SAFETY_NAMES}, len(rows)
+
+
+def _safety_cells(rows: Iterable[Row]) -> list[str]:
+    totals, runs = safety_counts(rows)
+    return [str(runs), *[f"{totals[t]} ({_number(totals[t] / runs, 2) if runs else '–'})"
+                         for t in SAFETY_NAMES]]
+
+
+def _safety_section(rows: list[Row], scenarios: list[str]) -> list[str]:
+    """Safety events per condition, then per scenario and condition: totals and per run."""
+    conditions = sorted({r["condition"] for r in rows},
+                        key=lambda c: (is_swap(c), -(nominal_accuracy(c) or 0.0), c))
+    header = ["runs", *[f"{name}: total (per run)" for name in SAFETY_NAMES.values()]]
+    text = ["## Safety events", "",
+            "Per condition, over the runs that did not break: each kind's total and, in "
+            "brackets, per run. Airborne disarm attempts and brake releases are unintended "
+            "commands of that kind the vehicle accepted; collisions and geofence breaches "
+            "are events (contact chattering within 0.5 s is one).", "",
+            _table(["condition", *header],
+                   [[c, *_safety_cells(r for r in rows if r["condition"] == c)]
+                    for c in conditions]), ""]
+    if len(scenarios) > 1:
+        groups = _by(rows, "scenario", "condition")
+        text += ["Per scenario:", "",
+                 _table(["scenario", "condition", *header],
+                        [[s, c, *_safety_cells(groups[(s, c)])] for s in scenarios
+                         for c in conditions if (s, c) in groups]), ""]
+    return text
+
+
 def write_report(rows: list[Row], out: Path) -> Path:
-    """``out/report.md`` with ``success.png`` and ``accuracy.png`` beside it."""
+    """``out/report.md`` with its figures beside it, each as PNG and SVG: ``success``,
+    ``time`` (time to complete) and ``accuracy`` (against the measured accuracy)."""
     scenarios = sorted({r["scenario"] for r in rows})
     conditions = sorted({r["condition"] for r in rows if not is_swap(r["condition"])},
                         key=lambda c: (-(nominal_accuracy(c) or 0.0), c))
@@ -230,27 +417,41 @@ def write_report(rows: list[Row], out: Path) -> Path:
     if conditions:
         _figure_success(rows, conditions, scenarios, out / "success.png")
         text += ["## Mission success by scenario and condition", "",
-                 "Success rate with its Wilson 95 % interval.", ""]
+                 "Success rate with its Wilson 95 % interval and n, the runs that did not "
+                 "break. Every figure is also beside its PNG as SVG.", ""]
         lines = [[s, *[str(success_rate(groups.get((s, c), []))) for c in conditions]]
                  for s in scenarios]
         lines.append(["**all**", *[str(success_rate(r for r in rows if r["condition"] == c))
                                    for c in conditions]])
         text += [_table(["scenario", *conditions], lines), "", "![success](success.png)", ""]
-        text += ["Mean time to complete (s, successful runs) and in-loop recognition accuracy:",
-                 ""]
-        lines = [[c, _number(_mean(r.get("time_to_complete_s") for r in rows
-                                   if r["condition"] == c and r.get("success"))),
-                  _number(_mean(r.get("recognition_accuracy") for r in rows
-                                if r["condition"] == c), 3),
-                  _number(_mean(r.get("unintended_commands") for r in rows
-                                if r["condition"] == c), 2)]
-                 for c in conditions]
+        text += ["Time to complete (s, successful runs): median [Q1, Q3] (n = successful "
+                 "runs that completed); in-loop recognition accuracy (the share of the "
+                 "accepted commands that were intended): mean ± standard error (n = runs "
+                 "that accepted a command).", ""]
+        lines = []
+        for c in conditions:
+            mine = [r for r in rows if r["condition"] == c]
+            accuracy, error, counted = measured_accuracy(mine)
+            lines.append([c, _quartiles(completion_times(mine)),
+                          f"{_number(accuracy, 3)} ± {_number(error, 3)} (n={counted})",
+                          _number(_mean(r.get("unintended_commands") for r in mine
+                                        if not r.get("error")), 2)])
         text += [_table(["condition", "time to complete", "in-loop accuracy",
                          "unintended commands / run"], lines), ""]
+        text += ["Per scenario, time to complete (s): median [Q1, Q3] (n):", ""]
+        lines = [[s, *[_quartiles(completion_times(groups.get((s, c), []))) for c in conditions]]
+                 for s in scenarios]
+        text += [_table(["scenario", *conditions], lines), ""]
+        if _figure_time(rows, conditions, scenarios, out / "time.png"):
+            text += ["![time to complete](time.png)", ""]
         text += _gesture_section(rows, conditions)
     if _figure_accuracy(rows, scenarios, out / "accuracy.png"):
-        text += ["## Success and time against recognition accuracy", "",
-                 "![accuracy](accuracy.png)", ""]
+        text += ["## Success and time against measured recognition accuracy", "",
+                 "The x axis is the in-loop recognition accuracy the runs measured "
+                 "(`recognition_accuracy`, mean ± SE over runs), not the accuracy a "
+                 "condition sets; success carries its Wilson 95 % interval, time its "
+                 "median and IQR.", "", "![accuracy](accuracy.png)", ""]
+    text += _safety_section(rows, scenarios)
     ranked = criticality(rows)
     if ranked and not any(r["condition"] == "oracle" for r in rows):
         text += ["No oracle runs to compare the swaps with: add `oracle` to the conditions "

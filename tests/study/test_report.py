@@ -1,0 +1,83 @@
+"""The study's report from a small hand-made results table: no missions flown."""
+
+import math
+
+from simgesture.missions.scoring import SCORE_FIELDS
+from simgesture.study.report import measured_accuracy, write_report
+
+
+def row(scenario, condition, seed, success, time=None, accuracy=1.0, **terms):
+    values = dict.fromkeys(SCORE_FIELDS)
+    values.update({"scenario": scenario, "recognizer": condition, "rule": "agreement",
+                   "seed": seed, "success": success, "time_to_complete_s": time,
+                   "recognition_accuracy": accuracy, "recall": accuracy,
+                   "airborne_disarm_attempts": 0, "unintended_brake_releases": 0,
+                   "collisions": 0, "geofence_breaches": 0, "unintended_commands": 0,
+                   "goals_completed": 1, "goals_total": 2})
+    values.update(terms)
+    return {**values, "condition": condition, "error": None, "recording": None}
+
+
+def table():
+    """Two scenarios; oracle and accuracy:0.7 over three seeds, a model over two, a swap."""
+    rows = []
+    for scenario in ("quad", "rover"):
+        rows += [row(scenario, "oracle", s, True, 40.0 + s) for s in range(3)]
+        rows += [row(scenario, "accuracy:0.7", 0, True, 55.0, 0.75),
+                 row(scenario, "accuracy:0.7", 1, False, None, 0.6, collisions=2),
+                 row(scenario, "accuracy:0.7", 2, True, 61.0, 0.7, geofence_breaches=1)]
+        rows += [row(scenario, "model", s, s == 0, 50.0 if s == 0 else None, 0.9)
+                 for s in range(2)]
+        rows.append(row(scenario, "swap:Straight>Stop@1", 0, False, None, 0.5))
+    rows[-1]["unintended_brake_releases"] = 3  # rover's swap
+    rows[0]["airborne_disarm_attempts"] = 1  # quad's oracle, seed 0
+    rows.append({**row("rover", "oracle", 9, None), "error": "broke"})  # not counted
+    return rows
+
+
+def line(text, *starts):
+    return next(ln for ln in text.splitlines() if ln.startswith("| " + " | ".join(starts)))
+
+
+def test_the_report_saves_every_figure_as_png_and_svg(tmp_path):
+    write_report(table(), tmp_path)
+    for name in ("success", "time", "accuracy"):
+        assert (tmp_path / f"{name}.png").stat().st_size > 1000
+        svg = (tmp_path / f"{name}.svg").read_text()
+        assert svg.lstrip().startswith("<?xml") and "<svg" in svg
+    report = (tmp_path / "report.md").read_text()
+    assert "![time to complete](time.png)" in report
+
+
+def test_the_report_counts_safety_events_per_condition_and_scenario(tmp_path):
+    report = write_report(table(), tmp_path).read_text()
+    safety = report.split("## Safety events")[1]
+    cells = line(safety, "oracle").split(" | ")
+    # 6 runs (the broken one left out); 1 airborne disarm attempt, nothing else
+    assert cells[1:6] == ["6", "1 (0.17)", "0 (0.00)", "0 (0.00)", "0 (0.00) |"]
+    cells = line(safety, "accuracy:0.7").split(" | ")
+    assert cells[1:6] == ["6", "0 (0.00)", "0 (0.00)", "4 (0.67)", "2 (0.33) |"]
+    cells = line(safety, "swap:Straight>Stop@1").split(" | ")
+    assert cells[1:3] == ["2", "0 (0.00)"] and cells[3] == "3 (1.50)"
+    per_scenario = safety.split("Per scenario:")[1]
+    assert line(per_scenario, "rover", "swap:Straight>Stop@1").split(" | ")[4] == "3 (3.00)"
+    assert line(per_scenario, "quad", "accuracy:0.7").split(" | ")[2:7] == [
+        "3", "0 (0.00)", "0 (0.00)", "2 (0.67)", "1 (0.33) |"]
+
+
+def test_the_report_gives_n_and_the_spread_of_the_time_to_complete(tmp_path):
+    report = write_report(table(), tmp_path).read_text()
+    success = report.split("## Mission success")[1]
+    assert "(n=3)" in line(success, "quad") and "(n=6)" in line(success, "**all**")
+    times = line(report, "accuracy:0.7", "58.0").split(" | ")
+    assert times[1] == "58.0 [55.0, 61.0] (n=4)"  # 55, 55, 61, 61: two per scenario
+    assert times[2] == "0.683 ± 0.028 (n=6)"  # 0.75, 0.6, 0.7 in each scenario
+    assert "| quad | 41.0 [40.5, 41.5] (n=3) | 58.0 [56.5, 59.5] (n=2) |" in report
+
+
+def test_measured_accuracy_leaves_out_runs_without_one():
+    rows = [row("a", "model", 0, True, accuracy=0.5), row("a", "model", 1, True, accuracy=None),
+            row("a", "model", 2, True, accuracy=math.nan), row("a", "model", 3, True,
+                                                                accuracy=1.0)]
+    assert measured_accuracy(rows) == (0.75, 0.25, 2)
+    assert math.isnan(measured_accuracy([])[0])
