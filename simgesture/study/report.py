@@ -155,7 +155,7 @@ def _figure_success(rows: list[Row], conditions: list[str], scenarios: list[str]
     ax.set_ylabel("mission success (Wilson 95 % CI)")
     ax.set_ylim(0, 1.18)
     ax.set_yticks(np.linspace(0, 1, 6))
-    ax.legend(fontsize=7, ncol=min(4, len(conditions)), loc="lower center",
+    ax.legend(fontsize=7, ncol=min(6, len(conditions)), loc="lower center",
               bbox_to_anchor=(0.5, 1.01), frameon=False, title="condition",
               title_fontsize=7)
     fig.tight_layout()
@@ -220,7 +220,7 @@ def _figure_time(rows: list[Row], conditions: list[str], scenarios: list[str],
     ax.set_ylabel("time to complete, s (successful runs)\nbox: median and IQR, "
                   "whiskers 1.5 IQR")
     ax.set_ylim(0, 1.08 * highest)
-    ax.legend(fontsize=7, ncol=min(4, len(conditions)), loc="lower center",
+    ax.legend(fontsize=7, ncol=min(6, len(conditions)), loc="lower center",
               bbox_to_anchor=(0.5, 1.01), frameon=False, title="condition",
               title_fontsize=7)
     fig.tight_layout()
@@ -287,16 +287,19 @@ def _figure_accuracy(rows: list[Row], scenarios: list[str], path: Path) -> bool:
             by_level = _by(mine, "condition")
             levels = sorted(by_level, key=lambda c: nominal_accuracy(c[0]) or 0.0)
             if scenario is None:
-                style = {"color": "black", "marker": "o", "markersize": 11,
-                         "markerfacecolor": "none", "markeredgewidth": 1.5,
-                         "linestyle": ":", "linewidth": 2.0, "zorder": 1, "elinewidth": 0.8}
+                # behind the scenarios, wide and grey: a halo round them where they agree
+                style = {"color": "0.55", "marker": "o", "markersize": 14,
+                         "markerfacecolor": "none", "markeredgewidth": 1.8,
+                         "linestyle": "-", "linewidth": 4.0, "alpha": 0.8, "zorder": 1,
+                         "elinewidth": 1.6}
                 label = "all scenarios (pooled)"
             else:
-                k = i - 1
+                k = i - 1  # the later the smaller and the higher: coinciding points nest
                 style = {"color": colours[k % len(colours)],
-                         "marker": MARKERS[k % len(MARKERS)], "markersize": 5,
+                         "marker": MARKERS[k % len(MARKERS)],
+                         "markersize": max(4.0, 10.0 - 2.0 * k),
                          "linestyle": LINESTYLES[k % len(LINESTYLES)], "linewidth": 1.2,
-                         "zorder": 3, "elinewidth": 0.8}
+                         "zorder": 3 + k, "elinewidth": 0.8}
                 label = scenario
             draw([by_level[c] for c in levels], style, label)
     for j, condition in enumerate(others):
