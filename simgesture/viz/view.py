@@ -2,7 +2,9 @@
 
 Runs the ``rerun`` executable that ships with rerun-sdk (the viewer's version matches the SDK
 that wrote the file). ``--web`` serves the web viewer instead (works on a headless machine;
-open the printed address in a browser); ``--dry-run`` prints the command without running it.
+open the printed address in a browser); it listens on 127.0.0.1 only unless ``--bind HOST``
+says otherwise (rerun's own default, 0.0.0.0, would serve the recording to the whole network).
+``--dry-run`` prints the command without running it.
 
 Exit status: 0 (or the viewer's own), 1 when no display is available for the native viewer,
 2 for a missing file or a file that is not a Rerun recording.
@@ -19,6 +21,9 @@ import subprocess
 import sys
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+
+DEFAULT_BIND = "127.0.0.1"
+"""Where ``--web`` listens unless told otherwise: this machine only."""
 
 RRD_MAGIC_PREFIX = b"RRF"
 """An .rrd file starts with ``RRF`` and a format digit (``RRF2`` in rerun 0.41)."""
@@ -65,9 +70,11 @@ def has_display(env: Mapping[str, str] | None = None, platform: str | None = Non
     return bool(env.get("DISPLAY") or env.get("WAYLAND_DISPLAY"))
 
 
-def viewer_command(executable: Path, recording: Path, *, web: bool = False) -> list[str]:
-    """The command that opens ``recording`` (natively, or in the web viewer)."""
-    return [str(executable), *(["--web-viewer"] if web else []), str(recording)]
+def viewer_command(executable: Path, recording: Path, *, web: bool = False,
+                   bind: str = DEFAULT_BIND) -> list[str]:
+    """The command that opens ``recording`` (natively, or in the web viewer on ``bind``)."""
+    served = ["--web-viewer", "--bind", bind] if web else []
+    return [str(executable), *served, str(recording)]
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -76,6 +83,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("recording", type=Path, help="a .rrd file written by a mission")
     parser.add_argument("--web", action="store_true",
                         help="serve the web viewer (for a machine without a display)")
+    parser.add_argument("--bind", metavar="HOST", default=DEFAULT_BIND,
+                        help="the address --web listens on (default: %(default)s, this machine "
+                             "only; 0.0.0.0 or :: for every interface)")
     parser.add_argument("--dry-run", action="store_true",
                         help="print the viewer command instead of running it")
     args = parser.parse_args(argv)
@@ -89,7 +99,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         print("simgesture view: the 'rerun' executable of rerun-sdk was not found; "
               "install rerun-sdk in this environment", file=sys.stderr)
         return 2
-    command = viewer_command(executable, args.recording, web=args.web)
+    if not args.bind.strip():
+        print("simgesture view: --bind needs an address (e.g. 127.0.0.1)", file=sys.stderr)
+        return 2
+    command = viewer_command(executable, args.recording, web=args.web, bind=args.bind.strip())
     if args.dry_run:
         print(shlex.join(command))
         return 0

@@ -332,7 +332,18 @@ def test_view_runs_the_rerun_executable_of_the_sdk(recording, capsys):
     assert shlex.split(capsys.readouterr().out) == [str(RERUN), str(recording)]
     assert RERUN.name == "rerun" and RERUN.is_file()
     assert view_main([str(recording), "--web", "--dry-run"]) == 0
-    assert shlex.split(capsys.readouterr().out) == [str(RERUN), "--web-viewer", str(recording)]
+    assert shlex.split(capsys.readouterr().out) == [
+        str(RERUN), "--web-viewer", "--bind", "127.0.0.1", str(recording)]  # this machine only
+    assert view_main([str(recording), "--web", "--bind", "0.0.0.0", "--dry-run"]) == 0
+    assert shlex.split(capsys.readouterr().out) == [
+        str(RERUN), "--web-viewer", "--bind", "0.0.0.0", str(recording)]
+    assert view_main([str(recording), "--bind", "0.0.0.0", "--dry-run"]) == 0  # native: unused
+    assert shlex.split(capsys.readouterr().out) == [str(RERUN), str(recording)]
+
+
+def test_the_rerun_executable_takes_the_bind_option():
+    result = rerun_cli("--help")
+    assert result.returncode == 0 and "--bind <BIND>" in result.stdout, result.stdout[-2000:]
 
 
 def test_view_without_a_display_says_so(recording, capsys, monkeypatch):
