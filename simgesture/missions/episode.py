@@ -115,7 +115,7 @@ class Episode:
                        else [s for d in devices for s in d.stream_ids])
             self.recording = EpisodeRecording(
                 Path(options.out) / "recording.rrd", scenario, self.seed, kind,
-                [g.label for g in GESTURES], list(streams), options.camera_fps)
+                [g.label for g in GESTURES], list(streams), options.camera_fps, backend)
 
     # -- readouts ---------------------------------------------------------------------------
 

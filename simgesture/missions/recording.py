@@ -36,17 +36,45 @@ SKELETON_BONES = _bones()
 SKELETON_HZ = 10.0
 SCORE_HZ = 1.0
 BATCH_S = 1.0  # simulation seconds gathered per batch sent to the recorder
+SENSOR_AXES = {"acc": ("xyz", "g"), "gyro": ("xyz", "rad/s"), "quat": ("wxyz", None)}
+"""Axis letters and unit of a modality's columns (the recorded format's units: acceleration in
+g with gravity, rotation rate in rad/s, a unit quaternion w-first); others are numbered."""
+
+
+def sensor_columns(modality: str, count: int) -> tuple[list[str], str | None]:
+    """The column names and the unit of a modality with ``count`` columns."""
+    axes, unit = SENSOR_AXES.get(modality, ("", None))
+    if len(axes) == count:
+        return list(axes), unit
+    return [str(i) for i in range(count)], None
+
+
+def fusion_of(backend) -> str | None:
+    """``"llr"``, ``"attention"``, another fusion, ``"none"`` (no model), or ``None`` where the
+    model does not say (an exported graph: it may give either)."""
+    from simgesture.recognition.online import ModelBackend
+
+    if backend is None or not isinstance(backend, ModelBackend):
+        return "none"
+    return getattr(getattr(backend.recognizer, "config", None), "fusion", None)
 
 
 class EpisodeRecording:
     """Buffers one episode's signals and sends them to a ``MissionRecorder``."""
 
     def __init__(self, path: Path, scenario: Scenario, seed: int, recognizer: str,
-                 classes: list[str], stream_ids: list[str], camera_fps: float) -> None:
+                 classes: list[str], stream_ids: list[str], camera_fps: float,
+                 backend=None) -> None:
+        """``backend``: the recogniser's backend, whose fusion says whether per-modality LLRs
+        or attention weights come (neither from the oracle or a confusion model)."""
         from simgesture.viz.recorder import MissionRecorder
 
-        self.recorder = MissionRecorder(path, f"{scenario.name}-seed{seed}-{recognizer}",
-                                        sensor_streams=stream_ids)
+        fusion = fusion_of(backend)
+        llr, attention = fusion in ("llr", None), fusion in ("attention", None)
+        self.recorder = MissionRecorder(
+            path, f"{scenario.name}-seed{seed}-{recognizer}", sensor_streams=stream_ids,
+            classes=classes, camera=camera_fps > 0, photos=bool(scenario.mission.photo_targets),
+            llr=llr, attention=attention)
         self.recorder.world(scenario.world, scenario.operator.position, scenario.operator.yaw)
         self.scenario, self.classes, self.stream_ids = scenario, classes, stream_ids
         self.camera_period = 1.0 / camera_fps if camera_fps > 0 else math.inf
@@ -57,7 +85,7 @@ class EpisodeRecording:
         self._steps: list[tuple[float, np.ndarray, np.ndarray, list[float]]] = []
         self._chunks: list[StreamChunk] = []
         self._verdicts: list = []
-        self._decisions: list[tuple[float, str]] = []
+        self._decisions: list[tuple[float, str, float, float]] = []
         self._events: list = []
         self._setpoint_names = (["vx", "vy", "vz", "yaw_rate"]
                                 if scenario.vehicle == Vehicle.QUADROTOR else ["v", "omega"])
@@ -80,7 +108,7 @@ class EpisodeRecording:
         if decision.verdict is not None:
             self._verdicts.append((t, decision.verdict))
         if decision.gesture is not None:
-            self._decisions.append((t, decision.gesture.label))
+            self._decisions.append((t, decision.gesture.label, *self._confidence(decision)))
         self._events.extend(events)
         if t >= self._next_camera:
             self.recorder.camera(t, camera_image())
@@ -88,6 +116,14 @@ class EpisodeRecording:
         if t >= self._next_batch:
             self._send(t, source)
             self._next_batch = t + BATCH_S
+
+    def _confidence(self, decision) -> tuple[float, float]:
+        """The decided class's probability and score in the window behind the decision."""
+        verdict, label = decision.verdict, decision.gesture.label
+        if verdict is None or label not in self.classes:
+            return math.nan, math.nan
+        j = self.classes.index(label)
+        return float(verdict.probabilities[j]), float(verdict.scores[j])
 
     def _send(self, t: float, source: SyntheticSource) -> None:
         r = self.recorder
@@ -104,9 +140,8 @@ class EpisodeRecording:
             times = np.concatenate([c.start + np.arange(len(c.values)) / c.rate_hz
                                     for c in parts])
             values = np.concatenate([c.values for c in parts])
-            modality = modality_of(stream_id)
-            r.sensors(stream_id, times, values,
-                      [f"{modality}_{i}" for i in range(values.shape[1])])
+            columns, unit = sensor_columns(modality_of(stream_id), values.shape[1])
+            r.sensors(stream_id, times, values, columns, unit)
         self._chunks.clear()
         if self._verdicts:
             verdicts = [v for _, v in self._verdicts]
@@ -121,8 +156,9 @@ class EpisodeRecording:
                           null)
             self._verdicts.clear()
         if self._decisions:
-            r.decisions(np.array([t for t, _ in self._decisions]),
-                        [g for _, g in self._decisions])
+            r.decisions(np.array([d[0] for d in self._decisions]),
+                        [d[1] for d in self._decisions], [d[2] for d in self._decisions],
+                        [d[3] for d in self._decisions])
             self._decisions.clear()
         if self._events:
             r.events(np.array([e.time for e in self._events]), [e.kind for e in self._events],

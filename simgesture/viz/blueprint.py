@@ -2,10 +2,11 @@
 
 ``mission_blueprint`` declares the layout: on the left the 3D world with the vehicle, its trail
 and the operator's arm skeleton above the onboard camera and the photos; on the right tabs of
-time-series views (sensors, recognition scores and per-modality LLRs, the attention tensor,
-velocity set-points, score terms) above one text log of the command events, state transitions,
-gesture decisions and photos. Entity paths are those documented in
-:mod:`simgesture.viz.recorder`.
+time-series views (sensors, recognition scores with the decisions marked and per-modality LLRs,
+the attention tensor, linear and angular velocity set-points, score terms) above one text log
+of the command events, state transitions, gesture decisions and photos. Views of data a run
+does not log (no camera, no photos, no LLRs or no attention) are left out. Entity paths are
+those documented in :mod:`simgesture.viz.recorder`.
 
 Two details keep a recording deterministic (the same calls give the same file content):
 
@@ -36,11 +37,17 @@ def stream_path(stream_id: str) -> str:
     return "/".join(rr.escape_entity_path_part(p) for p in stream_id.split(".", 1))
 
 
-def mission_blueprint(sensor_streams: Sequence[str] = ()) -> rrb.Blueprint:
+def mission_blueprint(sensor_streams: Sequence[str] = (), *, camera: bool = True,
+                      photos: bool = True, llr: bool = True, attention: bool = True,
+                      classes: bool = False) -> rrb.Blueprint:
     """The viewer layout of a mission recording.
 
     ``sensor_streams`` (e.g. ``["watch_left.acc", "watch_left.gyro"]``) gives one sensor plot
-    per stream, in tabs; without it one plot shows everything under ``/sensors``.
+    per stream, in tabs; without it one plot shows everything under ``/sensors``. A view whose
+    data the run does not log is left out: ``camera`` (onboard frames), ``photos``, ``llr``
+    (per-modality LLRs, LLR fusion) and ``attention`` (attention fusion) say what it logs.
+    ``classes``: the recording holds a class-colour key (``/recognition/classes``), shown beside
+    the class scores, whose own legend is hidden (with 21 classes it would cover the plot).
     """
     trail_range = rrb.VisibleTimeRanges(
         timeline=TIMELINE, start=rrb.TimeRangeBoundary.infinite(),
@@ -49,32 +56,43 @@ def mission_blueprint(sensor_streams: Sequence[str] = ()) -> rrb.Blueprint:
         name="World", origin="/",
         contents=["+ /world/**", "+ /vehicle/**", "+ /operator/**"],
         overrides={"/world/trajectory": trail_range})
-    cameras = rrb.Horizontal(
-        rrb.Spatial2DView(name="Onboard camera", origin="/camera/onboard"),
-        rrb.Spatial2DView(name="Photos", origin="/camera/photos"))
+    images = ([rrb.Spatial2DView(name="Onboard camera", origin="/camera/onboard")] * camera
+              + [rrb.Spatial2DView(name="Photos", origin="/camera/photos")] * photos)
     if sensor_streams:
         sensors: list[rrb.View] = [
             rrb.TimeSeriesView(name=s, origin=f"/sensors/{stream_path(s)}")
             for s in sensor_streams]
     else:
         sensors = [rrb.TimeSeriesView(name="Sensors", origin="/sensors")]
-    recognition = [
-        rrb.TimeSeriesView(name="Class scores", origin="/recognition/scores"),
-        rrb.TimeSeriesView(name="Per-modality LLR (top class)", origin="/recognition/llr"),
-        rrb.TensorView(name="Attention", origin="/recognition/attention"),
-    ]
+    scores = rrb.TimeSeriesView(
+        name="Class scores", origin="/recognition",
+        contents=["+ /recognition/scores/**", "+ /recognition/decided/**"],
+        plot_legend=rrb.PlotLegend(corner=rrb.Corner2D.LeftTop, visible=not classes))
+    recognition: list[rrb.View | rrb.Container] = [
+        rrb.Horizontal(scores, rrb.TextDocumentView(name="Class colours",
+                                                    origin="/recognition/classes"),
+                       column_shares=[5, 1], name="Class scores") if classes else scores]
+    if llr:
+        recognition.append(rrb.TimeSeriesView(name="Per-modality LLR (top class)",
+                                              origin="/recognition/llr"))
+    if attention:
+        recognition.append(rrb.TensorView(name="Attention", origin="/recognition/attention"))
     teleop = [
-        rrb.TimeSeriesView(name="Velocity set-points", origin="/teleop/setpoints"),
+        rrb.TimeSeriesView(name="Linear set-points (m/s)", origin="/teleop/setpoints/linear"),
+        rrb.TimeSeriesView(name="Angular set-points (rad/s)",
+                           origin="/teleop/setpoints/angular"),
         rrb.TimeSeriesView(name="Score terms", origin="/score"),
     ]
     log = rrb.TextLogView(
         name="Command log", origin="/",
         contents=["+ /teleop/events", "+ /teleop/state", "+ /recognition/decisions",
                   "+ /camera/photo_log"])
+    left = (rrb.Vertical(world, rrb.Horizontal(*images), row_shares=[3, 2]) if images
+            else world)
     layout = rrb.Horizontal(
-        rrb.Vertical(world, cameras, row_shares=[3, 2]),
+        left,
         rrb.Vertical(rrb.Tabs(*sensors), rrb.Tabs(*recognition), rrb.Tabs(*teleop), log,
-                     row_shares=[1, 1, 1, 1]),
+                     row_shares=[2, 2, 2, 3]),  # the log: a third of the column, ~10 rows
         column_shares=[3, 2])
     blueprint = rrb.Blueprint(layout, collapse_panels=False)
     _assign_stable_ids(layout)

@@ -28,22 +28,29 @@ Entity layout (all temporal data on ``sim_time``; *static* = timeless)::
     vehicle/body                    static  Boxes3D + Arrows3D  body and heading (vehicle frame)
     operator/skeleton                       LineStrips3D  arm bones, world frame
     operator/joints                         Points3D      arm joints, world frame
-    sensors/<device>/<modality>/<column>    Scalars       e.g. sensors/watch_left/acc/x
-    recognition/scores/<class>              Scalars       class scores
+    sensors/<device>/<modality>/<column>    Scalars       e.g. sensors/watch_left/acc/x, line
+                                                          "acc x (g)"
+    recognition/scores/<class>              Scalars       class scores (CLASS_PALETTE colours)
+    recognition/classes             static  TextDocument  the colour of each class
+    recognition/decided/<class>             Scalars       decisions: points at the decided
+                                                          class's score, in its colour
     recognition/llr/<stream>                Scalars       per-modality LLR of the top class
     recognition/attention                   Tensor        modality attention (query x key)
     recognition/streams             static  TextDocument  the order of the modalities
-    recognition/decisions                   TextLog       accepted gesture decisions
+    recognition/decisions                   TextLog       accepted gesture decisions and
+                                                          their confidence
     teleop/events                           TextLog       accepted (INFO) / rejected (WARN) /
                                                           ignored (DEBUG) commands + reason
-    teleop/setpoints/<name>                 Scalars       velocity set-points
+    teleop/setpoints/linear/<name>          Scalars       velocity set-points in m/s
+    teleop/setpoints/angular/<name>         Scalars       ... in rad/s (line "yaw_rate (rad/s)")
     teleop/state                            TextLog       state-machine transitions "A -> B"
     score/<term>                            Scalars       mission score terms
     camera/onboard                          EncodedImage  onboard camera frame (JPEG)
     camera/photos                           EncodedImage  photo taken (PNG, lossless)
     camera/photo_log                        TextLog       "photo <name>"
 
-Each scalar entity carries a static ``SeriesLines`` naming its line. The stream id of a sensor
+Each scalar entity carries a static ``SeriesLines`` naming its line (``SeriesPoints`` for the
+decisions). The stream id of a sensor
 stream is ``"<device>.<modality>"`` (``"watch_left.acc"``). The blueprint (viewer layout) is in
 :mod:`simgesture.viz.blueprint`.
 """
@@ -87,6 +94,30 @@ _OPERATOR = (60, 140, 230, 255)
 _VEHICLE = (220, 60, 60, 255)
 _TRAIL = (240, 120, 60, 255)
 _SKELETON = (60, 140, 230, 255)
+
+CLASS_PALETTE: tuple[tuple[int, int, int, int], ...] = tuple(
+    (int(h[0:2], 16), int(h[2:4], 16), int(h[4:6], 16), 255) for h in [
+        "1f77b4", "aec7e8", "ff7f0e", "ffbb78", "2ca02c", "98df8a", "d62728", "ff9896",
+        "9467bd", "c5b0d5", "8c564b", "c49c94", "e377c2", "f7b6d2", "7f7f7f", "c7c7c7",
+        "bcbd22", "dbdb8d", "17becf", "9edae5"])
+"""Matplotlib's qualitative tab20: class j of the vocabulary is drawn in colour j (mod 20), so a
+class has the same colour in every run and every view."""
+
+NULL_COLOR = (250, 250, 250, 255)
+"""The Null class: near-white (drawn wider), apart from every tab20 colour."""
+
+SETPOINT_UNITS: Mapping[str, str] = {"vx": "m/s", "vy": "m/s", "vz": "m/s", "v": "m/s",
+                                     "yaw_rate": "rad/s", "omega": "rad/s"}
+"""The unit of a set-point by its name, where :meth:`MissionRecorder.setpoints` is not told."""
+
+
+def class_color(index: int) -> tuple[int, int, int, int]:
+    """The colour of class ``index`` of the vocabulary."""
+    return CLASS_PALETTE[index % len(CLASS_PALETTE)]
+
+
+def _hex(color: Sequence[int]) -> str:
+    return "#" + "".join(f"{c:02x}" for c in color[:3])
 
 Columns = list[Any]
 """What an ``Archetype.columns(...)`` call gives (a list of component columns)."""
@@ -196,10 +227,17 @@ class MissionRecorder:
     ``recording_id`` is the caller's name for the run (e.g. ``"corridor-seed3"``): it is the
     recording id and name, so recording the same run twice gives equal recordings. Use as a
     context manager, or call :meth:`close` at the end.
+
+    What the run will log shapes the blueprint: ``camera``, ``photos``, ``llr`` and
+    ``attention`` say whether onboard frames, photos, per-modality LLRs (LLR fusion) and
+    attention weights (attention fusion) come; the views of the others are left out.
+    ``classes`` (the vocabulary, in order) fixes the class colours and logs their key.
     """
 
     def __init__(self, path: str | Path, recording_id: str, *, application_id: str = "simgesture",
-                 flush_every_s: float = 5.0, sensor_streams: Sequence[str] = ()) -> None:
+                 flush_every_s: float = 5.0, sensor_streams: Sequence[str] = (),
+                 classes: Sequence[str] = (), camera: bool = True, photos: bool = True,
+                 llr: bool = True, attention: bool = True) -> None:
         if not str(recording_id):
             raise ValueError("recording_id must be a non-empty string")
         if not (math.isfinite(flush_every_s) and flush_every_s > 0):
@@ -218,7 +256,10 @@ class MissionRecorder:
         self._rec.set_log_tick_enabled(False)
         self._rec.save(self.path)
         self._rec.send_recording_name(self.recording_id)
-        send_blueprint(self._rec, mission_blueprint(sensor_streams))
+        self._classes = _names(classes, len(classes), "classes")
+        send_blueprint(self._rec, mission_blueprint(
+            sensor_streams, camera=camera, photos=photos, llr=llr, attention=attention,
+            classes=bool(self._classes)))
         self._series: dict[str, _Series] = {}
         self._covered_from: float | None = None  # sim time of the last flush (or first data)
         self._latest = -math.inf
@@ -228,6 +269,12 @@ class MissionRecorder:
         self._done: set[str] = set()  # static extras already logged
         self._last_state: str | None = None
         self._closed = False
+        if self._classes:
+            rows = "\n".join(f"| {name} | `{_hex(class_color(j))}` |"
+                             for j, name in enumerate(self._classes))
+            self._static("recognition/classes", rr.TextDocument(
+                "| class | colour |\n|---|---|\n" + rows
+                + f"\n| Null | `{_hex(NULL_COLOR)}` |", media_type=rr.MediaType.MARKDOWN))
         self._rec.flush()
 
     # ---- plumbing -------------------------------------------------------------------------
@@ -255,11 +302,13 @@ class MissionRecorder:
             self._rec.send_columns(path, indexes=[], columns=columns)
 
     def _buffer(self, path: str, build: Callable[[list[Any]], Columns], times: np.ndarray,
-                part: Any, *, line_name: str | None = None) -> None:
+                part: Any, *, line_name: str | None = None, style: Any = None) -> None:
         series = self._series.get(path)
         if series is None:
             series = self._series[path] = _Series(build)
-            if line_name is not None:
+            if style is not None:
+                self._static(path, style)
+            elif line_name is not None:
                 self._static(path, rr.SeriesLines(names=[line_name]))
         series.times.append(times)
         series.parts.append(part)
@@ -396,16 +445,19 @@ class MissionRecorder:
         self._covered(t)
 
     def sensors(self, stream_id: str, times: np.ndarray, values: np.ndarray,
-                columns: Sequence[str]) -> None:
-        """One sensor stream (``"watch_left.acc"``): values (n, C), one scalar line per column."""
+                columns: Sequence[str], unit: str | None = None) -> None:
+        """One sensor stream (``"watch_left.acc"``): values (n, C), one scalar line per column
+        (``columns``: axis letters, e.g. ``"x"``), named ``"acc x (g)"`` with ``unit``."""
         self._check_open()
         t = _times(times, f"sensors {stream_id}")
         names = _names(columns, len(columns), f"sensors {stream_id} columns")
         v = _rows(values, len(t), f"sensors {stream_id} values", (len(names),))
         base = f"sensors/{stream_path(stream_id)}"
+        modality = stream_id.split(".", 1)[-1]
+        suffix = f" ({unit})" if unit else ""
         for j, name in enumerate(names):
             self._buffer(f"{base}/{_part(name)}", _scalar_columns, t, v[:, j].copy(),
-                         line_name=f"{stream_id}.{name}")
+                         line_name=f"{modality} {name}{suffix}")
         self._covered(t)
 
     def recognition(self, times: np.ndarray, scores: np.ndarray, classes: Sequence[str],
@@ -422,10 +474,12 @@ class MissionRecorder:
         s = _rows(scores, len(t), "recognition scores", (n_classes,))
         for j, name in enumerate(names):
             self._buffer(f"recognition/scores/{_part(name)}", _scalar_columns, t,
-                         s[:, j].copy(), line_name=name)
+                         s[:, j].copy(), style=rr.SeriesLines(
+                             names=[name], colors=[self._color(name, j)], widths=[1.5]))
         if null is not None:
             self._buffer("recognition/scores/Null", _scalar_columns, t,
-                         _rows(null, len(t), "recognition null", ()), line_name="Null")
+                         _rows(null, len(t), "recognition null", ()), style=rr.SeriesLines(
+                             names=["Null"], colors=[NULL_COLOR], widths=[2.5]))
         if llr is not None or attention is not None:
             streams = _names(stream_ids, len(stream_ids), "recognition stream_ids")
             if not streams:
@@ -450,13 +504,41 @@ class MissionRecorder:
                              weights.astype(np.float32))
         self._covered(t)
 
-    def decisions(self, times: np.ndarray, labels: Sequence[str]) -> None:
-        """Accepted gesture decisions (one label per time) as a text log."""
+    def _color(self, name: str, index: int) -> tuple[int, int, int, int]:
+        """A class's colour: by its place in the vocabulary given to the recorder, else by
+        ``index`` (its place in the caller's list)."""
+        if name in self._classes:
+            index = self._classes.index(name)
+        return class_color(index)
+
+    def decisions(self, times: np.ndarray, labels: Sequence[str],
+                  confidences: Sequence[float] | None = None,
+                  marks: Sequence[float] | None = None) -> None:
+        """Accepted gesture decisions (one label per time) as a text log, with each one's
+        ``confidence`` (a probability) where given; ``marks`` (the decided class's score at
+        each time) mark the decisions as points on the class-score plot."""
         self._check_open()
         t = _times(times, "decisions")
         texts = _texts(labels, len(t), "decisions labels")
+        if confidences is not None:
+            conf = _rows(confidences, len(t), "decisions confidences", ())
+            lines = [f"{label} (confidence {c:.2f})" if math.isfinite(c) else label
+                     for label, c in zip(texts, conf, strict=True)]
+        else:
+            lines = texts
         self._buffer("recognition/decisions", _text_columns, t,
-                     (texts, [rr.TextLogLevel.INFO] * len(t)))
+                     (lines, [rr.TextLogLevel.INFO] * len(t)))
+        if marks is not None:
+            y = _rows(marks, len(t), "decisions marks", ())
+            for label in dict.fromkeys(texts):
+                at = np.array([x == label for x in texts])
+                index = self._classes.index(label) if label in self._classes else 0
+                self._buffer(f"recognition/decided/{_part(label)}", _scalar_columns, t[at],
+                             y[at], style=rr.SeriesPoints(
+                                 names=[f"decided: {label}"],
+                                 colors=[self._color(label, index)],
+                                 markers=[rr.components.MarkerShape.Diamond],
+                                 marker_sizes=[6.0]))
         self._covered(t)
 
     def events(self, times: np.ndarray, kinds: Sequence[str], texts: Sequence[str]) -> None:
@@ -470,15 +552,25 @@ class MissionRecorder:
         self._buffer("teleop/events", _text_columns, t, (lines, levels))
         self._covered(t)
 
-    def setpoints(self, times: np.ndarray, values: np.ndarray, names: Sequence[str]) -> None:
-        """Velocity set-points (n, K), one scalar line per name (``"vx"``, ``"yaw_rate"``...)."""
+    def setpoints(self, times: np.ndarray, values: np.ndarray, names: Sequence[str],
+                  units: Sequence[str] | None = None) -> None:
+        """Velocity set-points (n, K), one scalar line per name (``"vx"``, ``"yaw_rate"``...),
+        under ``teleop/setpoints/linear`` (m/s) or ``.../angular`` (rad/s) by its unit
+        (``units``, one per name; else from ``SETPOINT_UNITS``)."""
         self._check_open()
         t = _times(times, "setpoints")
         names = _names(names, len(names), "setpoints names")
         v = _rows(values, len(t), "setpoints values", (len(names),))
-        for j, name in enumerate(names):
-            self._buffer(f"teleop/setpoints/{_part(name)}", _scalar_columns, t, v[:, j].copy(),
-                         line_name=name)
+        if units is None:
+            unknown = [n for n in names if n not in SETPOINT_UNITS]
+            if unknown:
+                raise ValueError(f"setpoints: no unit known for {unknown}; pass units")
+            units = [SETPOINT_UNITS[n] for n in names]
+        units = _texts(units, len(names), "setpoints units")
+        for j, (name, unit) in enumerate(zip(names, units, strict=True)):
+            group = "angular" if unit.startswith("rad") else "linear"
+            self._buffer(f"teleop/setpoints/{group}/{_part(name)}", _scalar_columns, t,
+                         v[:, j].copy(), line_name=f"{name} ({unit})")
         self._covered(t)
 
     def states(self, times: np.ndarray, names: Sequence[str]) -> None:

@@ -23,7 +23,7 @@ from simgesture.envs.world import (
     LandingPad,
     World,
 )
-from simgesture.viz.recorder import MissionRecorder
+from simgesture.viz.recorder import CLASS_PALETTE, NULL_COLOR, MissionRecorder
 from simgesture.viz.view import find_rerun_executable
 from simgesture.viz.view import main as view_main
 
@@ -55,10 +55,13 @@ def rerun_cli(*args: str) -> subprocess.CompletedProcess:
     return subprocess.run([str(RERUN), *args], capture_output=True, text=True, timeout=120)
 
 
-def record_run(path: Path, recording_id: str = "corridor-seed3", bump: float = 0.0) -> Path:
-    """A small synthetic 10 s mission; ``bump`` changes one sensor value."""
+def record_run(path: Path, recording_id: str = "corridor-seed3", bump: float = 0.0,
+               **logs: bool) -> Path:
+    """A small synthetic 10 s mission; ``bump`` changes one sensor value; ``logs``: what the
+    blueprint expects (camera, photos, llr, attention)."""
     rng = np.random.default_rng(3)
-    with MissionRecorder(path, recording_id, sensor_streams=STREAMS) as rec:
+    with MissionRecorder(path, recording_id, sensor_streams=STREAMS, classes=CLASSES,
+                         **logs) as rec:
         rec.world(WORLD, operator_xy=(-4.0, 0.0), operator_yaw=0.0)
 
         t = np.arange(1000) / 100.0  # 10 s at 100 Hz
@@ -77,7 +80,8 @@ def record_run(path: Path, recording_id: str = "corridor-seed3", bump: float = 0
             values[7, 1] += bump if stream == "watch_left.acc" else 0.0
             for second in range(10):
                 sel = (ts >= second) & (ts < second + 1)
-                rec.sensors(stream, ts[sel], values[sel], ["x", "y", "z"])
+                rec.sensors(stream, ts[sel], values[sel], ["x", "y", "z"],
+                            "g" if stream.endswith("acc") else "rad/s")
 
         tr = np.arange(100) / 10.0
         scores = rng.dirichlet(np.ones(len(CLASSES)), size=100)
@@ -87,7 +91,7 @@ def record_run(path: Path, recording_id: str = "corridor-seed3", bump: float = 0
         rec.recognition(tr[50:], scores[50:], CLASSES, attention=attention[50:],
                         stream_ids=STREAMS, null=rng.normal(size=50))  # a Null-class model
 
-        rec.decisions([2.0, 6.5], ["up", "stop"])
+        rec.decisions([2.0, 6.5], ["up", "stop"], [0.91, 0.77], [3.2, 2.5])
         rec.events([2.0, 4.0, 6.5], ["accepted", "ignored", "rejected"],
                    ["takeoff", "low confidence 0.41", "geofence: too high"])
         rec.setpoints(tr, np.stack([np.sin(tr), np.cos(tr), 0 * tr, 0.1 + 0 * tr], axis=1),
@@ -179,8 +183,11 @@ def test_recording_reads_back_with_the_expected_entities(recording):
     assert rows["/recognition/decisions"] == 2
     assert rows["/teleop/events"] == 3
     assert rows["/teleop/state"] == 3
-    for name in ["vx", "vy", "vz", "yaw_rate"]:
-        assert rows[f"/teleop/setpoints/{name}"] == 100
+    for name in ["vx", "vy", "vz"]:
+        assert rows[f"/teleop/setpoints/linear/{name}"] == 100
+    assert rows["/teleop/setpoints/angular/yaw_rate"] == 100
+    assert rows["/recognition/decided/up"] == rows["/recognition/decided/stop"] == 1
+    assert "/recognition/classes" in static
     assert rows["/score/progress"] == rows["/score/collisions"] == 100
     assert rows["/camera/onboard"] == 2
     assert rows["/camera/photos"] == rows["/camera/photo_log"] == 1
@@ -197,23 +204,66 @@ def test_one_timeline_and_no_wall_clock(recording):
     assert columns == {"rerun.controls.RowId", "RecordingInfo:name"}  # no start time
 
 
-def test_blueprint_lays_out_the_views(recording):
+def views_of(recording: Path) -> set:
     views = set()
     for chunk in chunks_of(recording, blueprint=True):
         batch = chunk.to_record_batch()
         if "ViewBlueprint:class_identifier" in batch.schema.names:
             views.add(tuple(batch.column(f"ViewBlueprint:{field}")[0][0].as_py()
                             for field in ("class_identifier", "space_origin")))
-    assert views == {
-        ("3D", "/"), ("TextLog", "/"), ("2D", "/camera/onboard"), ("2D", "/camera/photos"),
-        ("TimeSeries", "/sensors/watch_left/acc"), ("TimeSeries", "/sensors/ring_right/gyro"),
-        ("TimeSeries", "/recognition/scores"), ("TimeSeries", "/recognition/llr"),
-        ("Tensor", "/recognition/attention"), ("TimeSeries", "/teleop/setpoints"),
-        ("TimeSeries", "/score"),
-    }
+    return views
+
+
+ALWAYS = {
+    ("3D", "/"), ("TextLog", "/"),
+    ("TimeSeries", "/sensors/watch_left/acc"), ("TimeSeries", "/sensors/ring_right/gyro"),
+    ("TimeSeries", "/recognition"), ("TextDocument", "/recognition/classes"),
+    ("TimeSeries", "/teleop/setpoints/linear"), ("TimeSeries", "/teleop/setpoints/angular"),
+    ("TimeSeries", "/score"),
+}
+
+
+def test_blueprint_lays_out_the_views(recording):
+    assert views_of(recording) == ALWAYS | {
+        ("2D", "/camera/onboard"), ("2D", "/camera/photos"),
+        ("TimeSeries", "/recognition/llr"), ("Tensor", "/recognition/attention")}
     overrides = [c.entity_path for c in chunks_of(recording, blueprint=True)
                  if c.entity_path.endswith("/ViewContents/overrides/world/trajectory/visualizers")]
     assert len(overrides) == 1  # the trail shows everything up to the time cursor
+
+
+def test_views_of_data_the_run_does_not_log_are_left_out(tmp_path):
+    # no photos and the oracle (neither LLRs nor attention): no "No data available" views
+    bare = record_run(tmp_path / "bare.rrd", photos=False, llr=False, attention=False)
+    assert views_of(bare) == ALWAYS | {("2D", "/camera/onboard")}
+    only_llr = record_run(tmp_path / "llr.rrd", camera=False, attention=False)
+    assert views_of(only_llr) == ALWAYS | {("2D", "/camera/photos"),
+                                           ("TimeSeries", "/recognition/llr")}
+
+
+def static_values(path: Path, entity: str, column: str) -> list:
+    for chunk in chunks_of(path):
+        batch = chunk.to_record_batch()
+        if chunk.entity_path == entity and chunk.is_static and column in batch.schema.names:
+            return batch.column(column)[0].as_py()
+    raise AssertionError(f"no static {column} on {entity}")
+
+
+def test_series_names_colours_and_decisions(recording):
+    # a class keeps its vocabulary colour (tab20) in every run; decisions show their class
+    up = CLASS_PALETTE[CLASSES.index("up")]
+    packed = (up[0] << 24) | (up[1] << 16) | (up[2] << 8) | up[3]
+    assert static_values(recording, "/recognition/scores/up", "SeriesLines:colors") == [packed]
+    assert static_values(recording, "/recognition/decided/up", "SeriesPoints:colors") == [packed]
+    assert len(set(CLASS_PALETTE) | {NULL_COLOR}) == 21  # 20 gestures + Null, all distinct
+    names = static_values(recording, "/sensors/watch_left/acc/x", "SeriesLines:names")
+    assert names == ["acc x (g)"]
+    assert static_values(recording, "/teleop/setpoints/angular/yaw_rate",
+                         "SeriesLines:names") == ["yaw_rate (rad/s)"]
+    texts = [t for c in chunks_of(recording) if c.entity_path == "/recognition/decisions"
+             for t in c.to_record_batch().column("TextLog:text").to_pylist()]
+    assert [t for row in texts for t in (row if isinstance(row, list) else [row])] == [
+        "up (confidence 0.91)", "stop (confidence 0.77)"]
 
 
 def test_same_calls_give_equal_recordings_and_a_change_shows(recording, tmp_path):
