@@ -18,7 +18,8 @@ Attention fusion (rows: the querying modality, columns: the attended one; rows s
 Both: per-class accuracy (``accuracy_by_class.csv``) and ``explain.json`` with everything.
 
 Files: CSVs with a header ``class,<stream ids>`` (``attention_mean.csv``: ``query \\ key``);
-a class without windows has ``nan`` cells. Figures: a PNG heatmap per matrix.
+a class without windows has ``nan`` cells. Figures: a heatmap per matrix, as PNG and as SVG
+(``recognition.heatmap``).
 """
 
 from __future__ import annotations
@@ -168,19 +169,23 @@ def explain(recognizer: Recognizer, dataset: Dataset, out: str | Path,
                         "Mean LLR of each modality for the true class\n"
                         f"rows: true class; {where}", out / "llr_by_class.png",
                         diverging=True, value_label="mean LLR (nats)", row_notes=notes,
+                        row_title="true class", column_title="modality (stream)",
                         notes_header="windows, accuracy"),
             heatmap_png(llr["by_predicted_class"], classes, streams,
                         "Mean LLR of each modality for the predicted class\n"
                         f"rows: predicted class; {where}", out / "llr_by_predicted_class.png",
                         diverging=True, value_label="mean LLR (nats)",
+                        row_title="predicted class", column_title="modality (stream)",
                         row_notes=predicted_notes, notes_header="windows"),
             heatmap_png(np.vstack([llr["share_by_predicted_class"], llr["share"]]),
                         [*classes, "all windows"], streams,
                         "Signed share of each modality in the predicted class's score\n"
                         "llr[m, pred] / sum |llr[., pred]|, mean per predicted class",
                         out / "llr_share.png", diverging=True, limits=(-1.0, 1.0),
-                        value_label="share", row_notes=[*predicted_notes,
-                                                        f"n={len(labels)}"],
+                        value_label="signed share of |LLR| (no unit)",
+                        row_title="predicted class (last row: all windows)",
+                        column_title="modality (stream)",
+                        row_notes=[*predicted_notes, f"n={len(labels)}"],
                         notes_header="windows"),
         ]
         summary["llr"] = {
@@ -216,19 +221,23 @@ def explain(recognizer: Recognizer, dataset: Dataset, out: str | Path,
                         "Mean attention across modalities\n"
                         f"rows: query, columns: key (each row sums to 1); {where}\n"
                         f"{uniform}", out / "attention_mean.png", limits=limits,
-                        value_label="attention weight"),
+                        value_label="attention weight (no unit)",
+                        row_title="query modality", column_title="key modality"),
             heatmap_png(att["received_by_class"], classes, streams,
                         "Attention each modality receives, per true class\n"
                         f"mean over queries and windows; {where}\n{uniform}",
                         out / "attention_received_by_class.png", limits=limits,
-                        value_label="attention weight", row_notes=notes,
+                        value_label="attention weight (no unit)", row_notes=notes,
+                        row_title="true class", column_title="attended modality",
                         notes_header="windows, accuracy"),
         ]
         summary["attention"] = {
             "mean": att["mean"].tolist(),
             "received_by_class": _rows(classes, streams, att["received_by_class"]),
         }
-    summary["files"] = sorted([p.name for p in files] + ["explain.json"])
+    figures = [p.with_suffix(".svg") for p in files if p.suffix == ".png"]
+    summary["files"] = sorted([p.name for p in files + figures if p.is_file()]
+                              + ["explain.json"])
     write_json(out / "explain.json", summary)
     return summary
 

@@ -3,6 +3,7 @@
 import csv
 import json
 
+import matplotlib
 import numpy as np
 import pytest
 import torch
@@ -173,8 +174,13 @@ def test_heatmaps_use_a_diverging_scale_grey_for_missing_and_grow_with_the_matri
     matrix = np.array([[-2.0, 0.0], [1.0, 2.0], [np.nan, 0.5]])
     path = heatmap_png(matrix, ["a", "b", "c"], ["x.acc", "y.gyro"], "t", tmp_path / "h.png",
                        diverging=True)
-    colours = {c for _, c in Image.open(path).convert("RGB").getcolors(1 << 20)}
-    assert {DIVERGING[0], DIVERGING[2], DIVERGING[-1], MISSING} <= colours
+    colours = np.array([c for _, c in Image.open(path).convert("RGB").getcolors(1 << 20)])
+    cmap = matplotlib.colormaps[DIVERGING]
+    # -2, 0 and 2 are the ends and the middle of the scale; NaN is grey.
+    for expected in [*(np.round(255 * np.array(cmap(t)[:3])) for t in (0.0, 0.5, 1.0)),
+                     MISSING]:
+        assert np.abs(colours - expected).max(axis=1).min() <= 1, expected
+    assert path.with_suffix(".svg").is_file()
     small, large = (heatmap_png(np.zeros((n, 2)), [f"r{i}" for i in range(n)],
                                 ["x.acc", "y.gyro"], "t", tmp_path / f"{n}.png")
                     for n in (6, 16))
