@@ -12,15 +12,12 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from simgesture.recognition.decision import ATTRIBUTION_S
 from simgesture.streams.types import Segment
 from simgesture.vocabulary import NULL_LABEL, Gesture
 
 if TYPE_CHECKING:  # only a type here: the study's parent imports this module, kept light
     from simgesture.missions.scenario import Scenario, SuccessSpec
-
-ATTRIBUTION_S = 2.0  # the recogniser's delay: a decision this long after a gesture ends is
-# still about that gesture
-
 
 class EventCounter:
     """Counts the times a per-step flag switches on: a collision or breach is one event
@@ -166,7 +163,12 @@ def attribute(t: float, label: str, gestures: Sequence[Segment],
     """The index of the gesture instance a decision at ``t`` is about: one being performed at
     ``t`` or that ended at most ``within`` before it. The latest such instance of the decided
     gesture if there is one (the recogniser is late, so it may still be deciding the previous
-    gesture while the next one starts), else the latest of any; None during Null."""
+    gesture while the next one starts), else the latest of any; None during Null.
+
+    The span is replay's credit span (``recognition.replay.count``), but the rule is not: there
+    a decision credits every instance of its class whose span holds it, and a wrong-class
+    decision during a gesture is a false activation; here each decision is about one instance,
+    and a wrong-class one makes that gesture's outcome "other"."""
     candidates = [i for i, s in enumerate(gestures) if s.start <= t <= s.end + within]
     if not candidates:
         return None

@@ -32,10 +32,14 @@ from typing import Any
 import numpy as np
 
 from simgesture.recognition.checkpoint import Recognizer
-from simgesture.recognition.decision import DecisionSettings, leads, with_null_column
+from simgesture.recognition.decision import (
+    ATTRIBUTION_S,
+    DecisionSettings,
+    leads,
+    with_null_column,
+)
 from simgesture.recognition.evidence import unreset
 from simgesture.recognition.replay import (
-    CREDIT_S,
     HopScores,
     LoopCounts,
     hop_scores,
@@ -60,7 +64,7 @@ class Targets:
     recall: float = 0.95  # of deliberate gestures, within credit_s of their end
     fa_per_min: float = 0.5  # false activations per Null minute, summed over classes
     dangerous_share: float = 0.1  # a dangerous class's budget relative to another class's
-    credit_s: float = CREDIT_S
+    credit_s: float = ATTRIBUTION_S
     dangerous: frozenset[str] = field(default=DANGEROUS_CLASSES)
 
     def budgets(self, classes: Sequence[str]) -> np.ndarray:

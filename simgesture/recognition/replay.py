@@ -5,7 +5,7 @@ large batches; ``replay`` runs the decision rule over those scores for given per
 ``count`` scores the decisions against the session's labelled segments:
 
 - a gesture *instance* (a segment of a class) is *hit* when a decision of its class falls
-  between its onset and ``credit_s`` after its end;
+  between its onset and ``credit_s`` after its end (``decision.ATTRIBUTION_S`` by default);
 - any other decision is a *false activation*: a *Null* one when no gesture is within its
   credit span at all, a *wrong-class* one when another class's gesture is;
 - hops whose window touches a synchronisation segment or a label the recogniser does not
@@ -22,12 +22,15 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from simgesture.recognition.checkpoint import Recognizer
-from simgesture.recognition.decision import AgreementRule, DecisionSettings, screen
+from simgesture.recognition.decision import (
+    ATTRIBUTION_S,
+    AgreementRule,
+    DecisionSettings,
+    screen,
+)
 from simgesture.recognition.evidence import evidence_decisions
 from simgesture.recognition.windows import WindowSettings, session_windows
 from simgesture.streams.types import Manifest, Session
-
-CREDIT_S = 2.0  # a decision this long after a gesture's end still counts for it
 
 
 @dataclass(frozen=True)
@@ -124,7 +127,7 @@ class LoopCounts:
 
 
 def count(hops: HopScores, times: np.ndarray, classes: np.ndarray, n_classes: int,
-          hop_s: float = DecisionSettings.hop_s, credit_s: float = CREDIT_S) -> LoopCounts:
+          hop_s: float = DecisionSettings.hop_s, credit_s: float = ATTRIBUTION_S) -> LoopCounts:
     """Hits and false activations of decisions (``times``, ``classes``) in one session."""
     span_end = hops.ends + credit_s
     # (G, D): decision d falls in instance g's credit span
@@ -146,7 +149,7 @@ def count(hops: HopScores, times: np.ndarray, classes: np.ndarray, n_classes: in
 
 
 def loop_counts(sessions: Sequence[HopScores], settings: DecisionSettings,
-                credit_s: float = CREDIT_S) -> LoopCounts:
+                credit_s: float = ATTRIBUTION_S) -> LoopCounts:
     """The decision rule replayed over every session, its counts summed."""
     if not sessions:
         raise ValueError("no sessions to replay")
