@@ -14,8 +14,12 @@ def _bench(args: argparse.Namespace) -> int:
     from simgesture.benchmarks import envs, mission, recognizer, study, synth
 
     benches: dict[str, Callable[[list[str]], object]] = {
-        "envs": envs.main, "synth": synth.main, "recognizer": recognizer.main,
-        "mission": mission.main, "study": study.main}
+        "envs": envs.main,
+        "synth": synth.main,
+        "recognizer": recognizer.main,
+        "mission": mission.main,
+        "study": study.main,
+    }
     benches[args.target](args.rest)
     return 0
 
@@ -24,8 +28,10 @@ def _synth(args: argparse.Namespace) -> int:
     from simgesture.streams.synth import synthesize_dataset
 
     synthesize_dataset(args.out, args.participants, args.sessions, args.seed)
-    print(f"dataset written to {args.out}/ "
-          f"({args.participants} participants x {args.sessions} sessions)")
+    print(
+        f"dataset written to {args.out}/ "
+        f"({args.participants} participants x {args.sessions} sessions)"
+    )
     return 0
 
 
@@ -37,9 +43,11 @@ def _import_dataset(args: argparse.Namespace) -> int:
     manifest = read_manifest(root)
     keys = discover_sessions(root, manifest)
     people = sorted({p for p, _ in keys})
-    print(f"dataset {manifest.name!r} written to {root}/ ({len(people)} participants, "
-          f"{len(keys)} sessions, {len(manifest.classes)} classes, streams "
-          f"{', '.join(manifest.stream_ids)})")
+    print(
+        f"dataset {manifest.name!r} written to {root}/ ({len(people)} participants, "
+        f"{len(keys)} sessions, {len(manifest.classes)} classes, streams "
+        f"{', '.join(manifest.stream_ids)})"
+    )
     return 0
 
 
@@ -55,19 +63,40 @@ def _scenario_file(name: str):
     shipped = scenario_path(f"{name}.toml")
     if not shipped.is_file():
         available = sorted(p.stem for p in scenario_path().glob("*.toml"))
-        raise FileNotFoundError(f"no scenario {name!r}: give a .toml path or one of "
-                                f"{', '.join(available)}")
+        raise FileNotFoundError(
+            f"no scenario {name!r}: give a .toml path or one of {', '.join(available)}"
+        )
     return shipped
 
 
 # The MissionScore fields `simgesture run` prints, in this order (score.json has them all).
 RUN_SUMMARY = (
-    "scenario", "recognizer", "rule", "seed", "success", "goals_completed", "goals_total",
-    "time_to_complete_s", "collisions", "geofence_breaches", "commands_accepted",
-    "unintended_commands", "recognition_accuracy", "gestures_performed",
-    "gestures_accepted_intended", "gestures_accepted_other", "gestures_missed", "recall",
-    "false_activations_per_null_minute", "median_latency_from_end_s",
-    "mean_latency_from_onset_s", "pending_goal", "failure_reason", "sim_time_s", "wall_time_s")
+    "scenario",
+    "recognizer",
+    "rule",
+    "seed",
+    "success",
+    "goals_completed",
+    "goals_total",
+    "time_to_complete_s",
+    "collisions",
+    "geofence_breaches",
+    "commands_accepted",
+    "unintended_commands",
+    "recognition_accuracy",
+    "gestures_performed",
+    "gestures_accepted_intended",
+    "gestures_accepted_other",
+    "gestures_missed",
+    "recall",
+    "false_activations_per_null_minute",
+    "median_latency_from_end_s",
+    "mean_latency_from_onset_s",
+    "pending_goal",
+    "failure_reason",
+    "sim_time_s",
+    "wall_time_s",
+)
 
 
 class RunProgress:
@@ -81,10 +110,14 @@ class RunProgress:
     def __call__(self, t: float, running: dict[str, float]) -> None:
         if not sys.stderr.isatty():
             return
-        print(f"\rsim {t:.0f}/{self.time_limit_s:.0f} s, goals "
-              f"{running['goals_completed']:.0f}/{self.goals_total}, "
-              f"{running['commands_accepted']:.0f} commands accepted", end="",
-              file=sys.stderr, flush=True)
+        print(
+            f"\rsim {t:.0f}/{self.time_limit_s:.0f} s, goals "
+            f"{running['goals_completed']:.0f}/{self.goals_total}, "
+            f"{running['commands_accepted']:.0f} commands accepted",
+            end="",
+            file=sys.stderr,
+            flush=True,
+        )
         self.shown = True
 
     def close(self) -> None:
@@ -102,12 +135,21 @@ def _run(args: argparse.Namespace) -> int:
     scenario = load_scenario(_scenario_file(args.scenario))
     out = Path(args.out) if args.out else Path("runs") / scenario.name
     mission = scenario.mission
-    progress = RunProgress(scenario.time_limit_s,
-                           len(mission.waypoints) + len(mission.photo_targets))
+    progress = RunProgress(
+        scenario.time_limit_s, len(mission.waypoints) + len(mission.photo_targets)
+    )
     try:
-        score = run_scenario(scenario, RunOptions(
-            recognizer=args.recognizer, seed=args.seed, out=out, rule=args.rule,
-            camera_fps=0.0 if args.no_camera else args.camera_fps), progress)
+        score = run_scenario(
+            scenario,
+            RunOptions(
+                recognizer=args.recognizer,
+                seed=args.seed,
+                out=out,
+                rule=args.rule,
+                camera_fps=0.0 if args.no_camera else args.camera_fps,
+            ),
+            progress,
+        )
     finally:
         progress.close()
     terms = score.to_dict()
@@ -127,17 +169,29 @@ def _study_spec(args: argparse.Namespace, conditions: str | None):
 
     from simgesture.study.plan import StudySpec, parse_conditions, scenario_files
 
-    paths = [p for pattern in args.scenarios
-             for p in (sorted(glob.glob(pattern)) or [str(_scenario_file(pattern))])]
-    for option, value, least in (("--seeds", args.seeds, 1), ("--workers", args.workers, 0),
-                                 ("--camera-fps", args.camera_fps, 0)):
+    paths = [
+        p
+        for pattern in args.scenarios
+        for p in (sorted(glob.glob(pattern)) or [str(_scenario_file(pattern))])
+    ]
+    for option, value, least in (
+        ("--seeds", args.seeds, 1),
+        ("--workers", args.workers, 0),
+        ("--camera-fps", args.camera_fps, 0),
+    ):
         if value < least:
             raise ValueError(f"{option} must be at least {least}, got {value}")
     if args.time_limit is not None and args.time_limit <= 0:
         raise ValueError(f"--time-limit must be positive, got {args.time_limit}")
-    return StudySpec(scenario_files(paths), parse_conditions(conditions) if conditions else (),
-                     tuple(range(args.seed_offset, args.seed_offset + args.seeds)),
-                     args.record, args.camera_fps, args.time_limit, args.rule)
+    return StudySpec(
+        scenario_files(paths),
+        parse_conditions(conditions) if conditions else (),
+        tuple(range(args.seed_offset, args.seed_offset + args.seeds)),
+        args.record,
+        args.camera_fps,
+        args.time_limit,
+        args.rule,
+    )
 
 
 def _study(args: argparse.Namespace) -> int:
@@ -154,18 +208,31 @@ def _study(args: argparse.Namespace) -> int:
     return 0
 
 
-def _read_dataset(path: str, max_gap_s: float | None = None, rate_tolerance: float | None = None,
-                  skip_bad_sessions: bool = False):
+def _read_dataset(
+    path: str,
+    max_gap_s: float | None = None,
+    rate_tolerance: float | None = None,
+    skip_bad_sessions: bool = False,
+):
     """Read a dataset with a progress line; report repairs and skipped sessions on stderr."""
     from simgesture.streams.recorded import read_dataset
 
     def show(done: int, total: int, key: str) -> None:
-        print(f"\rreading {path}: {done}/{total} sessions ({key})", end="", file=sys.stderr,
-              flush=True)
+        print(
+            f"\rreading {path}: {done}/{total} sessions ({key})",
+            end="",
+            file=sys.stderr,
+            flush=True,
+        )
 
     try:
-        dataset = read_dataset(path, max_gap_s, show, rate_tolerance=rate_tolerance,
-                               skip_bad_sessions=skip_bad_sessions)
+        dataset = read_dataset(
+            path,
+            max_gap_s,
+            show,
+            rate_tolerance=rate_tolerance,
+            skip_bad_sessions=skip_bad_sessions,
+        )
     finally:
         print(file=sys.stderr)
     for session in dataset.sessions:
@@ -175,8 +242,10 @@ def _read_dataset(path: str, max_gap_s: float | None = None, rate_tolerance: flo
         print(f"skipped: {reason}", file=sys.stderr)
     if dataset.skipped:
         total = len(dataset.skipped) + len(dataset.sessions)
-        print(f"skipped {len(dataset.skipped)} of {total} sessions (--skip-bad-sessions)",
-              file=sys.stderr)
+        print(
+            f"skipped {len(dataset.skipped)} of {total} sessions (--skip-bad-sessions)",
+            file=sys.stderr,
+        )
     return dataset
 
 
@@ -214,33 +283,48 @@ def _experiment_spec(args: argparse.Namespace, modalities: str | None = None):
     except ValueError as error:
         raise SystemExit(f"simgesture: --config {args.config}: {error}") from None
     return ExperimentSpec(
-        split=args.split, test=[p for p in args.test.split(",") if p] if args.test else None,
-        config=config, config_name=args.config,
+        split=args.split,
+        test=[p for p in args.test.split(",") if p] if args.test else None,
+        config=config,
+        config_name=args.config,
         modalities=modalities if modalities is not None else args.modalities,
         window=WindowSettings(args.window, args.step, args.threshold),
         train=TrainSettings.for_schedule(
-            args.schedule, max_epochs=args.epochs, patience=args.patience,
-            batch_size=args.batch_size, learning_rate=args.lr, seed=args.seed,
-            device=args.device),
+            args.schedule,
+            max_epochs=args.epochs,
+            patience=args.patience,
+            batch_size=args.batch_size,
+            learning_rate=args.lr,
+            seed=args.seed,
+            device=args.device,
+        ),
         folds=[f for f in args.folds.split(",") if f] if args.folds else None,
-        participants=[p for p in args.participants.split(",") if p]
-        if args.participants else None, validation_participants=args.validation_participants)
+        participants=[p for p in args.participants.split(",") if p] if args.participants else None,
+        validation_participants=args.validation_participants,
+    )
 
 
 def _train(args: argparse.Namespace) -> int:
     from simgesture.recognition.experiment import ProgressLine, run_experiment
 
-    summary = run_experiment(_read_experiment_data(args), _experiment_spec(args), args.out,
-                             progress=ProgressLine)
+    summary = run_experiment(
+        _read_experiment_data(args), _experiment_spec(args), args.out, progress=ProgressLine
+    )
     f1 = summary["macro_f1"]
-    print(f"{summary['split']} {summary['config']} {summary['fusion']}: macro F1 "
-          f"{f1['mean']:.3f} ± {f1['std']:.3f} over {len(summary['folds'])} folds "
-          f"-> {args.out}/metrics.json")
-    figures = [f"{rule} accuracy {summary[f'segment_{rule}_accuracy']['mean']:.3f}, macro F1 "
-               f"{summary[f'segment_{rule}_macro_f1']['mean']:.3f}"
-               for rule in ("vote", "evidence")]
-    print(f"segments ({summary['segments']}): {'; '.join(figures)} "
-          f"-> {args.out}/predictions_segments.csv")
+    print(
+        f"{summary['split']} {summary['config']} {summary['fusion']}: macro F1 "
+        f"{f1['mean']:.3f} ± {f1['std']:.3f} over {len(summary['folds'])} folds "
+        f"-> {args.out}/metrics.json"
+    )
+    figures = [
+        f"{rule} accuracy {summary[f'segment_{rule}_accuracy']['mean']:.3f}, macro F1 "
+        f"{summary[f'segment_{rule}_macro_f1']['mean']:.3f}"
+        for rule in ("vote", "evidence")
+    ]
+    print(
+        f"segments ({summary['segments']}): {'; '.join(figures)} "
+        f"-> {args.out}/predictions_segments.csv"
+    )
     return 0
 
 
@@ -253,41 +337,69 @@ def _curve(args: argparse.Namespace) -> int:
 
     counts = [int(c) for c in args.counts.split(",") if c.strip()]
     study = _study_spec(args, None) if args.scenarios else None
-    points = population_curve(_read_experiment_data(args), _experiment_spec(args), counts, study,
-                              Path(args.out), args.workers or os.cpu_count() or 1,
-                              progress=ProgressLine)
+    points = population_curve(
+        _read_experiment_data(args),
+        _experiment_spec(args),
+        counts,
+        study,
+        Path(args.out),
+        args.workers or os.cpu_count() or 1,
+        progress=ProgressLine,
+    )
     for p in points:
-        print(f"{p.participants:3d} participants: macro F1 {p.macro_f1:.3f}, missions "
-              f"{p.successes}/{p.missions}")
+        print(
+            f"{p.participants:3d} participants: macro F1 {p.macro_f1:.3f}, missions "
+            f"{p.successes}/{p.missions}"
+        )
     print(f"curve written to {args.out}/curve.md, curve.csv, curve.png")
     return 0
 
 
 def _add_study_arguments(parser: argparse.ArgumentParser, required: bool = True) -> None:
-    parser.add_argument("--scenarios", nargs="+", required=required,
-                        help="scenario files or globs (scenarios/*.toml), or shipped names")
+    parser.add_argument(
+        "--scenarios",
+        nargs="+",
+        required=required,
+        help="scenario files or globs (scenarios/*.toml), or shipped names",
+    )
     parser.add_argument("--seeds", type=int, default=10, help="seeds per scenario and condition")
-    parser.add_argument("--seed-offset", type=int, default=0,
-                        help="first seed (each scenario and condition flies seeds "
-                             "offset .. offset + seeds - 1)")
-    parser.add_argument("--workers", type=int, default=0,
-                        help="worker processes (default: 0, every core)")
-    parser.add_argument("--record", choices=["failures", "all", "none"], default="failures",
-                        help="which runs keep a Rerun recording")
-    parser.add_argument("--camera-fps", type=float, default=0.0,
-                        help="onboard camera frames in kept recordings")
-    parser.add_argument("--time-limit", type=float, default=None,
-                        help="override every scenario's time limit, s (default: each "
-                             "scenario's own)")
+    parser.add_argument(
+        "--seed-offset",
+        type=int,
+        default=0,
+        help="first seed (each scenario and condition flies seeds offset .. offset + seeds - 1)",
+    )
+    parser.add_argument(
+        "--workers", type=int, default=0, help="worker processes (default: 0, every core)"
+    )
+    parser.add_argument(
+        "--record",
+        choices=["failures", "all", "none"],
+        default="failures",
+        help="which runs keep a Rerun recording",
+    )
+    parser.add_argument(
+        "--camera-fps", type=float, default=0.0, help="onboard camera frames in kept recordings"
+    )
+    parser.add_argument(
+        "--time-limit",
+        type=float,
+        default=None,
+        help="override every scenario's time limit, s (default: each scenario's own)",
+    )
     _add_rule_argument(parser)
 
 
 def _add_rule_argument(parser: argparse.ArgumentParser) -> None:
     from simgesture.recognition.decision import RULES
 
-    parser.add_argument("--rule", choices=RULES, default=None,
-                        help="decision rule: agreement (k of n windows) or evidence (summed "
-                             "over hops with a leak); default: the scenario's")
+    parser.add_argument(
+        "--rule",
+        choices=RULES,
+        default=None,
+        help="decision rule: agreement (k of n windows) or evidence (summed "
+        "over hops with a leak); default: the scenario's",
+    )
 
 
 def _ablate(args: argparse.Namespace) -> int:
@@ -295,69 +407,129 @@ def _ablate(args: argparse.Namespace) -> int:
     from simgesture.recognition.config import BaselineConfig
     from simgesture.recognition.experiment import ProgressLine
 
-    rows = run_ablation(_read_experiment_data(args), _experiment_spec(args, modalities=""),
-                        args.out, progress=ProgressLine,
-                        combinations=parse_combinations(args.combinations),
-                        baseline=None if args.no_baseline else BaselineConfig())
+    rows = run_ablation(
+        _read_experiment_data(args),
+        _experiment_spec(args, modalities=""),
+        args.out,
+        progress=ProgressLine,
+        combinations=parse_combinations(args.combinations),
+        baseline=None if args.no_baseline else BaselineConfig(),
+    )
     for row in rows:
-        print(f"{row['modalities']:22s} {row['recognizer']:9s} macro F1 "
-              f"{row['macro_f1_mean']:.3f} ± {row['macro_f1_std']:.3f}")
+        print(
+            f"{row['modalities']:22s} {row['recognizer']:9s} macro F1 "
+            f"{row['macro_f1_mean']:.3f} ± {row['macro_f1_std']:.3f}"
+        )
     print(f"table written to {args.out}/ablation.md")
     return 0
 
 
 def _add_experiment_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("data", help="dataset folder (dataset.toml + sessions)")
-    parser.add_argument("--max-gap", type=_timing_limit("max_gap_s"), default=None, metavar="S",
-                        help="longest interval between a device's samples that is filled, s "
-                             "(default: the manifest's max_gap_s, else 0.25)")
-    parser.add_argument("--rate-tolerance", type=_timing_limit("rate_tolerance"), default=None,
-                        metavar="F",
-                        help="how far a session's measured sample rate may be from rate_hz, a "
-                             "fraction (default: the manifest's rate_tolerance, else 0.2)")
-    parser.add_argument("--skip-bad-sessions", action="store_true",
-                        help="leave out each session the reader rejects, with its reason, "
-                             "instead of stopping at the first")
-    parser.add_argument("--split", choices=["loso", "lopo"], default="lopo",
-                        help="cross-validation folds: lopo leaves one participant out, loso "
-                             "one session")
-    parser.add_argument("--test", default=None,
-                        help="explicit split: comma-separated test participants (P02,P04); "
-                             "default: the --split folds")
-    parser.add_argument("--fusion", choices=["llr", "attention"], default=None,
-                        help="deep configs only (default: llr)")
-    parser.add_argument("--config", choices=["compact", "paper", "baseline"], default="compact",
-                        help="baseline: per-channel window statistics and logistic regression, "
-                             "C chosen on validation (no epochs, schedule or device)")
-    parser.add_argument("--null-class", action=argparse.BooleanOptionalAction, default=None,
-                        help="deep configs: one more output, Null, trained on the windows of "
-                             "no gesture (default: on for compact, off for paper, the study's)")
+    parser.add_argument(
+        "--max-gap",
+        type=_timing_limit("max_gap_s"),
+        default=None,
+        metavar="S",
+        help="longest interval between a device's samples that is filled, s "
+        "(default: the manifest's max_gap_s, else 0.25)",
+    )
+    parser.add_argument(
+        "--rate-tolerance",
+        type=_timing_limit("rate_tolerance"),
+        default=None,
+        metavar="F",
+        help="how far a session's measured sample rate may be from rate_hz, a "
+        "fraction (default: the manifest's rate_tolerance, else 0.2)",
+    )
+    parser.add_argument(
+        "--skip-bad-sessions",
+        action="store_true",
+        help="leave out each session the reader rejects, with its reason, "
+        "instead of stopping at the first",
+    )
+    parser.add_argument(
+        "--split",
+        choices=["loso", "lopo"],
+        default="lopo",
+        help="cross-validation folds: lopo leaves one participant out, loso one session",
+    )
+    parser.add_argument(
+        "--test",
+        default=None,
+        help="explicit split: comma-separated test participants (P02,P04); "
+        "default: the --split folds",
+    )
+    parser.add_argument(
+        "--fusion",
+        choices=["llr", "attention"],
+        default=None,
+        help="deep configs only (default: llr)",
+    )
+    parser.add_argument(
+        "--config",
+        choices=["compact", "paper", "baseline"],
+        default="compact",
+        help="baseline: per-channel window statistics and logistic regression, "
+        "C chosen on validation (no epochs, schedule or device)",
+    )
+    parser.add_argument(
+        "--null-class",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="deep configs: one more output, Null, trained on the windows of "
+        "no gesture (default: on for compact, off for paper, the study's)",
+    )
     parser.add_argument("--window", type=float, default=3.0, help="window length, s")
     parser.add_argument("--step", type=float, default=1.0, help="window step, s")
-    parser.add_argument("--threshold", type=float, default=0.75,
-                        help="fraction of a window a class must cover")
-    parser.add_argument("--schedule", choices=["fast", "paper"], default="fast",
-                        help="fast: batch 128, one-cycle to lr 3e-3 over 40 epochs; paper: the "
-                             "study's batch 32 at a constant lr 1e-4 for up to 150 epochs")
-    parser.add_argument("--epochs", type=int, default=None,
-                        help="most epochs (default: the schedule's, 40 or 150)")
-    parser.add_argument("--patience", type=int, default=None,
-                        help="epochs without a better validation F1 before stopping "
-                             "(default: the schedule's, 10 or 20)")
-    parser.add_argument("--batch-size", type=int, default=None,
-                        help="default: the schedule's, 128 or 32")
-    parser.add_argument("--lr", type=float, default=None,
-                        help="(peak) learning rate (default: the schedule's, 3e-3 or 1e-4)")
-    parser.add_argument("--seed", type=int, default=0,
-                        help="seed of initialisation, shuffling and sampling")
+    parser.add_argument(
+        "--threshold", type=float, default=0.75, help="fraction of a window a class must cover"
+    )
+    parser.add_argument(
+        "--schedule",
+        choices=["fast", "paper"],
+        default="fast",
+        help="fast: batch 128, one-cycle to lr 3e-3 over 40 epochs; paper: the "
+        "study's batch 32 at a constant lr 1e-4 for up to 150 epochs",
+    )
+    parser.add_argument(
+        "--epochs", type=int, default=None, help="most epochs (default: the schedule's, 40 or 150)"
+    )
+    parser.add_argument(
+        "--patience",
+        type=int,
+        default=None,
+        help="epochs without a better validation F1 before stopping "
+        "(default: the schedule's, 10 or 20)",
+    )
+    parser.add_argument(
+        "--batch-size", type=int, default=None, help="default: the schedule's, 128 or 32"
+    )
+    parser.add_argument(
+        "--lr",
+        type=float,
+        default=None,
+        help="(peak) learning rate (default: the schedule's, 3e-3 or 1e-4)",
+    )
+    parser.add_argument(
+        "--seed", type=int, default=0, help="seed of initialisation, shuffling and sampling"
+    )
     parser.add_argument("--device", default="auto", help="auto (CUDA when present), cpu, cuda")
-    parser.add_argument("--folds", default=None,
-                        help="run only these folds (comma-separated names; default: all)")
-    parser.add_argument("--validation-participants", type=int, default=1,
-                        help="with --test: validate (early stopping, operating points) on "
-                             "this many of the other participants, the first in sorted order")
-    parser.add_argument("--participants", default=None,
-                        help="use only these participants (comma-separated ids; default: all)")
+    parser.add_argument(
+        "--folds", default=None, help="run only these folds (comma-separated names; default: all)"
+    )
+    parser.add_argument(
+        "--validation-participants",
+        type=int,
+        default=1,
+        help="with --test: validate (early stopping, operating points) on "
+        "this many of the other participants, the first in sorted order",
+    )
+    parser.add_argument(
+        "--participants",
+        default=None,
+        help="use only these participants (comma-separated ids; default: all)",
+    )
     parser.add_argument("--out", required=True, help="output folder")
 
 
@@ -367,9 +539,14 @@ class _HelpWithDefaults(argparse.HelpFormatter):
 
     def _get_help_string(self, action: argparse.Action) -> str:
         help_text = action.help or ""
-        if ("default" in help_text or action.default is None or action.default is False
-                or action.default is argparse.SUPPRESS or action.required
-                or not action.option_strings):
+        if (
+            "default" in help_text
+            or action.default is None
+            or action.default is False
+            or action.default is argparse.SUPPRESS
+            or action.required
+            or not action.option_strings
+        ):
             return help_text
         return f"{help_text} (default: %(default)s)"
 
@@ -386,46 +563,71 @@ def _check_numbers(args: argparse.Namespace) -> None:
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="simgesture",
-        description="Drive a MuJoCo quadrotor and rover by wearable-sensed arm gestures.")
+        description="Drive a MuJoCo quadrotor and rover by wearable-sensed arm gestures.",
+    )
     commands = parser.add_subparsers(dest="command", required=True)
 
-    run = commands.add_parser("run", help="fly or drive a mission headless, scored and recorded",
-                              formatter_class=_HelpWithDefaults)
+    run = commands.add_parser(
+        "run",
+        help="fly or drive a mission headless, scored and recorded",
+        formatter_class=_HelpWithDefaults,
+    )
     run.add_argument("scenario", help="a scenario .toml, or the name of a shipped one")
-    run.add_argument("--recognizer", default=None,
-                     help="model[:CKPT] | oracle | confusion:FILE | accuracy:P "
-                          "(default: the scenario's)")
-    run.add_argument("--seed", type=int, default=None,
-                     help="the run's seed (operator, session, recogniser draws); default: "
-                          "the scenario's")
+    run.add_argument(
+        "--recognizer",
+        default=None,
+        help="model[:CKPT] | oracle | confusion:FILE | accuracy:P (default: the scenario's)",
+    )
+    run.add_argument(
+        "--seed",
+        type=int,
+        default=None,
+        help="the run's seed (operator, session, recogniser draws); default: the scenario's",
+    )
     _add_rule_argument(run)
     run.add_argument("--out", default=None, help="output folder (default: runs/<scenario>)")
     camera = run.add_mutually_exclusive_group()
-    camera.add_argument("--camera-fps", type=float, default=2.0,
-                        help="onboard camera frames per second in the recording")
-    camera.add_argument("--no-camera", action="store_true",
-                        help="no onboard camera frames in the recording")
+    camera.add_argument(
+        "--camera-fps",
+        type=float,
+        default=2.0,
+        help="onboard camera frames per second in the recording",
+    )
+    camera.add_argument(
+        "--no-camera", action="store_true", help="no onboard camera frames in the recording"
+    )
     run.set_defaults(handler=_run)
 
     study = commands.add_parser(
-        "study", help="sweep scenarios x recognisers x seeds; results.csv and report.md",
-        formatter_class=_HelpWithDefaults)
+        "study",
+        help="sweep scenarios x recognisers x seeds; results.csv and report.md",
+        formatter_class=_HelpWithDefaults,
+    )
     _add_study_arguments(study)
-    study.add_argument("--conditions", required=True,
-                       help="comma-separated: oracle, model[:CKPT], accuracy:P, "
-                            "confusion:FILE, swap:A>B[@P], each optionally +agreement or "
-                            "+evidence (the decision rule it flies under, e.g. "
-                            "model,model+evidence); 'dangerous' adds a swap probe of every "
-                            "dangerous pair")
+    study.add_argument(
+        "--conditions",
+        required=True,
+        help="comma-separated: oracle, model[:CKPT], accuracy:P, "
+        "confusion:FILE, swap:A>B[@P], each optionally +agreement or "
+        "+evidence (the decision rule it flies under, e.g. "
+        "model,model+evidence); 'dangerous' adds a swap probe of every "
+        "dangerous pair",
+    )
     study.add_argument("--out", required=True, help="study folder (resumed when it exists)")
-    study.add_argument("--backend", choices=["local", "ray"], default="local",
-                       help="local: a process pool on this machine; ray: a Ray cluster")
-    study.add_argument("--ray-address", default=None,
-                       help="an existing Ray cluster (default: start a local one)")
+    study.add_argument(
+        "--backend",
+        choices=["local", "ray"],
+        default="local",
+        help="local: a process pool on this machine; ray: a Ray cluster",
+    )
+    study.add_argument(
+        "--ray-address", default=None, help="an existing Ray cluster (default: start a local one)"
+    )
     study.set_defaults(handler=_study)
 
     synth = commands.add_parser(
-        "synth", help="write a synthetic dataset in the recorded format (claps sync)")
+        "synth", help="write a synthetic dataset in the recorded format (claps sync)"
+    )
     synth.add_argument("--out", required=True, help="dataset folder to write")
     synth.add_argument("--participants", type=int, default=6)
     synth.add_argument("--sessions", type=int, default=5)
@@ -435,57 +637,85 @@ def build_parser() -> argparse.ArgumentParser:
     from simgesture.datasets import DATASETS
 
     imported = commands.add_parser(
-        "import-dataset", help="convert a public wearable dataset into the recorded format",
-        description="Datasets: " + "; ".join(f"{k}: {v[1]}" for k, v in DATASETS.items()))
+        "import-dataset",
+        help="convert a public wearable dataset into the recorded format",
+        description="Datasets: " + "; ".join(f"{k}: {v[1]}" for k, v in DATASETS.items()),
+    )
     imported.add_argument("name", choices=sorted(DATASETS))
     imported.add_argument("--out", required=True, help="dataset folder to write")
     imported.set_defaults(handler=_import_dataset)
 
     train = commands.add_parser(
-        "train", help="cross-validated training of the fused recogniser on a dataset",
-        formatter_class=_HelpWithDefaults)
+        "train",
+        help="cross-validated training of the fused recogniser on a dataset",
+        formatter_class=_HelpWithDefaults,
+    )
     _add_experiment_arguments(train)
-    train.add_argument("--modalities", default=None,
-                       help="stream ids (watch_left.acc) or sensor kinds (acc), "
-                            "comma-separated (default: every stream of the dataset)")
+    train.add_argument(
+        "--modalities",
+        default=None,
+        help="stream ids (watch_left.acc) or sensor kinds (acc), "
+        "comma-separated (default: every stream of the dataset)",
+    )
     train.set_defaults(handler=_train)
 
     ablate = commands.add_parser(
-        "ablate", help="the study's modality ablation: one run per sensor combination",
-        formatter_class=_HelpWithDefaults)
+        "ablate",
+        help="the study's modality ablation: one run per sensor combination",
+        formatter_class=_HelpWithDefaults,
+    )
     _add_experiment_arguments(ablate)
-    ablate.add_argument("--combinations", default=None,
-                        help="the sensor combinations to run, comma-separated "
-                             "(CAP+ACC+GYRO+QUAT,ACC,...; default: the study's 11)")
-    ablate.add_argument("--no-baseline", action="store_true",
-                        help="leave out the table's last row: the linear baseline on every "
-                             "sensor, under the same folds")
+    ablate.add_argument(
+        "--combinations",
+        default=None,
+        help="the sensor combinations to run, comma-separated "
+        "(CAP+ACC+GYRO+QUAT,ACC,...; default: the study's 11)",
+    )
+    ablate.add_argument(
+        "--no-baseline",
+        action="store_true",
+        help="leave out the table's last row: the linear baseline on every "
+        "sensor, under the same folds",
+    )
     ablate.set_defaults(handler=_ablate)
 
     curve = commands.add_parser(
-        "curve", help="held-out macro F1 and mission success against training participants",
-        formatter_class=_HelpWithDefaults)
+        "curve",
+        help="held-out macro F1 and mission success against training participants",
+        formatter_class=_HelpWithDefaults,
+    )
     _add_experiment_arguments(curve)
-    curve.add_argument("--modalities", default=None,
-                       help="stream ids (watch_left.acc) or sensor kinds (acc), "
-                            "comma-separated (default: every stream of the dataset)")
-    curve.add_argument("--counts", default="6,12,24,40",
-                       help="training participant counts, comma-separated (each must leave "
-                            "the test and validation participants out)")
+    curve.add_argument(
+        "--modalities",
+        default=None,
+        help="stream ids (watch_left.acc) or sensor kinds (acc), "
+        "comma-separated (default: every stream of the dataset)",
+    )
+    curve.add_argument(
+        "--counts",
+        default="6,12,24,40",
+        help="training participant counts, comma-separated (each must leave "
+        "the test and validation participants out)",
+    )
     _add_study_arguments(curve, required=False)
     curve.set_defaults(handler=_curve)
 
     commands.add_parser(  # parsed by simgesture.recognition.explain (see _PASS_THROUGH)
-        "explain", help="per-class LLR contributions and attention maps of a checkpoint")
+        "explain", help="per-class LLR contributions and attention maps of a checkpoint"
+    )
     commands.add_parser(  # parsed by simgesture.recognition.tradeoff (see _PASS_THROUGH)
         "operating-points",
-        help="choose a checkpoint's per-class operating points for the loop; trade-off PNG")
+        help="choose a checkpoint's per-class operating points for the loop; trade-off PNG",
+    )
     commands.add_parser(  # parsed by simgesture.recognition.results_table (see _PASS_THROUGH)
-        "results-table", help="cross-validated runs side by side, as a Markdown table")
+        "results-table", help="cross-validated runs side by side, as a Markdown table"
+    )
     commands.add_parser(  # parsed by simgesture.recognition.export (see _PASS_THROUGH)
-        "export", help="write a checkpoint as one ONNX graph and a JSON sidecar")
+        "export", help="write a checkpoint as one ONNX graph and a JSON sidecar"
+    )
     commands.add_parser(  # parsed by simgesture.viz.view (see _PASS_THROUGH)
-        "view", help="open a recording (.rrd) in the Rerun viewer")
+        "view", help="open a recording (.rrd) in the Rerun viewer"
+    )
 
     bench = commands.add_parser("bench", help="run a benchmark and print its figures")
     bench.add_argument("target", choices=["envs", "synth", "recognizer", "mission", "study"])
@@ -495,11 +725,13 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 # Commands that parse their own arguments (so that their --help is their own).
-_PASS_THROUGH = {"explain": "simgesture.recognition.explain",
-                 "operating-points": "simgesture.recognition.tradeoff",
-                 "export": "simgesture.recognition.export",
-                 "results-table": "simgesture.recognition.results_table",
-                 "view": "simgesture.viz.view"}
+_PASS_THROUGH = {
+    "explain": "simgesture.recognition.explain",
+    "operating-points": "simgesture.recognition.tradeoff",
+    "export": "simgesture.recognition.export",
+    "results-table": "simgesture.recognition.results_table",
+    "view": "simgesture.viz.view",
+}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -40,10 +40,15 @@ def multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
     aw, ax, ay, az = a[..., 0], a[..., 1], a[..., 2], a[..., 3]
     bw, bx, by, bz = b[..., 0], b[..., 1], b[..., 2], b[..., 3]
-    return np.stack([aw * bw - ax * bx - ay * by - az * bz,
-                     aw * bx + ax * bw + ay * bz - az * by,
-                     aw * by - ax * bz + ay * bw + az * bx,
-                     aw * bz + ax * by - ay * bx + az * bw], axis=-1)
+    return np.stack(
+        [
+            aw * bw - ax * bx - ay * by - az * bz,
+            aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw,
+        ],
+        axis=-1,
+    )
 
 
 def conjugate(q: np.ndarray) -> np.ndarray:
@@ -74,8 +79,12 @@ def integrate_body_rates(q0: np.ndarray, rates: np.ndarray, dt: np.ndarray) -> n
     out = np.empty((len(rates) + 1, 4))
     out[0] = q0
     angle = np.linalg.norm(rates, axis=1) * dt
-    axis = np.divide(rates, np.linalg.norm(rates, axis=1, keepdims=True),
-                     out=np.zeros_like(rates), where=angle[:, None] > 0)
+    axis = np.divide(
+        rates,
+        np.linalg.norm(rates, axis=1, keepdims=True),
+        out=np.zeros_like(rates),
+        where=angle[:, None] > 0,
+    )
     steps = from_axis_angle(axis, angle)
     for i, step in enumerate(steps):
         out[i + 1] = multiply(out[i], step)

@@ -44,8 +44,10 @@ class Gesture(enum.IntEnum):
         for gesture, name in _LABELS.items():
             if name.casefold() == key or gesture.name.casefold() == key.replace(" ", "_"):
                 return gesture
-        raise ValueError(f"unknown gesture {label!r}; expected one of: {', '.join(CLASS_NAMES)}"
-                         f" or {NULL_LABEL!r}")
+        raise ValueError(
+            f"unknown gesture {label!r}; expected one of: {', '.join(CLASS_NAMES)}"
+            f" or {NULL_LABEL!r}"
+        )
 
     @property
     def mirror(self) -> Gesture:
@@ -59,10 +61,12 @@ CLASS_NAMES: tuple[str, ...] = tuple(g.label for g in GESTURES)
 NULL_LABEL = Gesture.NULL.label
 SYNC_LABEL = "Clap"
 
-_PAIRS = ((Gesture.BRAKE_FIRE_LEFT, Gesture.BRAKE_FIRE_RIGHT),
-          (Gesture.CUT_ENGINE_LEFT, Gesture.CUT_ENGINE_RIGHT),
-          (Gesture.ENGINE_START_LEFT, Gesture.ENGINE_START_RIGHT),
-          (Gesture.LEFT, Gesture.RIGHT))
+_PAIRS = (
+    (Gesture.BRAKE_FIRE_LEFT, Gesture.BRAKE_FIRE_RIGHT),
+    (Gesture.CUT_ENGINE_LEFT, Gesture.CUT_ENGINE_RIGHT),
+    (Gesture.ENGINE_START_LEFT, Gesture.ENGINE_START_RIGHT),
+    (Gesture.LEFT, Gesture.RIGHT),
+)
 _MIRROR = {**dict(_PAIRS), **{b: a for a, b in _PAIRS}}
 
 
@@ -96,19 +100,38 @@ class Command(enum.Enum):
     PHOTO = "photo"
 
 
-MOTIONS = frozenset({Command.FORWARD, Command.TURN_LEFT, Command.TURN_RIGHT, Command.CLIMB,
-                     Command.DESCEND, Command.APPROACH, Command.RETREAT, Command.FOLLOW})
+MOTIONS = frozenset(
+    {
+        Command.FORWARD,
+        Command.TURN_LEFT,
+        Command.TURN_RIGHT,
+        Command.CLIMB,
+        Command.DESCEND,
+        Command.APPROACH,
+        Command.RETREAT,
+        Command.FOLLOW,
+    }
+)
 
 _COMMON = {
-    Gesture.ENGINE_START_LEFT: Command.START, Gesture.ENGINE_START_RIGHT: Command.START,
-    Gesture.CUT_ENGINE_LEFT: Command.CUT, Gesture.CUT_ENGINE_RIGHT: Command.CUT,
-    Gesture.STRAIGHT: Command.FORWARD, Gesture.LEFT: Command.TURN_LEFT,
-    Gesture.RIGHT: Command.TURN_RIGHT, Gesture.COME_CLOSE: Command.APPROACH,
-    Gesture.MOVE_AWAY: Command.RETREAT, Gesture.FOLLOW: Command.FOLLOW,
-    Gesture.SLOW_DOWN: Command.SLOW_DOWN, Gesture.STOP: Command.STOP,
-    Gesture.BRAKE: Command.BRAKE, Gesture.RELEASE_BRAKE: Command.RELEASE,
-    Gesture.BRAKE_FIRE_LEFT: Command.HAZARD_LEFT, Gesture.BRAKE_FIRE_RIGHT: Command.HAZARD_RIGHT,
-    Gesture.NEGATIVE: Command.CANCEL, Gesture.TAKE_PHOTO: Command.PHOTO,
+    Gesture.ENGINE_START_LEFT: Command.START,
+    Gesture.ENGINE_START_RIGHT: Command.START,
+    Gesture.CUT_ENGINE_LEFT: Command.CUT,
+    Gesture.CUT_ENGINE_RIGHT: Command.CUT,
+    Gesture.STRAIGHT: Command.FORWARD,
+    Gesture.LEFT: Command.TURN_LEFT,
+    Gesture.RIGHT: Command.TURN_RIGHT,
+    Gesture.COME_CLOSE: Command.APPROACH,
+    Gesture.MOVE_AWAY: Command.RETREAT,
+    Gesture.FOLLOW: Command.FOLLOW,
+    Gesture.SLOW_DOWN: Command.SLOW_DOWN,
+    Gesture.STOP: Command.STOP,
+    Gesture.BRAKE: Command.BRAKE,
+    Gesture.RELEASE_BRAKE: Command.RELEASE,
+    Gesture.BRAKE_FIRE_LEFT: Command.HAZARD_LEFT,
+    Gesture.BRAKE_FIRE_RIGHT: Command.HAZARD_RIGHT,
+    Gesture.NEGATIVE: Command.CANCEL,
+    Gesture.TAKE_PHOTO: Command.PHOTO,
 }
 COMMAND_TABLE: dict[Vehicle, dict[Gesture, Command]] = {
     Vehicle.QUADROTOR: {**_COMMON, Gesture.UP: Command.CLIMB, Gesture.DOWN: Command.DESCEND},

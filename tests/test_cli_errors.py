@@ -19,22 +19,45 @@ def one_error_line(capsys, command: str) -> str:
     return err.strip()
 
 
-@pytest.mark.parametrize("argv, message", [
-    (["run", "quadrotor_waypoints", "--seed", "-1"], "--seed must be a finite number at least 0, "
-                                                     "got -1"),
-    (["run", "quadrotor_waypoints", "--camera-fps", "-2"], "--camera-fps must be a finite number "
-                                                           "at least 0, got -2.0"),
-    (["run", "quadrotor_waypoints", "--camera-fps", "nan"], "--camera-fps must be"),
-    (["run", "quadrotor_waypoints", "--camera-fps", "inf"], "--camera-fps must be"),
-    (["run", "quadrotor_waypoints", "--recognizer", "model:"],
-     "recognizer 'model:': no checkpoint after 'model:'"),
-    (["run", "quadrotor_waypoints", "--recognizer", "confusion:"],
-     "recognizer 'confusion:': no file after 'confusion:'"),
-    (["study", "--scenarios", "quadrotor_waypoints", "--conditions", "oracle", "--out", "x",
-      "--seed-offset", "-1"], "--seed-offset must be a finite number at least 0, got -1"),
-    (["train", "no_such_dataset", "--out", "x", "--seed", "-1"], "--seed must be"),
-    (["ablate", "no_such_dataset", "--out", "x", "--seed", "-3"], "--seed must be"),
-])
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (
+            ["run", "quadrotor_waypoints", "--seed", "-1"],
+            "--seed must be a finite number at least 0, got -1",
+        ),
+        (
+            ["run", "quadrotor_waypoints", "--camera-fps", "-2"],
+            "--camera-fps must be a finite number at least 0, got -2.0",
+        ),
+        (["run", "quadrotor_waypoints", "--camera-fps", "nan"], "--camera-fps must be"),
+        (["run", "quadrotor_waypoints", "--camera-fps", "inf"], "--camera-fps must be"),
+        (
+            ["run", "quadrotor_waypoints", "--recognizer", "model:"],
+            "recognizer 'model:': no checkpoint after 'model:'",
+        ),
+        (
+            ["run", "quadrotor_waypoints", "--recognizer", "confusion:"],
+            "recognizer 'confusion:': no file after 'confusion:'",
+        ),
+        (
+            [
+                "study",
+                "--scenarios",
+                "quadrotor_waypoints",
+                "--conditions",
+                "oracle",
+                "--out",
+                "x",
+                "--seed-offset",
+                "-1",
+            ],
+            "--seed-offset must be a finite number at least 0, got -1",
+        ),
+        (["train", "no_such_dataset", "--out", "x", "--seed", "-1"], "--seed must be"),
+        (["ablate", "no_such_dataset", "--out", "x", "--seed", "-3"], "--seed must be"),
+    ],
+)
 def test_bad_numbers_name_the_flag(tmp_path, monkeypatch, capsys, argv, message):
     monkeypatch.chdir(tmp_path)
     assert main(argv) == 2
@@ -45,8 +68,9 @@ def test_bad_numbers_name_the_flag(tmp_path, monkeypatch, capsys, argv, message)
 def confusion_csv(path, cell=None):
     names = [g.label for g in GESTURES]
     rows = [["true \\ predicted", *names]]
-    rows += [[name, *(str(int(i == j) * 10) for j in range(len(names)))]
-             for i, name in enumerate(names)]
+    rows += [
+        [name, *(str(int(i == j) * 10) for j in range(len(names)))] for i, name in enumerate(names)
+    ]
     if cell is not None:
         rows[3][5] = cell
     with path.open("w", newline="") as handle:
@@ -54,17 +78,33 @@ def confusion_csv(path, cell=None):
     return path, names[2], names[4]  # the file, the row's and the column's class
 
 
-@pytest.mark.parametrize("cell, problem", [("nan", "'nan' is not a finite, non-negative count"),
-                                           ("inf", "'inf' is not a finite"),
-                                           ("-1", "'-1' is not a finite, non-negative count"),
-                                           ("many", "'many' is not a number")])
+@pytest.mark.parametrize(
+    "cell, problem",
+    [
+        ("nan", "'nan' is not a finite, non-negative count"),
+        ("inf", "'inf' is not a finite"),
+        ("-1", "'-1' is not a finite, non-negative count"),
+        ("many", "'many' is not a number"),
+    ],
+)
 def test_a_bad_confusion_cell_names_file_line_and_column(tmp_path, capsys, cell, problem):
     path, _, column = confusion_csv(tmp_path / "confusion.csv", cell)
     with pytest.raises(ValueError) as error:
         ConfusionBackend.from_csv(path, lambda t: None, np.random.default_rng(0))
     assert str(error.value).startswith(f"{path}:4: column {column!r}: {problem}")
-    assert main(["run", "quadrotor_waypoints", "--recognizer", f"confusion:{path}",
-                 "--out", str(tmp_path / "run")]) == 2
+    assert (
+        main(
+            [
+                "run",
+                "quadrotor_waypoints",
+                "--recognizer",
+                f"confusion:{path}",
+                "--out",
+                str(tmp_path / "run"),
+            ]
+        )
+        == 2
+    )
     assert f"{path}:4: column {column!r}" in one_error_line(capsys, "run")
 
 
@@ -88,9 +128,12 @@ def option_help(help_text: str) -> dict[str, str]:
     return entries
 
 
-REQUIRED = {"run": ["quadrotor_waypoints"],
-            "study": ["--scenarios", "s", "--conditions", "oracle", "--out", "o"],
-            "train": ["data", "--out", "o"], "ablate": ["data", "--out", "o"]}
+REQUIRED = {
+    "run": ["quadrotor_waypoints"],
+    "study": ["--scenarios", "s", "--conditions", "oracle", "--out", "o"],
+    "train": ["data", "--out", "o"],
+    "ablate": ["data", "--out", "o"],
+}
 
 
 @pytest.mark.parametrize("command", sorted(REQUIRED))

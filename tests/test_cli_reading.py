@@ -48,7 +48,8 @@ def test_defaults_refuse_a_bad_session_by_name(
     root = write_timing_dataset(tmp_path / "ds")
     assert main([command, str(root), "--out", str(tmp_path / "out")]) == 2
     assert capsys.readouterr().err.splitlines()[-1] == (
-        f"simgesture {command}: error: {REFUSED['P02']}")
+        f"simgesture {command}: error: {REFUSED['P02']}"
+    )
 
 
 @pytest.mark.parametrize("command", ["train", "ablate"])
@@ -58,14 +59,19 @@ def test_flags_accept_what_the_defaults_refuse(
     root = write_timing_dataset(tmp_path / "ds")
     flags = ("--max-gap", "1", "--rate-tolerance", "0.5")
     assert read_by(command, root, *flags) == ["P01/S1", "P02/S1", "P03/S1", "P04/S1"]
-    assert ("repaired: P04/S1/watch.csv: filled 1 gap (longest 0.350 s) by interpolation"
-            in capsys.readouterr().err.splitlines())
+    assert (
+        "repaired: P04/S1/watch.csv: filled 1 gap (longest 0.350 s) by interpolation"
+        in capsys.readouterr().err.splitlines()
+    )
 
 
-@pytest.mark.parametrize(("flags", "refused"), [
-    (("--max-gap", "0.3"), "P04"),
-    (("--rate-tolerance", "0.2"), "P02"),
-])
+@pytest.mark.parametrize(
+    ("flags", "refused"),
+    [
+        (("--max-gap", "0.3"), "P04"),
+        (("--rate-tolerance", "0.2"), "P02"),
+    ],
+)
 def test_flags_override_the_manifest_and_its_devices(
     tmp_path: Path, capsys: pytest.CaptureFixture, flags: tuple[str, ...], refused: str
 ) -> None:
@@ -83,35 +89,44 @@ def test_skip_bad_sessions_reports_each_reason_and_a_count(
     root = write_timing_dataset(tmp_path / "ds", top="rate_tolerance = 0.5\n")
     assert read_by(command, root, "--skip-bad-sessions") == ["P01/S1", "P02/S1", "P03/S1"]
     assert capsys.readouterr().err.splitlines()[-2:] == [
-        f"skipped: {REFUSED['P04']}", "skipped 1 of 4 sessions (--skip-bad-sessions)"]
+        f"skipped: {REFUSED['P04']}",
+        "skipped 1 of 4 sessions (--skip-bad-sessions)",
+    ]
     assert read_by(command, root, "--skip-bad-sessions", "--rate-tolerance", "0.1") == ["P01/S1"]
     assert capsys.readouterr().err.splitlines()[-4:] == [
-        *(f"skipped: {REFUSED[p]}".replace("20%", "10%").replace("0.2)", "0.1)")
-          for p in ("P02", "P03", "P04")),
-        "skipped 3 of 4 sessions (--skip-bad-sessions)"]
+        *(
+            f"skipped: {REFUSED[p]}".replace("20%", "10%").replace("0.2)", "0.1)")
+            for p in ("P02", "P03", "P04")
+        ),
+        "skipped 3 of 4 sessions (--skip-bad-sessions)",
+    ]
 
 
-def test_skipping_every_session_is_an_error(
-    tmp_path: Path, capsys: pytest.CaptureFixture
-) -> None:
+def test_skipping_every_session_is_an_error(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
     root = write_timing_dataset(tmp_path / "ds", participants=("P03", "P04"))
     assert main(["train", str(root), "--out", str(tmp_path / "out"), "--skip-bad-sessions"]) == 2
     assert capsys.readouterr().err.splitlines()[-1] == (
         f"simgesture train: error: {root}: every session (2) was rejected and skipped; the "
-        f"first: {REFUSED['P03']}")
+        f"first: {REFUSED['P03']}"
+    )
 
 
-@pytest.mark.parametrize(("flag", "value", "problem"), [
-    ("--max-gap", "0", "the value must be a positive number of seconds, got 0.0"),
-    ("--max-gap", "soon", "'soon' is not a number"),
-    ("--rate-tolerance", "20", "the value must be a fraction between 0 and 1 (0.2 is 20 %), "
-                               "got 20.0"),
-])
+@pytest.mark.parametrize(
+    ("flag", "value", "problem"),
+    [
+        ("--max-gap", "0", "the value must be a positive number of seconds, got 0.0"),
+        ("--max-gap", "soon", "'soon' is not a number"),
+        (
+            "--rate-tolerance",
+            "20",
+            "the value must be a fraction between 0 and 1 (0.2 is 20 %), got 20.0",
+        ),
+    ],
+)
 def test_bad_flag_values_are_usage_errors(
     tmp_path: Path, capsys: pytest.CaptureFixture, flag: str, value: str, problem: str
 ) -> None:
     with pytest.raises(SystemExit) as exit_:
         main(["ablate", str(tmp_path), "--out", str(tmp_path / "out"), flag, value])
     assert exit_.value.code == 2
-    assert capsys.readouterr().err.splitlines()[-1].endswith(
-        f"error: argument {flag}: {problem}")
+    assert capsys.readouterr().err.splitlines()[-1].endswith(f"error: argument {flag}: {problem}")

@@ -43,6 +43,7 @@ def test_non_finite_numbers_are_null_in_the_json():
 
 def strict_json(text: str):
     """``text`` parsed as strict JSON: NaN or Infinity fail."""
+
     def refuse(constant: str):
         raise AssertionError(f"{constant} in the JSON")
 
@@ -60,8 +61,9 @@ def test_a_reused_out_folder_keeps_no_stale_photos(tmp_path, capsys):
     out = tmp_path / "run"
     (out / "photos").mkdir(parents=True)
     (out / "photos" / "photo_00_0012.50s.png").write_bytes(b"an earlier run's")
-    assert main(["run", str(SHORT), "--recognizer", "oracle", "--no-camera",
-                 "--out", str(out)]) == 0
+    assert (
+        main(["run", str(SHORT), "--recognizer", "oracle", "--no-camera", "--out", str(out)]) == 0
+    )
     captured = capsys.readouterr()
     summary = strict_json(captured.out)
     assert summary["success"] and summary["recognizer"] == "oracle"

@@ -33,8 +33,11 @@ def test_every_manifest_example_is_a_valid_manifest(tmp_path: Path) -> None:
 
 def test_the_smallest_dataset_reads(tmp_path: Path) -> None:
     text = (DOCS / "recorded-format.md").read_text()
-    files = {before.strip("`"): body for before, body in blocks(text)
-             if before.startswith("`") and before.endswith("`")}
+    files = {
+        before.strip("`"): body
+        for before, body in blocks(text)
+        if before.startswith("`") and before.endswith("`")
+    }
     assert set(files) == {"dataset.toml", "P01/S1/watch.csv", "P01/S1/labels.csv"}
     for name, body in files.items():
         (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
@@ -45,8 +48,11 @@ def test_the_smallest_dataset_reads(tmp_path: Path) -> None:
 
 
 def _rows(text: str) -> list[list[str]]:
-    return [[cell.strip() for cell in line.strip().strip("|").split("|")]
-            for line in text.splitlines() if line.startswith("| ")]
+    return [
+        [cell.strip() for cell in line.strip().strip("|").split("|")]
+        for line in text.splitlines()
+        if line.startswith("| ")
+    ]
 
 
 def test_the_gesture_table_lists_every_class_by_id() -> None:
@@ -63,8 +69,9 @@ def _names(cell: str) -> list[str]:
 
 
 def test_the_command_table_is_the_code_s() -> None:
-    rows = [r for r in _rows((DOCS / "gestures.md").read_text())
-            if len(r) == 4 and r[1].startswith("`")]
+    rows = [
+        r for r in _rows((DOCS / "gestures.md").read_text()) if len(r) == 4 and r[1].startswith("`")
+    ]
     quadrotor, not_for_rover = {}, set()
     for gesture_cell, command_cell, _, rover in rows:
         names, commands = _names(gesture_cell), _names(command_cell)

@@ -20,6 +20,10 @@ def test_unknown_data_kind_is_a_clear_error():
 
 
 def test_console_script_is_installed():
-    result = subprocess.run([sys.executable, "-m", "simgesture.cli", "--help"],
-                            capture_output=True, text=True, check=True)
+    result = subprocess.run(
+        [sys.executable, "-m", "simgesture.cli", "--help"],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
     assert "study" in result.stdout and "bench" in result.stdout

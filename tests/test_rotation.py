@@ -27,5 +27,4 @@ def test_yaw_of_is_the_heading_of_the_rotated_body_x_axis():
     quats = rotation.canonical(np.random.default_rng(0).normal(size=(50, 4)))
     body_x = rotation.rotate(quats, np.tile([1.0, 0.0, 0.0], (50, 1)))
     for q, x in zip(quats, body_x, strict=True):
-        assert rotation.yaw_of(*map(float, q)) == pytest.approx(math.atan2(x[1], x[0]),
-                                                                abs=1e-12)
+        assert rotation.yaw_of(*map(float, q)) == pytest.approx(math.atan2(x[1], x[0]), abs=1e-12)

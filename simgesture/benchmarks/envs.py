@@ -45,8 +45,8 @@ def _raw_steps_per_second(env: VehicleEnv, count: int, repeats: int) -> float:
 
     return _best_rate(run, count - count % chunk, repeats)
 
-def _env_steps_per_second(env: VehicleEnv, profile: np.ndarray, count: int,
-                          repeats: int) -> float:
+
+def _env_steps_per_second(env: VehicleEnv, profile: np.ndarray, count: int, repeats: int) -> float:
     def run(n: int) -> None:
         for i in range(n):
             env.step(profile[i % len(profile)])
@@ -62,8 +62,9 @@ def _profile(env: VehicleEnv) -> np.ndarray:
     return (amplitude[:, None] * np.sin(2 * np.pi * t[None, :] / 4.0 + phases)).T.copy()
 
 
-def bench_env(name: str, env: VehicleEnv, options: dict, steps: int,
-              repeats: int) -> dict[str, float]:
+def bench_env(
+    name: str, env: VehicleEnv, options: dict, steps: int, repeats: int
+) -> dict[str, float]:
     env.reset(seed=0, options=options)
     profile = _profile(env)
     for action in profile[:100]:  # get into motion before timing
@@ -90,19 +91,24 @@ def main(argv: list[str] | None = None) -> list[dict[str, float]]:
         ("simgesture/Quadrotor-v0", QuadrotorEnv(), {"start_mode": "hover"}),
         ("simgesture/Rover-v0", RoverEnv(), {"start_mode": "enabled"}),
     ]
-    print("unwrapped envs, no rendering, one process "
-          f"({args.steps} steps x best of {args.repeats})")
-    header = (f"{'env':26s} {'ctrl Hz':>7s} {'phys Hz':>7s} {'env steps/s':>12s} "
-              f"{'RTF':>7s} {'raw mj_step/s':>14s} {'physics ratio':>13s}")
+    print(
+        f"unwrapped envs, no rendering, one process ({args.steps} steps x best of {args.repeats})"
+    )
+    header = (
+        f"{'env':26s} {'ctrl Hz':>7s} {'phys Hz':>7s} {'env steps/s':>12s} "
+        f"{'RTF':>7s} {'raw mj_step/s':>14s} {'physics ratio':>13s}"
+    )
     print(header)
     results = []
     for name, env, options in cases:
         r = bench_env(name, env, options, args.steps, args.repeats)
         env.close()
         results.append(r)
-        print(f"{r['env']:26s} {r['control_hz']:7.0f} {r['physics_hz']:7.0f} "
-              f"{r['env_steps_per_s']:12.0f} {r['real_time_factor']:6.0f}x "
-              f"{r['raw_mj_step_per_s']:14.0f} {r['physics_ratio']:13.3f}")
+        print(
+            f"{r['env']:26s} {r['control_hz']:7.0f} {r['physics_hz']:7.0f} "
+            f"{r['env_steps_per_s']:12.0f} {r['real_time_factor']:6.0f}x "
+            f"{r['raw_mj_step_per_s']:14.0f} {r['physics_ratio']:13.3f}"
+        )
     return results
 
 

@@ -20,12 +20,12 @@ from simgesture.missions.scenario import load_scenario
 from simgesture.paths import scenario_path
 
 
-def run_case(scenario_name: str, recognizer: str, camera_fps: float, seconds: float,
-             out: Path) -> tuple[float, float, dict[str, float]]:
+def run_case(
+    scenario_name: str, recognizer: str, camera_fps: float, seconds: float, out: Path
+) -> tuple[float, float, dict[str, float]]:
     scenario = load_scenario(scenario_path(f"{scenario_name}.toml"))
     scenario = dataclasses.replace(scenario, time_limit_s=seconds)
-    episode = Episode(scenario, RunOptions(recognizer=recognizer, out=out,
-                                           camera_fps=camera_fps))
+    episode = Episode(scenario, RunOptions(recognizer=recognizer, out=out, camera_fps=camera_fps))
     started = time.perf_counter()
     score = episode.run()
     episode.recording.close(episode.source.time, episode.source)
@@ -40,17 +40,30 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--seconds", type=float, default=120.0)
     args = parser.parse_args(argv)
     torch.set_num_threads(1)  # one core, as the target says
-    print(f"{args.scenario}, recognizer {args.recognizer}, up to {args.seconds:.0f} s of "
-          "simulation, one thread")
-    header = (f"{'camera':>10s} {'sim s':>7s} {'wall s':>7s} {'x real time':>11s}  "
-              "synthesis / recognition / control+physics / recording / operator (s)")
+    print(
+        f"{args.scenario}, recognizer {args.recognizer}, up to {args.seconds:.0f} s of "
+        "simulation, one thread"
+    )
+    header = (
+        f"{'camera':>10s} {'sim s':>7s} {'wall s':>7s} {'x real time':>11s}  "
+        "synthesis / recognition / control+physics / recording / operator (s)"
+    )
     print(header)
     with tempfile.TemporaryDirectory() as folder:
         for fps in (0.0, 5.0):
-            sim, wall, split = run_case(args.scenario, args.recognizer, fps, args.seconds,
-                                        Path(folder) / f"fps{fps:g}")
-            parts = " / ".join(f"{split[k]:.2f}" for k in (
-                "synthesis", "recognition", "control_and_physics", "recording", "operator"))
+            sim, wall, split = run_case(
+                args.scenario, args.recognizer, fps, args.seconds, Path(folder) / f"fps{fps:g}"
+            )
+            parts = " / ".join(
+                f"{split[k]:.2f}"
+                for k in (
+                    "synthesis",
+                    "recognition",
+                    "control_and_physics",
+                    "recording",
+                    "operator",
+                )
+            )
             label = "none" if fps == 0 else f"{fps:g} fps"
             print(f"{label:>10s} {sim:7.1f} {wall:7.2f} {sim / wall:10.1f}x  {parts}")
 

@@ -65,15 +65,18 @@ def standard_streams() -> list[StreamShape]:
     """The eight streams of a 3.0 s window, in the standard manifest's order."""
     streams = []
     for side in ("left", "right"):
-        streams += [StreamShape(f"watch_{side}.acc", 3, 300),
-                    StreamShape(f"watch_{side}.gyro", 3, 300),
-                    StreamShape(f"watch_{side}.quat", 4, 300),
-                    StreamShape(f"glove_{side}.capa", 4, 150)]
+        streams += [
+            StreamShape(f"watch_{side}.acc", 3, 300),
+            StreamShape(f"watch_{side}.gyro", 3, 300),
+            StreamShape(f"watch_{side}.quat", 4, 300),
+            StreamShape(f"glove_{side}.capa", 4, 150),
+        ]
     return streams
 
 
-def random_inputs(streams: list[StreamShape], batch: int,
-                  generator: torch.Generator) -> list[torch.Tensor]:
+def random_inputs(
+    streams: list[StreamShape], batch: int, generator: torch.Generator
+) -> list[torch.Tensor]:
     return [torch.randn(batch, s.length, s.channels, generator=generator) for s in streams]
 
 
@@ -87,8 +90,9 @@ def _threads(count: int) -> Iterator[None]:
         torch.set_num_threads(previous)
 
 
-def flops_per_window(model: GestureRecognizer, inputs: list[torch.Tensor],
-                     sequential: bool) -> float:
+def flops_per_window(
+    model: GestureRecognizer, inputs: list[torch.Tensor], sequential: bool
+) -> float:
     """FLOPs of one eval-mode forward pass over ``inputs`` (batch 1)."""
     model.eval()
     with torch.inference_mode(), FlopCounterMode(display=False) as counter:
@@ -96,8 +100,13 @@ def flops_per_window(model: GestureRecognizer, inputs: list[torch.Tensor],
     return float(counter.get_total_flops())
 
 
-def best_per_call(runners: dict[str, Callable[[], object]], repeats: int, warmup: int,
-                  batches: int, batch_seconds: float) -> dict[str, float]:
+def best_per_call(
+    runners: dict[str, Callable[[], object]],
+    repeats: int,
+    warmup: int,
+    batches: int,
+    batch_seconds: float,
+) -> dict[str, float]:
     """Seconds per call of each runner, on one thread, in inference mode.
 
     Each runner is warmed up with ``warmup`` calls, whose last half sizes a batch of calls to
@@ -112,7 +121,7 @@ def best_per_call(runners: dict[str, Callable[[], object]], repeats: int, warmup
                 start = time.perf_counter()
                 run()
                 times.append(time.perf_counter() - start)
-            estimate = statistics.median(times[len(times) // 2:])
+            estimate = statistics.median(times[len(times) // 2 :])
             calls[name] = max(1, round(batch_seconds / estimate))
         for _ in range(repeats):
             for name, run in runners.items():
@@ -126,8 +135,9 @@ def best_per_call(runners: dict[str, Callable[[], object]], repeats: int, warmup
     return best
 
 
-def onnx_runner(model: GestureRecognizer, inputs: list[torch.Tensor], folder: Path
-                ) -> Callable[[], object] | None:
+def onnx_runner(
+    model: GestureRecognizer, inputs: list[torch.Tensor], folder: Path
+) -> Callable[[], object] | None:
     """A batch-1 call of ``model`` exported to ONNX and run by onnxruntime on one thread
     (normalisation inside the graph, as deployed); None without onnxruntime."""
     try:
@@ -141,22 +151,35 @@ def onnx_runner(model: GestureRecognizer, inputs: list[torch.Tensor], folder: Pa
     from simgesture.recognition.windows import WindowSettings
 
     ids = [s.stream_id for s in model.streams]
-    identity = Standardiser({s.stream_id: np.zeros(s.channels, np.float32)
-                             for s in model.streams},
-                            {s.stream_id: np.ones(s.channels, np.float32)
-                             for s in model.streams})
+    identity = Standardiser(
+        {s.stream_id: np.zeros(s.channels, np.float32) for s in model.streams},
+        {s.stream_id: np.ones(s.channels, np.float32) for s in model.streams},
+    )
     window = WindowSettings()
-    recognizer = Recognizer(model, ids, [s.length / window.length_s for s in model.streams],
-                            [f"c{i}" for i in range(model.classes)], identity, window)
+    recognizer = Recognizer(
+        model,
+        ids,
+        [s.length / window.length_s for s in model.streams],
+        [f"c{i}" for i in range(model.classes)],
+        identity,
+        window,
+    )
     export_onnx(recognizer, folder / "model.onnx")
     deployed = OnnxRecognizer.load(folder / "model.onnx", threads=1)
     feeds = deployed.feeds({i: x.numpy() for i, x in zip(ids, inputs, strict=True)})
     return lambda: deployed.run(feeds)
 
 
-def train_step_seconds(model: GestureRecognizer, streams: list[StreamShape], threads: int,
-                       warmup: int, steps: int, repeats: int, slow_step_s: float,
-                       generator: torch.Generator) -> tuple[float, int]:
+def train_step_seconds(
+    model: GestureRecognizer,
+    streams: list[StreamShape],
+    threads: int,
+    warmup: int,
+    steps: int,
+    repeats: int,
+    slow_step_s: float,
+    generator: torch.Generator,
+) -> tuple[float, int]:
     """Seconds per optimisation step on a batch of ``BATCH`` random windows, and the number of
     steps timed. After ``warmup`` steps, the best of ``repeats`` means over ``steps`` steps; a
     model whose first step takes over ``slow_step_s`` gets no further warm-up and at most two
@@ -189,25 +212,36 @@ def train_step_seconds(model: GestureRecognizer, streams: list[StreamShape], thr
     return best, steps * repeats
 
 
-def bench_config(name: str, fusion: str, args: argparse.Namespace,
-                 train_threads: int) -> dict[str, float | str]:
+def bench_config(
+    name: str, fusion: str, args: argparse.Namespace, train_threads: int
+) -> dict[str, float | str]:
     torch.manual_seed(0)
     generator = torch.Generator().manual_seed(0)
     streams = standard_streams()
     model = GestureRecognizer(streams, CLASSES, named_config(name, fusion=fusion))
     window = random_inputs(streams, 1, generator)
     model.eval()
-    runners = {"batched": lambda: model(window), "sequential": lambda: model(window,
-                                                                             sequential=True)}
+    runners = {
+        "batched": lambda: model(window),
+        "sequential": lambda: model(window, sequential=True),
+    }
     with tempfile.TemporaryDirectory() as folder:
         onnx = None if args.no_onnx else onnx_runner(model, window, Path(folder))
         if onnx is not None:
             runners["onnxruntime"] = onnx
-        latency = best_per_call(runners, args.repeats, args.warmup, args.batches,
-                                args.batch_seconds)
+        latency = best_per_call(
+            runners, args.repeats, args.warmup, args.batches, args.batch_seconds
+        )
     step_s, timed_steps = train_step_seconds(
-        model, streams, train_threads, args.train_warmup, args.train_steps, args.repeats,
-        args.slow_step, generator)
+        model,
+        streams,
+        train_threads,
+        args.train_warmup,
+        args.train_steps,
+        args.repeats,
+        args.slow_step,
+        generator,
+    )
     return {
         "config": name,
         "parameters": float(model.parameter_count()),
@@ -238,18 +272,21 @@ def _target_line(r: dict[str, float | str]) -> str:
         return f"{label} {text(value)} <= {text(limit)} {verdict}"
 
     checks = [
-        check("parameters", float(r["parameters"]), TARGET_PARAMETERS,
-              lambda v: f"{v / 1e6:.3g} M"),
+        check(
+            "parameters", float(r["parameters"]), TARGET_PARAMETERS, lambda v: f"{v / 1e6:.3g} M"
+        ),
         check("FLOPs", float(r["gflop"]), TARGET_GFLOP, lambda v: f"{v:.3g} GFLOP"),
-        check("batched latency", float(r["latency_ms"]), TARGET_LATENCY_MS,
-              lambda v: f"{v:.3g} ms"),
+        check(
+            "batched latency", float(r["latency_ms"]), TARGET_LATENCY_MS, lambda v: f"{v:.3g} ms"
+        ),
     ]
     if math.isfinite(float(r["latency_onnx_ms"])):
         onnx = float(r["latency_onnx_ms"])
         moonshot = "met" if onnx <= MOONSHOT_LATENCY_MS else "not met"
-        checks.append(check("onnxruntime latency", onnx, TARGET_LATENCY_MS,
-                            lambda v: f"{v:.3g} ms")
-                      + f" (moonshot <= {MOONSHOT_LATENCY_MS:g} ms {moonshot})")
+        checks.append(
+            check("onnxruntime latency", onnx, TARGET_LATENCY_MS, lambda v: f"{v:.3g} ms")
+            + f" (moonshot <= {MOONSHOT_LATENCY_MS:g} ms {moonshot})"
+        )
     return f"{r['config']:8s} vs compact targets: " + "; ".join(checks)
 
 
@@ -259,43 +296,87 @@ def _ratio(compact: dict, paper: dict, key: str) -> str:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(prog="simgesture bench recognizer", description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--repeats", type=int, default=5,
-                        help="repeats per latency and training figure (best counts)")
-    parser.add_argument("--epoch-windows", type=int, default=320,
-                        help="training windows per epoch for the epoch time (320: 10 batches)")
-    parser.add_argument("--configs", default="compact,paper",
-                        help=f"comma-separated named configs, of {sorted(NAMED_CONFIGS)}")
+    parser = argparse.ArgumentParser(
+        prog="simgesture bench recognizer",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument(
+        "--repeats",
+        type=int,
+        default=5,
+        help="repeats per latency and training figure (best counts)",
+    )
+    parser.add_argument(
+        "--epoch-windows",
+        type=int,
+        default=320,
+        help="training windows per epoch for the epoch time (320: 10 batches)",
+    )
+    parser.add_argument(
+        "--configs",
+        default="compact,paper",
+        help=f"comma-separated named configs, of {sorted(NAMED_CONFIGS)}",
+    )
     parser.add_argument("--fusion", default="llr", choices=FUSIONS)
-    parser.add_argument("--train-threads", type=int, default=0,
-                        help="torch threads for training; 0: torch's default in this process")
-    parser.add_argument("--warmup", type=int, default=20,
-                        help="warm-up calls per latency mode (at least 20)")
+    parser.add_argument(
+        "--train-threads",
+        type=int,
+        default=0,
+        help="torch threads for training; 0: torch's default in this process",
+    )
+    parser.add_argument(
+        "--warmup", type=int, default=20, help="warm-up calls per latency mode (at least 20)"
+    )
     parser.add_argument("--batches", type=int, default=5, help="batches of calls per repeat")
-    parser.add_argument("--batch-seconds", type=float, default=0.1,
-                        help="target length of a batch of latency calls")
+    parser.add_argument(
+        "--batch-seconds", type=float, default=0.1, help="target length of a batch of latency calls"
+    )
     parser.add_argument("--train-warmup", type=int, default=2, help="warm-up training steps")
     parser.add_argument("--train-steps", type=int, default=5, help="training steps per repeat")
-    parser.add_argument("--slow-step", type=float, default=1.0,
-                        help="a first training step slower than this (s) gets 1 step a repeat, "
-                             "at most 2 repeats")
-    parser.add_argument("--no-onnx", action="store_true",
-                        help="skip exporting each config to ONNX and timing it in onnxruntime")
-    parser.add_argument("--no-schedules", action="store_true",
-                        help="skip the real-training comparison of the schedules (minutes)")
-    parser.add_argument("--paper-epochs", type=int, default=None,
-                        help="cap the paper schedule's epochs (default: its own, 150)")
+    parser.add_argument(
+        "--slow-step",
+        type=float,
+        default=1.0,
+        help="a first training step slower than this (s) gets 1 step a repeat, at most 2 repeats",
+    )
+    parser.add_argument(
+        "--no-onnx",
+        action="store_true",
+        help="skip exporting each config to ONNX and timing it in onnxruntime",
+    )
+    parser.add_argument(
+        "--no-schedules",
+        action="store_true",
+        help="skip the real-training comparison of the schedules (minutes)",
+    )
+    parser.add_argument(
+        "--paper-epochs",
+        type=int,
+        default=None,
+        help="cap the paper schedule's epochs (default: its own, 150)",
+    )
     args = parser.parse_args(argv)
     configs = [c.strip() for c in args.configs.split(",") if c.strip()]
     unknown = sorted(set(configs) - set(NAMED_CONFIGS))
     if unknown or not configs:
-        hint = (" (the baseline has no encoders, FLOPs or epochs to benchmark)"
-                if BASELINE in unknown else "")
-        parser.error(f"--configs: unknown {unknown}; expected some of {sorted(NAMED_CONFIGS)}"
-                     + hint)
-    if (args.repeats < 1 or args.epoch_windows < 1 or args.batches < 1 or args.train_steps < 1
-            or args.train_warmup < 1 or args.batch_seconds <= 0 or args.train_threads < 0):
+        hint = (
+            " (the baseline has no encoders, FLOPs or epochs to benchmark)"
+            if BASELINE in unknown
+            else ""
+        )
+        parser.error(
+            f"--configs: unknown {unknown}; expected some of {sorted(NAMED_CONFIGS)}" + hint
+        )
+    if (
+        args.repeats < 1
+        or args.epoch_windows < 1
+        or args.batches < 1
+        or args.train_steps < 1
+        or args.train_warmup < 1
+        or args.batch_seconds <= 0
+        or args.train_threads < 0
+    ):
         parser.error("counts must be positive (--train-threads: 0 or more)")
     if args.warmup < 20:
         parser.error("--warmup: at least 20 calls (the TorchScript recurrence specialises)")
@@ -307,43 +388,59 @@ def main(argv: list[str] | None = None) -> None:
     streams = standard_streams()
     watch = [s for s in streams if s.stream_id.startswith("watch")]
     glove = [s for s in streams if s.stream_id.startswith("glove")]
-    print(f"recognizer, {args.fusion} fusion, {CLASSES} classes, {len(streams)} streams per "
-          f"3.0 s window: {len(watch)} watch x {watch[0].length} samples, {len(glove)} glove x "
-          f"{glove[0].length}; torch {torch.__version__}")
-    print(f"latency: batch 1, 1 thread, inference mode (torch batched and sequential; the same "
-          f"weights in onnxruntime {_onnxruntime_version()}), {args.warmup} warm-up calls per "
-          f"mode, best of {args.repeats} repeats of the median of {args.batches} batches of calls")
-    print(f"training: Adam lr {LEARNING_RATE:g}, batch {BATCH}, random inputs, {train_threads} "
-          f"thread(s) ({thread_source}); epoch = {args.epoch_windows} windows, "
-          "optimisation only")
-    header = (f"{'config':8s} {'params':>9s} {'GFLOP/win':>9s} {'(seq)':>7s} "
-              f"{'batched ms':>10s} {'seq ms':>8s} {'onnx ms':>8s} {'speed-up':>8s} {'s/step':>7s} "
-              f"{'(steps)':>7s} {'s/1k win':>8s} {'s/epoch':>8s}")
+    print(
+        f"recognizer, {args.fusion} fusion, {CLASSES} classes, {len(streams)} streams per "
+        f"3.0 s window: {len(watch)} watch x {watch[0].length} samples, {len(glove)} glove x "
+        f"{glove[0].length}; torch {torch.__version__}"
+    )
+    print(
+        f"latency: batch 1, 1 thread, inference mode (torch batched and sequential; the same "
+        f"weights in onnxruntime {_onnxruntime_version()}), {args.warmup} warm-up calls per "
+        f"mode, best of {args.repeats} repeats of the median of {args.batches} batches of calls"
+    )
+    print(
+        f"training: Adam lr {LEARNING_RATE:g}, batch {BATCH}, random inputs, {train_threads} "
+        f"thread(s) ({thread_source}); epoch = {args.epoch_windows} windows, "
+        "optimisation only"
+    )
+    header = (
+        f"{'config':8s} {'params':>9s} {'GFLOP/win':>9s} {'(seq)':>7s} "
+        f"{'batched ms':>10s} {'seq ms':>8s} {'onnx ms':>8s} {'speed-up':>8s} {'s/step':>7s} "
+        f"{'(steps)':>7s} {'s/1k win':>8s} {'s/epoch':>8s}"
+    )
     print(header)
     results = []
     for name in configs:
         r = bench_config(name, args.fusion, args, train_threads)
         results.append(r)
-        print(f"{r['config']:8s} {r['parameters'] / 1e6:7.3f} M {r['gflop']:9.4f} "
-              f"{r['gflop_sequential']:7.4f} {r['latency_ms']:10.2f} "
-              f"{r['latency_sequential_ms']:8.2f} {r['latency_onnx_ms']:8.2f} "
-              f"{r['speedup']:7.2f}x "
-              f"{r['train_step_s']:7.3f} {int(r['train_steps_timed']):7d} "
-              f"{r['train_s_per_1k']:8.2f} {r['train_s_per_epoch']:8.2f}", flush=True)
+        print(
+            f"{r['config']:8s} {r['parameters'] / 1e6:7.3f} M {r['gflop']:9.4f} "
+            f"{r['gflop_sequential']:7.4f} {r['latency_ms']:10.2f} "
+            f"{r['latency_sequential_ms']:8.2f} {r['latency_onnx_ms']:8.2f} "
+            f"{r['speedup']:7.2f}x "
+            f"{r['train_step_s']:7.3f} {int(r['train_steps_timed']):7d} "
+            f"{r['train_s_per_1k']:8.2f} {r['train_s_per_epoch']:8.2f}",
+            flush=True,
+        )
     for r in results:
         print(_target_line(r))
     by_name = {r["config"]: r for r in results}
     if "compact" in by_name and "paper" in by_name:
         compact, paper = by_name["compact"], by_name["paper"]
-        print(f"compact/paper: parameters {_ratio(compact, paper, 'parameters')}, "
-              f"FLOPs {_ratio(compact, paper, 'gflop')}, "
-              f"latency {_ratio(compact, paper, 'latency_ms')} batched, "
-              f"{_ratio(compact, paper, 'latency_sequential_ms')} sequential")
+        print(
+            f"compact/paper: parameters {_ratio(compact, paper, 'parameters')}, "
+            f"FLOPs {_ratio(compact, paper, 'gflop')}, "
+            f"latency {_ratio(compact, paper, 'latency_ms')} batched, "
+            f"{_ratio(compact, paper, 'latency_sequential_ms')} sequential"
+        )
     if not args.no_schedules:
         from simgesture.benchmarks.schedules import compare_schedules, print_comparison
 
-        print("schedules: compact config trained on LOPO fold P01 of synth 3 participants x 2 "
-              f"sessions (seed 1), {torch.get_num_threads()} thread(s)", flush=True)
+        print(
+            "schedules: compact config trained on LOPO fold P01 of synth 3 participants x 2 "
+            f"sessions (seed 1), {torch.get_num_threads()} thread(s)",
+            flush=True,
+        )
         print_comparison(compare_schedules(max_epochs={"paper": args.paper_epochs}))
     print(f"took {time.perf_counter() - started:.0f} s")
 

@@ -61,14 +61,20 @@ def _small_dataset(participants: int, sessions: int, seed: int) -> dict[str, Win
         for s in range(sessions):
             raw, _ = synthesize_session(style, make_session(style, p, s, seed, devices))
             session = synchronise(raw, manifest)
-            windows[session.key] = (session, session_windows(
-                session, manifest, list(manifest.stream_ids), WindowSettings()))
+            windows[session.key] = (
+                session,
+                session_windows(session, manifest, list(manifest.stream_ids), WindowSettings()),
+            )
     return windows
 
 
-def compare_schedules(participants: int = 3, sessions: int = 2, seed: int = 1,
-                      max_epochs: dict[str, int] | None = None,
-                      progress=print) -> list[ScheduleRun]:
+def compare_schedules(
+    participants: int = 3,
+    sessions: int = 2,
+    seed: int = 1,
+    max_epochs: dict[str, int] | None = None,
+    progress=print,
+) -> list[ScheduleRun]:
     """Train fold P01 of a small synthetic dataset under every schedule."""
     manifest = standard_manifest()
     data = _small_dataset(participants, sessions, seed)
@@ -82,36 +88,50 @@ def compare_schedules(participants: int = 3, sessions: int = 2, seed: int = 1,
     runs = []
     for schedule in SCHEDULES:
         settings = TrainSettings.for_schedule(
-            schedule, max_epochs=(max_epochs or {}).get(schedule), seed=0)
+            schedule, max_epochs=(max_epochs or {}).get(schedule), seed=0
+        )
         torch.manual_seed(0)
         recognizer = Recognizer.create(
-            stream_ids, channels, rates, list(manifest.classes), named_config("compact"),
-            Standardiser.fit([data[k][0] for k in fold.train], stream_ids), WindowSettings())
+            stream_ids,
+            channels,
+            rates,
+            list(manifest.classes),
+            named_config("compact"),
+            Standardiser.fit([data[k][0] for k in fold.train], stream_ids),
+            WindowSettings(),
+        )
         started = time.perf_counter()
 
         def report(r: EpochReport, name: str = schedule, started: float = started) -> None:
             if progress is not None and (r.epoch % 10 == 0 or r.epoch == 1):
-                progress(f"  {name}: epoch {r.epoch} val F1 {r.validation_f1:.3f} best "
-                         f"{r.best_f1:.3f}@{r.best_epoch} ({time.perf_counter() - started:.0f} s)")
+                progress(
+                    f"  {name}: epoch {r.epoch} val F1 {r.validation_f1:.3f} best "
+                    f"{r.best_f1:.3f}@{r.best_epoch} ({time.perf_counter() - started:.0f} s)"
+                )
 
         history = fit(recognizer, train, validation, settings, report)
-        runs.append(ScheduleRun(schedule, settings, history,
-                                int((train.kinds == GESTURE).sum())))
+        runs.append(ScheduleRun(schedule, settings, history, int((train.kinds == GESTURE).sum())))
     return runs
 
 
 def print_comparison(runs: list[ScheduleRun]) -> None:
     target = min(r.best.validation_f1 for r in runs)
-    print(f"{'schedule':8s} {'batch':>5s} {'lr':>7s} {'s/1k win':>8s} {'epochs':>6s} "
-          f"{'best@':>5s} {'best F1':>7s} {'s to F1 ' + format(target, '.3f'):>14s}")
+    print(
+        f"{'schedule':8s} {'batch':>5s} {'lr':>7s} {'s/1k win':>8s} {'epochs':>6s} "
+        f"{'best@':>5s} {'best F1':>7s} {'s to F1 ' + format(target, '.3f'):>14s}"
+    )
     for r in runs:
-        print(f"{r.schedule:8s} {r.settings.batch_size:5d} {r.settings.learning_rate:7.0e} "
-              f"{r.seconds_per_1k_windows:8.2f} {len(r.history):6d} {r.best.epoch:5d} "
-              f"{r.best.validation_f1:7.3f} {r.seconds_to(target):14.1f}")
+        print(
+            f"{r.schedule:8s} {r.settings.batch_size:5d} {r.settings.learning_rate:7.0e} "
+            f"{r.seconds_per_1k_windows:8.2f} {len(r.history):6d} {r.best.epoch:5d} "
+            f"{r.best.validation_f1:7.3f} {r.seconds_to(target):14.1f}"
+        )
     by = {r.schedule: r for r in runs}
     if {"fast", "paper"} <= set(by):
         fast, paper = by["fast"], by["paper"]
         per_window = paper.seconds_per_1k_windows / fast.seconds_per_1k_windows
-        print(f"fast vs paper to validation F1 {target:.3f}: "
-              f"{paper.seconds_to(target) / fast.seconds_to(target):.1f}x faster (target >= 5x); "
-              f"per 1k training windows {per_window:.1f}x")
+        print(
+            f"fast vs paper to validation F1 {target:.3f}: "
+            f"{paper.seconds_to(target) / fast.seconds_to(target):.1f}x faster (target >= 5x); "
+            f"per 1k training windows {per_window:.1f}x"
+        )

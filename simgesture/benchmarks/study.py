@@ -19,18 +19,23 @@ from simgesture.study.runner import run_study
 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(prog="simgesture bench study", description=__doc__)
-    parser.add_argument("--scenarios", nargs="+",
-                        default=["quadrotor_waypoints", "rover_delivery"])
+    parser.add_argument("--scenarios", nargs="+", default=["quadrotor_waypoints", "rover_delivery"])
     parser.add_argument("--conditions", default="oracle,accuracy:0.9")
     parser.add_argument("--seeds", type=int, default=12)
     parser.add_argument("--workers", type=int, nargs="+", default=[1, 2])
     parser.add_argument("--backend", choices=["local", "ray"], default="local")
     args = parser.parse_args(argv)
-    spec = StudySpec(scenario_files([scenario_path(f"{n}.toml") for n in args.scenarios]),
-                     parse_conditions(args.conditions), tuple(range(args.seeds)), "none")
+    spec = StudySpec(
+        scenario_files([scenario_path(f"{n}.toml") for n in args.scenarios]),
+        parse_conditions(args.conditions),
+        tuple(range(args.seeds)),
+        "none",
+    )
     runs = len(spec.runs())
-    print(f"{runs} runs ({len(spec.scenarios)} scenarios x {len(spec.conditions)} conditions "
-          f"x {args.seeds} seeds), backend {args.backend}")
+    print(
+        f"{runs} runs ({len(spec.scenarios)} scenarios x {len(spec.conditions)} conditions "
+        f"x {args.seeds} seeds), backend {args.backend}"
+    )
     baseline = None
     for workers in args.workers:
         with tempfile.TemporaryDirectory() as folder:
@@ -38,8 +43,10 @@ def main(argv: list[str] | None = None) -> None:
             run_study(spec, Path(folder), workers, args.backend, progress=False)
             seconds = time.perf_counter() - started
         baseline = baseline or seconds
-        print(f"{workers} worker(s): {seconds:6.1f} s, {60 * runs / seconds:5.1f} runs/min, "
-              f"speed-up {baseline / seconds:4.2f}x")
+        print(
+            f"{workers} worker(s): {seconds:6.1f} s, {60 * runs / seconds:5.1f} runs/min, "
+            f"speed-up {baseline / seconds:4.2f}x"
+        )
 
 
 if __name__ == "__main__":

@@ -22,8 +22,10 @@ def main(argv: list[str] | None = None) -> None:
     from simgesture.streams.writer import write_raw_session
 
     manifest = standard_manifest()
-    print(f"{'session':8s} {'length':>8s} {'script':>7s} {'sampling':>9s} "
-          f"{'synth':>7s} {'write':>7s} {'synth per 8 min':>16s}")
+    print(
+        f"{'session':8s} {'length':>8s} {'script':>7s} {'sampling':>9s} "
+        f"{'synth':>7s} {'write':>7s} {'synth per 8 min':>16s}"
+    )
     with tempfile.TemporaryDirectory() as folder:
         for style, conditions in plan_dataset(args.sessions, 1, args.seed, manifest):
             started = time.perf_counter()
@@ -33,9 +35,11 @@ def main(argv: list[str] | None = None) -> None:
             written = time.perf_counter()
             length = raw.labels[-1].end
             synth_s = synthesised - started
-            print(f"{raw.key:8s} {length / 60:6.1f} m {split.script:6.2f}s "
-                  f"{split.sampling:8.2f}s {synth_s:6.2f}s {written - synthesised:6.2f}s "
-                  f"{synth_s * 480.0 / length:14.2f} s")
+            print(
+                f"{raw.key:8s} {length / 60:6.1f} m {split.script:6.2f}s "
+                f"{split.sampling:8.2f}s {synth_s:6.2f}s {written - synthesised:6.2f}s "
+                f"{synth_s * 480.0 / length:14.2f} s"
+            )
 
 
 if __name__ == "__main__":

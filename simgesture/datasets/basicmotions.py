@@ -48,8 +48,9 @@ class Trial:
 
 
 def manifest() -> Manifest:
-    device = DeviceSpec(name="watch", side="none", rate_hz=RATE_HZ,
-                        modalities={"acc": ACC, "gyro": GYRO})
+    device = DeviceSpec(
+        name="watch", side="none", rate_hz=RATE_HZ, modalities={"acc": ACC, "gyro": GYRO}
+    )
     return Manifest(name="uea-basicmotions", classes=CLASSES, devices=(device,))
 
 
@@ -59,21 +60,32 @@ def raw_sessions(trials: Iterable[Trial], dev_per_class: int = DEV_PER_CLASS) ->
     dev = set()
     for label in CLASSES:
         of_class = [t.index for t in trials if t.split == "TRAIN" and t.label == label]
-        dev.update(of_class[len(of_class) - dev_per_class:] if dev_per_class else [])
+        dev.update(of_class[len(of_class) - dev_per_class :] if dev_per_class else [])
     sessions = []
     for trial in trials:
         if trial.label not in CLASSES:
             raise ValueError(f"{trial.split} trial {trial.index}: unknown class {trial.label!r}")
         if trial.values.ndim != 2 or trial.values.shape[1] != 6 or len(trial.values) < 2:
-            raise ValueError(f"{trial.split} trial {trial.index}: values have shape "
-                             f"{trial.values.shape}, expected (T >= 2, 6)")
-        group = ("uea-dev" if trial.split == "TRAIN" and trial.index in dev
-                 else f"uea-{trial.split.lower()}")
+            raise ValueError(
+                f"{trial.split} trial {trial.index}: values have shape "
+                f"{trial.values.shape}, expected (T >= 2, 6)"
+            )
+        group = (
+            "uea-dev"
+            if trial.split == "TRAIN" and trial.index in dev
+            else f"uea-{trial.split.lower()}"
+        )
         n = len(trial.values)
         columns = {c: trial.values[:, i] for i, c in enumerate(ACC + GYRO)}
         recording = DeviceRecording("watch", np.arange(n) / RATE_HZ, columns)
-        sessions.append(RawSession(group, f"T{trial.index:02d}", {"watch": recording},
-                                   (Segment(0.0, n / RATE_HZ, trial.label),)))
+        sessions.append(
+            RawSession(
+                group,
+                f"T{trial.index:02d}",
+                {"watch": recording},
+                (Segment(0.0, n / RATE_HZ, trial.label),),
+            )
+        )
     return sessions
 
 
@@ -101,8 +113,10 @@ def parse_arff(text: str, split: str, where: str) -> list[Trial]:
         except ValueError as error:
             raise ValueError(f"{where}:{number}: {error}") from None
         if len(dims) != 6 or len({len(d) for d in dims}) != 1:
-            raise ValueError(f"{where}:{number}: expected 6 dimensions of equal length, got "
-                             f"lengths {[len(d) for d in dims]}")
+            raise ValueError(
+                f"{where}:{number}: expected 6 dimensions of equal length, got "
+                f"lengths {[len(d) for d in dims]}"
+            )
         values = np.array(dims).T
         if not np.isfinite(values).all():
             raise ValueError(f"{where}:{number}: missing or non-finite values")

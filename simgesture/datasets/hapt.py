@@ -37,9 +37,18 @@ RATE_HZ = 50.0
 DECIMALS = 8  # the source holds float32-precision values; 8 decimals keep ~9 digits
 
 ACTIVITIES = {
-    1: "Walking", 2: "Walking Upstairs", 3: "Walking Downstairs", 4: "Sitting", 5: "Standing",
-    6: "Laying", 7: "Stand To Sit", 8: "Sit To Stand", 9: "Sit To Lie", 10: "Lie To Sit",
-    11: "Stand To Lie", 12: "Lie To Stand",
+    1: "Walking",
+    2: "Walking Upstairs",
+    3: "Walking Downstairs",
+    4: "Sitting",
+    5: "Standing",
+    6: "Laying",
+    7: "Stand To Sit",
+    8: "Sit To Stand",
+    9: "Sit To Lie",
+    10: "Lie To Sit",
+    11: "Stand To Lie",
+    12: "Lie To Stand",
 }
 ACC = ("accelerationX", "accelerationY", "accelerationZ")
 GYRO = ("rotationRateX", "rotationRateY", "rotationRateZ")
@@ -57,10 +66,12 @@ class Experiment:
 
 
 def manifest() -> Manifest:
-    device = DeviceSpec(name="phone", side="none", rate_hz=RATE_HZ,
-                        modalities={"acc": ACC, "gyro": GYRO})
-    return Manifest(name="uci-hapt", classes=tuple(ACTIVITIES.values()), devices=(device,),
-                    null_label="Null")
+    device = DeviceSpec(
+        name="phone", side="none", rate_hz=RATE_HZ, modalities={"acc": ACC, "gyro": GYRO}
+    )
+    return Manifest(
+        name="uci-hapt", classes=tuple(ACTIVITIES.values()), devices=(device,), null_label="Null"
+    )
 
 
 def raw_sessions(experiments: Iterable[Experiment]) -> list[RawSession]:
@@ -72,14 +83,21 @@ def raw_sessions(experiments: Iterable[Experiment]) -> list[RawSession]:
         n = len(experiment.labels)
         for name, array in (("acc", experiment.acc), ("gyro", experiment.gyro)):
             if array.shape != (n, 3):
-                raise ValueError(f"user {experiment.user}: {name} has shape {array.shape}, "
-                                 f"expected ({n}, 3) like its labels")
+                raise ValueError(
+                    f"user {experiment.user}: {name} has shape {array.shape}, "
+                    f"expected ({n}, 3) like its labels"
+                )
         values = np.round(np.hstack([experiment.acc, experiment.gyro]), DECIMALS)
         columns = {c: values[:, i] for i, c in enumerate(ACC + GYRO)}
         recording = DeviceRecording("phone", np.arange(n) / RATE_HZ, columns)
-        sessions.append(RawSession(f"P{experiment.user:02d}", f"S{counts[experiment.user]}",
-                                   {"phone": recording},
-                                   label_runs(experiment.labels, ACTIVITIES, RATE_HZ)))
+        sessions.append(
+            RawSession(
+                f"P{experiment.user:02d}",
+                f"S{counts[experiment.user]}",
+                {"phone": recording},
+                label_runs(experiment.labels, ACTIVITIES, RATE_HZ),
+            )
+        )
     return sessions
 
 
@@ -101,12 +119,17 @@ def load_package() -> list[Experiment]:
             where = f"{path}: user {user}, experiment {k}"
             columns = _frame_columns(frame, where)
             if "sequence" in columns and not np.array_equal(
-                    columns["sequence"], np.arange(len(columns["label"]))):
+                columns["sequence"], np.arange(len(columns["label"]))
+            ):
                 raise ValueError(f"{where}: column 'sequence' is not 0, 1, 2, ... (a gap?)")
-            experiments.append(Experiment(
-                int(user), np.column_stack([columns[c] for c in SOURCE_COLUMNS[:3]]),
-                np.column_stack([columns[c] for c in SOURCE_COLUMNS[3:6]]),
-                columns["label"].astype(np.int64)))
+            experiments.append(
+                Experiment(
+                    int(user),
+                    np.column_stack([columns[c] for c in SOURCE_COLUMNS[:3]]),
+                    np.column_stack([columns[c] for c in SOURCE_COLUMNS[3:6]]),
+                    columns["label"].astype(np.int64),
+                )
+            )
     return experiments
 
 
@@ -127,13 +150,25 @@ def _new_index(cls: type, data: dict[str, Any]) -> dict[str, Any]:
     return data
 
 
-_PANDAS = {"pandas.core.frame": {"DataFrame"}, "pandas.core.internals.managers": {"BlockManager"},
-           "pandas.core.indexes.base": {"Index"}, "pandas.core.indexes.range": {"RangeIndex"}}
-_ALLOWED = {("copy_reg", "_reconstructor"), ("copyreg", "_reconstructor"),
-            ("__builtin__", "object"), ("builtins", "object"), ("__builtin__", "slice"),
-            ("builtins", "slice"), ("_codecs", "encode"), ("numpy", "ndarray"),
-            ("numpy", "dtype"), ("numpy.core.multiarray", "_reconstruct"),
-            ("numpy._core.multiarray", "_reconstruct")}
+_PANDAS = {
+    "pandas.core.frame": {"DataFrame"},
+    "pandas.core.internals.managers": {"BlockManager"},
+    "pandas.core.indexes.base": {"Index"},
+    "pandas.core.indexes.range": {"RangeIndex"},
+}
+_ALLOWED = {
+    ("copy_reg", "_reconstructor"),
+    ("copyreg", "_reconstructor"),
+    ("__builtin__", "object"),
+    ("builtins", "object"),
+    ("__builtin__", "slice"),
+    ("builtins", "slice"),
+    ("_codecs", "encode"),
+    ("numpy", "ndarray"),
+    ("numpy", "dtype"),
+    ("numpy.core.multiarray", "_reconstruct"),
+    ("numpy._core.multiarray", "_reconstruct"),
+}
 
 
 class _Unpickler(pickle.Unpickler):

@@ -42,20 +42,29 @@ _SIGHT_GROUPS = (0, 1, scene_lib.COLLISION_GROUP)
 _SIGHT_MASK = np.array([g in _SIGHT_GROUPS for g in range(mujoco.mjNGROUP)], dtype=np.uint8)
 SIGHT_RANGE = 12.0  # m: how far ``sees`` looks by default
 # MuJoCo resets the state itself when it meets these; the env must still end the episode.
-_INSTABILITY_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
-                         mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADCTRL)
+_INSTABILITY_WARNINGS = (
+    mujoco.mjtWarning.mjWARN_BADQPOS,
+    mujoco.mjtWarning.mjWARN_BADQVEL,
+    mujoco.mjtWarning.mjWARN_BADQACC,
+    mujoco.mjtWarning.mjWARN_BADCTRL,
+)
 
 
-def observation_box(accelerometer: bool, extra_low: list[float],
-                    extra_high: list[float]) -> gymnasium.spaces.Box:
+def observation_box(
+    accelerometer: bool, extra_low: list[float], extra_high: list[float]
+) -> gymnasium.spaces.Box:
     """The observation space: position, quaternion, linear and angular velocity, optionally the
     accelerometer, then the vehicle's own entries."""
     lim = STATE_LIMITS
-    high = ([lim.position] * 3 + [1.0] * 4 + [lim.speed] * 3 + [lim.angular_speed] * 3
-            + ([lim.accelerometer] * 3 if accelerometer else []))
+    high = (
+        [lim.position] * 3
+        + [1.0] * 4
+        + [lim.speed] * 3
+        + [lim.angular_speed] * 3
+        + ([lim.accelerometer] * 3 if accelerometer else [])
+    )
     low = [-h for h in high] + list(extra_low)
-    return gymnasium.spaces.Box(np.array(low), np.array(high + list(extra_high)),
-                                dtype=np.float64)
+    return gymnasium.spaces.Box(np.array(low), np.array(high + list(extra_high)), dtype=np.float64)
 
 
 @dataclass(frozen=True)
@@ -100,8 +109,10 @@ class VehicleReadout:
 class VehicleEnv(gymnasium.Env):
     """Base of the simgesture vehicle envs (see the subclasses for the spec)."""
 
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"],
-                                          "render_fps": CONTROL_RATE_HZ}
+    metadata: ClassVar[dict[str, Any]] = {
+        "render_modes": ["rgb_array"],
+        "render_fps": CONTROL_RATE_HZ,
+    }
     vehicle: ClassVar[scene_lib.VehicleSpec]
     action_high: ClassVar[np.ndarray]  # the action box is symmetric: low = -high
 
@@ -119,8 +130,9 @@ class VehicleEnv(gymnasium.Env):
         self.width, self.height = int(width), int(height)
         self.reset_noise_scale = float(reset_noise_scale)
         self.control_dt = 1.0 / CONTROL_RATE_HZ
-        self.action_space = gymnasium.spaces.Box(-self.action_high, self.action_high,
-                                                 dtype=np.float64)
+        self.action_space = gymnasium.spaces.Box(
+            -self.action_high, self.action_high, dtype=np.float64
+        )
         self._high = self.action_high.tolist()
         self._renderer: mujoco.Renderer | None = None
         self._terminated = False
@@ -188,7 +200,8 @@ class VehicleEnv(gymnasium.Env):
     def step(self, action):
         if self._terminated:
             raise gymnasium.error.ResetNeeded(
-                "step() after the episode terminated: call reset() first")
+                "step() after the episode terminated: call reset() first"
+            )
         command, clipped = self._validated(action)
         self._apply(command)
         mujoco.mj_step(self.model, self.data, self.substeps)
@@ -213,13 +226,16 @@ class VehicleEnv(gymnasium.Env):
         """The action as floats clipped to the limits, and whether clipping changed it."""
         values = np.asarray(action, dtype=np.float64)
         if values.shape != self.action_space.shape:
-            raise ValueError(f"action must have shape {self.action_space.shape}, "
-                             f"got {values.shape}")
+            raise ValueError(
+                f"action must have shape {self.action_space.shape}, got {values.shape}"
+            )
         command = values.tolist()
         if not all(map(math.isfinite, command)):  # a sum could overflow on finite values
             raise ValueError(f"action must be finite, got {command}")
-        clipped = [-hi if v < -hi else hi if v > hi else v
-                   for v, hi in zip(command, self._high, strict=True)]
+        clipped = [
+            -hi if v < -hi else hi if v > hi else v
+            for v, hi in zip(command, self._high, strict=True)
+        ]
         return clipped, clipped != command
 
     def render(self) -> np.ndarray | None:
@@ -265,10 +281,17 @@ class VehicleEnv(gymnasium.Env):
 
     def _make_readout(self, info: dict[str, Any]) -> VehicleReadout:
         qpos, qvel = self._pose_state()
-        return VehicleReadout(tuple(qpos[0:3]), tuple(qpos[3:7]), tuple(qvel[0:3]),
-                              tuple(qvel[3:6]), self.mode, bool(info["armed"]),
-                              bool(info["airborne"]), bool(info["collided"]),
-                              bool(info["geofence_breach"]))
+        return VehicleReadout(
+            tuple(qpos[0:3]),
+            tuple(qpos[3:7]),
+            tuple(qvel[0:3]),
+            tuple(qvel[3:6]),
+            self.mode,
+            bool(info["armed"]),
+            bool(info["airborne"]),
+            bool(info["collided"]),
+            bool(info["geofence_breach"]),
+        )
 
     def sees(self, point, max_range: float = SIGHT_RANGE) -> bool:
         """Whether ``point`` (world, m) is within ``max_range`` of the onboard camera, inside
@@ -283,12 +306,22 @@ class VehicleEnv(gymnasium.Env):
             return False
         half = math.radians(float(self.model.cam_fovy[camera])) / 2
         aspect = self.width / self.height
-        if abs(local[1] / depth) > math.tan(half) or abs(local[0] / depth) > math.tan(
-                half) * aspect:
+        if (
+            abs(local[1] / depth) > math.tan(half)
+            or abs(local[0] / depth) > math.tan(half) * aspect
+        ):
             return False
         geom = np.array([-1], dtype=np.int32)
-        distance = mujoco.mj_ray(self.model, self.data, origin, offset / np.linalg.norm(offset),
-                                 _SIGHT_MASK, 1, self._base_body, geom)
+        distance = mujoco.mj_ray(
+            self.model,
+            self.data,
+            origin,
+            offset / np.linalg.norm(offset),
+            _SIGHT_MASK,
+            1,
+            self._base_body,
+            geom,
+        )
         return distance < 0 or distance >= np.linalg.norm(offset) - 0.05
 
     def _new_data(self) -> None:
@@ -300,7 +333,7 @@ class VehicleEnv(gymnasium.Env):
         """Cache the free joint's state once per step (every readout below uses it)."""
         a, v = self._qpos, self._dof
         self._joint_speeds = speeds = self.data.qvel.tolist()
-        self._state = (self.data.qpos[a:a + 7].tolist(), speeds[v:v + 6])
+        self._state = (self.data.qpos[a : a + 7].tolist(), speeds[v : v + 6])
 
     def _pose_state(self) -> tuple[list[float], list[float]]:
         """(qpos[7], qvel[6]) of the free joint: position, quaternion (w x y z); world linear
@@ -313,7 +346,7 @@ class VehicleEnv(gymnasium.Env):
         if solid == 0:
             return ContactReadout(ground, ())
         # Rare path: name what was hit.
-        geoms = self.data.contact.geom[:self.data.ncon]
+        geoms = self.data.contact.geom[: self.data.ncon]
         categories = self._geom_category[geoms]
         involved = (categories == scene_lib.VEHICLE).any(axis=1)
         other = np.where(categories[:, 0] == scene_lib.VEHICLE, geoms[:, 1], geoms[:, 0])[involved]
@@ -324,8 +357,10 @@ class VehicleEnv(gymnasium.Env):
     def _divergence(self) -> str | None:
         for kind, warning in zip(_INSTABILITY_WARNINGS, self._instability_warnings, strict=True):
             if warning.number > 0:
-                return (f"physics diverged: MuJoCo reported {kind.name} (a NaN, infinite or "
-                        "huge value) and reset the state")
+                return (
+                    f"physics diverged: MuJoCo reported {kind.name} (a NaN, infinite or "
+                    "huge value) and reset the state"
+                )
         qpos, qvel = self._state
         if not math.isfinite(sum(qpos) + sum(self._joint_speeds)):  # NaN and inf propagate
             return "physics diverged: non-finite vehicle state"
@@ -335,7 +370,7 @@ class VehicleEnv(gymnasium.Env):
         if max(map(abs, qvel[:3])) > lim.speed:
             return f"physics diverged: vehicle speed above {lim.speed:g} m/s"
         # Every dof but the root's three linear ones is a rotation (body rates, wheels).
-        if max(map(abs, self._joint_speeds[self._dof + 3:])) > lim.angular_speed:
+        if max(map(abs, self._joint_speeds[self._dof + 3 :])) > lim.angular_speed:
             return f"physics diverged: rotation faster than {lim.angular_speed:g} rad/s"
         return None
 
@@ -346,8 +381,10 @@ class VehicleEnv(gymnasium.Env):
 
     def _accelerometer_reading(self) -> list[float]:
         limit = STATE_LIMITS.accelerometer
-        return [-limit if a < -limit else limit if a > limit else a
-                for a in self.data.sensordata[self._accelerometer].tolist()]
+        return [
+            -limit if a < -limit else limit if a > limit else a
+            for a in self.data.sensordata[self._accelerometer].tolist()
+        ]
 
     def _geofence_breach(self, position: list[float]) -> bool:
         fence = self.world.geofence
@@ -372,8 +409,8 @@ class VehicleEnv(gymnasium.Env):
         z = self.ground_clearance if start.z is None else start.z
         yaw = start.yaw + float(jitter[2])
         a = self._qpos
-        self.data.qpos[a:a + 3] = (start.x + jitter[0], start.y + jitter[1], z)
-        self.data.qpos[a + 3:a + 7] = yaw_to_quat(yaw)
+        self.data.qpos[a : a + 3] = (start.x + jitter[0], start.y + jitter[1], z)
+        self.data.qpos[a + 3 : a + 7] = yaw_to_quat(yaw)
         self._read_state()
 
     # -- per vehicle ------------------------------------------------------------------------

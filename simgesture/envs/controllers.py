@@ -61,8 +61,7 @@ class QuadrotorVelocityController:
         self._kr = tuple(w * w for w in p.attitude_frequency)
         self._kw = tuple(2.0 * p.attitude_damping * w for w in p.attitude_frequency)
         # Hot-path constants, looked up once (this runs every control step).
-        self._accel_limits = (p.max_horizontal_accel, p.max_horizontal_accel,
-                              p.max_vertical_accel)
+        self._accel_limits = (p.max_horizontal_accel, p.max_horizontal_accel, p.max_vertical_accel)
         self._inv_tau = 1.0 / p.reference_time_constant
         self._tan_tilt = math.tan(p.max_tilt)
         self.reset((0.0, 0.0, 0.0), 0.0)
@@ -97,8 +96,9 @@ class QuadrotorVelocityController:
             accel_ff[axis] = accel
             ref_v[axis] += accel * dt
             # Leash: never let the reference run away from a blocked vehicle.
-            ref_p[axis] = _clamp(ref_p[axis] + ref_v[axis] * dt,
-                                 position[axis] - leash, position[axis] + leash)
+            ref_p[axis] = _clamp(
+                ref_p[axis] + ref_v[axis] * dt, position[axis] - leash, position[axis] + leash
+            )
         self.ref_yaw_rate = _slew(self.ref_yaw_rate, command[3], p.max_yaw_accel * dt)
 
         qw, qx, qy, qz = quat
@@ -184,8 +184,12 @@ class QuadrotorVelocityController:
             elif y < 0.0 and f + y < 0.0:
                 scale = min(scale, max(0.0, f) / -y)
         yaw *= scale
-        return (_clamp(f0 - yaw, 0.0, fmax), _clamp(f1 + yaw, 0.0, fmax),
-                _clamp(f2 + yaw, 0.0, fmax), _clamp(f3 - yaw, 0.0, fmax))
+        return (
+            _clamp(f0 - yaw, 0.0, fmax),
+            _clamp(f1 + yaw, 0.0, fmax),
+            _clamp(f2 + yaw, 0.0, fmax),
+            _clamp(f3 - yaw, 0.0, fmax),
+        )
 
 
 @dataclass(frozen=True)

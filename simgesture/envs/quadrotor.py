@@ -69,19 +69,27 @@ class QuadrotorEnv(VehicleEnv):
     jitter in m and rad).
     """
 
-    vehicle: ClassVar[VehicleSpec] = VehicleSpec(names.QUADROTOR, names.QUADROTOR_XML,
-                                                 timestep=1.0 / 200.0)
+    vehicle: ClassVar[VehicleSpec] = VehicleSpec(
+        names.QUADROTOR, names.QUADROTOR_XML, timestep=1.0 / 200.0
+    )
     action_high: ClassVar[np.ndarray] = np.array([1.0, 1.0, 1.0, 1.0])
     ground_clearance: ClassVar[float] = 0.0875  # skids 0.5 mm into the floor: in contact
 
-    def __init__(self, render_mode: str | None = None, width: int = 320, height: int = 240,
-                 world=None, reset_noise_scale: float = 0.01,
-                 params: QuadrotorParams | None = None) -> None:
+    def __init__(
+        self,
+        render_mode: str | None = None,
+        width: int = 320,
+        height: int = 240,
+        world=None,
+        reset_noise_scale: float = 0.01,
+        params: QuadrotorParams | None = None,
+    ) -> None:
         super().__init__(render_mode, width, height, world, reset_noise_scale)
         self.params = params or QuadrotorParams()
         self.controller = QuadrotorVelocityController(self.params, self.control_dt)
         self.observation_space = observation_box(
-            accelerometer=True, extra_low=[0.0], extra_high=[len(FlightMode) - 1])
+            accelerometer=True, extra_low=[0.0], extra_high=[len(FlightMode) - 1]
+        )
         self.mode = FlightMode.DISARMED
         self.takeoff_height = DEFAULT_HOVER_HEIGHT
 
@@ -101,8 +109,9 @@ class QuadrotorEnv(VehicleEnv):
         if not (math.isfinite(height) and 0.3 <= height <= 20.0):
             raise ValueError(f"takeoff height must be within [0.3, 20] m, got {height!r}")
         if self.mode is not FlightMode.LANDED:
-            return self._refuse(f"takeoff refused: vehicle is {self.mode.name}, not armed on "
-                                "the ground")
+            return self._refuse(
+                f"takeoff refused: vehicle is {self.mode.name}, not armed on the ground"
+            )
         self.takeoff_height = float(height)
         self._start_controller()
         self.mode = FlightMode.TAKING_OFF
@@ -149,9 +158,9 @@ class QuadrotorEnv(VehicleEnv):
         elif start_mode == "hover":
             hover = self.scene.id(mujoco.mjtObj.mjOBJ_KEY, names.HOVER_KEY)
             mujoco.mj_resetDataKeyframe(self.model, self.data, hover)
-            hover_start = StartPose(start.x, start.y,
-                                    DEFAULT_HOVER_HEIGHT if start.z is None else start.z,
-                                    start.yaw)
+            hover_start = StartPose(
+                start.x, start.y, DEFAULT_HOVER_HEIGHT if start.z is None else start.z, start.yaw
+            )
             self._place(hover_start)
             self.mode = FlightMode.FLYING
             self._start_controller()
@@ -196,11 +205,15 @@ class QuadrotorEnv(VehicleEnv):
             # Done once the reference has arrived and the vehicle has caught up with it, so
             # that hovering starts without the climb's momentum.
             reference_gap = abs(self.takeoff_height - self.controller.ref_position[2])
-            if reference_gap < 0.005 and abs(self.takeoff_height - qpos[2]) < 0.01 and abs(
-                    qvel[2]) < 0.05:
+            if (
+                reference_gap < 0.005
+                and abs(self.takeoff_height - qpos[2]) < 0.01
+                and abs(qvel[2]) < 0.05
+            ):
                 self.mode = FlightMode.FLYING
         elif (self.mode is FlightMode.LANDING and grounded_for >= TOUCHDOWN_SECONDS) or (
-                self.mode is FlightMode.FLYING and grounded_for >= GROUNDED_SECONDS):
+            self.mode is FlightMode.FLYING and grounded_for >= GROUNDED_SECONDS
+        ):
             self.mode = FlightMode.LANDED
 
     def _crashed(self, contacts: ContactReadout) -> bool:
@@ -210,8 +223,9 @@ class QuadrotorEnv(VehicleEnv):
 
     def _observation(self) -> np.ndarray:
         qpos, qvel = self._pose_state()
-        return np.array(qpos + qvel + self._accelerometer_reading() + [float(self.mode)],
-                        dtype=np.float64)
+        return np.array(
+            qpos + qvel + self._accelerometer_reading() + [float(self.mode)], dtype=np.float64
+        )
 
     def _info(self, contacts: ContactReadout, clipped: bool) -> dict[str, Any]:
         info = self._common_info(contacts, clipped)

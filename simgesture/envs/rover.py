@@ -53,21 +53,28 @@ class RoverEnv(VehicleEnv):
     **Arguments**: as ``QuadrotorEnv``, with ``params`` a ``RoverParams``.
     """
 
-    vehicle: ClassVar[VehicleSpec] = VehicleSpec(names.ROVER, names.ROVER_XML,
-                                                 timestep=1.0 / 200.0)
+    vehicle: ClassVar[VehicleSpec] = VehicleSpec(names.ROVER, names.ROVER_XML, timestep=1.0 / 200.0)
     action_high: ClassVar[np.ndarray] = np.array([1.0, 1.0])
     ground_clearance: ClassVar[float] = 0.0795  # wheels 0.5 mm into the floor: in contact
 
-    def __init__(self, render_mode: str | None = None, width: int = 320, height: int = 240,
-                 world=None, reset_noise_scale: float = 0.01,
-                 params: RoverParams | None = None) -> None:
+    def __init__(
+        self,
+        render_mode: str | None = None,
+        width: int = 320,
+        height: int = 240,
+        world=None,
+        reset_noise_scale: float = 0.01,
+        params: RoverParams | None = None,
+    ) -> None:
         super().__init__(render_mode, width, height, world, reset_noise_scale)
         self.params = params or RoverParams()
         self.controller = RoverDriveController(self.params, self.control_dt)
         speed = [-STATE_LIMITS.angular_speed] * 2, [STATE_LIMITS.angular_speed] * 2
         self.observation_space = observation_box(
-            accelerometer=False, extra_low=[*speed[0], 0.0],
-            extra_high=[*speed[1], len(DriveMode) - 1])
+            accelerometer=False,
+            extra_low=[*speed[0], 0.0],
+            extra_high=[*speed[1], len(DriveMode) - 1],
+        )
         self.mode = DriveMode.DISABLED
 
     def _load_world(self, world) -> None:

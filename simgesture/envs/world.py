@@ -46,8 +46,10 @@ def _positive(value: Any, where: str) -> float:
 def _check_fence_order(lower: Vec3, upper: Vec3, where: str) -> None:
     bad = [axis for axis, lo, hi in zip("xyz", lower, upper, strict=True) if not lo < hi]
     if bad:
-        raise ValueError(f"{where}: lower {list(lower)} must be below upper {list(upper)} on "
-                         f"every axis (not on {', '.join(bad)})")
+        raise ValueError(
+            f"{where}: lower {list(lower)} must be below upper {list(upper)} on "
+            f"every axis (not on {', '.join(bad)})"
+        )
 
 
 def _show(point: tuple[float, ...]) -> str:
@@ -129,7 +131,8 @@ class World:
         if duplicates:
             raise ValueError(f"world: names must be unique, repeated: {', '.join(duplicates)}")
         places = [(f"goal {g.name!r}", g.position) for g in self.goals] + [
-            (f"landing pad {p.name!r}", p.xy) for p in self.landing_pads]
+            (f"landing pad {p.name!r}", p.xy) for p in self.landing_pads
+        ]
         for what, point in places:
             self.check_inside(point, f"world: {what}")
 
@@ -141,8 +144,10 @@ class World:
     def check_in_arena(self, point: tuple[float, ...], what: str) -> None:
         """Raise ``ValueError`` naming ``what`` unless ``point`` (x, y, ...) is in the arena."""
         if not self.in_arena(point[0], point[1]):
-            raise ValueError(f"{what} at {_show(point)} is outside the arena "
-                             f"(|x|, |y| < {self.arena_half_size:g} m)")
+            raise ValueError(
+                f"{what} at {_show(point)} is outside the arena "
+                f"(|x|, |y| < {self.arena_half_size:g} m)"
+            )
 
     def check_inside(self, point: tuple[float, ...], what: str) -> None:
         """Raise ``ValueError`` naming ``what`` unless ``point`` (x, y[, z]) is inside the
@@ -154,8 +159,10 @@ class World:
         axes = range(len(point))
         if not all(fence.lower[i] <= point[i] <= fence.upper[i] for i in axes):
             n = len(point)
-            raise ValueError(f"{what} at {_show(point)} is outside the geofence "
-                             f"{_show(fence.lower[:n])}–{_show(fence.upper[:n])}")
+            raise ValueError(
+                f"{what} at {_show(point)} is outside the geofence "
+                f"{_show(fence.lower[:n])}–{_show(fence.upper[:n])}"
+            )
 
     @classmethod
     def from_dict(cls, data: dict[str, Any], where: str = "world") -> World:
@@ -182,25 +189,45 @@ class World:
         for i, b in enumerate(items("boxes")):
             at = f"{where}.boxes[{i}]"
             check_keys(b, {"name", "center", "half_size", "yaw"}, at)
-            boxes.append(BoxObstacle(str(b["name"]), _vec(b.get("center"), 3, f"{at}.center"),
-                                     _vec(b.get("half_size"), 3, f"{at}.half_size"),
-                                     _number(b.get("yaw", 0.0), f"{at}.yaw")))
+            boxes.append(
+                BoxObstacle(
+                    str(b["name"]),
+                    _vec(b.get("center"), 3, f"{at}.center"),
+                    _vec(b.get("half_size"), 3, f"{at}.half_size"),
+                    _number(b.get("yaw", 0.0), f"{at}.yaw"),
+                )
+            )
         for i, c in enumerate(items("cylinders")):
             at = f"{where}.cylinders[{i}]"
             check_keys(c, {"name", "xy", "radius", "height"}, at)
-            cylinders.append(CylinderObstacle(str(c["name"]), _vec(c.get("xy"), 2, f"{at}.xy"),
-                                              _positive(c.get("radius"), f"{at}.radius"),
-                                              _positive(c.get("height"), f"{at}.height")))
+            cylinders.append(
+                CylinderObstacle(
+                    str(c["name"]),
+                    _vec(c.get("xy"), 2, f"{at}.xy"),
+                    _positive(c.get("radius"), f"{at}.radius"),
+                    _positive(c.get("height"), f"{at}.height"),
+                )
+            )
         for i, g in enumerate(items("goals")):
             at = f"{where}.goals[{i}]"
             check_keys(g, {"name", "position", "radius"}, at)
-            goals.append(GoalMarker(str(g["name"]), _vec(g.get("position"), 3, f"{at}.position"),
-                                    _positive(g.get("radius", 0.3), f"{at}.radius")))
+            goals.append(
+                GoalMarker(
+                    str(g["name"]),
+                    _vec(g.get("position"), 3, f"{at}.position"),
+                    _positive(g.get("radius", 0.3), f"{at}.radius"),
+                )
+            )
         for i, p in enumerate(items("landing_pads")):
             at = f"{where}.landing_pads[{i}]"
             check_keys(p, {"name", "xy", "radius"}, at)
-            pads.append(LandingPad(str(p["name"]), _vec(p.get("xy"), 2, f"{at}.xy"),
-                                   _positive(p.get("radius", 0.5), f"{at}.radius")))
+            pads.append(
+                LandingPad(
+                    str(p["name"]),
+                    _vec(p.get("xy"), 2, f"{at}.xy"),
+                    _positive(p.get("radius", 0.5), f"{at}.radius"),
+                )
+            )
         geofence = None
         if "geofence" in data:
             gf = data["geofence"]
@@ -211,11 +238,15 @@ class World:
             _check_fence_order(lower, upper, f"{where}.geofence")
             geofence = Geofence(lower, upper)
         return cls(
-            arena_half_size=_positive(data.get("arena_half_size", 10.0),
-                                      f"{where}.arena_half_size"),
+            arena_half_size=_positive(
+                data.get("arena_half_size", 10.0), f"{where}.arena_half_size"
+            ),
             wall_height=_positive(data.get("wall_height", 0.6), f"{where}.wall_height"),
-            boxes=tuple(boxes), cylinders=tuple(cylinders), goals=tuple(goals),
-            landing_pads=tuple(pads), geofence=geofence,
+            boxes=tuple(boxes),
+            cylinders=tuple(cylinders),
+            goals=tuple(goals),
+            landing_pads=tuple(pads),
+            geofence=geofence,
         )
 
 

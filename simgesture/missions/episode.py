@@ -65,8 +65,9 @@ class RunOptions:
         if self.seed is not None and self.seed < 0:
             raise ValueError(f"seed must be at least 0, got {self.seed}")
         if not (math.isfinite(self.camera_fps) and self.camera_fps >= 0):
-            raise ValueError(f"camera_fps must be a finite number at least 0, got "
-                             f"{self.camera_fps}")
+            raise ValueError(
+                f"camera_fps must be a finite number at least 0, got {self.camera_fps}"
+            )
 
 
 class Episode:
@@ -92,8 +93,12 @@ class Episode:
         self.recognizer_kind = kind
         backend = make_backend(kind, self.intended, r.delay_s, self.rng)
         self.recognizer = OnlineRecognizer(backend, decision_settings(r, backend, options.rule))
-        self.commander = Commander(scenario.vehicle, scenario.commander,
-                                   scenario.operator.position, scenario.world.geofence)
+        self.commander = Commander(
+            scenario.vehicle,
+            scenario.commander,
+            scenario.operator.position,
+            scenario.world.geofence,
+        )
         operator = ScriptedOperator if scenario.operator.kind == "scripted" else ReactiveOperator
         self.operator = operator(scenario, seed=self.seed)  # each seed: another person
         self.trace = Trace(collisions=EventCounter(round(CONTACT_CHATTER_S / self.env.control_dt)))
@@ -104,18 +109,29 @@ class Episode:
         self._next_choice = self._next_look = 0.0
         self._last_decision = self._last_sample = 0.0
         self._logged_events = 0
-        self.timings = dict.fromkeys(("synthesis", "recognition", "control_and_physics",
-                                      "recording", "operator"), 0.0)
+        self.timings = dict.fromkeys(
+            ("synthesis", "recognition", "control_and_physics", "recording", "operator"), 0.0
+        )
         self.recording = None
         if options.record and options.out is not None:
             from simgesture.missions.recording import EpisodeRecording
 
             backend = self.recognizer.backend
-            streams = (backend.recognizer.stream_ids if isinstance(backend, ModelBackend)
-                       else [s for d in devices for s in d.stream_ids])
+            streams = (
+                backend.recognizer.stream_ids
+                if isinstance(backend, ModelBackend)
+                else [s for d in devices for s in d.stream_ids]
+            )
             self.recording = EpisodeRecording(
-                Path(options.out) / "recording.rrd", scenario, self.seed, kind,
-                [g.label for g in GESTURES], list(streams), options.camera_fps, backend)
+                Path(options.out) / "recording.rrd",
+                scenario,
+                self.seed,
+                kind,
+                [g.label for g in GESTURES],
+                list(streams),
+                options.camera_fps,
+                backend,
+            )
 
     # -- readouts ---------------------------------------------------------------------------
 
@@ -125,15 +141,26 @@ class Episode:
     def view(self, t: float) -> MissionView:
         v = self.vehicle
         target = self.progress.target(v.yaw)
-        return MissionView(t, v.position, v.yaw, v.ground_speed, v.yaw_rate, v.mode.name,
-                           v.armed, *(target or (None, 0.0, False, False))[:3],
-                           target is None, self.commander.state,
-                           target is not None and target.precise, self.commander.speed_scale)
+        return MissionView(
+            t,
+            v.position,
+            v.yaw,
+            v.ground_speed,
+            v.yaw_rate,
+            v.mode.name,
+            v.armed,
+            *(target or (None, 0.0, False, False))[:3],
+            target is None,
+            self.commander.state,
+            target is not None and target.precise,
+            self.commander.speed_scale,
+        )
 
     # -- the loop ---------------------------------------------------------------------------
 
-    def run(self, progress: Callable[[float, dict[str, float]], None] | None = None
-            ) -> MissionScore:
+    def run(
+        self, progress: Callable[[float, dict[str, float]], None] | None = None
+    ) -> MissionScore:
         """Fly or drive the mission to its end and score it; ``progress(t, running scores)``
         every sim second."""
         started = time.perf_counter()
@@ -149,8 +176,9 @@ class Episode:
             self._choose_gesture(t)
             self.timings["operator"] += time.perf_counter() - clock
             clock = time.perf_counter()
-            events, requests = self.commander.tick(t, self.vehicle_state(), self._last_decision,
-                                                   self._last_sample)
+            events, requests = self.commander.tick(
+                t, self.vehicle_state(), self._last_decision, self._last_sample
+            )
             self._log(events, requests, t)
             action = self.commander.setpoint(self.vehicle_state(), dt)
             _, _, terminated, _, _ = self.env.step(np.array(action))
@@ -160,8 +188,13 @@ class Episode:
             if self.recording is not None:
                 clock = time.perf_counter()
                 v = self.vehicle
-                self.recording.step(t, np.array(v.position), np.array(v.quaternion), action,
-                                    f"{v.mode.name} / {self.commander.state}")
+                self.recording.step(
+                    t,
+                    np.array(v.position),
+                    np.array(v.quaternion),
+                    action,
+                    f"{v.mode.name} / {self.commander.state}",
+                )
                 self.timings["recording"] += time.perf_counter() - clock
             if progress is not None and step % PROGRESS_STEPS == 0:
                 progress(t, running_scores(self.trace))
@@ -171,10 +204,18 @@ class Episode:
         return self.score(t, time.perf_counter() - started)
 
     def score(self, t: float, wall: float) -> MissionScore:
-        return mission_score(self.scenario, self.trace, self.source.labels,
-                             route_of(self.scenario), self.progress.pending_goal, t, wall,
-                             recognizer=self.recognizer_kind,
-                             rule=self.recognizer.settings.rule, seed=self.seed)
+        return mission_score(
+            self.scenario,
+            self.trace,
+            self.source.labels,
+            route_of(self.scenario),
+            self.progress.pending_goal,
+            t,
+            wall,
+            recognizer=self.recognizer_kind,
+            rule=self.recognizer.settings.rule,
+            seed=self.seed,
+        )
 
     def _recognise(self, t: float) -> None:
         clock = time.perf_counter()
@@ -191,22 +232,30 @@ class Episode:
             self._command(t, decision)
         if self.recording is not None:
             clock = time.perf_counter()
-            self.recording.hop(t, chunks, decision, self.source,
-                               self.events[self._logged_events:], self.env.onboard_image)
+            self.recording.hop(
+                t,
+                chunks,
+                decision,
+                self.source,
+                self.events[self._logged_events :],
+                self.env.onboard_image,
+            )
             self._logged_events = len(self.events)
             self.recording.scores(t, running_scores(self.trace))
             self.timings["recording"] += time.perf_counter() - clock
 
     def _command(self, t: float, decision) -> None:
         self.trace.decided.append((t, decision.gesture.label))
-        events, requests = self.commander.on_gesture(t, decision.gesture, self.vehicle_state(),
-                                                     decision.repeat)
+        events, requests = self.commander.on_gesture(
+            t, decision.gesture, self.vehicle_state(), decision.repeat
+        )
         if events and events[0].kind == "accepted":
             now = self.intended(t - self.scenario.recognizer.delay_s)
             intended = self.intended(t)
             truth = now or intended
-            self.trace.accepted.append((t, decision.gesture.label,
-                                        truth[0].label if truth else None))
+            self.trace.accepted.append(
+                (t, decision.gesture.label, truth[0].label if truth else None)
+            )
             if truth is None or truth[0] is not decision.gesture:
                 kind = safety_event(decision.gesture, self.vehicle.airborne)
                 if kind is not None:
@@ -278,9 +327,12 @@ class Episode:
 
     # -- scores -----------------------------------------------------------------------------
 
-def run_scenario(scenario: Scenario, options: RunOptions = RunOptions(),
-                 progress: Callable[[float, dict[str, float]], None] | None = None
-                 ) -> MissionScore:
+
+def run_scenario(
+    scenario: Scenario,
+    options: RunOptions = RunOptions(),
+    progress: Callable[[float, dict[str, float]], None] | None = None,
+) -> MissionScore:
     """Run one mission; write ``score.json`` (and photos) under ``options.out``."""
     episode = Episode(scenario, options)
     try:

@@ -59,12 +59,12 @@ class ScriptedOperator:
     plan, and a repeat never delays it. After the last step, repeats are bounded by the
     operator's ``max_repeats``."""
 
-    def __init__(self, scenario: Scenario, gesture_s: float = 4.0,
-                 seed: int | None = None) -> None:
+    def __init__(self, scenario: Scenario, gesture_s: float = 4.0, seed: int | None = None) -> None:
         self._steps = list(scenario.operator.script)
         self.gesture_s = gesture_s
-        self.persistence = persistence_for(scenario.vehicle,
-                                           scenario.seed if seed is None else seed)
+        self.persistence = persistence_for(
+            scenario.vehicle, scenario.seed if seed is None else seed
+        )
 
     def watch(self, view: MissionView) -> None:
         """A look at the vehicle while performing."""
@@ -86,23 +86,24 @@ class ReactiveOperator:
     What it plans goes through ``correction`` (the vehicle doing something unasked) and then
     ``persistence`` (repeat what went unanswered, emphasised)."""
 
-    def __init__(self, scenario: Scenario, gesture_s: float = 4.0,
-                 seed: int | None = None) -> None:
+    def __init__(self, scenario: Scenario, gesture_s: float = 4.0, seed: int | None = None) -> None:
         self.scenario = scenario
         self.quad = scenario.vehicle == Vehicle.QUADROTOR
         self.settings = scenario.commander
         self.gesture_s = gesture_s
         self._emergency = [Gesture.from_label(g) for g in scenario.mission.emergency]
         self._table = COMMAND_TABLE[scenario.vehicle]
-        self.persistence = persistence_for(scenario.vehicle,
-                                           scenario.seed if seed is None else seed)
+        self.persistence = persistence_for(
+            scenario.vehicle, scenario.seed if seed is None else seed
+        )
         self._expected_scale = 1.0  # the speed scale the operator has asked for
         self._longest_gesture_s = gesture_s  # the rover's: of its own gestures seen so far
         self._last_choice: tuple[float, Gesture | None] = (-math.inf, None)
         world = scenario.world
         self._obstacles = [(c.xy[0], c.xy[1], c.radius) for c in world.cylinders] + [
             (b.center[0], b.center[1], math.hypot(b.half_size[0], b.half_size[1]))
-            for b in world.boxes]  # boxes by their bounding circle
+            for b in world.boxes
+        ]  # boxes by their bounding circle
 
     def watch(self, view: MissionView) -> None:
         """A look at the vehicle while performing."""
@@ -132,8 +133,11 @@ class ReactiveOperator:
 
     def _settle_emergency(self, view: MissionView) -> None:
         """On to the next emergency signal once this one is obeyed, or given up on."""
-        if self._emergency and self.persistence.last is self._emergency[0] and (
-                self.persistence.unanswered is None or self.persistence.given_up(view)):
+        if (
+            self._emergency
+            and self.persistence.last is self._emergency[0]
+            and (self.persistence.unanswered is None or self.persistence.given_up(view))
+        ):
             self._emergency.pop(0)
 
     def _unasked_motion(self, view: MissionView) -> bool:
@@ -143,8 +147,7 @@ class ReactiveOperator:
 
     def _note_speed_scale(self, view: MissionView) -> None:
         """A drop the operator asked for (a recent Slow Down) is expected; so is any rise."""
-        if (Gesture.SLOW_DOWN in self.persistence.recent
-                or view.speed_scale > self._expected_scale):
+        if Gesture.SLOW_DOWN in self.persistence.recent or view.speed_scale > self._expected_scale:
             self._expected_scale = view.speed_scale
 
     def plan(self, view: MissionView) -> Gesture | None:
@@ -159,8 +162,9 @@ class ReactiveOperator:
             if view.moving_command != "hold":
                 return Gesture.STOP
             return Gesture.CUT_ENGINE_LEFT if view.speed < 0.1 else None
-        if self._emergency and (view.moving_command == "forward"
-                                or self.persistence.unanswered is self._emergency[0]):
+        if self._emergency and (
+            view.moving_command == "forward" or self.persistence.unanswered is self._emergency[0]
+        ):
             return self._emergency[0]  # signalled while moving, insisted on until obeyed
         return self._steer_quadrotor(view) if self.quad else self._steer_rover(view)
 
@@ -176,16 +180,25 @@ class ReactiveOperator:
         toward = (ox - x, oy - y, 0.0)
         norm = math.hypot(toward[0], toward[1]) or 1.0
         toward = (toward[0] / norm, toward[1] / norm, 0.0)
-        options = [(Gesture.STRAIGHT, forward), (Gesture.LEFT, left),
-                   (Gesture.RIGHT, (-left[0], -left[1], 0.0)), (Gesture.UP, (0.0, 0.0, 1.0)),
-                   (Gesture.DOWN, (0.0, 0.0, -1.0)), (Gesture.COME_CLOSE, toward)]
+        options = [
+            (Gesture.STRAIGHT, forward),
+            (Gesture.LEFT, left),
+            (Gesture.RIGHT, (-left[0], -left[1], 0.0)),
+            (Gesture.UP, (0.0, 0.0, 1.0)),
+            (Gesture.DOWN, (0.0, 0.0, -1.0)),
+            (Gesture.COME_CLOSE, toward),
+        ]
         if view.photo_pending and math.dist(view.position, view.target) < view.target_radius:
             return Gesture.TAKE_PHOTO if view.moving_command == "hold" else Gesture.STOP
         gesture, direction = max(options, key=lambda o: _dot(error, o[1]))
         along = _dot(error, direction)
         reach = self.settings.cruise_speed * view.speed_scale * self.gesture_s * 0.5
-        if view.precise and view.moving_command == "hold" and along < 2 * reach and (
-                view.speed_scale > self.settings.speed_floor):
+        if (
+            view.precise
+            and view.moving_command == "hold"
+            and along < 2 * reach
+            and (view.speed_scale > self.settings.speed_floor)
+        ):
             return Gesture.SLOW_DOWN  # creep onto it
         if along < max(0.5 * view.target_radius, 0.3):
             return Gesture.STOP if view.moving_command != "hold" else None
@@ -205,7 +218,8 @@ class ReactiveOperator:
         distance = math.hypot(view.target[0] - x, view.target[1] - y)
         ox, oy = self.scenario.operator.position
         near_operator = math.hypot(view.target[0] - ox, view.target[1] - oy) < (
-            self.settings.follow_offset + view.target_radius)
+            self.settings.follow_offset + view.target_radius
+        )
         if near_operator and distance > view.target_radius:
             return Gesture.FOLLOW  # call it back to the operator
         if view.moving_command == "hold" and abs(view.yaw_rate) > ROVER_SETTLED_YAW_RATE:
@@ -244,8 +258,9 @@ class ReactiveOperator:
             return Gesture.STOP
         if view.speed_scale > self.settings.speed_floor:
             return Gesture.SLOW_DOWN  # an obstacle within one gesture's travel: creep
-        across = ((obstacle[1] - position[1]) * math.cos(view.yaw)
-                  - (obstacle[0] - position[0]) * math.sin(view.yaw))
+        across = (obstacle[1] - position[1]) * math.cos(view.yaw) - (
+            obstacle[0] - position[0]
+        ) * math.sin(view.yaw)
         side = across or -error  # away from it; dead ahead, toward the way round it
         return Gesture.RIGHT if side > 0 else Gesture.LEFT
 
@@ -283,8 +298,9 @@ class ReactiveOperator:
         if performed is not None and took < 2 * self._longest_gesture_s:
             self._longest_gesture_s = max(self._longest_gesture_s, took)
 
-    def _blocked(self, position: tuple[float, float], heading: float, ahead: float
-                 ) -> tuple[float, float, float] | None:
+    def _blocked(
+        self, position: tuple[float, float], heading: float, ahead: float
+    ) -> tuple[float, float, float] | None:
         """The nearest obstacle on the path less than ``ahead`` in front, if any."""
         ux, uy = math.cos(heading), math.sin(heading)
         nearest, first = math.inf, None
@@ -293,12 +309,14 @@ class ReactiveOperator:
             along = (cx - position[0]) * ux + (cy - position[1]) * uy
             across = (cy - position[1]) * ux - (cx - position[0]) * uy
             if 0.0 < along < min(nearest, ahead + radius) and abs(across) < (
-                    radius + ROVER_HALF_WIDTH + 0.1):
+                radius + ROVER_HALF_WIDTH + 0.1
+            ):
                 nearest, first = along, obstacle
         return first
 
-    def _around_obstacles(self, start: tuple[float, float], goal: tuple[float, float]
-                          ) -> tuple[float, float]:
+    def _around_obstacles(
+        self, start: tuple[float, float], goal: tuple[float, float]
+    ) -> tuple[float, float]:
         """Where to head: the goal, or a point beside the first obstacle that the straight
         line to it would clip, on the side the line already passes."""
         dx, dy = goal[0] - start[0], goal[1] - start[1]
@@ -311,8 +329,11 @@ class ReactiveOperator:
             along = (cx - start[0]) * ux + (cy - start[1]) * uy
             across = (cy - start[1]) * ux - (cx - start[0]) * uy  # > 0: obstacle on the left
             clearance = radius + ROVER_CLEARANCE
-            if 0.0 < along < length and abs(across) < clearance and (
-                    first is None or along < first[0]):
+            if (
+                0.0 < along < length
+                and abs(across) < clearance
+                and (first is None or along < first[0])
+            ):
                 first = (along, cx, cy, across, clearance)
         if first is None:
             return goal

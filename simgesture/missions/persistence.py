@@ -61,8 +61,14 @@ class Habits:
         amplitude, tempo = float(rng.uniform(1.1, 1.3)), float(rng.uniform(0.8, 0.9))
         manner = rng.choice(3, p=(0.3, 0.2, 0.5))  # larger only, slower only, both
         switch_after = int(rng.integers(1, 4))
-        return cls(patience, max_repeats, rest, 1.0 if manner == 1 else amplitude,
-                   1.0 if manner == 0 else tempo, switch_after)
+        return cls(
+            patience,
+            max_repeats,
+            rest,
+            1.0 if manner == 1 else amplitude,
+            1.0 if manner == 0 else tempo,
+            switch_after,
+        )
 
     def emphasis(self, repeat: int, rng: np.random.Generator) -> Emphasis:
         """The ``repeat``-th repeat's emphasis: the gains compounded, jittered, capped."""
@@ -77,7 +83,7 @@ class Habits:
 def _compounded(gain: float, repeat: int, jitter: float) -> float:
     """``gain`` applied ``repeat`` times, jittered; a gain of 1 (a habit the person lacks)
     stays 1."""
-    return 1.0 if gain == 1.0 else gain ** repeat * jitter
+    return 1.0 if gain == 1.0 else gain**repeat * jitter
 
 
 def shows(command: Command | None, before: MissionView, now: MissionView) -> bool:
@@ -146,9 +152,13 @@ class Persistence:
     def given_up(self, view: MissionView) -> bool:
         """The last gesture went unanswered through all the repeats this person makes."""
         attempt = self._last
-        return (attempt is not None and not attempt.answered and attempt.free_since is not None
-                and attempt.performance.repeat >= self.habits.max_repeats
-                and self._waited(view) >= self.habits.patience_s)
+        return (
+            attempt is not None
+            and not attempt.answered
+            and attempt.free_since is not None
+            and attempt.performance.repeat >= self.habits.max_repeats
+            and self._waited(view) >= self.habits.patience_s
+        )
 
     def see(self, view: MissionView) -> None:
         attempt = self._last

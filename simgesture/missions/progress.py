@@ -60,12 +60,14 @@ class MissionProgress:
         mission = scenario.mission
         goals = {g.name: g for g in scenario.world.goals}
         self.plan = [PlannedGoal("waypoint", goals[n]) for n in mission.waypoints] + [
-            PlannedGoal("photo", goals[n]) for n in mission.photo_targets]
+            PlannedGoal("photo", goals[n]) for n in mission.photo_targets
+        ]
         self.pad = landing_pad(scenario)
         if self.pad is not None:  # fly over the pad last, then land
             over = (*self.pad.xy, mission.cruise_altitude)
-            self.plan.append(PlannedGoal("pad", GoalMarker(self.pad.name, over,
-                                                           PAD_APPROACH * self.pad.radius)))
+            self.plan.append(
+                PlannedGoal("pad", GoalMarker(self.pad.name, over, PAD_APPROACH * self.pad.radius))
+            )
         self.started = False  # the vehicle has been armed (or its motors enabled)
 
     @property
@@ -82,9 +84,11 @@ class MissionProgress:
         if kind != "photo":
             return Target(goal.position, goal.radius, False, kind == "pad")
         quadrotor = self.scenario.vehicle == Vehicle.QUADROTOR
-        viewpoint = (goal.position[0] - PHOTO_DISTANCE * math.cos(yaw),
-                     goal.position[1] - PHOTO_DISTANCE * math.sin(yaw),
-                     self.scenario.mission.cruise_altitude if quadrotor else goal.position[2])
+        viewpoint = (
+            goal.position[0] - PHOTO_DISTANCE * math.cos(yaw),
+            goal.position[1] - PHOTO_DISTANCE * math.sin(yaw),
+            self.scenario.mission.cruise_altitude if quadrotor else goal.position[2],
+        )
         return Target(viewpoint, PHOTO_VIEWPOINT_RADIUS, True, False)
 
     def photo_target(self) -> GoalMarker | None:
@@ -103,9 +107,11 @@ class MissionProgress:
             return None
         kind, goal = self.plan[0]
         position = vehicle.position
-        reach = (math.dist(position, goal.position)
-                 if self.scenario.vehicle == Vehicle.QUADROTOR and kind == "waypoint"
-                 else math.dist(position[:2], goal.position[:2]))
+        reach = (
+            math.dist(position, goal.position)
+            if self.scenario.vehicle == Vehicle.QUADROTOR and kind == "waypoint"
+            else math.dist(position[:2], goal.position[:2])
+        )
         slow = vehicle.ground_speed < PAD_STOP_SPEED
         if reach <= goal.radius and (kind == "waypoint" or slow):
             self.plan.pop(0)

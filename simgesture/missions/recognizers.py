@@ -54,8 +54,10 @@ def parse_recognizer(kind: str) -> RecognizerChoice:
     name, _, argument = kind.strip().partition(":")
     if name == "model":
         if kind.strip() != "model" and not argument.strip():
-            raise ValueError(f"recognizer {kind!r}: no checkpoint after 'model:' (give "
-                             "model:PATH, or model for the bundled one)")
+            raise ValueError(
+                f"recognizer {kind!r}: no checkpoint after 'model:' (give "
+                "model:PATH, or model for the bundled one)"
+            )
         path = Path(argument) if argument else asset_path(*BUNDLED_CHECKPOINT)
         if not path.is_file():
             raise FileNotFoundError(f"recognizer {kind!r}: checkpoint not found: {path}")
@@ -75,8 +77,9 @@ def parse_recognizer(kind: str) -> RecognizerChoice:
         pair, _, probability = argument.partition("@")
         source, arrow, target = pair.partition(">")
         if not arrow:
-            raise ValueError(f"recognizer {kind!r}: expected swap:A>B[@P], e.g. "
-                             "swap:Release Brake>Brake@0.5")
+            raise ValueError(
+                f"recognizer {kind!r}: expected swap:A>B[@P], e.g. swap:Release Brake>Brake@0.5"
+            )
         a, b = Gesture.from_label(source), Gesture.from_label(target)
         if Gesture.NULL in (a, b) or a is b:
             raise ValueError(f"recognizer {kind!r}: a swap needs two different gestures")
@@ -136,12 +139,10 @@ def make_backend(kind: str, intended, delay_s: float, rng: np.random.Generator):
         return ConfusionBackend.uniform(intended, choice.probability, rng, delay_s)
     if choice.name == "confusion":
         return ConfusionBackend.from_csv(choice.path, intended, rng, delay_s)
-    return ConfusionBackend(intended, swap_matrix(*choice.swap, choice.probability), rng,
-                            delay_s)
+    return ConfusionBackend(intended, swap_matrix(*choice.swap, choice.probability), rng, delay_s)
 
 
-def decision_settings(spec: RecognizerSpec, backend, rule: str | None = None
-                      ) -> DecisionSettings:
+def decision_settings(spec: RecognizerSpec, backend, rule: str | None = None) -> DecisionSettings:
     """The scenario's decision rule (``rule`` overrides its choice) and thresholds. A negative
     ``min_margin`` asks for the model's own (``operating_points.loop_settings``): its
     operating points for the rule when the checkpoint has them (per-class margins chosen for
@@ -153,10 +154,17 @@ def decision_settings(spec: RecognizerSpec, backend, rule: str | None = None
     from simgesture.recognition.operating_points import loop_settings
 
     own = spec.min_margin < 0
-    settings = DecisionSettings(spec.hop_s, spec.min_probability,
-                                DecisionSettings.min_margin if own else spec.min_margin, None,
-                                spec.agreement, spec.refractory_s, rule or spec.rule,
-                                spec.half_life_s, spec.evidence_cap)
+    settings = DecisionSettings(
+        spec.hop_s,
+        spec.min_probability,
+        DecisionSettings.min_margin if own else spec.min_margin,
+        None,
+        spec.agreement,
+        spec.refractory_s,
+        rule or spec.rule,
+        spec.half_life_s,
+        spec.evidence_cap,
+    )
     if not own or not isinstance(backend, ModelBackend):
         return settings
     return loop_settings(backend.recognizer.info, backend.recognizer.classes, settings)

@@ -26,8 +26,10 @@ def _bones() -> list[tuple[int, int]]:
     index = {name: i for i, name in enumerate(SKELETON_SITES)}
     bones = []
     for side in ("left", "right"):
-        chain = ["neck", *(f"{part}_{side}" for part in ("shoulder", "elbow", "wrist",
-                                                           "index_tip"))]
+        chain = [
+            "neck",
+            *(f"{part}_{side}" for part in ("shoulder", "elbow", "wrist", "index_tip")),
+        ]
         bones += [(index[a], index[b]) for a, b in itertools.pairwise(chain)]
     return bones
 
@@ -62,9 +64,17 @@ def fusion_of(backend) -> str | None:
 class EpisodeRecording:
     """Buffers one episode's signals and sends them to a ``MissionRecorder``."""
 
-    def __init__(self, path: Path, scenario: Scenario, seed: int, recognizer: str,
-                 classes: list[str], stream_ids: list[str], camera_fps: float,
-                 backend=None) -> None:
+    def __init__(
+        self,
+        path: Path,
+        scenario: Scenario,
+        seed: int,
+        recognizer: str,
+        classes: list[str],
+        stream_ids: list[str],
+        camera_fps: float,
+        backend=None,
+    ) -> None:
         """``backend``: the recogniser's backend, whose fusion says whether per-modality LLRs
         or attention weights come (neither from the oracle or a confusion model)."""
         from simgesture.viz.recorder import MissionRecorder
@@ -72,9 +82,15 @@ class EpisodeRecording:
         fusion = fusion_of(backend)
         llr, attention = fusion in ("llr", None), fusion in ("attention", None)
         self.recorder = MissionRecorder(
-            path, f"{scenario.name}-seed{seed}-{recognizer}", sensor_streams=stream_ids,
-            classes=classes, camera=camera_fps > 0, photos=bool(scenario.mission.photo_targets),
-            llr=llr, attention=attention)
+            path,
+            f"{scenario.name}-seed{seed}-{recognizer}",
+            sensor_streams=stream_ids,
+            classes=classes,
+            camera=camera_fps > 0,
+            photos=bool(scenario.mission.photo_targets),
+            llr=llr,
+            attention=attention,
+        )
         self.recorder.world(scenario.world, scenario.operator.position, scenario.operator.yaw)
         self.scenario, self.classes, self.stream_ids = scenario, classes, stream_ids
         self.camera_period = 1.0 / camera_fps if camera_fps > 0 else math.inf
@@ -87,22 +103,33 @@ class EpisodeRecording:
         self._verdicts: list = []
         self._decisions: list[tuple[float, str, float, float]] = []
         self._events: list = []
-        self._setpoint_names = (["vx", "vy", "vz", "yaw_rate"]
-                                if scenario.vehicle == Vehicle.QUADROTOR else ["v", "omega"])
+        self._setpoint_names = (
+            ["vx", "vy", "vz", "yaw_rate"]
+            if scenario.vehicle == Vehicle.QUADROTOR
+            else ["v", "omega"]
+        )
         self._state: str | None = None
         yaw = scenario.operator.yaw
         self._operator_rotation = from_axis_angle(np.array([0.0, 0.0, 1.0]), yaw)
         self._operator_offset = np.array([*scenario.operator.position, 0.0])
 
-    def step(self, t: float, position: np.ndarray, quat: np.ndarray, action: list[float],
-             state: str) -> None:
+    def step(
+        self, t: float, position: np.ndarray, quat: np.ndarray, action: list[float], state: str
+    ) -> None:
         self._steps.append((t, position, quat, action))
         if state != self._state:
             self.recorder.states(np.array([t]), [state])
             self._state = state
 
-    def hop(self, t: float, chunks: list[StreamChunk], decision, source: SyntheticSource,
-            events: list, camera_image) -> None:
+    def hop(
+        self,
+        t: float,
+        chunks: list[StreamChunk],
+        decision,
+        source: SyntheticSource,
+        events: list,
+        camera_image,
+    ) -> None:
         """Everything since the last hop; sent on in batches of ``BATCH_S`` of simulation."""
         self._chunks.extend(chunks)
         if decision.verdict is not None:
@@ -129,16 +156,16 @@ class EpisodeRecording:
         r = self.recorder
         if self._steps:
             times = np.array([s[0] for s in self._steps])
-            r.vehicle(times, np.array([s[1] for s in self._steps]),
-                      np.array([s[2] for s in self._steps]))
+            r.vehicle(
+                times, np.array([s[1] for s in self._steps]), np.array([s[2] for s in self._steps])
+            )
             r.setpoints(times, np.array([s[3] for s in self._steps]), self._setpoint_names)
             self._steps.clear()
         by_stream: dict[str, list[StreamChunk]] = {}
         for chunk in self._chunks:
             by_stream.setdefault(chunk.stream_id, []).append(chunk)
         for stream_id, parts in by_stream.items():
-            times = np.concatenate([c.start + np.arange(len(c.values)) / c.rate_hz
-                                    for c in parts])
+            times = np.concatenate([c.start + np.arange(len(c.values)) / c.rate_hz for c in parts])
             values = np.concatenate([c.values for c in parts])
             columns, unit = sensor_columns(modality_of(stream_id), values.shape[1])
             r.sensors(stream_id, times, values, columns, unit)
@@ -146,24 +173,42 @@ class EpisodeRecording:
         if self._verdicts:
             verdicts = [v for _, v in self._verdicts]
             llr = None if verdicts[0].llr is None else np.stack([v.llr for v in verdicts])
-            attention = (None if verdicts[0].attention is None
-                         else np.stack([v.attention for v in verdicts]))
-            null = (None if verdicts[0].null is None
-                    else np.array([v.null for v in verdicts], dtype=float))
-            r.recognition(np.array([t for t, _ in self._verdicts]),
-                          np.stack([v.scores for v in verdicts]), self.classes, llr, attention,
-                          self.stream_ids if llr is not None or attention is not None else (),
-                          null)
+            attention = (
+                None if verdicts[0].attention is None else np.stack([v.attention for v in verdicts])
+            )
+            null = (
+                None
+                if verdicts[0].null is None
+                else np.array([v.null for v in verdicts], dtype=float)
+            )
+            r.recognition(
+                np.array([t for t, _ in self._verdicts]),
+                np.stack([v.scores for v in verdicts]),
+                self.classes,
+                llr,
+                attention,
+                self.stream_ids if llr is not None or attention is not None else (),
+                null,
+            )
             self._verdicts.clear()
         if self._decisions:
-            r.decisions(np.array([d[0] for d in self._decisions]),
-                        [d[1] for d in self._decisions], [d[2] for d in self._decisions],
-                        [d[3] for d in self._decisions])
+            r.decisions(
+                np.array([d[0] for d in self._decisions]),
+                [d[1] for d in self._decisions],
+                [d[2] for d in self._decisions],
+                [d[3] for d in self._decisions],
+            )
             self._decisions.clear()
         if self._events:
-            r.events(np.array([e.time for e in self._events]), [e.kind for e in self._events],
-                     [f"{e.gesture or '-'} -> {e.command or '-'}"
-                      + (f": {e.reason}" if e.reason else "") for e in self._events])
+            r.events(
+                np.array([e.time for e in self._events]),
+                [e.kind for e in self._events],
+                [
+                    f"{e.gesture or '-'} -> {e.command or '-'}"
+                    + (f": {e.reason}" if e.reason else "")
+                    for e in self._events
+                ],
+            )
             self._events.clear()
         times = np.arange(self._next_skeleton, t + 1e-9, 1.0 / SKELETON_HZ)
         if len(times):

@@ -93,8 +93,21 @@ class Scenario:
 # disarms, the rover stops. Files may still say so in ``mission.finish``; it must agree.
 _FINISH = {Vehicle.QUADROTOR: "land", Vehicle.ROVER: "stop"}
 
-_TOP = {"name", "description", "vehicle", "time_limit_s", "seed", "policy", "world", "start",
-        "operator", "recognizer", "mission", "success", "commander"}
+_TOP = {
+    "name",
+    "description",
+    "vehicle",
+    "time_limit_s",
+    "seed",
+    "policy",
+    "world",
+    "start",
+    "operator",
+    "recognizer",
+    "mission",
+    "success",
+    "commander",
+}
 
 
 def load_scenario(path: str | Path) -> Scenario:
@@ -133,12 +146,21 @@ def _typed(value: Any, kind: type | tuple[type, ...], where: str) -> Any:
 
 def _kind_name(kind: type | tuple[type, ...]) -> str:
     kinds = kind if isinstance(kind, tuple) else (kind,)
-    return " or ".join({"int": "an integer", "float": "a number", "str": "a string",
-                        "bool": "true or false", "list": "a list"}[k.__name__] for k in kinds)
+    return " or ".join(
+        {
+            "int": "an integer",
+            "float": "a number",
+            "str": "a string",
+            "bool": "true or false",
+            "list": "a list",
+        }[k.__name__]
+        for k in kinds
+    )
 
 
-def _dataclass_from(cls: type, table: dict[str, Any], where: str,
-                    convert: dict[str, Any] | None = None) -> Any:
+def _dataclass_from(
+    cls: type, table: dict[str, Any], where: str, convert: dict[str, Any] | None = None
+) -> Any:
     """Build ``cls`` from a table whose keys are its fields (type-checked against defaults)."""
     names = {f.name for f in fields(cls)} - set(convert or {})
     _check(table, names | set(convert or {}), where)
@@ -188,8 +210,12 @@ def _script(value: Any, where: str) -> tuple[ScriptedGesture, ...]:
         _check(item, {"at", "gesture"}, at)
         if "at" not in item or "gesture" not in item:
             raise ValueError(f"{at}: needs 'at' and 'gesture'")
-        steps.append(ScriptedGesture(float(_typed(item["at"], (int, float), f"{at}.at")),
-                                     _gesture(item["gesture"], f"{at}.gesture")))
+        steps.append(
+            ScriptedGesture(
+                float(_typed(item["at"], (int, float), f"{at}.at")),
+                _gesture(item["gesture"], f"{at}.gesture"),
+            )
+        )
     return tuple(steps)
 
 
@@ -212,8 +238,10 @@ def _without_finish(table: Any, vehicle: Vehicle) -> Any:
         return table
     finish = _typed(table["finish"], str, "mission.finish")
     if finish != _FINISH[vehicle]:
-        raise ValueError(f"mission.finish: a {vehicle} mission ends with {_FINISH[vehicle]!r} "
-                         f"(set by the vehicle; the key may be left out), got {finish!r}")
+        raise ValueError(
+            f"mission.finish: a {vehicle} mission ends with {_FINISH[vehicle]!r} "
+            f"(set by the vehicle; the key may be left out), got {finish!r}"
+        )
     return {k: v for k, v in table.items() if k != "finish"}
 
 
@@ -224,34 +252,47 @@ def _scenario(data: dict[str, Any], path: str) -> Scenario:
             raise ValueError(f"missing key {key!r}")
     vehicle = _vehicle(_typed(data["vehicle"], str, "vehicle"))
     world = World.from_dict(data.get("world", {}), "world")
-    operator = _dataclass_from(OperatorSpec, data.get("operator", {}), "operator",
-                               {"position": _pair, "script": _script})
+    operator = _dataclass_from(
+        OperatorSpec, data.get("operator", {}), "operator", {"position": _pair, "script": _script}
+    )
     if operator.kind not in ("scripted", "reactive"):
-        raise ValueError(f"operator.kind: expected 'scripted' or 'reactive', got "
-                         f"{operator.kind!r}")
+        raise ValueError(f"operator.kind: expected 'scripted' or 'reactive', got {operator.kind!r}")
     if operator.kind == "scripted" and not operator.script:
         raise ValueError("operator.script: a scripted operator needs a script")
     checks.check_operator(operator)
-    recognizer = _dataclass_from(RecognizerSpec, data.get("recognizer", {}), "recognizer",
-                                 {"agreement": lambda v, w: _pair(v, w, int)})
+    recognizer = _dataclass_from(
+        RecognizerSpec,
+        data.get("recognizer", {}),
+        "recognizer",
+        {"agreement": lambda v, w: _pair(v, w, int)},
+    )
     if recognizer.rule not in RULES:
-        raise ValueError(f"recognizer.rule: expected one of {', '.join(RULES)}, got "
-                         f"{recognizer.rule!r}")
+        raise ValueError(
+            f"recognizer.rule: expected one of {', '.join(RULES)}, got {recognizer.rule!r}"
+        )
     checks.check_recognizer(recognizer)
-    mission = _dataclass_from(MissionSpec, _without_finish(data.get("mission", {}), vehicle),
-                              "mission",
-                              {"waypoints": _names, "photo_targets": _names,
-                               "emergency": lambda v, w: tuple(
-                                   _gesture(g, f"{w}[{i}]").label for i, g in
-                                   enumerate(v if isinstance(v, list) else [v])),
-                               "land_on": lambda v, w: _typed(v, str, w)})
+    mission = _dataclass_from(
+        MissionSpec,
+        _without_finish(data.get("mission", {}), vehicle),
+        "mission",
+        {
+            "waypoints": _names,
+            "photo_targets": _names,
+            "emergency": lambda v, w: tuple(
+                _gesture(g, f"{w}[{i}]").label
+                for i, g in enumerate(v if isinstance(v, list) else [v])
+            ),
+            "land_on": lambda v, w: _typed(v, str, w),
+        },
+    )
     checks.check_numbers("mission", mission)
     goal_names = {g.name for g in world.goals}
     for key in ("waypoints", "photo_targets"):
         missing = [n for n in getattr(mission, key) if n not in goal_names]
         if missing:
-            raise ValueError(f"mission.{key}: {missing} are not goals of the world "
-                             f"(goals: {sorted(goal_names)})")
+            raise ValueError(
+                f"mission.{key}: {missing} are not goals of the world (goals: {sorted(goal_names)})"
+            )
     if mission.land_on and mission.land_on not in {p.name for p in world.landing_pads}:
         raise ValueError(f"mission.land_on: no landing pad named {mission.land_on!r}")
     success = _dataclass_from(SuccessSpec, data.get("success", {}), "success")
@@ -261,8 +302,9 @@ def _scenario(data: dict[str, Any], path: str) -> Scenario:
         policy_value = Policy(policy)
     except ValueError:
         raise ValueError(f"policy: expected 'momentary' or 'latched', got {policy!r}") from None
-    commander = _dataclass_from(CommanderSettings, data.get("commander", {}), "commander",
-                                {"policy": _policy_in_commander})
+    commander = _dataclass_from(
+        CommanderSettings, data.get("commander", {}), "commander", {"policy": _policy_in_commander}
+    )
     commander = dataclasses.replace(commander, policy=policy_value)
     checks.check_commander(commander)
     start = StartPose.from_dict(data.get("start", {}), "start")
@@ -274,8 +316,17 @@ def _scenario(data: dict[str, Any], path: str) -> Scenario:
     if seed < 0:
         raise ValueError(f"seed: must be at least 0, got {seed}")
     return Scenario(
-        name=_typed(data["name"], str, "name"), vehicle=vehicle, time_limit_s=time_limit,
-        world=world, start=start, operator=operator, recognizer=recognizer, mission=mission,
-        success=success, commander=commander,
+        name=_typed(data["name"], str, "name"),
+        vehicle=vehicle,
+        time_limit_s=time_limit,
+        world=world,
+        start=start,
+        operator=operator,
+        recognizer=recognizer,
+        mission=mission,
+        success=success,
+        commander=commander,
         description=_typed(data.get("description", ""), str, "description"),
-        seed=seed, path=path)
+        seed=seed,
+        path=path,
+    )

@@ -30,8 +30,10 @@ def control_steps(hop_s: float, where: str = "recognizer.hop_s") -> int:
     """The control steps in one recognition hop: it must be a whole, positive number."""
     steps = round(hop_s / CONTROL_STEP_S)
     if steps < 1 or not math.isclose(steps * CONTROL_STEP_S, hop_s, rel_tol=1e-6):
-        raise ValueError(f"{where}: must be a positive multiple of the control step "
-                         f"{CONTROL_STEP_S:g} s, got {hop_s!r}")
+        raise ValueError(
+            f"{where}: must be a positive multiple of the control step "
+            f"{CONTROL_STEP_S:g} s, got {hop_s!r}"
+        )
     return steps
 
 
@@ -57,12 +59,15 @@ def check_recognizer(spec: Any) -> None:
     check_numbers("recognizer", spec)
     control_steps(spec.hop_s)
     if not 0.0 <= spec.min_probability < 1.0:
-        raise ValueError(f"recognizer.min_probability: must be in [0, 1), got "
-                         f"{spec.min_probability!r}")
+        raise ValueError(
+            f"recognizer.min_probability: must be in [0, 1), got {spec.min_probability!r}"
+        )
     k, n = spec.agreement
     if not 1 <= k <= n:
-        raise ValueError(f"recognizer.agreement: [k, n] (k of the last n windows) needs "
-                         f"1 <= k <= n, got [{k}, {n}]")
+        raise ValueError(
+            f"recognizer.agreement: [k, n] (k of the last n windows) needs "
+            f"1 <= k <= n, got [{k}, {n}]"
+        )
 
 
 def check_commander(settings: Any) -> None:

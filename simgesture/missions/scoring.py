@@ -19,6 +19,7 @@ from simgesture.vocabulary import NULL_LABEL, Gesture
 if TYPE_CHECKING:  # only a type here: the study's parent imports this module, kept light
     from simgesture.missions.scenario import Scenario, SuccessSpec
 
+
 class EventCounter:
     """Counts the times a per-step flag switches on: a collision or breach is one event
     however long it lasts, and so is contact that chatters on and off within
@@ -61,8 +62,9 @@ def path_length(positions: list[tuple[float, float, float]]) -> float:
     return float(np.linalg.norm(np.diff(p, axis=0), axis=1).sum()) if len(p) > 1 else 0.0
 
 
-def shortest_path(start: tuple[float, float, float],
-                  goals: list[tuple[float, float, float]]) -> float:
+def shortest_path(
+    start: tuple[float, float, float], goals: list[tuple[float, float, float]]
+) -> float:
     points = [start, *goals]
     return float(sum(math.dist(a, b) for a, b in itertools.pairwise(points)))
 
@@ -158,8 +160,9 @@ def deliberate_gestures(labels: Sequence[Segment]) -> list[Segment]:
     return gestures
 
 
-def attribute(t: float, label: str, gestures: Sequence[Segment],
-              within: float = ATTRIBUTION_S) -> int | None:
+def attribute(
+    t: float, label: str, gestures: Sequence[Segment], within: float = ATTRIBUTION_S
+) -> int | None:
     """The index of the gesture instance a decision at ``t`` is about: one being performed at
     ``t`` or that ended at most ``within`` before it. The latest such instance of the decided
     gesture if there is one (the recogniser is late, so it may still be deciding the previous
@@ -187,8 +190,12 @@ def null_minutes(gestures: Sequence[Segment], end_time: float) -> float:
     return max(0.0, end_time - inside) / 60.0
 
 
-def gesture_outcomes(labels: Sequence[Segment], decisions: Sequence[tuple[float, str]],
-                     end_time: float, within: float = ATTRIBUTION_S) -> GestureOutcomes:
+def gesture_outcomes(
+    labels: Sequence[Segment],
+    decisions: Sequence[tuple[float, str]],
+    end_time: float,
+    within: float = ATTRIBUTION_S,
+) -> GestureOutcomes:
     """Score the recogniser's ``decisions`` ((time, gesture label)) against the operator's
     ``labels`` over a run that ended at ``end_time``.
 
@@ -221,9 +228,15 @@ def gesture_outcomes(labels: Sequence[Segment], decisions: Sequence[tuple[float,
             other += 1
         else:
             missed += 1
-    return GestureOutcomes(intended + other + missed, intended, other, missed,
-                           false_activations, null_minutes(gestures, end_time),
-                           tuple(latencies))
+    return GestureOutcomes(
+        intended + other + missed,
+        intended,
+        other,
+        missed,
+        false_activations,
+        null_minutes(gestures, end_time),
+        tuple(latencies),
+    )
 
 
 # -- the score ------------------------------------------------------------------------------
@@ -275,37 +288,50 @@ class MissionScore:
 
 
 SCORE_FIELDS = tuple(f.name for f in fields(MissionScore))
-SCORE_TERMS = SCORE_FIELDS[SCORE_FIELDS.index("seed") + 1:]  # the fields after the run's name
+SCORE_TERMS = SCORE_FIELDS[SCORE_FIELDS.index("seed") + 1 :]  # the fields after the run's name
 
 
 def failure_reason(score: MissionScore, criteria: SuccessSpec, time_limit_s: float) -> str:
     """Why a mission failed, in one line, from its score terms and success criteria: how it
     ended (time-out and the goal then pending), the gestures the recogniser missed, and every
     criterion or safety rule it broke."""
-    ended = ("timed out" if score.sim_time_s >= time_limit_s - 1e-9
-             else "the episode ended early")
+    ended = "timed out" if score.sim_time_s >= time_limit_s - 1e-9 else "the episode ended early"
     pending = score.pending_goal
     if score.time_to_complete_s is not None:
         parts = [f"finished at {score.time_to_complete_s:.0f} s"]
     elif pending is not None:
-        parts = [f"{ended} at {score.sim_time_s:.0f} s with goal {pending} pending "
-                 f"({score.goals_completed}/{score.goals_total} goals done)"]
+        parts = [
+            f"{ended} at {score.sim_time_s:.0f} s with goal {pending} pending "
+            f"({score.goals_completed}/{score.goals_total} goals done)"
+        ]
     else:
-        parts = [f"{ended} at {score.sim_time_s:.0f} s: every goal done but the vehicle "
-                 "never stopped (landed and disarmed / motors off)"]
-    parts.append(f"{score.gestures_missed} of {score.gestures_performed} gestures "
-                 f"missed, {score.gestures_accepted_other} read as another command")
+        parts = [
+            f"{ended} at {score.sim_time_s:.0f} s: every goal done but the vehicle "
+            "never stopped (landed and disarmed / motors off)"
+        ]
+    parts.append(
+        f"{score.gestures_missed} of {score.gestures_performed} gestures "
+        f"missed, {score.gestures_accepted_other} read as another command"
+    )
     broken = [
         (score.collisions > criteria.max_collisions, f"{score.collisions} collisions"),
-        (score.geofence_breaches > criteria.max_geofence_breaches,
-         f"{score.geofence_breaches} geofence breaches"),
-        (score.closest_operator_distance_m < criteria.min_operator_distance,
-         f"too close to the operator ({score.closest_operator_distance_m:.2f} m < "
-         f"{criteria.min_operator_distance:g} m)"),
-        (score.airborne_disarm_attempts > 0,
-         f"{score.airborne_disarm_attempts} engine cuts commanded in the air"),
-        (score.unintended_brake_releases > 0,
-         f"{score.unintended_brake_releases} unintended brake releases"),
+        (
+            score.geofence_breaches > criteria.max_geofence_breaches,
+            f"{score.geofence_breaches} geofence breaches",
+        ),
+        (
+            score.closest_operator_distance_m < criteria.min_operator_distance,
+            f"too close to the operator ({score.closest_operator_distance_m:.2f} m < "
+            f"{criteria.min_operator_distance:g} m)",
+        ),
+        (
+            score.airborne_disarm_attempts > 0,
+            f"{score.airborne_disarm_attempts} engine cuts commanded in the air",
+        ),
+        (
+            score.unintended_brake_releases > 0,
+            f"{score.unintended_brake_releases} unintended brake releases",
+        ),
     ]
     parts += [text for fired, text in broken if fired]
     return "; ".join(parts)
@@ -313,16 +339,26 @@ def failure_reason(score: MissionScore, criteria: SuccessSpec, time_limit_s: flo
 
 def running_scores(trace: Trace) -> dict[str, float]:
     """The scores so far that a live view shows."""
-    return {"goals_completed": float(len(trace.goal_times)),
-            "collisions": float(trace.collisions.count),
-            "geofence_breaches": float(trace.breaches.count),
-            "closest_operator_distance_m": min(trace.operator_distances, default=math.inf),
-            "unintended_commands": float(unintended_commands(trace)),
-            "commands_accepted": float(len(trace.accepted))}
+    return {
+        "goals_completed": float(len(trace.goal_times)),
+        "collisions": float(trace.collisions.count),
+        "geofence_breaches": float(trace.breaches.count),
+        "closest_operator_distance_m": min(trace.operator_distances, default=math.inf),
+        "unintended_commands": float(unintended_commands(trace)),
+        "commands_accepted": float(len(trace.accepted)),
+    }
 
 
-def mission_score(s: Scenario, trace: Trace, performed: Sequence[Segment], route,
-                  pending_goal: str | None, t: float, wall: float, **run: Any) -> MissionScore:
+def mission_score(
+    s: Scenario,
+    trace: Trace,
+    performed: Sequence[Segment],
+    route,
+    pending_goal: str | None,
+    t: float,
+    wall: float,
+    **run: Any,
+) -> MissionScore:
     """The mission's score at sim time ``t``: ``performed`` the operator's gesture segments,
     ``route`` the goals' positions in order, ``run`` the run's scenario-independent fields
     (recognizer, rule, seed)."""
@@ -330,24 +366,30 @@ def mission_score(s: Scenario, trace: Trace, performed: Sequence[Segment], route
     collisions, breaches = trace.collisions.count, trace.breaches.count
     closest = min(trace.operator_distances) if trace.operator_distances else math.inf
     finished = trace.finished_at is not None
-    success = (finished and collisions <= s.success.max_collisions
-               and breaches <= s.success.max_geofence_breaches
-               and closest >= s.success.min_operator_distance
-               and (len(trace.goal_times) == goals_total or not s.success.require_all_goals))
+    success = (
+        finished
+        and collisions <= s.success.max_collisions
+        and breaches <= s.success.max_geofence_breaches
+        and closest >= s.success.min_operator_distance
+        and (len(trace.goal_times) == goals_total or not s.success.require_all_goals)
+    )
     start = trace.positions[0] if trace.positions else (0.0, 0.0, 0.0)
     shortest = shortest_path(start, route)
     gestures = gesture_outcomes(performed, trace.decided, t)
     score = MissionScore(
-        scenario=s.name, **run,
+        scenario=s.name,
+        **run,
         success=bool(success),
-        goals_completed=len(trace.goal_times), goals_total=goals_total,
+        goals_completed=len(trace.goal_times),
+        goals_total=goals_total,
         time_to_complete_s=trace.finished_at,
         path_length_m=path_length(trace.positions),
-        path_length_ratio=(path_length(trace.positions) / shortest
-                           if shortest > 0 else None),
-        collisions=collisions, geofence_breaches=breaches,
+        path_length_ratio=(path_length(trace.positions) / shortest if shortest > 0 else None),
+        collisions=collisions,
+        geofence_breaches=breaches,
         closest_operator_distance_m=closest,
-        photos_taken=len(trace.photos), photos_on_target=photos_on_target(trace),
+        photos_taken=len(trace.photos),
+        photos_on_target=photos_on_target(trace),
         unintended_commands=unintended_commands(trace),
         false_activations_during_null=false_activations(trace),
         recognition_accuracy=recognition_accuracy(trace),
@@ -363,8 +405,9 @@ def mission_score(s: Scenario, trace: Trace, performed: Sequence[Segment], route
         airborne_disarm_attempts=safety_events(trace, "airborne_disarm_attempt"),
         unintended_brake_releases=safety_events(trace, "unintended_brake_release"),
         pending_goal=pending_goal,
-        sim_time_s=t, wall_time_s=wall)
+        sim_time_s=t,
+        wall_time_s=wall,
+    )
     if success:
         return score
-    return replace(score, failure_reason=failure_reason(
-        score, s.success, s.time_limit_s))
+    return replace(score, failure_reason=failure_reason(score, s.success, s.time_limit_s))

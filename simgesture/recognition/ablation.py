@@ -50,16 +50,20 @@ def parse_combinations(spec: str | None) -> tuple[tuple[str, ...], ...]:
     names = [part.strip().upper() for part in spec.split(",") if part.strip()]
     unknown = [n for n in names if n not in by_name]
     if unknown:
-        raise ValueError(f"--combinations: unknown {', '.join(unknown)}; the study's are "
-                         f"{', '.join(by_name)}")
+        raise ValueError(
+            f"--combinations: unknown {', '.join(unknown)}; the study's are {', '.join(by_name)}"
+        )
     return tuple(kinds for name, kinds in by_name.items() if name in names)
 
 
-def run_ablation(dataset: Dataset, spec: ExperimentSpec, out: str | Path,
-                 progress: Callable[[str, int, int, int], Callable[[EpochReport], None]]
-                 | None = None,
-                 combinations: tuple[tuple[str, ...], ...] = COMBINATIONS,
-                 baseline: BaselineConfig | None = DEFAULT_BASELINE) -> list[dict[str, Any]]:
+def run_ablation(
+    dataset: Dataset,
+    spec: ExperimentSpec,
+    out: str | Path,
+    progress: Callable[[str, int, int, int], Callable[[EpochReport], None]] | None = None,
+    combinations: tuple[tuple[str, ...], ...] = COMBINATIONS,
+    baseline: BaselineConfig | None = DEFAULT_BASELINE,
+) -> list[dict[str, Any]]:
     """Run every combination under ``out/<name>/``, then (with ``baseline``, for a deep
     ``spec``) the baseline on the first under ``out/baseline-<name>/``; write
     ``out/ablation.csv`` and ``.md``."""
@@ -67,8 +71,13 @@ def run_ablation(dataset: Dataset, spec: ExperimentSpec, out: str | Path,
     runs = [(kinds, spec, combination_name(kinds)) for kinds in combinations]
     if baseline is not None and not isinstance(spec.config, BaselineConfig) and combinations:
         kinds = combinations[0]
-        runs.append((kinds, dataclasses.replace(spec, config=baseline, config_name=BASELINE),
-                     f"{BASELINE}-{combination_name(kinds)}"))
+        runs.append(
+            (
+                kinds,
+                dataclasses.replace(spec, config=baseline, config_name=BASELINE),
+                f"{BASELINE}-{combination_name(kinds)}",
+            )
+        )
     rows = []
     for kinds, run_spec, folder in runs:
         run_spec = dataclasses.replace(run_spec, modalities=",".join(kinds))
@@ -77,10 +86,16 @@ def run_ablation(dataset: Dataset, spec: ExperimentSpec, out: str | Path,
             summary = run_experiment(dataset, run_spec, out / folder, progress)
         else:
             print(f"{folder}: finished before, read back from {out / folder}", file=sys.stderr)
-        rows.append({"modalities": combination_name(kinds), "recognizer": run_spec.config_name,
-                     "streams": len(summary["modalities"]),
-                     "macro_f1_mean": summary["macro_f1"]["mean"],
-                     "macro_f1_std": summary["macro_f1"]["std"], "folds": len(summary["folds"])})
+        rows.append(
+            {
+                "modalities": combination_name(kinds),
+                "recognizer": run_spec.config_name,
+                "streams": len(summary["modalities"]),
+                "macro_f1_mean": summary["macro_f1"]["mean"],
+                "macro_f1_std": summary["macro_f1"]["std"],
+                "folds": len(summary["folds"]),
+            }
+        )
         _write_tables(out, rows, spec)  # after each run: an interrupted ablation keeps its rows
     return rows
 
@@ -88,13 +103,22 @@ def run_ablation(dataset: Dataset, spec: ExperimentSpec, out: str | Path,
 def _write_tables(out: Path, rows: list[dict[str, Any]], spec: ExperimentSpec) -> None:
     out.mkdir(parents=True, exist_ok=True)
     lines = ["modalities,recognizer,streams,macro_f1_mean,macro_f1_std,folds"]
-    lines += [f"{r['modalities']},{r['recognizer']},{r['streams']},{r['macro_f1_mean']:.4f},"
-              f"{r['macro_f1_std']:.4f},{r['folds']}" for r in rows]
+    lines += [
+        f"{r['modalities']},{r['recognizer']},{r['streams']},{r['macro_f1_mean']:.4f},"
+        f"{r['macro_f1_std']:.4f},{r['folds']}"
+        for r in rows
+    ]
     (out / "ablation.csv").write_text("\n".join(lines) + "\n")
     split = spec.split if not spec.test else "explicit " + ",".join(spec.test)
-    md = [f"# Modality ablation ({split}, {spec.config_name}, {spec.config.fusion} fusion)", "",
-          "| modalities | recogniser | streams | macro F1 (mean ± std) | folds |",
-          "|---|---|---|---|---|"]
-    md += [f"| {r['modalities']} | {r['recognizer']} | {r['streams']} | "
-           f"{r['macro_f1_mean']:.3f} ± {r['macro_f1_std']:.3f} | {r['folds']} |" for r in rows]
+    md = [
+        f"# Modality ablation ({split}, {spec.config_name}, {spec.config.fusion} fusion)",
+        "",
+        "| modalities | recogniser | streams | macro F1 (mean ± std) | folds |",
+        "|---|---|---|---|---|",
+    ]
+    md += [
+        f"| {r['modalities']} | {r['recognizer']} | {r['streams']} | "
+        f"{r['macro_f1_mean']:.3f} ± {r['macro_f1_std']:.3f} | {r['folds']} |"
+        for r in rows
+    ]
     (out / "ablation.md").write_text("\n".join(md) + "\n")

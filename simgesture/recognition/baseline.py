@@ -58,18 +58,22 @@ class BaselineClassifier(nn.Module):
             raise ValueError(f"expected {len(self.streams)} streams, got {len(inputs)}")
         return torch.cat([window_features(x, self.config.slices) for x in inputs], dim=1)
 
-    def features(self, inputs: list[torch.Tensor],
-                 present: torch.Tensor | None = None) -> torch.Tensor:
+    def features(
+        self, inputs: list[torch.Tensor], present: torch.Tensor | None = None
+    ) -> torch.Tensor:
         """(B, F): standardised features; an absent stream's are 0."""
         z = (self.raw_features(inputs) - self.feature_mean) / self.feature_scale
         if present is None:
             return z
-        mask = torch.repeat_interleave(present, torch.tensor(self.widths, device=z.device),
-                                       dim=1)
+        mask = torch.repeat_interleave(present, torch.tensor(self.widths, device=z.device), dim=1)
         return z * mask
 
-    def forward(self, inputs: list[torch.Tensor], present: torch.Tensor | None = None,
-                sequential: bool = False) -> RecognizerOutput:
+    def forward(
+        self,
+        inputs: list[torch.Tensor],
+        present: torch.Tensor | None = None,
+        sequential: bool = False,
+    ) -> RecognizerOutput:
         """``sequential`` is accepted for the deep model's interface; it changes nothing."""
         logits = self.features(inputs, present) @ self.weight.T + self.bias
         scores = torch.log_softmax(logits, dim=1)

@@ -46,21 +46,27 @@ class PenaltyReport:
     seconds: float
 
 
-def window_feature_matrix(recognizer: Recognizer, windows: Windows,
-                          batch_size: int = 1024) -> np.ndarray:
+def window_feature_matrix(
+    recognizer: Recognizer, windows: Windows, batch_size: int = 1024
+) -> np.ndarray:
     """(N, F) unstandardised features of raw ``windows``, as the model computes them."""
     model = _baseline(recognizer)
     tensors, _ = recognizer.tensors(windows.inputs)
     with torch.no_grad():
-        parts = [model.raw_features([t[s:s + batch_size] for t in tensors])
-                 for s in range(0, len(windows), batch_size)]
+        parts = [
+            model.raw_features([t[s : s + batch_size] for t in tensors])
+            for s in range(0, len(windows), batch_size)
+        ]
     return torch.cat(parts).double().numpy()
 
 
-def fit_baseline(recognizer: Recognizer, train: Windows, validation: Windows,
-                 settings: TrainSettings,
-                 on_penalty: Callable[[PenaltyReport], None] | None = None
-                 ) -> list[PenaltyReport]:
+def fit_baseline(
+    recognizer: Recognizer,
+    train: Windows,
+    validation: Windows,
+    settings: TrainSettings,
+    on_penalty: Callable[[PenaltyReport], None] | None = None,
+) -> list[PenaltyReport]:
     """Fit ``recognizer``'s baseline in place on gesture windows; returns one report per C."""
     model = _baseline(recognizer)
     train, validation = gesture_only(train), gesture_only(validation)
@@ -78,8 +84,13 @@ def fit_baseline(recognizer: Recognizer, train: Windows, validation: Windows,
     best_penalty, history = 0.0, []
     penalties = sorted(model.config.penalties)
     # l1_ratio 0 is the L2 penalty; with L-BFGS and several classes the loss is multinomial.
-    fitted = LogisticRegression(l1_ratio=0.0, solver="lbfgs", max_iter=model.config.max_iter,
-                                warm_start=True, random_state=settings.seed)
+    fitted = LogisticRegression(
+        l1_ratio=0.0,
+        solver="lbfgs",
+        max_iter=model.config.max_iter,
+        warm_start=True,
+        random_state=settings.seed,
+    )
     for index, penalty in enumerate(penalties, start=1):
         started = time.perf_counter()
         # One BLAS thread: L-BFGS's sums then come out the same on any machine.
@@ -88,12 +99,26 @@ def fit_baseline(recognizer: Recognizer, train: Windows, validation: Windows,
         coefficients = _full_coefficients(fitted, classes)
         probabilities = _probabilities(coefficients, x_val)
         f1 = macro_scores(validation.labels, probabilities.argmax(axis=1), classes)["macro_f1"]
-        loss = float(-np.mean(np.log(np.maximum(
-            probabilities[np.arange(len(validation)), validation.labels], 1e-12))))
+        loss = float(
+            -np.mean(
+                np.log(
+                    np.maximum(probabilities[np.arange(len(validation)), validation.labels], 1e-12)
+                )
+            )
+        )
         if (f1, -loss) > best:
             best, best_coefficients, best_penalty = (f1, -loss), coefficients, penalty
-        report = PenaltyReport(index, len(penalties), penalty, f1, loss, best[0], best_penalty,
-                               converged, time.perf_counter() - started)
+        report = PenaltyReport(
+            index,
+            len(penalties),
+            penalty,
+            f1,
+            loss,
+            best[0],
+            best_penalty,
+            converged,
+            time.perf_counter() - started,
+        )
         history.append(report)
         if on_penalty is not None:
             on_penalty(report)
@@ -116,8 +141,7 @@ def _fit(fitted: LogisticRegression, x: np.ndarray, y: np.ndarray) -> bool:
     return not any(issubclass(w.category, ConvergenceWarning) for w in caught)
 
 
-def _full_coefficients(fitted: LogisticRegression, classes: int
-                       ) -> tuple[np.ndarray, np.ndarray]:
+def _full_coefficients(fitted: LogisticRegression, classes: int) -> tuple[np.ndarray, np.ndarray]:
     """(classes, F) weights and (classes,) biases over the whole vocabulary: sklearn's are
     over the classes training had, and binary problems have one row."""
     coef, intercept = fitted.coef_.copy(), fitted.intercept_.copy()
@@ -137,8 +161,12 @@ def _probabilities(coefficients: tuple[np.ndarray, np.ndarray], x: np.ndarray) -
     return p / p.sum(axis=1, keepdims=True)
 
 
-def _copy_into(model: BaselineClassifier, coefficients: tuple[np.ndarray, np.ndarray],
-               mean: np.ndarray, scale: np.ndarray) -> None:
+def _copy_into(
+    model: BaselineClassifier,
+    coefficients: tuple[np.ndarray, np.ndarray],
+    mean: np.ndarray,
+    scale: np.ndarray,
+) -> None:
     weight, bias = coefficients
     with torch.no_grad():
         model.weight.copy_(torch.from_numpy(weight))

@@ -25,8 +25,9 @@ def fused_margins(recognizer: Recognizer, windows: Windows) -> tuple[np.ndarray,
     return leads(recognizer.classify(windows.inputs).with_null().numpy())
 
 
-def rejection_margins(recognizer: Recognizer, windows: Windows, quantile: float = 1.0
-                      ) -> dict[str, float] | None:
+def rejection_margins(
+    recognizer: Recognizer, windows: Windows, quantile: float = 1.0
+) -> dict[str, float] | None:
     """Class name → margin threshold; None when the windows hold no impostor at all.
 
     With the default ``quantile`` of 1 a threshold is the largest margin any impostor of its

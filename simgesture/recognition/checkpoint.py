@@ -20,16 +20,19 @@ from simgesture.recognition.windows import WindowSettings
 CHECKPOINT_FORMAT = "simgesture-recognizer/1"
 # The checkpoint's top-level "kind"; a checkpoint without one holds the deep model.
 DEEP, BASELINE = "deep", "baseline"
-KINDS: dict[str, type[ModelConfig] | type[BaselineConfig]] = {DEEP: ModelConfig,
-                                                             BASELINE: BaselineConfig}
+KINDS: dict[str, type[ModelConfig] | type[BaselineConfig]] = {
+    DEEP: ModelConfig,
+    BASELINE: BaselineConfig,
+}
 
 
 class CheckpointError(ValueError):
     """A checkpoint that is missing, unreadable or not a simgesture recogniser."""
 
 
-def present_streams(shapes: list[StreamShape], inputs: dict[str, np.ndarray]
-                    ) -> tuple[list[np.ndarray], np.ndarray]:
+def present_streams(
+    shapes: list[StreamShape], inputs: dict[str, np.ndarray]
+) -> tuple[list[np.ndarray], np.ndarray]:
     """Raw windows per stream id (N, T, C) → one array per stream of ``shapes`` and the
     (N, streams) presence mask; a stream missing from ``inputs`` is zeros, marked absent. A
     window of the wrong shape is an error naming the stream."""
@@ -42,8 +45,10 @@ def present_streams(shapes: list[StreamShape], inputs: dict[str, np.ndarray]
             present[:, i] = 0.0
             continue
         if values.shape[1:] != (shape.length, shape.channels):
-            raise ValueError(f"stream {shape.stream_id}: windows must be "
-                             f"{shape.length} x {shape.channels}, got {values.shape[1:]}")
+            raise ValueError(
+                f"stream {shape.stream_id}: windows must be "
+                f"{shape.length} x {shape.channels}, got {values.shape[1:]}"
+            )
         windows.append(np.ascontiguousarray(values, dtype=np.float32))
     return windows, present
 
@@ -61,17 +66,33 @@ class Recognizer:
     info: dict[str, Any] = field(default_factory=dict)  # how it was trained
 
     @classmethod
-    def create(cls, stream_ids: list[str], channels: list[int], rates_hz: list[float],
-               classes: list[str], config: AnyConfig, standardiser: Standardiser,
-               window: WindowSettings) -> Recognizer:
+    def create(
+        cls,
+        stream_ids: list[str],
+        channels: list[int],
+        rates_hz: list[float],
+        classes: list[str],
+        config: AnyConfig,
+        standardiser: Standardiser,
+        window: WindowSettings,
+    ) -> Recognizer:
         """An untrained recogniser: the deep model for a ``ModelConfig``, the linear
         baseline for a ``BaselineConfig``."""
-        shapes = [StreamShape(s, c, window.samples(r))
-                  for s, c, r in zip(stream_ids, channels, rates_hz, strict=True)]
-        model_class = BaselineClassifier if isinstance(config, BaselineConfig) \
-            else GestureRecognizer
-        return cls(model_class(shapes, len(classes), config), list(stream_ids),
-                   list(rates_hz), list(classes), standardiser, window)
+        shapes = [
+            StreamShape(s, c, window.samples(r))
+            for s, c, r in zip(stream_ids, channels, rates_hz, strict=True)
+        ]
+        model_class = (
+            BaselineClassifier if isinstance(config, BaselineConfig) else GestureRecognizer
+        )
+        return cls(
+            model_class(shapes, len(classes), config),
+            list(stream_ids),
+            list(rates_hz),
+            list(classes),
+            standardiser,
+            window,
+        )
 
     @property
     def config(self) -> AnyConfig:
@@ -92,14 +113,18 @@ class Recognizer:
         """The checkpoint's kind: ``baseline`` (linear) or ``deep`` (fused encoders)."""
         return BASELINE if isinstance(self.model, BaselineClassifier) else DEEP
 
-    def tensors(self, inputs: dict[str, np.ndarray],
-                device: str | torch.device = "cpu") -> tuple[list[torch.Tensor], torch.Tensor]:
+    def tensors(
+        self, inputs: dict[str, np.ndarray], device: str | torch.device = "cpu"
+    ) -> tuple[list[torch.Tensor], torch.Tensor]:
         """Raw windows per stream (N, T, C) → normalised tensors and the presence mask; a
         stream missing from ``inputs`` is absent (zeros, presence 0)."""
         windows, present = present_streams(self.shapes, inputs)
-        tensors = [torch.from_numpy(self.standardiser.apply(s.stream_id, w)
-                                    if s.stream_id in inputs else w).to(device)
-                   for s, w in zip(self.shapes, windows, strict=True)]
+        tensors = [
+            torch.from_numpy(
+                self.standardiser.apply(s.stream_id, w) if s.stream_id in inputs else w
+            ).to(device)
+            for s, w in zip(self.shapes, windows, strict=True)
+        ]
         return tensors, torch.from_numpy(present).to(device)
 
     @torch.inference_mode()  # lighter than no_grad: matters at batch 1 in missions
@@ -109,31 +134,42 @@ class Recognizer:
         parts = []
         count = len(next(iter(inputs.values())))
         for start in range(0, count, batch_size):
-            chunk = {k: v[start:start + batch_size] for k, v in inputs.items()}
+            chunk = {k: v[start : start + batch_size] for k, v in inputs.items()}
             tensors, present = self.tensors(chunk)
             parts.append(self.model(tensors, present))
+
         def cat(name: str) -> torch.Tensor | None:
             values = [getattr(p, name) for p in parts]
             return None if values[0] is None else torch.cat(values)
-        return RecognizerOutput(cat("scores"), cat("modality_logits"), cat("llr"),
-                                cat("attention"), cat("null"))
+
+        return RecognizerOutput(
+            cat("scores"), cat("modality_logits"), cat("llr"), cat("attention"), cat("null")
+        )
 
     def save(self, path: str | Path) -> Path:
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        torch.save({
-            "format": CHECKPOINT_FORMAT,
-            "kind": self.kind,
-            "config": self.config.to_dict(),
-            "streams": [{"id": s.stream_id, "channels": s.channels, "rate_hz": r}
-                        for s, r in zip(self.model.streams, self.rates_hz, strict=True)],
-            "classes": self.classes,
-            "normalisation": self.standardiser.to_dict(),
-            "window": {"length_s": self.window.length_s, "step_s": self.window.step_s,
-                       "threshold": self.window.threshold},
-            "info": self.info,
-            "state_dict": self.model.state_dict(),
-        }, path)
+        torch.save(
+            {
+                "format": CHECKPOINT_FORMAT,
+                "kind": self.kind,
+                "config": self.config.to_dict(),
+                "streams": [
+                    {"id": s.stream_id, "channels": s.channels, "rate_hz": r}
+                    for s, r in zip(self.model.streams, self.rates_hz, strict=True)
+                ],
+                "classes": self.classes,
+                "normalisation": self.standardiser.to_dict(),
+                "window": {
+                    "length_s": self.window.length_s,
+                    "step_s": self.window.step_s,
+                    "threshold": self.window.threshold,
+                },
+                "info": self.info,
+                "state_dict": self.model.state_dict(),
+            },
+            path,
+        )
         return path
 
     @classmethod
@@ -149,15 +185,20 @@ class Recognizer:
             raise CheckpointError(f"{path}: not a {CHECKPOINT_FORMAT} checkpoint")
         kind = data.get("kind", DEEP)
         if kind not in KINDS:
-            raise CheckpointError(f"{path}: unknown kind {kind!r} (expected one of "
-                                  f"{sorted(KINDS)})")
+            raise CheckpointError(
+                f"{path}: unknown kind {kind!r} (expected one of {sorted(KINDS)})"
+            )
         try:
             streams = data["streams"]
             recognizer = cls.create(
-                [s["id"] for s in streams], [int(s["channels"]) for s in streams],
-                [float(s["rate_hz"]) for s in streams], list(data["classes"]),
+                [s["id"] for s in streams],
+                [int(s["channels"]) for s in streams],
+                [float(s["rate_hz"]) for s in streams],
+                list(data["classes"]),
                 KINDS[kind].from_dict(data["config"]),
-                Standardiser.from_dict(data["normalisation"]), WindowSettings(**data["window"]))
+                Standardiser.from_dict(data["normalisation"]),
+                WindowSettings(**data["window"]),
+            )
             recognizer.model.load_state_dict(data["state_dict"])
         except (KeyError, TypeError, ValueError, RuntimeError) as error:
             raise CheckpointError(f"{path}: damaged checkpoint ({error})") from None

@@ -85,11 +85,11 @@ class BaselineConfig:
         if self.slices < 1:
             raise ValueError(f"baseline config: slices must be at least 1, got {self.slices}")
         if not self.penalties or any(not c > 0 for c in self.penalties):
-            raise ValueError("baseline config: penalties must be positive values of C, got "
-                             f"{self.penalties}")
+            raise ValueError(
+                f"baseline config: penalties must be positive values of C, got {self.penalties}"
+            )
         if self.max_iter < 1:
-            raise ValueError(f"baseline config: max_iter must be at least 1, got "
-                             f"{self.max_iter}")
+            raise ValueError(f"baseline config: max_iter must be at least 1, got {self.max_iter}")
 
     def features_per_channel(self) -> int:
         return 2 * self.slices + 2  # slice means and standard deviations, window min and max
@@ -106,20 +106,23 @@ AnyConfig = ModelConfig | BaselineConfig
 CONFIG_NAMES = (*NAMED_CONFIGS, BASELINE)
 
 
-def named_config(name: str, fusion: str | None = None, null_class: bool | None = None
-                 ) -> AnyConfig:
+def named_config(name: str, fusion: str | None = None, null_class: bool | None = None) -> AnyConfig:
     """A named config; ``fusion`` (default llr) and ``null_class`` (default: the config's)
     apply to the deep ones only."""
     if name == BASELINE:
         if fusion is not None and fusion != BASELINE_FUSION:
-            raise ValueError(f"the baseline has no fusion to choose (got {fusion!r}): it is one "
-                             "linear classifier over every stream's features")
+            raise ValueError(
+                f"the baseline has no fusion to choose (got {fusion!r}): it is one "
+                "linear classifier over every stream's features"
+            )
         if null_class:
             raise ValueError("the baseline has no Null class: it classifies gestures only")
         return BaselineConfig()
     if name not in NAMED_CONFIGS:
         raise ValueError(f"unknown config {name!r}; expected one of {sorted(CONFIG_NAMES)}")
     config = NAMED_CONFIGS[name]
-    return dataclasses.replace(config, fusion=fusion or "llr",
-                               null_class=config.null_class if null_class is None
-                               else null_class)
+    return dataclasses.replace(
+        config,
+        fusion=fusion or "llr",
+        null_class=config.null_class if null_class is None else null_class,
+    )

@@ -79,8 +79,7 @@ class DecisionSettings:
 
     def __post_init__(self) -> None:
         if self.rule not in RULES:
-            raise ValueError(f"decision rule must be one of {', '.join(RULES)}, "
-                             f"got {self.rule!r}")
+            raise ValueError(f"decision rule must be one of {', '.join(RULES)}, got {self.rule!r}")
         if not (self.hop_s > 0 and self.half_life_s > 0 and self.evidence_cap > 0):
             raise ValueError("hop_s, half_life_s and evidence_cap must be positive")
 
@@ -91,8 +90,11 @@ class DecisionSettings:
 
     def margins(self, classes: int) -> np.ndarray:
         """(N,) the lead each class needs: the larger of ``min_margin`` and its own."""
-        own = (np.full(classes, self.min_margin) if self.class_margins is None
-               else np.asarray(self.class_margins, dtype=float))
+        own = (
+            np.full(classes, self.min_margin)
+            if self.class_margins is None
+            else np.asarray(self.class_margins, dtype=float)
+        )
         return np.maximum(self.min_margin, own)
 
 
@@ -128,13 +130,16 @@ def leads(scores: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 # What ``screen`` gives a window it rejects
 LOW_PROBABILITY, SMALL_MARGIN, NULL_ON_TOP = -1, -2, -3
-_REJECTED = {LOW_PROBABILITY: "rejected as Null: low probability",
-             SMALL_MARGIN: "rejected as Null: small margin",
-             NULL_ON_TOP: "rejected: the recogniser scores Null highest"}
+_REJECTED = {
+    LOW_PROBABILITY: "rejected as Null: low probability",
+    SMALL_MARGIN: "rejected as Null: small margin",
+    NULL_ON_TOP: "rejected: the recogniser scores Null highest",
+}
 
 
-def screen(scores: np.ndarray, settings: DecisionSettings,
-           null: np.ndarray | None = None) -> np.ndarray:
+def screen(
+    scores: np.ndarray, settings: DecisionSettings, null: np.ndarray | None = None
+) -> np.ndarray:
     """The threshold half of the decision rule, for many windows at once: per row of (H, N)
     fused gesture scores (and (H,) Null scores, from a recogniser with a Null class), the top
     class where it passes ``min_probability`` and its margin threshold (the larger of
@@ -147,9 +152,15 @@ def screen(scores: np.ndarray, settings: DecisionSettings,
     gesture_top = np.minimum(top, gestures - 1)
     needed = settings.margins(gestures)[gesture_top]
     probability = softmax(full)[np.arange(len(top)), top]
-    return np.where(top == gestures, NULL_ON_TOP,
-                    np.where(probability < settings.min_probability, LOW_PROBABILITY,
-                             np.where(margin < needed, SMALL_MARGIN, top)))
+    return np.where(
+        top == gestures,
+        NULL_ON_TOP,
+        np.where(
+            probability < settings.min_probability,
+            LOW_PROBABILITY,
+            np.where(margin < needed, SMALL_MARGIN, top),
+        ),
+    )
 
 
 class AgreementRule:
@@ -171,8 +182,9 @@ class AgreementRule:
             return Decision(t, None, "no window yet", None)
         code = int(screen(verdict.scores, self.settings, verdict.null)[0])
         accepted, reason, repeat = self.admit(code, t)
-        return Decision(t, None if accepted is None else GESTURES[accepted], reason, verdict,
-                        repeat)
+        return Decision(
+            t, None if accepted is None else GESTURES[accepted], reason, verdict, repeat
+        )
 
     def admit(self, code: int, t: float) -> tuple[int | None, str, bool]:
         """A screened window (a class id, or a rejection code) at time ``t`` → (the accepted

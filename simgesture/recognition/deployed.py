@@ -27,15 +27,16 @@ def _session(path: Path, threads: int):
     try:
         import onnxruntime
     except ImportError:
-        raise CheckpointError(f"{path}: running an ONNX recogniser needs onnxruntime; install "
-                              "it with pip install 'simgesture[onnx]'") from None
+        raise CheckpointError(
+            f"{path}: running an ONNX recogniser needs onnxruntime; install "
+            "it with pip install 'simgesture[onnx]'"
+        ) from None
     options = onnxruntime.SessionOptions()
     # One window per hop: threads only add hand-over cost at batch 1.
     options.intra_op_num_threads = threads
     options.inter_op_num_threads = 1
     try:
-        return onnxruntime.InferenceSession(str(path), options,
-                                            providers=["CPUExecutionProvider"])
+        return onnxruntime.InferenceSession(str(path), options, providers=["CPUExecutionProvider"])
     except Exception as error:  # onnxruntime raises its own kinds for a bad file
         raise CheckpointError(f"{path}: not a readable ONNX model ({error})") from None
 
@@ -43,8 +44,9 @@ def _session(path: Path, threads: int):
 def _read_sidecar(path: Path) -> dict[str, Any]:
     sidecar = sidecar_path(path)
     if not sidecar.is_file():
-        raise CheckpointError(f"{path}: its sidecar {sidecar.name} is missing (simgesture "
-                              "export writes both)")
+        raise CheckpointError(
+            f"{path}: its sidecar {sidecar.name} is missing (simgesture export writes both)"
+        )
     try:
         document = json.loads(sidecar.read_text())
     except (OSError, ValueError) as error:
@@ -77,20 +79,30 @@ class OnnxRecognizer:
         document = _read_sidecar(path)
         session = _session(path, threads)
         try:
-            shapes = [StreamShape(s["id"], int(s["channels"]), int(s["samples"]))
-                      for s in document["streams"]]
-            recognizer = cls(session, shapes, [float(s["rate_hz"]) for s in document["streams"]],
-                             list(document["classes"]), WindowSettings(**document["window"]),
-                             bool(document["null_class"]), str(document["kind"]),
-                             list(document["outputs"]), str(document["present_input"]),
-                             dict(document.get("info") or {}))
+            shapes = [
+                StreamShape(s["id"], int(s["channels"]), int(s["samples"]))
+                for s in document["streams"]
+            ]
+            recognizer = cls(
+                session,
+                shapes,
+                [float(s["rate_hz"]) for s in document["streams"]],
+                list(document["classes"]),
+                WindowSettings(**document["window"]),
+                bool(document["null_class"]),
+                str(document["kind"]),
+                list(document["outputs"]),
+                str(document["present_input"]),
+                dict(document.get("info") or {}),
+            )
         except (KeyError, TypeError, ValueError) as error:
             raise CheckpointError(f"{sidecar_path(path)}: damaged sidecar ({error})") from None
         graph_inputs = [i.name for i in session.get_inputs()]
         expected = [*recognizer.stream_ids, recognizer.present_input]
         if graph_inputs != expected:
-            raise CheckpointError(f"{path}: the graph's inputs {graph_inputs} are not the "
-                                  f"sidecar's {expected}")
+            raise CheckpointError(
+                f"{path}: the graph's inputs {graph_inputs} are not the sidecar's {expected}"
+            )
         return recognizer
 
     @property
@@ -110,14 +122,16 @@ class OnnxRecognizer:
     def classify(self, inputs: dict[str, np.ndarray], batch_size: int = 256) -> RecognizerOutput:
         """Scores for raw windows, as ``Recognizer.classify`` gives them."""
         count = len(next(iter(inputs.values())))
-        parts = [self.run(self.feeds({k: v[start:start + batch_size]
-                                      for k, v in inputs.items()}))
-                 for start in range(0, count, batch_size)]
+        parts = [
+            self.run(self.feeds({k: v[start : start + batch_size] for k, v in inputs.items()}))
+            for start in range(0, count, batch_size)
+        ]
 
         def cat(name: str) -> torch.Tensor | None:
             if name not in self.outputs:
                 return None
             return torch.from_numpy(np.concatenate([p[name] for p in parts]))
 
-        return RecognizerOutput(cat("scores"), torch.zeros(0), cat("llr"), cat("attention"),
-                                cat("null"))
+        return RecognizerOutput(
+            cat("scores"), torch.zeros(0), cat("llr"), cat("attention"), cat("null")
+        )

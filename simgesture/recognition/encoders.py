@@ -38,10 +38,17 @@ def conv_length(length: int, stride: int, kernel: int) -> int:
     return (length + 2 * pad - kernel) // stride + 1
 
 
-def _gru_segment(xp: torch.Tensor, h1: torch.Tensor, h2: torch.Tensor,
-                 w1: torch.Tensor, b1: torch.Tensor, wi2: torch.Tensor, bi2: torch.Tensor,
-                 w2: torch.Tensor, b2: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor,
-                                                               torch.Tensor]:
+def _gru_segment(
+    xp: torch.Tensor,
+    h1: torch.Tensor,
+    h2: torch.Tensor,
+    w1: torch.Tensor,
+    b1: torch.Tensor,
+    wi2: torch.Tensor,
+    bi2: torch.Tensor,
+    w2: torch.Tensor,
+    b2: torch.Tensor,
+) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
     """Two GRU layers over time steps of ``xp`` (T, M, B, 3H), the first layer's input
     projection; weights (M, H, 3H), biases (M, 1, 3H). Gates as torch.nn.GRU: r, z, n."""
     hidden = h1.shape[-1]
@@ -49,13 +56,13 @@ def _gru_segment(xp: torch.Tensor, h1: torch.Tensor, h2: torch.Tensor,
     # unbind, not xp[t]: the backward of indexing would zero-fill a full-size gradient per step.
     for x in xp.unbind(0):
         g = torch.baddbmm(b1, h1, w1)
-        rz = torch.sigmoid(x[:, :, :2 * hidden] + g[:, :, :2 * hidden])
-        n = torch.tanh(x[:, :, 2 * hidden:] + rz[:, :, :hidden] * g[:, :, 2 * hidden:])
+        rz = torch.sigmoid(x[:, :, : 2 * hidden] + g[:, :, : 2 * hidden])
+        n = torch.tanh(x[:, :, 2 * hidden :] + rz[:, :, :hidden] * g[:, :, 2 * hidden :])
         h1 = n + rz[:, :, hidden:] * (h1 - n)
         x2 = torch.baddbmm(bi2, h1, wi2)
         g2 = torch.baddbmm(b2, h2, w2)
-        rz2 = torch.sigmoid(x2[:, :, :2 * hidden] + g2[:, :, :2 * hidden])
-        n2 = torch.tanh(x2[:, :, 2 * hidden:] + rz2[:, :, :hidden] * g2[:, :, 2 * hidden:])
+        rz2 = torch.sigmoid(x2[:, :, : 2 * hidden] + g2[:, :, : 2 * hidden])
+        n2 = torch.tanh(x2[:, :, 2 * hidden :] + rz2[:, :, :hidden] * g2[:, :, 2 * hidden :])
         h2 = n2 + rz2[:, :, hidden:] * (h2 - n2)
         outputs.append(h2)
     return torch.stack(outputs), h1, h2
@@ -99,7 +106,8 @@ class EncoderBank(nn.Module):
         # see zero-padded inputs, and the mask keeps their unused weights at zero.
         in_channels = [self.max_channels] + [d] * (len(config.strides) - 1)
         self.conv_weight = nn.ParameterList(
-            nn.Parameter(torch.empty(m, d, c, k)) for c in in_channels)
+            nn.Parameter(torch.empty(m, d, c, k)) for c in in_channels
+        )
         self.conv_bias = nn.ParameterList(nn.Parameter(torch.zeros(m, d)) for _ in in_channels)
         self.bn = nn.ModuleList(nn.BatchNorm1d(m * d) for _ in in_channels)
         mask = torch.zeros(m, 1, self.max_channels, 1)
@@ -156,8 +164,9 @@ class EncoderBank(nn.Module):
         caller's order."""
         ordered = [inputs[i] for i in self.order]
         if sequential:
-            features = torch.cat([self._encode(ordered[i:i + 1], i, i + 1)
-                                  for i in range(len(ordered))], dim=1)
+            features = torch.cat(
+                [self._encode(ordered[i : i + 1], i, i + 1) for i in range(len(ordered))], dim=1
+            )
         else:
             features = self._encode(ordered, 0, len(ordered))
         inverse = [0] * len(self.order)
@@ -171,22 +180,29 @@ class EncoderBank(nn.Module):
         for a, b in self._groups:
             lo, hi = max(a, first), min(b, last)
             if lo < hi:
-                convolved.append(self._convolve(inputs[lo - first:hi - first], lo, hi))
+                convolved.append(self._convolve(inputs[lo - first : hi - first], lo, hi))
         return self._recur_and_pool(convolved, first, last)
 
     def _convolve(self, inputs: list[torch.Tensor], a: int, b: int) -> torch.Tensor:
         """Conv stack for modalities [a, b) sharing a length → (B, b - a, D, T')."""
         batch = inputs[0].shape[0]
-        padded = [F.pad(x.transpose(1, 2), (0, 0, 0, self.max_channels - x.shape[2]))
-                  for x in inputs]
+        padded = [
+            F.pad(x.transpose(1, 2), (0, 0, 0, self.max_channels - x.shape[2])) for x in inputs
+        ]
         x = torch.stack(padded, dim=1).flatten(1, 2)  # (B, m*C, T)
         m, d = b - a, self.width
         for layer, stride in enumerate(self.strides):
             weight = self.conv_weight[layer][a:b]
             if layer == 0:
                 weight = weight * self.input_mask[a:b]
-            x = F.conv1d(x, weight.flatten(0, 1), self.conv_bias[layer][a:b].flatten(),
-                         stride=stride, padding=self.kernel // 2, groups=m)
+            x = F.conv1d(
+                x,
+                weight.flatten(0, 1),
+                self.conv_bias[layer][a:b].flatten(),
+                stride=stride,
+                padding=self.kernel // 2,
+                groups=m,
+            )
             x = F.relu(x)
             bn = self.bn[layer]
             channels = slice(a * d, b * d)
@@ -194,18 +210,23 @@ class EncoderBank(nn.Module):
                 x,
                 None if bn.running_mean is None else bn.running_mean[channels],
                 None if bn.running_var is None else bn.running_var[channels],
-                bn.weight[channels], bn.bias[channels],
-                self.training, bn.momentum if bn.momentum is not None else 0.1, bn.eps)
+                bn.weight[channels],
+                bn.bias[channels],
+                self.training,
+                bn.momentum if bn.momentum is not None else 0.1,
+                bn.eps,
+            )
         return x.view(batch, m, d, -1)
 
-    def _recur_and_pool(self, convolved: list[torch.Tensor], first: int,
-                        last: int) -> torch.Tensor:
+    def _recur_and_pool(self, convolved: list[torch.Tensor], first: int, last: int) -> torch.Tensor:
         d = self.width
         lengths = self._lengths[first:last]
         longest = lengths[0]
         # Time-major (T, M, B, D); shorter groups end early and their tail is never read.
-        steps = [F.pad(c.permute(3, 1, 0, 2), (0, 0, 0, 0, 0, 0, 0, longest - c.shape[3]))
-                 for c in convolved]
+        steps = [
+            F.pad(c.permute(3, 1, 0, 2), (0, 0, 0, 0, 0, 0, 0, longest - c.shape[3]))
+            for c in convolved
+        ]
         x = torch.cat(steps, dim=1)
         m, batch = x.shape[1], x.shape[2]
         span = slice(first, last)
@@ -216,10 +237,16 @@ class EncoderBank(nn.Module):
         t = 0
         for active, until in self._segments(lengths):
             out, h1a, h2a = _recurrence()(
-                xp[t:until, :active], h1[:active], h2[:active],
-                self.gru_w_hh[0][first:first + active], self.gru_b_hh[0][first:first + active],
-                self.gru_w_ih[1][first:first + active], self.gru_b_ih[1][first:first + active],
-                self.gru_w_hh[1][first:first + active], self.gru_b_hh[1][first:first + active])
+                xp[t:until, :active],
+                h1[:active],
+                h2[:active],
+                self.gru_w_hh[0][first : first + active],
+                self.gru_b_hh[0][first : first + active],
+                self.gru_w_ih[1][first : first + active],
+                self.gru_b_ih[1][first : first + active],
+                self.gru_w_hh[1][first : first + active],
+                self.gru_b_hh[1][first : first + active],
+            )
             pieces.append(F.pad(out, (0, 0, 0, 0, 0, m - active)))
             h1 = torch.cat([h1a, h1[active:]])
             h2 = torch.cat([h2a, h2[active:]])
@@ -231,8 +258,10 @@ class EncoderBank(nn.Module):
         last_state = torch.stack(finals)  # (M, B, D)
         # Temporal attention over each modality's own steps.
         scores = torch.einsum("tmbd,md->tmb", states, self.attention[span])
-        valid = torch.arange(longest, device=x.device)[:, None] < torch.tensor(
-            lengths, device=x.device)[None, :]
+        valid = (
+            torch.arange(longest, device=x.device)[:, None]
+            < torch.tensor(lengths, device=x.device)[None, :]
+        )
         scores = scores.masked_fill(~valid[:, :, None], float("-inf"))
         weights = torch.softmax(scores, dim=0)
         context = torch.einsum("tmb,tmbd->mbd", weights, states)

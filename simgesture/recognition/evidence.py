@@ -44,8 +44,11 @@ def increments(scores: np.ndarray, cap: float) -> np.ndarray:
     return np.maximum(scores - scores.max(axis=-1, keepdims=True), -cap)
 
 
-def with_null(scores: np.ndarray, null_margins: tuple[float, ...] | None,
-              null: np.ndarray | float | None = None) -> np.ndarray:
+def with_null(
+    scores: np.ndarray,
+    null_margins: tuple[float, ...] | None,
+    null: np.ndarray | float | None = None,
+) -> np.ndarray:
     """(…, N + 1) the scores with Null's appended: the recogniser's own ``null`` score when
     given, else the runner-up's plus the top class's Null margin; the scores as they are
     with neither."""
@@ -56,24 +59,30 @@ def with_null(scores: np.ndarray, null_margins: tuple[float, ...] | None,
         return scores
     margins = np.asarray(null_margins, dtype=float)
     if margins.shape != scores.shape[-1:]:
-        raise ValueError(f"null_margins: expected {scores.shape[-1]} values, "
-                         f"got {margins.shape[0]}")
+        raise ValueError(
+            f"null_margins: expected {scores.shape[-1]} values, got {margins.shape[0]}"
+        )
     runner_up = np.sort(scores, axis=-1)[..., -2]
     null = runner_up + margins[scores.argmax(axis=-1)]
     return np.concatenate([scores, null[..., None]], axis=-1)
 
 
-def unreset(scores: np.ndarray, settings: DecisionSettings,
-            null: np.ndarray | None = None) -> np.ndarray:
+def unreset(
+    scores: np.ndarray, settings: DecisionSettings, null: np.ndarray | None = None
+) -> np.ndarray:
     """(H, N[+1]) the accumulated evidence of successive windows, never reset; Null's last
     when there is a Null hypothesis (``with_null``)."""
     added = increments(with_null(scores, settings.null_margins, null), settings.evidence_cap)
     return lfilter([1.0], [1.0, -settings.leak], added, axis=0)
 
 
-def evidence_decisions(times: np.ndarray, scores: np.ndarray, settings: DecisionSettings,
-                       horizon: int = 64, null: np.ndarray | None = None
-                       ) -> tuple[np.ndarray, np.ndarray]:
+def evidence_decisions(
+    times: np.ndarray,
+    scores: np.ndarray,
+    settings: DecisionSettings,
+    horizon: int = 64,
+    null: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
     """The decisions the evidence rule takes over a session's hops: (times, class indices);
     ``null``: the recogniser's Null scores, when it has a Null class. Looks ``horizon`` hops
     ahead at a time, so a session costs about its length plus that per decision."""
@@ -123,11 +132,13 @@ class EvidenceRule:
             self._last_gesture = None
             return Decision(t, None, "no window yet", None)
         accepted, reason, repeat = self.admit(verdict.scores, t, verdict.null)
-        return Decision(t, None if accepted is None else GESTURES[accepted], reason, verdict,
-                        repeat)
+        return Decision(
+            t, None if accepted is None else GESTURES[accepted], reason, verdict, repeat
+        )
 
-    def admit(self, scores: np.ndarray, t: float, null: float | None = None
-              ) -> tuple[int | None, str, bool]:
+    def admit(
+        self, scores: np.ndarray, t: float, null: float | None = None
+    ) -> tuple[int | None, str, bool]:
         """One window's fused scores (and its Null score, from a recogniser with a Null
         class) at time ``t`` → (the accepted class or None, the reason, whether it repeats
         the last accepted class)."""

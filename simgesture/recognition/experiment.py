@@ -66,14 +66,17 @@ def resolve_modalities(manifest: Manifest, spec: str | None) -> list[str]:
             continue
         matches = [s for s in available if s == item or modality_of(s) == item]
         if not matches:
-            raise ValueError(f"--modalities: {item!r} is neither a stream id nor a sensor kind "
-                             f"of this dataset (streams: {', '.join(available)})")
+            raise ValueError(
+                f"--modalities: {item!r} is neither a stream id nor a sensor kind "
+                f"of this dataset (streams: {', '.join(available)})"
+            )
         chosen.extend(m for m in matches if m not in chosen)
     return [s for s in available if s in chosen]  # manifest order
 
 
-def make_folds(keys: list[str], split: str, test: list[str] | None,
-               validation_participants: int = 1) -> list[Fold]:
+def make_folds(
+    keys: list[str], split: str, test: list[str] | None, validation_participants: int = 1
+) -> list[Fold]:
     if test:
         return explicit_fold(keys, test, validation_participants)
     if split == "loso":
@@ -90,8 +93,10 @@ def select_folds(folds: list[Fold], names: list[str] | None) -> list[Fold]:
         return folds
     unknown = [n for n in names if n not in {f.name for f in folds}]
     if unknown:
-        raise ValueError(f"--folds: no fold {', '.join(map(repr, unknown))}; the folds are "
-                         f"{', '.join(f.name for f in folds)}")
+        raise ValueError(
+            f"--folds: no fold {', '.join(map(repr, unknown))}; the folds are "
+            f"{', '.join(f.name for f in folds)}"
+        )
     return [f for f in folds if f.name in names]
 
 
@@ -116,8 +121,9 @@ def select_participants(dataset: Dataset, participants: list[str] | None) -> Dat
     have = sorted({s.participant for s in dataset.sessions})
     unknown = sorted(set(participants) - set(have))
     if unknown:
-        raise ValueError(f"--participants: {', '.join(unknown)} not in the dataset "
-                         f"(have {', '.join(have)})")
+        raise ValueError(
+            f"--participants: {', '.join(unknown)} not in the dataset (have {', '.join(have)})"
+        )
     chosen = tuple(s for s in dataset.sessions if s.participant in participants)
     return dataclasses.replace(dataset, sessions=chosen)
 
@@ -134,41 +140,58 @@ class ProgressLine:
     def __call__(self, r: EpochReport | PenaltyReport) -> None:
         if isinstance(r, PenaltyReport):
             note = "" if r.converged else " (not converged)"
-            print(f"{self.prefix} C {r.index}/{r.total} = {r.penalty:g}: val F1 "
-                  f"{r.validation_f1:.3f} loss {r.validation_loss:.3f} best {r.best_f1:.3f}"
-                  f"@C={r.best_penalty:g} {r.seconds:.1f} s{note}", file=sys.stderr, flush=True)
+            print(
+                f"{self.prefix} C {r.index}/{r.total} = {r.penalty:g}: val F1 "
+                f"{r.validation_f1:.3f} loss {r.validation_loss:.3f} best {r.best_f1:.3f}"
+                f"@C={r.best_penalty:g} {r.seconds:.1f} s{note}",
+                file=sys.stderr,
+                flush=True,
+            )
             return
         done = r.epoch / self.epochs
         bar = "#" * int(20 * done) + "-" * (20 - int(20 * done))
         eta = (time.perf_counter() - self.started) / r.epoch * (self.epochs - r.epoch)
-        line = (f"{self.prefix} [{bar}] epoch {r.epoch}/{self.epochs} loss {r.loss:.3f} "
-                f"val F1 {r.validation_f1:.3f} best {r.best_f1:.3f}@{r.best_epoch} "
-                f"<= {eta:.0f} s left")
-        print(("\r" if self.tty else "") + line, end="" if self.tty else "\n",
-              file=sys.stderr, flush=True)
+        line = (
+            f"{self.prefix} [{bar}] epoch {r.epoch}/{self.epochs} loss {r.loss:.3f} "
+            f"val F1 {r.validation_f1:.3f} best {r.best_f1:.3f}@{r.best_epoch} "
+            f"<= {eta:.0f} s left"
+        )
+        print(
+            ("\r" if self.tty else "") + line,
+            end="" if self.tty else "\n",
+            file=sys.stderr,
+            flush=True,
+        )
 
     def close(self) -> None:
         if self.tty:
             print(file=sys.stderr)
 
 
-def dataset_windows(dataset: Dataset, stream_ids: list[str],
-                    window: WindowSettings) -> dict[str, Windows]:
-    return {s.key: session_windows(s, dataset.manifest, stream_ids, window)
-            for s in dataset.sessions}
+def dataset_windows(
+    dataset: Dataset, stream_ids: list[str], window: WindowSettings
+) -> dict[str, Windows]:
+    return {
+        s.key: session_windows(s, dataset.manifest, stream_ids, window) for s in dataset.sessions
+    }
 
 
-def run_experiment(dataset: Dataset, spec: ExperimentSpec, out: str | Path,
-                   progress: Callable[[str, int, int, int], Callable[[EpochReport], None]]
-                   | None = None) -> dict[str, Any]:
+def run_experiment(
+    dataset: Dataset,
+    spec: ExperimentSpec,
+    out: str | Path,
+    progress: Callable[[str, int, int, int], Callable[[EpochReport], None]] | None = None,
+) -> dict[str, Any]:
     """Train and test every fold; write the outputs under ``out``; return the summary."""
     out = Path(out)
     dataset = select_participants(dataset, spec.participants)
     manifest = dataset.manifest
     stream_ids = resolve_modalities(manifest, spec.modalities)
     sessions = {s.key: s for s in dataset.sessions}
-    folds = select_folds(make_folds(sorted(sessions), spec.split, spec.test,
-                                    spec.validation_participants), spec.folds)
+    folds = select_folds(
+        make_folds(sorted(sessions), spec.split, spec.test, spec.validation_participants),
+        spec.folds,
+    )
     windows = dataset_windows(dataset, stream_ids, spec.window)
     classes = list(manifest.classes)
     first = dataset.sessions[0]
@@ -179,8 +202,9 @@ def run_experiment(dataset: Dataset, spec: ExperimentSpec, out: str | Path,
     for index, fold in enumerate(folds, start=1):
         torch.manual_seed(spec.train.seed)
         standardiser = Standardiser.fit([sessions[k] for k in fold.train], stream_ids)
-        recognizer = Recognizer.create(stream_ids, channels, rates, classes, spec.config,
-                                       standardiser, spec.window)
+        recognizer = Recognizer.create(
+            stream_ids, channels, rates, classes, spec.config, standardiser, spec.window
+        )
         baseline = isinstance(spec.config, BaselineConfig)
         steps = len(spec.config.penalties) if baseline else spec.train.max_epochs
         reporter = progress(fold.name, index, len(folds), steps) if progress else None
@@ -192,18 +216,22 @@ def run_experiment(dataset: Dataset, spec: ExperimentSpec, out: str | Path,
             trained = {"penalty": outcome["penalty"], "penalties_tried": len(tried)}
         else:
             history = fit(recognizer, train_on, validation, spec.train, reporter)
-            outcome = {"best_epoch": history[-1].best_epoch,
-                       "validation_f1": history[-1].best_f1}
+            outcome = {"best_epoch": history[-1].best_epoch, "validation_f1": history[-1].best_f1}
             trained = {"best_epoch": history[-1].best_epoch, "epochs_run": len(history)}
         if reporter is not None and hasattr(reporter, "close"):
             reporter.close()
         margins = rejection_margins(recognizer, validation)
         recognizer.info = {"rejection_margins": margins}  # where the search starts
         validation_sessions = [sessions[k] for k in fold.validation]
-        points = {rule: recalibrate(recognizer, validation_sessions, manifest,
-                                    calibration_settings(recognizer.info, classes, rule,
-                                                         recognizer.has_null)
-                                    ).to_info() for rule in RULES}
+        points = {
+            rule: recalibrate(
+                recognizer,
+                validation_sessions,
+                manifest,
+                calibration_settings(recognizer.info, classes, rule, recognizer.has_null),
+            ).to_info()
+            for rule in RULES
+        }
         test = Windows.concatenate([windows[k] for k in fold.test])
         output = recognizer.classify(test.inputs)
         scores = output.scores.numpy()
@@ -215,60 +243,117 @@ def run_experiment(dataset: Dataset, spec: ExperimentSpec, out: str | Path,
         table = session_segments([sessions[k] for k in fold.test], classes)
         decisions = decide(scores, window_segments(test, table))
         metrics.update(segment_metrics(table, decisions, len(classes)))
-        metrics.update(fold=fold.name, **trained, rejection_margins=margins,
-                       **{points_key(rule): info for rule, info in points.items()},
-                       train_sessions=list(fold.train),
-                       validation_sessions=list(fold.validation), test_sessions=list(fold.test))
+        metrics.update(
+            fold=fold.name,
+            **trained,
+            rejection_margins=margins,
+            **{points_key(rule): info for rule, info in points.items()},
+            train_sessions=list(fold.train),
+            validation_sessions=list(fold.validation),
+            test_sessions=list(fold.test),
+        )
         confusion += confusion_matrix(test.labels[gesture], predicted[gesture], len(classes))
         fold_dir = out / "folds" / fold.name
         split = spec.split if not spec.test else "explicit"
-        recognizer.info = {"split": split, "fold": fold.name, "config": spec.config_name,
-                           **outcome, "rejection_margins": margins,
-                           **{points_key(rule): info for rule, info in points.items()}}
+        recognizer.info = {
+            "split": split,
+            "fold": fold.name,
+            "config": spec.config_name,
+            **outcome,
+            "rejection_margins": margins,
+            **{points_key(rule): info for rule, info in points.items()},
+        }
         recognizer.save(fold_dir / "checkpoint.pt")
         write_json(fold_dir / "metrics.json", metrics)
         results.append(metrics)
         labels = [*classes, manifest.null_label or "Null"]
         for i in range(len(test)):
-            rows.append([test.participants[i], test.sessions[i], f"{test.starts[i]:.3f}",
-                         f"{test.starts[i] + test.length_s:.3f}", labels[test.labels[i]],
-                         classes[predicted[i]], f"{scores[i, predicted[i]]:.4f}"])
+            rows.append(
+                [
+                    test.participants[i],
+                    test.sessions[i],
+                    f"{test.starts[i]:.3f}",
+                    f"{test.starts[i] + test.length_s:.3f}",
+                    labels[test.labels[i]],
+                    classes[predicted[i]],
+                    f"{scores[i, predicted[i]]:.4f}",
+                ]
+            )
         segment_rows.extend(_segment_rows(table, decisions, classes))
     summary = _summary(results, spec, stream_ids)
     write_json(out / "metrics.json", summary)
-    _write_csv(out / "confusion.csv", [["true \\ predicted", *classes]]
-               + [[c, *map(str, row)] for c, row in zip(classes, confusion, strict=True)])
-    _write_csv(out / "predictions.csv", [["participant", "session", "window_start",
-                                          "window_end", "true_label", "predicted_label",
-                                          "fused_score"], *rows])
+    _write_csv(
+        out / "confusion.csv",
+        [["true \\ predicted", *classes]]
+        + [[c, *map(str, row)] for c, row in zip(classes, confusion, strict=True)],
+    )
+    _write_csv(
+        out / "predictions.csv",
+        [
+            [
+                "participant",
+                "session",
+                "window_start",
+                "window_end",
+                "true_label",
+                "predicted_label",
+                "fused_score",
+            ],
+            *rows,
+        ],
+    )
     _write_csv(out / "predictions_segments.csv", [list(SEGMENT_COLUMNS), *segment_rows])
     return summary
 
 
-SEGMENT_COLUMNS = ("participant", "session", "segment_start", "segment_end", "true_label",
-                   "vote_label", "evidence_label", "evidence_margin", "windows")
+SEGMENT_COLUMNS = (
+    "participant",
+    "session",
+    "segment_start",
+    "segment_end",
+    "true_label",
+    "vote_label",
+    "evidence_label",
+    "evidence_margin",
+    "windows",
+)
 
 
-def _segment_rows(table: SegmentTable, decisions: SegmentDecisions,
-                  classes: list[str]) -> list[list[str]]:
+def _segment_rows(
+    table: SegmentTable, decisions: SegmentDecisions, classes: list[str]
+) -> list[list[str]]:
     rows = []
     for j, s in enumerate(decisions.segments):
         participant, session = str(table.keys[s]).split("/", 1)
-        rows.append([participant, session, f"{table.starts[s]:.3f}", f"{table.ends[s]:.3f}",
-                     classes[table.labels[s]], classes[decisions.vote[j]],
-                     classes[decisions.evidence[j]], f"{decisions.margin[j]:.4f}",
-                     str(decisions.windows[j])])
+        rows.append(
+            [
+                participant,
+                session,
+                f"{table.starts[s]:.3f}",
+                f"{table.ends[s]:.3f}",
+                classes[table.labels[s]],
+                classes[decisions.vote[j]],
+                classes[decisions.evidence[j]],
+                f"{decisions.margin[j]:.4f}",
+                str(decisions.windows[j]),
+            ]
+        )
     return rows
 
 
 def summary_header(spec: ExperimentSpec, stream_ids: list[str]) -> dict[str, Any]:
     """What a run was: split, recogniser, streams, windows and training settings."""
     return {
-        "split": spec.split if not spec.test else "explicit", "config": spec.config_name,
+        "split": spec.split if not spec.test else "explicit",
+        "config": spec.config_name,
         "fusion": spec.config.fusion,
-        "null_class": bool(getattr(spec.config, "null_class", False)), "modalities": stream_ids,
-        "window": {"length_s": spec.window.length_s, "step_s": spec.window.step_s,
-                   "threshold": spec.window.threshold},
+        "null_class": bool(getattr(spec.config, "null_class", False)),
+        "modalities": stream_ids,
+        "window": {
+            "length_s": spec.window.length_s,
+            "step_s": spec.window.step_s,
+            "threshold": spec.window.threshold,
+        },
         "train": run_settings(spec),
     }
 
@@ -285,24 +370,44 @@ def finished_run(dataset: Dataset, spec: ExperimentSpec, out: str | Path) -> dic
         return None
     dataset = select_participants(dataset, spec.participants)
     stream_ids = resolve_modalities(dataset.manifest, spec.modalities)
-    folds = select_folds(make_folds(sorted(s.key for s in dataset.sessions), spec.split,
-                                    spec.test, spec.validation_participants), spec.folds)
+    folds = select_folds(
+        make_folds(
+            sorted(s.key for s in dataset.sessions),
+            spec.split,
+            spec.test,
+            spec.validation_participants,
+        ),
+        spec.folds,
+    )
     header = json.loads(json.dumps(summary_header(spec, stream_ids)))  # as JSON has it
     planned = [[f.name, list(f.train), list(f.validation), list(f.test)] for f in folds]
-    done = [[r.get("fold"), r.get("train_sessions"), r.get("validation_sessions"),
-             r.get("test_sessions")] for r in summary.get("folds", [])]
+    done = [
+        [
+            r.get("fold"),
+            r.get("train_sessions"),
+            r.get("validation_sessions"),
+            r.get("test_sessions"),
+        ]
+        for r in summary.get("folds", [])
+    ]
     same = all(summary.get(key) == value for key, value in header.items())
     return summary if same and done == planned else None
 
 
-def _summary(results: list[dict[str, Any]], spec: ExperimentSpec,
-             stream_ids: list[str]) -> dict[str, Any]:
+def _summary(
+    results: list[dict[str, Any]], spec: ExperimentSpec, stream_ids: list[str]
+) -> dict[str, Any]:
     summary: dict[str, Any] = {**summary_header(spec, stream_ids), "folds": results}
-    for key in ("macro_f1", "macro_precision", "macro_recall", "accuracy",
-                "null_rejection_auroc", *SEGMENT_KEYS):
+    for key in (
+        "macro_f1",
+        "macro_precision",
+        "macro_recall",
+        "accuracy",
+        "null_rejection_auroc",
+        *SEGMENT_KEYS,
+    ):
         values = np.array([r[key] for r in results], dtype=float)
-        summary[key] = {"mean": _nan_stat(np.nanmean, values),
-                        "std": _nan_stat(np.nanstd, values)}
+        summary[key] = {"mean": _nan_stat(np.nanmean, values), "std": _nan_stat(np.nanstd, values)}
     summary["segments"] = int(sum(r["segments"] for r in results))
     return summary
 

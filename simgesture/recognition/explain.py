@@ -46,8 +46,10 @@ def check_streams(recognizer: Recognizer, manifest: Manifest) -> None:
     """A dataset must provide every stream the recogniser reads."""
     missing = [s for s in recognizer.stream_ids if s not in manifest.stream_ids]
     if missing:
-        raise ValueError(f"the dataset lacks the checkpoint's stream(s) {', '.join(missing)} "
-                         f"(dataset streams: {', '.join(manifest.stream_ids)})")
+        raise ValueError(
+            f"the dataset lacks the checkpoint's stream(s) {', '.join(missing)} "
+            f"(dataset streams: {', '.join(manifest.stream_ids)})"
+        )
 
 
 def check_sessions(available: Sequence[str], wanted: Sequence[str] | None) -> list[str]:
@@ -56,16 +58,17 @@ def check_sessions(available: Sequence[str], wanted: Sequence[str] | None) -> li
         return list(available)
     unknown = [k for k in wanted if k not in available]
     if unknown:
-        raise ValueError(f"unknown session(s) {', '.join(unknown)} "
-                         f"(the dataset has: {', '.join(available)})")
+        raise ValueError(
+            f"unknown session(s) {', '.join(unknown)} (the dataset has: {', '.join(available)})"
+        )
     if not wanted:
         raise ValueError("no sessions chosen")
     return [k for k in available if k in wanted]
 
 
-def gesture_windows(recognizer: Recognizer, dataset: Dataset,
-                    sessions: Sequence[str] | None = None
-                    ) -> tuple[Windows, np.ndarray, int, list[str]]:
+def gesture_windows(
+    recognizer: Recognizer, dataset: Dataset, sessions: Sequence[str] | None = None
+) -> tuple[Windows, np.ndarray, int, list[str]]:
     """The gesture windows of the chosen sessions, their true labels as indices into
     ``recognizer.classes``, how many windows were left out because the recogniser does not
     know their class, and the chosen session keys."""
@@ -76,8 +79,9 @@ def gesture_windows(recognizer: Recognizer, dataset: Dataset,
     chosen = [s for s in dataset.sessions if s.key in keys]
     parts = []
     for session in chosen:
-        windows = session_windows(session, dataset.manifest, recognizer.stream_ids,
-                                  recognizer.window)
+        windows = session_windows(
+            session, dataset.manifest, recognizer.stream_ids, recognizer.window
+        )
         parts.append(windows.select(windows.kinds == GESTURE))
     windows = Windows.concatenate(parts)
     names = list(dataset.manifest.classes)
@@ -85,13 +89,15 @@ def gesture_windows(recognizer: Recognizer, dataset: Dataset,
     labels = np.array([index.get(names[label], -1) for label in windows.labels], np.int64)
     known = labels >= 0
     if not known.any():
-        raise ValueError(f"no gesture windows of the recogniser's classes in session(s) "
-                         f"{', '.join(keys)}")
+        raise ValueError(
+            f"no gesture windows of the recogniser's classes in session(s) {', '.join(keys)}"
+        )
     return windows.select(known), labels[known], int((~known).sum()), keys
 
 
-def class_means(values: np.ndarray, groups: np.ndarray, count: int) -> tuple[np.ndarray,
-                                                                             np.ndarray]:
+def class_means(
+    values: np.ndarray, groups: np.ndarray, count: int
+) -> tuple[np.ndarray, np.ndarray]:
     """Mean of ``values`` (N, ...) per group id in [0, count) (NaN for an empty group) and
     the group sizes."""
     sizes = np.bincount(groups, minlength=count)
@@ -101,8 +107,9 @@ def class_means(values: np.ndarray, groups: np.ndarray, count: int) -> tuple[np.
     return means, sizes
 
 
-def llr_explanation(llr: np.ndarray, labels: np.ndarray, predicted: np.ndarray,
-                    classes: int) -> dict[str, np.ndarray]:
+def llr_explanation(
+    llr: np.ndarray, labels: np.ndarray, predicted: np.ndarray, classes: int
+) -> dict[str, np.ndarray]:
     """The LLR matrices (see the module docstring) from per-window LLRs (N, M, classes)."""
     n = np.arange(len(labels))
     own = llr[n, :, labels]  # (N, M): each modality's LLR for the true class
@@ -112,22 +119,31 @@ def llr_explanation(llr: np.ndarray, labels: np.ndarray, predicted: np.ndarray,
     by_class, _ = class_means(own, labels, classes)
     by_predicted, predicted_sizes = class_means(chosen, predicted, classes)
     share_by_predicted, _ = class_means(share, predicted, classes)
-    return {"by_class": by_class, "by_predicted_class": by_predicted,
-            "predicted_windows": predicted_sizes, "share_by_predicted_class": share_by_predicted,
-            "share": share.mean(axis=0)}
+    return {
+        "by_class": by_class,
+        "by_predicted_class": by_predicted,
+        "predicted_windows": predicted_sizes,
+        "share_by_predicted_class": share_by_predicted,
+        "share": share.mean(axis=0),
+    }
 
 
-def attention_explanation(attention: np.ndarray, labels: np.ndarray,
-                          classes: int) -> dict[str, np.ndarray]:
+def attention_explanation(
+    attention: np.ndarray, labels: np.ndarray, classes: int
+) -> dict[str, np.ndarray]:
     """Mean attention maps (M, M) overall and per true class, and per class the attention
     each modality receives."""
     by_class, _ = class_means(attention, labels, classes)
-    return {"mean": attention.mean(axis=0), "by_class": by_class,
-            "received_by_class": by_class.mean(axis=1)}
+    return {
+        "mean": attention.mean(axis=0),
+        "by_class": by_class,
+        "received_by_class": by_class.mean(axis=1),
+    }
 
 
-def explain(recognizer: Recognizer, dataset: Dataset, out: str | Path,
-            sessions: list[str] | None = None) -> dict[str, Any]:
+def explain(
+    recognizer: Recognizer, dataset: Dataset, out: str | Path, sessions: list[str] | None = None
+) -> dict[str, Any]:
     """Classify the gesture windows of ``dataset`` (or of ``sessions``, keys "P01/S1"), write
     the data files and figures under ``out`` and return the summary (``explain.json``)."""
     out = Path(out)
@@ -139,63 +155,107 @@ def explain(recognizer: Recognizer, dataset: Dataset, out: str | Path,
     correct = predicted == labels
     accuracy, sizes = class_means(correct.astype(float), labels, k)
     summary: dict[str, Any] = {
-        "kind": recognizer.kind, "fusion": recognizer.config.fusion,
+        "kind": recognizer.kind,
+        "fusion": recognizer.config.fusion,
         "checkpoint": recognizer.info,
-        "stream_ids": streams, "classes": classes, "sessions": keys,
-        "window": {"length_s": recognizer.window.length_s, "step_s": recognizer.window.step_s,
-                   "threshold": recognizer.window.threshold},
-        "windows": len(labels), "windows_of_unknown_classes": unknown,
+        "stream_ids": streams,
+        "classes": classes,
+        "sessions": keys,
+        "window": {
+            "length_s": recognizer.window.length_s,
+            "step_s": recognizer.window.step_s,
+            "threshold": recognizer.window.threshold,
+        },
+        "windows": len(labels),
+        "windows_of_unknown_classes": unknown,
         "accuracy": float(correct.mean()),
-        "per_class": {c: {"windows": int(sizes[i]), "accuracy": _number(accuracy[i])}
-                      for i, c in enumerate(classes)},
+        "per_class": {
+            c: {"windows": int(sizes[i]), "accuracy": _number(accuracy[i])}
+            for i, c in enumerate(classes)
+        },
     }
-    notes = [f"n={sizes[i]}  acc {accuracy[i]:.2f}" if sizes[i] else "n=0"
-             for i in range(k)]
+    notes = [f"n={sizes[i]}  acc {accuracy[i]:.2f}" if sizes[i] else "n=0" for i in range(k)]
     where = f"{len(labels)} gesture windows from {len(keys)} session(s)"
-    files = [_write_csv(out / "accuracy_by_class.csv", ["class", "windows", "correct",
-                                                        "accuracy"],
-                        [[c, int(sizes[i]), int(correct[labels == i].sum()),
-                          _cell(accuracy[i])] for i, c in enumerate(classes)])]
+    files = [
+        _write_csv(
+            out / "accuracy_by_class.csv",
+            ["class", "windows", "correct", "accuracy"],
+            [
+                [c, int(sizes[i]), int(correct[labels == i].sum()), _cell(accuracy[i])]
+                for i, c in enumerate(classes)
+            ],
+        )
+    ]
     if output.llr is not None:
         llr = llr_explanation(output.llr.numpy().astype(float), labels, predicted, k)
         predicted_notes = [f"n={n}" for n in llr["predicted_windows"]]
         files += [
             _matrix_csv(out / "llr_by_class.csv", "class", classes, streams, llr["by_class"]),
-            _matrix_csv(out / "llr_by_predicted_class.csv", "class", classes, streams,
-                        llr["by_predicted_class"]),
-            _matrix_csv(out / "llr_share.csv", "class", [*classes, "all"], streams,
-                        np.vstack([llr["share_by_predicted_class"], llr["share"]])),
-            heatmap_png(llr["by_class"], classes, streams,
-                        "Mean LLR of each modality for the true class\n"
-                        f"rows: true class; {where}", out / "llr_by_class.png",
-                        diverging=True, value_label="mean LLR (nats)", row_notes=notes,
-                        row_title="true class", column_title="modality (stream)",
-                        notes_header="windows, accuracy"),
-            heatmap_png(llr["by_predicted_class"], classes, streams,
-                        "Mean LLR of each modality for the predicted class\n"
-                        f"rows: predicted class; {where}", out / "llr_by_predicted_class.png",
-                        diverging=True, value_label="mean LLR (nats)",
-                        row_title="predicted class", column_title="modality (stream)",
-                        row_notes=predicted_notes, notes_header="windows"),
-            heatmap_png(np.vstack([llr["share_by_predicted_class"], llr["share"]]),
-                        [*classes, "all windows"], streams,
-                        "Signed share of each modality in the predicted class's score\n"
-                        "llr[m, pred] / sum |llr[., pred]|, mean per predicted class",
-                        out / "llr_share.png", diverging=True, limits=(-1.0, 1.0),
-                        value_label="signed share of |LLR| (no unit)",
-                        row_title="predicted class (last row: all windows)",
-                        column_title="modality (stream)",
-                        row_notes=[*predicted_notes, f"n={len(labels)}"],
-                        notes_header="windows"),
+            _matrix_csv(
+                out / "llr_by_predicted_class.csv",
+                "class",
+                classes,
+                streams,
+                llr["by_predicted_class"],
+            ),
+            _matrix_csv(
+                out / "llr_share.csv",
+                "class",
+                [*classes, "all"],
+                streams,
+                np.vstack([llr["share_by_predicted_class"], llr["share"]]),
+            ),
+            heatmap_png(
+                llr["by_class"],
+                classes,
+                streams,
+                f"Mean LLR of each modality for the true class\nrows: true class; {where}",
+                out / "llr_by_class.png",
+                diverging=True,
+                value_label="mean LLR (nats)",
+                row_notes=notes,
+                row_title="true class",
+                column_title="modality (stream)",
+                notes_header="windows, accuracy",
+            ),
+            heatmap_png(
+                llr["by_predicted_class"],
+                classes,
+                streams,
+                "Mean LLR of each modality for the predicted class\n"
+                f"rows: predicted class; {where}",
+                out / "llr_by_predicted_class.png",
+                diverging=True,
+                value_label="mean LLR (nats)",
+                row_title="predicted class",
+                column_title="modality (stream)",
+                row_notes=predicted_notes,
+                notes_header="windows",
+            ),
+            heatmap_png(
+                np.vstack([llr["share_by_predicted_class"], llr["share"]]),
+                [*classes, "all windows"],
+                streams,
+                "Signed share of each modality in the predicted class's score\n"
+                "llr[m, pred] / sum |llr[., pred]|, mean per predicted class",
+                out / "llr_share.png",
+                diverging=True,
+                limits=(-1.0, 1.0),
+                value_label="signed share of |LLR| (no unit)",
+                row_title="predicted class (last row: all windows)",
+                column_title="modality (stream)",
+                row_notes=[*predicted_notes, f"n={len(labels)}"],
+                notes_header="windows",
+            ),
         ]
         summary["llr"] = {
             "by_class": _rows(classes, streams, llr["by_class"]),
             "by_predicted_class": _rows(classes, streams, llr["by_predicted_class"]),
-            "predicted_windows": dict(zip(classes, map(int, llr["predicted_windows"]),
-                                          strict=True)),
+            "predicted_windows": dict(
+                zip(classes, map(int, llr["predicted_windows"]), strict=True)
+            ),
             "share": dict(zip(streams, map(_number, llr["share"]), strict=True)),
-            "share_by_predicted_class": _rows(classes, streams,
-                                              llr["share_by_predicted_class"]),
+            "share_by_predicted_class": _rows(classes, streams, llr["share_by_predicted_class"]),
             "share_normalisation": LLR_SHARE_NORMALISATION,
         }
     if output.attention is not None:
@@ -203,41 +263,69 @@ def explain(recognizer: Recognizer, dataset: Dataset, out: str | Path,
         # Uniform attention (1/M) sits mid-scale; stronger focus extends the scale.
         m = len(streams)
         limits = (0.0, max(2.0 / m, float(np.nanmax(att["by_class"]))))
-        uniform = (f"colour scale 0..{limits[1]:.2f}: uniform attention "
-                   f"(1/{m} = {1 / m:.3f}) is mid-scale")
-        by_class = {c: {"windows": int(sizes[i]),
-                        "attention": None if not sizes[i] else att["by_class"][i].tolist()}
-                    for i, c in enumerate(classes)}
-        write_json(out / "attention_by_class.json",
-                   {"stream_ids": streams, "rows": "query modality", "columns": "key modality",
-                    "classes": by_class})
-        files += [
-            _matrix_csv(out / "attention_mean.csv", "query \\ key", streams, streams,
-                        att["mean"]),
+        uniform = (
+            f"colour scale 0..{limits[1]:.2f}: uniform attention (1/{m} = {1 / m:.3f}) is mid-scale"
+        )
+        by_class = {
+            c: {
+                "windows": int(sizes[i]),
+                "attention": None if not sizes[i] else att["by_class"][i].tolist(),
+            }
+            for i, c in enumerate(classes)
+        }
+        write_json(
             out / "attention_by_class.json",
-            _matrix_csv(out / "attention_received_by_class.csv", "class", classes, streams,
-                        att["received_by_class"]),
-            heatmap_png(att["mean"], streams, streams,
-                        "Mean attention across modalities\n"
-                        f"rows: query, columns: key (each row sums to 1); {where}\n"
-                        f"{uniform}", out / "attention_mean.png", limits=limits,
-                        value_label="attention weight (no unit)",
-                        row_title="query modality", column_title="key modality"),
-            heatmap_png(att["received_by_class"], classes, streams,
-                        "Attention each modality receives, per true class\n"
-                        f"mean over queries and windows; {where}\n{uniform}",
-                        out / "attention_received_by_class.png", limits=limits,
-                        value_label="attention weight (no unit)", row_notes=notes,
-                        row_title="true class", column_title="attended modality",
-                        notes_header="windows, accuracy"),
+            {
+                "stream_ids": streams,
+                "rows": "query modality",
+                "columns": "key modality",
+                "classes": by_class,
+            },
+        )
+        files += [
+            _matrix_csv(out / "attention_mean.csv", "query \\ key", streams, streams, att["mean"]),
+            out / "attention_by_class.json",
+            _matrix_csv(
+                out / "attention_received_by_class.csv",
+                "class",
+                classes,
+                streams,
+                att["received_by_class"],
+            ),
+            heatmap_png(
+                att["mean"],
+                streams,
+                streams,
+                "Mean attention across modalities\n"
+                f"rows: query, columns: key (each row sums to 1); {where}\n"
+                f"{uniform}",
+                out / "attention_mean.png",
+                limits=limits,
+                value_label="attention weight (no unit)",
+                row_title="query modality",
+                column_title="key modality",
+            ),
+            heatmap_png(
+                att["received_by_class"],
+                classes,
+                streams,
+                "Attention each modality receives, per true class\n"
+                f"mean over queries and windows; {where}\n{uniform}",
+                out / "attention_received_by_class.png",
+                limits=limits,
+                value_label="attention weight (no unit)",
+                row_notes=notes,
+                row_title="true class",
+                column_title="attended modality",
+                notes_header="windows, accuracy",
+            ),
         ]
         summary["attention"] = {
             "mean": att["mean"].tolist(),
             "received_by_class": _rows(classes, streams, att["received_by_class"]),
         }
     figures = [p.with_suffix(".svg") for p in files if p.suffix == ".png"]
-    summary["files"] = sorted([p.name for p in files + figures if p.is_file()]
-                              + ["explain.json"])
+    summary["files"] = sorted([p.name for p in files + figures if p.is_file()] + ["explain.json"])
     write_json(out / "explain.json", summary)
     return summary
 
@@ -250,10 +338,13 @@ def _cell(value: float) -> str:
     return f"{value:.6g}" if np.isfinite(value) else "nan"
 
 
-def _rows(rows: Sequence[str], columns: Sequence[str],
-          matrix: np.ndarray) -> dict[str, dict[str, float | None]]:
-    return {r: {c: _number(v) for c, v in zip(columns, line, strict=True)}
-            for r, line in zip(rows, matrix, strict=True)}
+def _rows(
+    rows: Sequence[str], columns: Sequence[str], matrix: np.ndarray
+) -> dict[str, dict[str, float | None]]:
+    return {
+        r: {c: _number(v) for c, v in zip(columns, line, strict=True)}
+        for r, line in zip(rows, matrix, strict=True)
+    }
 
 
 def _write_csv(path: Path, header: list[str], rows: list[list[Any]]) -> Path:
@@ -265,10 +356,14 @@ def _write_csv(path: Path, header: list[str], rows: list[list[Any]]) -> Path:
     return path
 
 
-def _matrix_csv(path: Path, corner: str, rows: Sequence[str], columns: Sequence[str],
-                matrix: np.ndarray) -> Path:
-    return _write_csv(path, [corner, *columns],
-                      [[r, *map(_cell, line)] for r, line in zip(rows, matrix, strict=True)])
+def _matrix_csv(
+    path: Path, corner: str, rows: Sequence[str], columns: Sequence[str], matrix: np.ndarray
+) -> Path:
+    return _write_csv(
+        path,
+        [corner, *columns],
+        [[r, *map(_cell, line)] for r, line in zip(rows, matrix, strict=True)],
+    )
 
 
 def _read_dataset(root: str, recognizer: Recognizer, sessions: list[str] | None) -> Dataset:
@@ -286,8 +381,12 @@ def _read_dataset(root: str, recognizer: Recognizer, sessions: list[str] | None)
     tty = sys.stderr.isatty()
     start, end = ("\r", "") if tty else ("", "\n")
     for done, key in enumerate(keys, start=1):
-        print(f"{start}reading {root}: {done}/{len(keys)} sessions ({key})", end=end,
-              file=sys.stderr, flush=True)
+        print(
+            f"{start}reading {root}: {done}/{len(keys)} sessions ({key})",
+            end=end,
+            file=sys.stderr,
+            flush=True,
+        )
         read.append(read_session(root, manifest, *key.split("/")))
     if tty:
         print(file=sys.stderr)
@@ -301,22 +400,28 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="simgesture explain",
         description="Per-class mean LLR contribution of each modality (LLR fusion) or mean "
-                    "attention maps (attention fusion) on a dataset's gesture windows, as "
-                    "CSV/JSON and PNG heatmaps.")
+        "attention maps (attention fusion) on a dataset's gesture windows, as "
+        "CSV/JSON and PNG heatmaps.",
+    )
     parser.add_argument("checkpoint", help="a recogniser checkpoint (checkpoint.pt)")
     parser.add_argument("data", help="dataset folder (dataset.toml + sessions)")
-    parser.add_argument("--out", default=None,
-                        help="output folder (default: <checkpoint's folder>/explain)")
-    parser.add_argument("--sessions", default=None,
-                        help="only these sessions, comma-separated (P01/S1,P02/S1)")
+    parser.add_argument(
+        "--out", default=None, help="output folder (default: <checkpoint's folder>/explain)"
+    )
+    parser.add_argument(
+        "--sessions", default=None, help="only these sessions, comma-separated (P01/S1,P02/S1)"
+    )
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     out = Path(args.out) if args.out else Path(args.checkpoint).parent / "explain"
-    sessions = [k.strip() for k in args.sessions.split(",") if k.strip()] \
-        if args.sessions is not None else None
+    sessions = (
+        [k.strip() for k in args.sessions.split(",") if k.strip()]
+        if args.sessions is not None
+        else None
+    )
     try:
         recognizer = Recognizer.load(args.checkpoint)
         dataset = _read_dataset(args.data, recognizer, sessions)
@@ -324,11 +429,15 @@ def main(argv: list[str] | None = None) -> int:
     except (CheckpointError, ValueError, OSError) as error:
         print(f"simgesture explain: error: {error}", file=sys.stderr)
         return 2
-    print(f"{summary['fusion']} fusion, {summary['windows']} gesture windows from "
-          f"{len(summary['sessions'])} session(s), accuracy {summary['accuracy']:.3f}")
+    print(
+        f"{summary['fusion']} fusion, {summary['windows']} gesture windows from "
+        f"{len(summary['sessions'])} session(s), accuracy {summary['accuracy']:.3f}"
+    )
     if summary["kind"] == BASELINE:
-        print("a baseline checkpoint has no per-modality LLRs or attention: only the per-class "
-              "accuracy is written")
+        print(
+            "a baseline checkpoint has no per-modality LLRs or attention: only the per-class "
+            "accuracy is written"
+        )
     print(f"written to {out}/: {', '.join(summary['files'])}")
     return 0
 

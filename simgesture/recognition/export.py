@@ -56,17 +56,19 @@ class _Graph(nn.Module):
     @staticmethod
     def example(recognizer: Recognizer, batch: int) -> tuple[torch.Tensor, ...]:
         generator = torch.Generator().manual_seed(0)
-        windows = [torch.randn(batch, s.length, s.channels, generator=generator)
-                   for s in recognizer.shapes]
+        windows = [
+            torch.randn(batch, s.length, s.channels, generator=generator) for s in recognizer.shapes
+        ]
         return (*windows, torch.ones(batch, len(windows)))
 
     def _run(self, *inputs: torch.Tensor) -> dict[str, torch.Tensor | None]:
         *windows, present = inputs
-        normalised = [(x - getattr(self, f"mean_{i}")) / getattr(self, f"std_{i}")
-                      * present[:, i, None, None] for i, x in enumerate(windows)]
+        normalised = [
+            (x - getattr(self, f"mean_{i}")) / getattr(self, f"std_{i}") * present[:, i, None, None]
+            for i, x in enumerate(windows)
+        ]
         out = self.model(normalised, present)
-        return {"scores": out.scores, "null": out.null, "llr": out.llr,
-                "attention": out.attention}
+        return {"scores": out.scores, "null": out.null, "llr": out.llr, "attention": out.attention}
 
     def forward(self, *inputs: torch.Tensor) -> tuple[torch.Tensor, ...]:
         out = self._run(*inputs)
@@ -89,17 +91,24 @@ def export_onnx(recognizer: Recognizer, path: str | Path, source: str = "") -> P
         # torch marks this (TorchScript) exporter deprecated. Its torch.export successor takes
         # about 7 minutes on the unrolled recurrence here and writes a graph 1.8x the size.
         warnings.simplefilter("ignore", DeprecationWarning)
-        torch.onnx.export(graph, _Graph.example(recognizer, batch=2), str(path), dynamo=False,
-                          input_names=inputs, output_names=list(graph.outputs),
-                          dynamic_axes={name: batch for name in (*inputs, *graph.outputs)},
-                          opset_version=OPSET)
+        torch.onnx.export(
+            graph,
+            _Graph.example(recognizer, batch=2),
+            str(path),
+            dynamo=False,
+            input_names=inputs,
+            output_names=list(graph.outputs),
+            dynamic_axes={name: batch for name in (*inputs, *graph.outputs)},
+            opset_version=OPSET,
+        )
     sidecar = sidecar_path(path)
     write_json(sidecar, sidecar_document(recognizer, graph.outputs, path.name, source))
     return sidecar
 
 
-def sidecar_document(recognizer: Recognizer, outputs: tuple[str, ...], model_file: str,
-                     source: str) -> dict[str, Any]:
+def sidecar_document(
+    recognizer: Recognizer, outputs: tuple[str, ...], model_file: str, source: str
+) -> dict[str, Any]:
     window = recognizer.window
     return {
         "format": SIDECAR_FORMAT,
@@ -109,13 +118,17 @@ def sidecar_document(recognizer: Recognizer, outputs: tuple[str, ...], model_fil
         "config": recognizer.config.to_dict(),
         "classes": list(recognizer.classes),
         "null_class": recognizer.has_null,
-        "streams": [{"id": s.stream_id, "channels": s.channels, "samples": s.length,
-                     "rate_hz": rate}
-                    for s, rate in zip(recognizer.shapes, recognizer.rates_hz, strict=True)],
+        "streams": [
+            {"id": s.stream_id, "channels": s.channels, "samples": s.length, "rate_hz": rate}
+            for s, rate in zip(recognizer.shapes, recognizer.rates_hz, strict=True)
+        ],
         "present_input": PRESENT_INPUT,
         "outputs": list(outputs),
-        "window": {"length_s": window.length_s, "step_s": window.step_s,
-                   "threshold": window.threshold},
+        "window": {
+            "length_s": window.length_s,
+            "step_s": window.step_s,
+            "threshold": window.threshold,
+        },
         "info": recognizer.info,
         "opset": OPSET,
     }
@@ -123,8 +136,10 @@ def sidecar_document(recognizer: Recognizer, outputs: tuple[str, ...], model_fil
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
-        prog="simgesture export", description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter)
+        prog="simgesture export",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     parser.add_argument("checkpoint", help="a recogniser checkpoint (.pt)")
     parser.add_argument("--out", required=True, help="the ONNX file to write (e.g. model.onnx)")
     args = parser.parse_args(argv)

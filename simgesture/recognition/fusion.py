@@ -44,12 +44,14 @@ class AttentionFusion(nn.Module):
         self.combine = nn.Parameter(torch.empty(modalities, width, width))
         self.combine_bias = nn.Parameter(torch.zeros(width))
         self.classify = nn.Linear(width, classes)
-        nn.init.uniform_(self.combine, -1 / math.sqrt(modalities * width),
-                         1 / math.sqrt(modalities * width))
+        nn.init.uniform_(
+            self.combine, -1 / math.sqrt(modalities * width), 1 / math.sqrt(modalities * width)
+        )
         self.scale = 1.0 / math.sqrt(key_width)
 
-    def forward(self, tokens: torch.Tensor, present: torch.Tensor
-                ) -> tuple[torch.Tensor, torch.Tensor]:
+    def forward(
+        self, tokens: torch.Tensor, present: torch.Tensor
+    ) -> tuple[torch.Tensor, torch.Tensor]:
         """tokens (B, M, D), present (B, M) → scores (B, N), attention weights (B, M, M)."""
         mask = present.bool()
         scores = torch.einsum("bqd,bkd->bqk", self.query(tokens), self.key(tokens)) * self.scale

@@ -47,13 +47,25 @@ def format_value(value: float, decimals: int) -> str:
     return "0" if text.lstrip("-").strip("0.") == "" else text  # no "-0.00"
 
 
-def heatmap_png(matrix: np.ndarray | Sequence[Sequence[float]], row_labels: Sequence[str],
-                column_labels: Sequence[str], title: str, path: str | Path,
-                diverging: bool = False, *, limits: tuple[float, float] | None = None,
-                value_label: str = "", row_notes: Sequence[str] | None = None,
-                notes_header: str = "", decimals: int = 2, show_values: bool = True,
-                label_angle: float = 45.0, row_title: str = "", column_title: str = "",
-                svg: bool = True) -> Path:
+def heatmap_png(
+    matrix: np.ndarray | Sequence[Sequence[float]],
+    row_labels: Sequence[str],
+    column_labels: Sequence[str],
+    title: str,
+    path: str | Path,
+    diverging: bool = False,
+    *,
+    limits: tuple[float, float] | None = None,
+    value_label: str = "",
+    row_notes: Sequence[str] | None = None,
+    notes_header: str = "",
+    decimals: int = 2,
+    show_values: bool = True,
+    label_angle: float = 45.0,
+    row_title: str = "",
+    column_title: str = "",
+    svg: bool = True,
+) -> Path:
     """Draw ``matrix`` (rows × columns) as a labelled heatmap PNG at ``path``; returns it.
 
     ``title`` may hold several lines ("\\n"). ``limits`` fixes the colour scale (otherwise
@@ -64,8 +76,10 @@ def heatmap_png(matrix: np.ndarray | Sequence[Sequence[float]], row_labels: Sequ
     saved beside the PNG, with the suffix ``.svg``."""
     values = np.asarray(matrix, dtype=float)
     if values.ndim != 2 or values.shape != (len(row_labels), len(column_labels)):
-        raise ValueError(f"heatmap: matrix {values.shape} does not match "
-                         f"{len(row_labels)} row and {len(column_labels)} column labels")
+        raise ValueError(
+            f"heatmap: matrix {values.shape} does not match "
+            f"{len(row_labels)} row and {len(column_labels)} column labels"
+        )
     if row_notes is not None and len(row_notes) != len(row_labels):
         raise ValueError("heatmap: one row note per row")
     lo, hi = limits if limits is not None else value_range(values, diverging)
@@ -84,19 +98,26 @@ def heatmap_png(matrix: np.ndarray | Sequence[Sequence[float]], row_labels: Sequ
     cell_w = max(MIN_CELL_W, 0.07 * widest + 0.14)
     grid_w, grid_h = cols * cell_w, rows * CELL_H
     # Diverging maps put white at zero whenever zero is in range.
-    norm = (TwoSlopeNorm(0.0, lo, hi) if diverging and lo < 0.0 < hi
-            else Normalize(lo, hi))
+    norm = TwoSlopeNorm(0.0, lo, hi) if diverging and lo < 0.0 < hi else Normalize(lo, hi)
     cmap = matplotlib.colormaps[DIVERGING if diverging else SEQUENTIAL].with_extremes(
-        bad=tuple(c / 255 for c in MISSING))
+        bad=tuple(c / 255 for c in MISSING)
+    )
 
     # The grid fills the figure; labels, notes and the colour bar lie outside it and
     # ``bbox_inches="tight"`` grows the saved image to hold them.
     figure = plt.figure(figsize=(grid_w, grid_h), dpi=DPI)
     axes = figure.add_axes((0.0, 0.0, 1.0, 1.0))
-    image = axes.imshow(np.ma.masked_invalid(values), cmap=cmap, norm=norm, aspect="auto",
-                        interpolation="nearest")
-    axes.set_xticks(np.arange(cols), column_labels, rotation=label_angle, ha="left",
-                    rotation_mode="anchor", fontsize=9)
+    image = axes.imshow(
+        np.ma.masked_invalid(values), cmap=cmap, norm=norm, aspect="auto", interpolation="nearest"
+    )
+    axes.set_xticks(
+        np.arange(cols),
+        column_labels,
+        rotation=label_angle,
+        ha="left",
+        rotation_mode="anchor",
+        fontsize=9,
+    )
     axes.set_yticks(np.arange(rows), row_labels, fontsize=9)
     axes.xaxis.tick_top()
     axes.xaxis.set_label_position("top")
@@ -127,19 +148,38 @@ def heatmap_png(matrix: np.ndarray | Sequence[Sequence[float]], row_labels: Sequ
     if row_notes is not None:
         # Notes sit right of the grid, in inches from its edge (axes x: grid widths).
         x = 1.0 + GAP / grid_w
-        placed = [axes.text(x, 1.0 - (i + 0.5) / rows, note, transform=axes.transAxes,
-                            ha="left", va="center", fontsize=8)
-                  for i, note in enumerate(row_notes)]
+        placed = [
+            axes.text(
+                x,
+                1.0 - (i + 0.5) / rows,
+                note,
+                transform=axes.transAxes,
+                ha="left",
+                va="center",
+                fontsize=8,
+            )
+            for i, note in enumerate(row_notes)
+        ]
         if notes_header:
-            placed.append(axes.text(x, 1.0 + 0.04 / grid_h, notes_header,
-                                    transform=axes.transAxes, ha="left", va="bottom",
-                                    fontsize=8, style="italic"))
+            placed.append(
+                axes.text(
+                    x,
+                    1.0 + 0.04 / grid_h,
+                    notes_header,
+                    transform=axes.transAxes,
+                    ha="left",
+                    va="bottom",
+                    fontsize=8,
+                    style="italic",
+                )
+            )
         renderer = figure.canvas.get_renderer()
         notes_w = max(t.get_window_extent(renderer).width for t in placed) / DPI + GAP
 
     bar_h = max(grid_h, MIN_BAR_H)
-    bar = figure.add_axes((1.0 + (GAP + notes_w) / grid_w, 1.0 - bar_h / grid_h,
-                           BAR_W / grid_w, bar_h / grid_h))
+    bar = figure.add_axes(
+        (1.0 + (GAP + notes_w) / grid_w, 1.0 - bar_h / grid_h, BAR_W / grid_w, bar_h / grid_h)
+    )
     colour_bar = figure.colorbar(image, cax=bar)
     ticks = np.linspace(lo, hi, 5)
     if diverging and lo < 0.0 < hi and not np.isclose(ticks, 0.0).any():
@@ -154,7 +194,8 @@ def heatmap_png(matrix: np.ndarray | Sequence[Sequence[float]], row_labels: Sequ
     figure.savefig(path, dpi=DPI, bbox_inches="tight", pad_inches=0.15, facecolor="white")
     if svg:
         with matplotlib.rc_context({"svg.fonttype": "none"}):  # text stays text
-            figure.savefig(path.with_suffix(".svg"), bbox_inches="tight", pad_inches=0.15,
-                           facecolor="white")
+            figure.savefig(
+                path.with_suffix(".svg"), bbox_inches="tight", pad_inches=0.15, facecolor="white"
+            )
     plt.close(figure)
     return path

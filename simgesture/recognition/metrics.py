@@ -29,10 +29,12 @@ def macro_scores(true: np.ndarray, predicted: np.ndarray, classes: int) -> dict[
     present = matrix.sum(axis=1) > 0
     if not present.any():
         return {"macro_f1": 0.0, "macro_precision": 0.0, "macro_recall": 0.0, "accuracy": 0.0}
-    return {"macro_f1": float(f1[present].mean()),
-            "macro_precision": float(precision[present].mean()),
-            "macro_recall": float(recall[present].mean()),
-            "accuracy": float(np.trace(matrix) / matrix.sum())}
+    return {
+        "macro_f1": float(f1[present].mean()),
+        "macro_precision": float(precision[present].mean()),
+        "macro_recall": float(recall[present].mean()),
+        "accuracy": float(np.trace(matrix) / matrix.sum()),
+    }
 
 
 def rejection_auroc(gesture_scores: np.ndarray, null_scores: np.ndarray) -> float:

@@ -24,8 +24,11 @@ class RecognizerOutput:
 
     def with_null(self) -> torch.Tensor:
         """(B, N[+1]) the fused scores of every output, Null's last when the model has one."""
-        return self.scores if self.null is None else torch.cat([self.scores, self.null[:, None]],
-                                                               dim=1)
+        return (
+            self.scores
+            if self.null is None
+            else torch.cat([self.scores, self.null[:, None]], dim=1)
+        )
 
 
 class GestureRecognizer(nn.Module):
@@ -48,13 +51,17 @@ class GestureRecognizer(nn.Module):
         if config.fusion == "llr":
             self.head_weight = nn.Parameter(torch.empty(m, d, outputs))
             self.head_bias = nn.Parameter(torch.zeros(m, outputs))
-            nn.init.uniform_(self.head_weight, -d ** -0.5, d ** -0.5)
+            nn.init.uniform_(self.head_weight, -(d**-0.5), d**-0.5)
             self.fusion = None
         else:
             self.fusion = AttentionFusion(m, d, outputs, config.attention_width)
 
-    def forward(self, inputs: list[torch.Tensor], present: torch.Tensor | None = None,
-                sequential: bool = False) -> RecognizerOutput:
+    def forward(
+        self,
+        inputs: list[torch.Tensor],
+        present: torch.Tensor | None = None,
+        sequential: bool = False,
+    ) -> RecognizerOutput:
         batch = inputs[0].shape[0]
         if present is None:
             present = torch.ones(batch, len(self.streams), device=inputs[0].device)
@@ -62,14 +69,19 @@ class GestureRecognizer(nn.Module):
         if self.fusion is None:
             logits = torch.einsum("bmd,mdn->bmn", tokens, self.head_weight) + self.head_bias
             scores, llr = llr_fusion(logits, present)
-            return self._output(scores, logits, llr[..., :self.classes], None)
+            return self._output(scores, logits, llr[..., : self.classes], None)
         scores, attention = self.fusion(tokens, present)
         return self._output(scores, tokens.new_zeros(0), None, attention)
 
-    def _output(self, scores: torch.Tensor, logits: torch.Tensor, llr: torch.Tensor | None,
-                attention: torch.Tensor | None) -> RecognizerOutput:
+    def _output(
+        self,
+        scores: torch.Tensor,
+        logits: torch.Tensor,
+        llr: torch.Tensor | None,
+        attention: torch.Tensor | None,
+    ) -> RecognizerOutput:
         null = scores[:, self.classes] if self.config.null_class else None
-        return RecognizerOutput(scores[:, :self.classes], logits, llr, attention, null)
+        return RecognizerOutput(scores[:, : self.classes], logits, llr, attention, null)
 
     def parameter_count(self) -> int:
         """Trainable parameters that take part in the computation."""

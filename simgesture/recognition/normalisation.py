@@ -29,10 +29,14 @@ class Standardiser:
         return ((values - self.mean[stream_id]) / self.std[stream_id]).astype(np.float32)
 
     def to_dict(self) -> dict[str, dict[str, list[float]]]:
-        return {sid: {"mean": self.mean[sid].tolist(), "std": self.std[sid].tolist()}
-                for sid in self.mean}
+        return {
+            sid: {"mean": self.mean[sid].tolist(), "std": self.std[sid].tolist()}
+            for sid in self.mean
+        }
 
     @classmethod
     def from_dict(cls, data: dict[str, dict[str, list[float]]]) -> Standardiser:
-        return cls({k: np.asarray(v["mean"], np.float32) for k, v in data.items()},
-                   {k: np.asarray(v["std"], np.float32) for k, v in data.items()})
+        return cls(
+            {k: np.asarray(v["mean"], np.float32) for k, v in data.items()},
+            {k: np.asarray(v["std"], np.float32) for k, v in data.items()},
+        )

@@ -47,10 +47,10 @@ def _one_hot(index: int | None, classes: int, confidence: float = 8.0) -> np.nda
     return scores
 
 
-def _verdict(t: float, scores: np.ndarray, llr=None, attention=None,
-             null: float | None = None) -> WindowVerdict:
-    return WindowVerdict(t, scores, softmax(with_null_column(scores, null)), llr, attention,
-                         null)
+def _verdict(
+    t: float, scores: np.ndarray, llr=None, attention=None, null: float | None = None
+) -> WindowVerdict:
+    return WindowVerdict(t, scores, softmax(with_null_column(scores, null)), llr, attention, null)
 
 
 class OracleBackend:
@@ -73,21 +73,36 @@ class ConfusionBackend:
     probabilities of reading gesture i as each class. One draw per gesture instance, so an
     error lasts as long as the gesture does."""
 
-    def __init__(self, intended: IntendedGesture, matrix: np.ndarray,
-                 rng: np.random.Generator, delay_s: float = 1.0) -> None:
+    def __init__(
+        self,
+        intended: IntendedGesture,
+        matrix: np.ndarray,
+        rng: np.random.Generator,
+        delay_s: float = 1.0,
+    ) -> None:
         matrix = np.asarray(matrix, dtype=float)
         n = len(GESTURES)
-        if (matrix.shape != (n, n) or not np.isfinite(matrix).all() or np.any(matrix < 0)
-                or np.any(matrix.sum(axis=1) <= 0)):
-            raise ValueError(f"confusion matrix must be {n}x{n} finite, non-negative rows "
-                             "with mass")
+        if (
+            matrix.shape != (n, n)
+            or not np.isfinite(matrix).all()
+            or np.any(matrix < 0)
+            or np.any(matrix.sum(axis=1) <= 0)
+        ):
+            raise ValueError(
+                f"confusion matrix must be {n}x{n} finite, non-negative rows with mass"
+            )
         self.matrix = matrix / matrix.sum(axis=1, keepdims=True)
         self.intended, self.rng, self.delay_s = intended, rng, delay_s
         self._drawn: dict[int, int] = {}
 
     @classmethod
-    def uniform(cls, intended: IntendedGesture, accuracy: float, rng: np.random.Generator,
-                delay_s: float = 1.0) -> ConfusionBackend:
+    def uniform(
+        cls,
+        intended: IntendedGesture,
+        accuracy: float,
+        rng: np.random.Generator,
+        delay_s: float = 1.0,
+    ) -> ConfusionBackend:
         if not 0.0 <= accuracy <= 1.0:
             raise ValueError(f"accuracy must be within [0, 1], got {accuracy}")
         n = len(GESTURES)
@@ -96,8 +111,13 @@ class ConfusionBackend:
         return cls(intended, matrix, rng, delay_s)
 
     @classmethod
-    def from_csv(cls, path: str | Path, intended: IntendedGesture, rng: np.random.Generator,
-                 delay_s: float = 1.0) -> ConfusionBackend:
+    def from_csv(
+        cls,
+        path: str | Path,
+        intended: IntendedGesture,
+        rng: np.random.Generator,
+        delay_s: float = 1.0,
+    ) -> ConfusionBackend:
         """A confusion matrix as ``simgesture train`` writes it (counts; rows = true class)."""
         path = Path(path)
         if not path.is_file():
@@ -105,12 +125,22 @@ class ConfusionBackend:
         with path.open(newline="") as handle:
             rows = list(csv.reader(handle))
         names = [g.label for g in GESTURES]
-        if (not rows or rows[0][1:] != names or [r[0] for r in rows[1:]] != names
-                or any(len(r) != len(names) + 1 for r in rows[1:])):
-            raise ValueError(f"{path}: expected a 20-class confusion matrix with the "
-                             "vocabulary's class names as header and first column")
-        counts = np.array([[_count(v, f"{path}:{i + 2}: column {names[j]!r}")
-                            for j, v in enumerate(r[1:])] for i, r in enumerate(rows[1:])])
+        if (
+            not rows
+            or rows[0][1:] != names
+            or [r[0] for r in rows[1:]] != names
+            or any(len(r) != len(names) + 1 for r in rows[1:])
+        ):
+            raise ValueError(
+                f"{path}: expected a 20-class confusion matrix with the "
+                "vocabulary's class names as header and first column"
+            )
+        counts = np.array(
+            [
+                [_count(v, f"{path}:{i + 2}: column {names[j]!r}") for j, v in enumerate(r[1:])]
+                for i, r in enumerate(rows[1:])
+            ]
+        )
         counts[counts.sum(axis=1) == 0] = np.eye(len(names))[counts.sum(axis=1) == 0]
         return cls(intended, counts, rng, delay_s)
 
@@ -166,10 +196,13 @@ class ModelBackend:
                 return None  # not a full window yet
             windows[stream_id] = np.concatenate(self._buffers[stream_id])[-need:][None]
         out = self.recognizer.classify(windows)
-        return _verdict(t, out.scores[0].numpy().astype(float),
-                        None if out.llr is None else out.llr[0].numpy(),
-                        None if out.attention is None else out.attention[0].numpy(),
-                        None if out.null is None else float(out.null[0]))
+        return _verdict(
+            t,
+            out.scores[0].numpy().astype(float),
+            None if out.llr is None else out.llr[0].numpy(),
+            None if out.attention is None else out.attention[0].numpy(),
+            None if out.null is None else float(out.null[0]),
+        )
 
 
 def decision_rule(settings: DecisionSettings) -> AgreementRule | EvidenceRule:
@@ -180,8 +213,11 @@ def decision_rule(settings: DecisionSettings) -> AgreementRule | EvidenceRule:
 class OnlineRecognizer:
     """A backend and a decision rule, run every hop."""
 
-    def __init__(self, backend: OracleBackend | ConfusionBackend | ModelBackend,
-                 settings: DecisionSettings = DecisionSettings()) -> None:
+    def __init__(
+        self,
+        backend: OracleBackend | ConfusionBackend | ModelBackend,
+        settings: DecisionSettings = DecisionSettings(),
+    ) -> None:
         self.backend = backend
         self.settings = settings
         self.rule = decision_rule(settings)

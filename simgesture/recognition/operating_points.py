@@ -53,9 +53,18 @@ from simgesture.streams.types import Manifest, Session
 # unintended brake release, a start of motion. Their partners (Brake, Stop, Up, Move Away)
 # stop the vehicle or take it away from the ground and the operator: falsely accepted they are
 # safe, so they keep an ordinary budget rather than give up recall the loop needs.
-DANGEROUS_CLASSES = frozenset({
-    "Release Brake", "Engine Start Left", "Engine Start Right", "Cut Engine Left",
-    "Cut Engine Right", "Down", "Come Close", "Straight"})
+DANGEROUS_CLASSES = frozenset(
+    {
+        "Release Brake",
+        "Engine Start Left",
+        "Engine Start Right",
+        "Cut Engine Left",
+        "Cut Engine Right",
+        "Down",
+        "Come Close",
+        "Straight",
+    }
+)
 MET = "met"
 
 
@@ -69,8 +78,7 @@ class Targets:
 
     def budgets(self, classes: Sequence[str]) -> np.ndarray:
         """(N,) per-class false-activation budgets per Null minute; they sum to the total."""
-        weights = np.array([self.dangerous_share if c in self.dangerous else 1.0
-                            for c in classes])
+        weights = np.array([self.dangerous_share if c in self.dangerous else 1.0 for c in classes])
         return self.fa_per_min * weights / weights.sum()
 
 
@@ -105,15 +113,29 @@ class OperatingPoints:
         s, t = self.settings, self.targets
         return {
             "classes": {c: asdict(p) for c, p in self.points.items()},
-            "rule": {"rule": s.rule, "hop_s": s.hop_s, "min_probability": s.min_probability,
-                     "agreement": list(s.agreement), "refractory_s": s.refractory_s,
-                     "half_life_s": s.half_life_s, "evidence_cap": s.evidence_cap,
-                     "null_margins": None if s.null_margins is None else list(s.null_margins)},
-            "targets": {"recall": t.recall, "fa_per_min": t.fa_per_min,
-                        "dangerous_share": t.dangerous_share, "credit_s": t.credit_s,
-                        "dangerous": sorted(t.dangerous)},
-            "validation": {"recall": self.recall, "fa_per_min": self.fa_per_min,
-                           "null_minutes": self.null_minutes, "instances": self.instances},
+            "rule": {
+                "rule": s.rule,
+                "hop_s": s.hop_s,
+                "min_probability": s.min_probability,
+                "agreement": list(s.agreement),
+                "refractory_s": s.refractory_s,
+                "half_life_s": s.half_life_s,
+                "evidence_cap": s.evidence_cap,
+                "null_margins": None if s.null_margins is None else list(s.null_margins),
+            },
+            "targets": {
+                "recall": t.recall,
+                "fa_per_min": t.fa_per_min,
+                "dangerous_share": t.dangerous_share,
+                "credit_s": t.credit_s,
+                "dangerous": sorted(t.dangerous),
+            },
+            "validation": {
+                "recall": self.recall,
+                "fa_per_min": self.fa_per_min,
+                "null_minutes": self.null_minutes,
+                "instances": self.instances,
+            },
         }
 
 
@@ -122,8 +144,9 @@ def points_key(rule: str) -> str:
     return "operating_points" if rule == "agreement" else f"operating_points_{rule}"
 
 
-def stored_margins(info: dict[str, Any], classes: Sequence[str], rule: str = "agreement"
-                   ) -> tuple[float, ...] | None:
+def stored_margins(
+    info: dict[str, Any], classes: Sequence[str], rule: str = "agreement"
+) -> tuple[float, ...] | None:
     """The per-class margins of a checkpoint's operating points for ``rule``, in class order;
     None when it has none."""
     stored = info.get(points_key(rule))
@@ -136,8 +159,9 @@ def stored_margins(info: dict[str, Any], classes: Sequence[str], rule: str = "ag
     return tuple(float(points[c]["margin"]) for c in classes)
 
 
-def null_margins(info: dict[str, Any], classes: Sequence[str], floor: float
-                 ) -> tuple[tuple[float, ...] | None, float]:
+def null_margins(
+    info: dict[str, Any], classes: Sequence[str], floor: float
+) -> tuple[tuple[float, ...] | None, float]:
     """The older calibration of a checkpoint (margins against Null, ``info``'s
     ``rejection_margins`` per class or one ``null_margin``) as (class margins or None, the
     floor under them)."""
@@ -152,8 +176,9 @@ def null_margins(info: dict[str, Any], classes: Sequence[str], floor: float
     return None, floor
 
 
-def loop_settings(info: dict[str, Any], classes: Sequence[str],
-                  settings: DecisionSettings) -> DecisionSettings:
+def loop_settings(
+    info: dict[str, Any], classes: Sequence[str], settings: DecisionSettings
+) -> DecisionSettings:
     """``settings`` with a checkpoint's own margins for its rule, as missions use them: its
     operating points when it has them (no floor under them; for the evidence rule, with the
     leak, cap and Null margins they were chosen for), else, for the agreement rule, its Null
@@ -164,17 +189,20 @@ def loop_settings(info: dict[str, Any], classes: Sequence[str],
         if settings.rule == "evidence":
             rule = info[points_key("evidence")].get("rule", {})
             null = rule.get("null_margins")
-            settings = replace(settings,
-                               half_life_s=float(rule.get("half_life_s", settings.half_life_s)),
-                               evidence_cap=float(rule.get("evidence_cap",
-                                                           settings.evidence_cap)),
-                               null_margins=None if null is None else tuple(map(float, null)))
+            settings = replace(
+                settings,
+                half_life_s=float(rule.get("half_life_s", settings.half_life_s)),
+                evidence_cap=float(rule.get("evidence_cap", settings.evidence_cap)),
+                null_margins=None if null is None else tuple(map(float, null)),
+            )
         return with_margins(settings, chosen)
     if settings.rule == "evidence":
-        raise ValueError("the checkpoint has no operating points for the evidence rule: "
-                         "choose them with `simgesture operating-points CKPT DATA --rule "
-                         "evidence --write NEW_CKPT`, or give the scenario's recognizer a "
-                         "min_margin")
+        raise ValueError(
+            "the checkpoint has no operating points for the evidence rule: "
+            "choose them with `simgesture operating-points CKPT DATA --rule "
+            "evidence --write NEW_CKPT`, or give the scenario's recognizer a "
+            "min_margin"
+        )
     class_margins, floor = null_margins(info, classes, settings.min_margin)
     return replace(settings, min_margin=floor, class_margins=class_margins)
 
@@ -187,9 +215,12 @@ def _leads(hops: HopScores, settings: DecisionSettings) -> tuple[np.ndarray, np.
     return leads(with_null_column(hops.scores, hops.null))
 
 
-def candidate_margins(sessions: Sequence[HopScores], index: int,
-                      settings: DecisionSettings = DecisionSettings(), count: int = 32
-                      ) -> np.ndarray:
+def candidate_margins(
+    sessions: Sequence[HopScores],
+    index: int,
+    settings: DecisionSettings = DecisionSettings(),
+    count: int = 32,
+) -> np.ndarray:
     """Thresholds worth trying for class ``index``: 0, cuts half-way between the distinct
     leads of the hops it leads (at most ``count``, spread by rank), and one above all."""
     values = []
@@ -205,8 +236,9 @@ def candidate_margins(sessions: Sequence[HopScores], index: int,
     return np.unique(np.concatenate([[0.0], cuts, [unique[-1] + 1.0]]))
 
 
-def choose(margins: np.ndarray, recall: np.ndarray, fa: np.ndarray, target: float,
-           budget: float | None) -> int:
+def choose(
+    margins: np.ndarray, recall: np.ndarray, fa: np.ndarray, target: float, budget: float | None
+) -> int:
     """Index of the chosen threshold on one class's curve (see the module docstring);
     ``budget`` None: a soft budget (recall first)."""
     within = np.ones(len(margins), bool) if budget is None else fa <= budget + 1e-12
@@ -223,8 +255,14 @@ def choose(margins: np.ndarray, recall: np.ndarray, fa: np.ndarray, target: floa
     return int(tied[np.argmin(np.abs(margins[tied] - middle))])
 
 
-def _curve(sessions: Sequence[HopScores], settings: DecisionSettings, margins: np.ndarray,
-           index: int, candidates: np.ndarray, credit_s: float) -> tuple[np.ndarray, ...]:
+def _curve(
+    sessions: Sequence[HopScores],
+    settings: DecisionSettings,
+    margins: np.ndarray,
+    index: int,
+    candidates: np.ndarray,
+    credit_s: float,
+) -> tuple[np.ndarray, ...]:
     recall, fa = np.empty(len(candidates)), np.empty(len(candidates))
     for i, value in enumerate(candidates):
         trial = margins.copy()
@@ -234,11 +272,14 @@ def _curve(sessions: Sequence[HopScores], settings: DecisionSettings, margins: n
     return recall, fa
 
 
-def select_operating_points(sessions: Sequence[HopScores], classes: Sequence[str],
-                            settings: DecisionSettings | None = None,
-                            targets: Targets | None = None,
-                            fallback: Sequence[float] | None = None,
-                            passes: int = 2) -> OperatingPoints:
+def select_operating_points(
+    sessions: Sequence[HopScores],
+    classes: Sequence[str],
+    settings: DecisionSettings | None = None,
+    targets: Targets | None = None,
+    fallback: Sequence[float] | None = None,
+    passes: int = 2,
+) -> OperatingPoints:
     """Per-class margins for the loop's objective on ``sessions`` (see the module docstring).
     ``fallback``: the start of the search and the margin of a class without instances
     (default: the rule's ``min_margin``). Default settings and targets: the rule's and the
@@ -246,8 +287,7 @@ def select_operating_points(sessions: Sequence[HopScores], classes: Sequence[str
     settings, targets = settings or DecisionSettings(), targets or Targets()
     n = len(classes)
     if sessions and sessions[0].scores.shape[1] != n:
-        raise ValueError(f"hop scores have {sessions[0].scores.shape[1]} classes, "
-                         f"expected {n}")
+        raise ValueError(f"hop scores have {sessions[0].scores.shape[1]} classes, expected {n}")
     margins = np.array(fallback if fallback is not None else [settings.min_margin] * n, float)
     instances = loop_counts(sessions, with_margins(settings, margins), targets.credit_s).instances
     budgets = targets.budgets(classes)
@@ -256,8 +296,7 @@ def select_operating_points(sessions: Sequence[HopScores], classes: Sequence[str
     for _ in range(passes):
         for index in np.flatnonzero(instances > 0):
             candidates = candidate_margins(sessions, index, settings)
-            recall, fa = _curve(sessions, settings, margins, index, candidates,
-                                targets.credit_s)
+            recall, fa = _curve(sessions, settings, margins, index, candidates, targets.credit_s)
             if recall.max() == 0:
                 continue  # never decided at any threshold: no evidence to move its margin
             budget = budgets[index] if dangerous[index] else None
@@ -265,14 +304,16 @@ def select_operating_points(sessions: Sequence[HopScores], classes: Sequence[str
             curves[index] = (candidates, recall, fa)
     counts = loop_counts(sessions, with_margins(settings, margins), targets.credit_s)
     while counts.overall_fa_per_min > targets.fa_per_min + 1e-12:
-        over = [(counts.fa_per_min[i] - budgets[i], i) for i in curves
-                if not dangerous[i] and counts.fa_per_min[i] > budgets[i] + 1e-12]
+        over = [
+            (counts.fa_per_min[i] - budgets[i], i)
+            for i in curves
+            if not dangerous[i] and counts.fa_per_min[i] > budgets[i] + 1e-12
+        ]
         if not over:
             break  # nothing left to give way: the total target is reported as missed
         index = max(over)[1]
         candidates, recall, fa = curves[index]
-        margins[index] = candidates[choose(candidates, recall, fa, targets.recall,
-                                           budgets[index])]
+        margins[index] = candidates[choose(candidates, recall, fa, targets.recall, budgets[index])]
         del curves[index]  # each class gives way once
         counts = loop_counts(sessions, with_margins(settings, margins), targets.credit_s)
     return _summarise(classes, margins, counts, budgets, dangerous, settings, targets)
@@ -281,23 +322,46 @@ def select_operating_points(sessions: Sequence[HopScores], classes: Sequence[str
 def _status(recall: float, fa: float, budget: float, target: float) -> str:
     if np.isnan(recall):
         return "no validation instances"
-    missed = [what for what, bad in (("recall below target", recall < target - 1e-12),
-                                     ("over FA budget", fa > budget + 1e-12)) if bad]
+    missed = [
+        what
+        for what, bad in (
+            ("recall below target", recall < target - 1e-12),
+            ("over FA budget", fa > budget + 1e-12),
+        )
+        if bad
+    ]
     return ", ".join(missed) or MET
 
 
-def _summarise(classes: Sequence[str], margins: np.ndarray, counts: LoopCounts,
-               budgets: np.ndarray, dangerous: np.ndarray, settings: DecisionSettings,
-               targets: Targets) -> OperatingPoints:
+def _summarise(
+    classes: Sequence[str],
+    margins: np.ndarray,
+    counts: LoopCounts,
+    budgets: np.ndarray,
+    dangerous: np.ndarray,
+    settings: DecisionSettings,
+    targets: Targets,
+) -> OperatingPoints:
     points = {}
     for i, name in enumerate(classes):
         recall, fa = float(counts.recall[i]), float(counts.fa_per_min[i])
-        points[name] = OperatingPoint(float(margins[i]), recall, fa, float(budgets[i]),
-                                      bool(dangerous[i]),
-                                      _status(recall, fa, budgets[i], targets.recall))
-    return OperatingPoints(points, replace(settings, class_margins=None), targets,
-                           counts.overall_recall, counts.overall_fa_per_min,
-                           counts.null_minutes, int(counts.instances.sum()))
+        points[name] = OperatingPoint(
+            float(margins[i]),
+            recall,
+            fa,
+            float(budgets[i]),
+            bool(dangerous[i]),
+            _status(recall, fa, budgets[i], targets.recall),
+        )
+    return OperatingPoints(
+        points,
+        replace(settings, class_margins=None),
+        targets,
+        counts.overall_recall,
+        counts.overall_fa_per_min,
+        counts.null_minutes,
+        int(counts.instances.sum()),
+    )
 
 
 def current_margins(recognizer: Recognizer, settings: DecisionSettings) -> np.ndarray:
@@ -305,14 +369,17 @@ def current_margins(recognizer: Recognizer, settings: DecisionSettings) -> np.nd
     (``loop_settings``, floor applied); for an evidence rule not yet calibrated, the rule's
     own ``min_margin``."""
     n = len(recognizer.classes)
-    if settings.rule == "evidence" and stored_margins(recognizer.info, recognizer.classes,
-                                                      "evidence") is None:
+    if (
+        settings.rule == "evidence"
+        and stored_margins(recognizer.info, recognizer.classes, "evidence") is None
+    ):
         return settings.margins(n)
     return loop_settings(recognizer.info, recognizer.classes, settings).margins(n)
 
 
-def calibration_settings(info: dict[str, Any], classes: Sequence[str], rule: str,
-                         has_null: bool = False) -> DecisionSettings:
+def calibration_settings(
+    info: dict[str, Any], classes: Sequence[str], rule: str, has_null: bool = False
+) -> DecisionSettings:
     """The rule's default settings to choose operating points under; for the evidence rule of
     a recogniser without a Null class (``has_null``), with the checkpoint's Null calibration
     (``rejection_margins``) as its Null margins when it has one."""
@@ -323,14 +390,19 @@ def calibration_settings(info: dict[str, Any], classes: Sequence[str], rule: str
     return replace(settings, null_margins=tuple(float(calibrated[c]) for c in classes))
 
 
-def recalibrate(recognizer: Recognizer, sessions: Sequence[Session], manifest: Manifest,
-                settings: DecisionSettings | None = None, targets: Targets | None = None
-                ) -> OperatingPoints:
+def recalibrate(
+    recognizer: Recognizer,
+    sessions: Sequence[Session],
+    manifest: Manifest,
+    settings: DecisionSettings | None = None,
+    targets: Targets | None = None,
+) -> OperatingPoints:
     """Operating points of ``recognizer`` chosen on ``sessions``, starting from (and falling
     back to) the margins the loop uses today."""
     settings = settings or DecisionSettings()
     if not sessions:
         raise ValueError("operating points need at least one validation session")
     hops = [hop_scores(recognizer, s, manifest, settings.hop_s) for s in sessions]
-    return select_operating_points(hops, recognizer.classes, settings, targets,
-                                   current_margins(recognizer, settings))
+    return select_operating_points(
+        hops, recognizer.classes, settings, targets, current_margins(recognizer, settings)
+    )

@@ -48,31 +48,49 @@ class HopScores:
     null: np.ndarray | None = None  # (H,) fused Null scores, from a recogniser with a Null class
 
 
-def hop_scores(recognizer: Recognizer, session: Session, manifest: Manifest,
-               hop_s: float = DecisionSettings.hop_s) -> HopScores:
+def hop_scores(
+    recognizer: Recognizer,
+    session: Session,
+    manifest: Manifest,
+    hop_s: float = DecisionSettings.hop_s,
+) -> HopScores:
     """The recogniser's scores for the window ending at every multiple of ``hop_s`` at which
     every stream has a full window, classified in batches."""
     missing = [s for s in recognizer.stream_ids if s not in session.streams]
     if missing:
-        raise ValueError(f"session {session.key} lacks the checkpoint's stream(s) "
-                         f"{', '.join(missing)}")
+        raise ValueError(
+            f"session {session.key} lacks the checkpoint's stream(s) {', '.join(missing)}"
+        )
     length = recognizer.window.length_s
-    windows = session_windows(session, manifest, recognizer.stream_ids,
-                              WindowSettings(length, hop_s, recognizer.window.threshold))
+    windows = session_windows(
+        session,
+        manifest,
+        recognizer.stream_ids,
+        WindowSettings(length, hop_s, recognizer.window.threshold),
+    )
     output = recognizer.classify(windows.inputs)
     scores = output.scores.numpy().astype(float)
     null = None if output.null is None else output.null.numpy().astype(float)
     times = windows.starts + length
     known = [s for s in session.labels if s.label in recognizer.classes]
-    other = [s for s in session.labels
-             if s.label not in recognizer.classes and s.label != manifest.null_label]
+    other = [
+        s
+        for s in session.labels
+        if s.label not in recognizer.classes and s.label != manifest.null_label
+    ]
     excluded = np.zeros(len(times), dtype=bool)
     for s in other:
         excluded |= (times - length < s.end) & (times > s.start)
-    return HopScores(session.key, times, scores, excluded,
-                     np.array([s.start for s in known]), np.array([s.end for s in known]),
-                     np.array([recognizer.classes.index(s.label) for s in known], dtype=int),
-                     null)
+    return HopScores(
+        session.key,
+        times,
+        scores,
+        excluded,
+        np.array([s.start for s in known]),
+        np.array([s.end for s in known]),
+        np.array([recognizer.classes.index(s.label) for s in known], dtype=int),
+        null,
+    )
 
 
 def replay(hops: HopScores, settings: DecisionSettings) -> tuple[np.ndarray, np.ndarray]:
@@ -102,9 +120,13 @@ class LoopCounts:
     null_minutes: float
 
     def __add__(self, other: LoopCounts) -> LoopCounts:
-        return LoopCounts(self.instances + other.instances, self.hits + other.hits,
-                          self.null_fa + other.null_fa, self.wrong_fa + other.wrong_fa,
-                          self.null_minutes + other.null_minutes)
+        return LoopCounts(
+            self.instances + other.instances,
+            self.hits + other.hits,
+            self.null_fa + other.null_fa,
+            self.wrong_fa + other.wrong_fa,
+            self.null_minutes + other.null_minutes,
+        )
 
     @property
     def recall(self) -> np.ndarray:
@@ -126,8 +148,14 @@ class LoopCounts:
         return float(self.fa_per_min.sum())
 
 
-def count(hops: HopScores, times: np.ndarray, classes: np.ndarray, n_classes: int,
-          hop_s: float = DecisionSettings.hop_s, credit_s: float = ATTRIBUTION_S) -> LoopCounts:
+def count(
+    hops: HopScores,
+    times: np.ndarray,
+    classes: np.ndarray,
+    n_classes: int,
+    hop_s: float = DecisionSettings.hop_s,
+    credit_s: float = ATTRIBUTION_S,
+) -> LoopCounts:
     """Hits and false activations of decisions (``times``, ``classes``) in one session."""
     span_end = hops.ends + credit_s
     # (G, D): decision d falls in instance g's credit span
@@ -138,18 +166,22 @@ def count(hops: HopScores, times: np.ndarray, classes: np.ndarray, n_classes: in
     counted = ~hops.excluded[decision_hop] if len(times) else np.zeros(0, dtype=bool)
     false = counted & ~own.any(axis=0)
     during = inside.any(axis=0)
-    hop_in_gesture = ((hops.times[None, :] >= hops.onsets[:, None])
-                      & (hops.times[None, :] < hops.ends[:, None])).any(axis=0)
+    hop_in_gesture = (
+        (hops.times[None, :] >= hops.onsets[:, None]) & (hops.times[None, :] < hops.ends[:, None])
+    ).any(axis=0)
     null_hops = ~hop_in_gesture & ~hops.excluded
-    return LoopCounts(np.bincount(hops.classes, minlength=n_classes),
-                      np.bincount(hops.classes[hit], minlength=n_classes),
-                      np.bincount(classes[false & ~during], minlength=n_classes),
-                      np.bincount(classes[false & during], minlength=n_classes),
-                      float(null_hops.sum()) * hop_s / 60.0)
+    return LoopCounts(
+        np.bincount(hops.classes, minlength=n_classes),
+        np.bincount(hops.classes[hit], minlength=n_classes),
+        np.bincount(classes[false & ~during], minlength=n_classes),
+        np.bincount(classes[false & during], minlength=n_classes),
+        float(null_hops.sum()) * hop_s / 60.0,
+    )
 
 
-def loop_counts(sessions: Sequence[HopScores], settings: DecisionSettings,
-                credit_s: float = ATTRIBUTION_S) -> LoopCounts:
+def loop_counts(
+    sessions: Sequence[HopScores], settings: DecisionSettings, credit_s: float = ATTRIBUTION_S
+) -> LoopCounts:
     """The decision rule replayed over every session, its counts summed."""
     if not sessions:
         raise ValueError("no sessions to replay")

@@ -17,17 +17,20 @@ from typing import Any
 
 import numpy as np
 
-COLUMNS = (("macro_f1", "macro F1"), ("macro_precision", "precision"),
-           ("macro_recall", "recall"), ("null_rejection_auroc", "Null AUROC"),
-           ("segment_vote_macro_f1", "segment F1, vote"),
-           ("segment_evidence_macro_f1", "segment F1, evidence"))
+COLUMNS = (
+    ("macro_f1", "macro F1"),
+    ("macro_precision", "precision"),
+    ("macro_recall", "recall"),
+    ("null_rejection_auroc", "Null AUROC"),
+    ("segment_vote_macro_f1", "segment F1, vote"),
+    ("segment_evidence_macro_f1", "segment F1, evidence"),
+)
 
 
 def read_run(folder: Path) -> dict[str, Any]:
     path = folder / "metrics.json"
     if not path.is_file():
-        raise FileNotFoundError(f"{folder}: no metrics.json (not a finished simgesture train "
-                                "run)")
+        raise FileNotFoundError(f"{folder}: no metrics.json (not a finished simgesture train run)")
     try:
         return json.loads(path.read_text())
     except ValueError as error:
@@ -50,18 +53,30 @@ def table(runs: dict[str, dict[str, Any]], folds: list[str] | None = None) -> st
         if folds and len(chosen) != len(folds):
             missing = sorted(set(folds) - {f["fold"] for f in chosen})
             raise ValueError(f"{label}: has no fold {', '.join(missing)}")
-        cells = [label, summary["split"], summary["config"], summary["fusion"],
-                 str(len(chosen)), *(mean_std([f.get(key) for f in chosen]) for key, _ in COLUMNS)]
+        cells = [
+            label,
+            summary["split"],
+            summary["config"],
+            summary["fusion"],
+            str(len(chosen)),
+            *(mean_std([f.get(key) for f in chosen]) for key, _ in COLUMNS),
+        ]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="simgesture results-table", description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        prog="simgesture results-table",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     parser.add_argument("runs", nargs="+", help="run folders written by simgesture train")
-    parser.add_argument("--folds", default=None,
-                        help="only these folds of every run, comma-separated (e.g. P01,P02)")
+    parser.add_argument(
+        "--folds",
+        default=None,
+        help="only these folds of every run, comma-separated (e.g. P01,P02)",
+    )
     args = parser.parse_args(argv)
     folds = [f.strip() for f in args.folds.split(",") if f.strip()] if args.folds else None
     try:

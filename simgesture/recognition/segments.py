@@ -51,13 +51,20 @@ def log_softmax(scores: np.ndarray) -> np.ndarray:
     return shifted - np.log(np.exp(shifted).sum(axis=1, keepdims=True))
 
 
-def assign_windows(starts: np.ndarray, length_s: float, labels: np.ndarray,
-                   gesture: np.ndarray, segment_starts: np.ndarray, segment_ends: np.ndarray,
-                   segment_labels: np.ndarray) -> np.ndarray:
+def assign_windows(
+    starts: np.ndarray,
+    length_s: float,
+    labels: np.ndarray,
+    gesture: np.ndarray,
+    segment_starts: np.ndarray,
+    segment_ends: np.ndarray,
+    segment_labels: np.ndarray,
+) -> np.ndarray:
     """Per window of one session, the index of its segment (``NO_SEGMENT`` for none): among
     the segments labelled as the window is, the one it overlaps most (the first of equals)."""
-    overlap = (np.minimum(starts[:, None] + length_s, segment_ends[None, :])
-               - np.maximum(starts[:, None], segment_starts[None, :]))
+    overlap = np.minimum(starts[:, None] + length_s, segment_ends[None, :]) - np.maximum(
+        starts[:, None], segment_starts[None, :]
+    )
     candidate = (segment_labels[None, :] == labels[:, None]) & (overlap > 0)
     overlap = np.where(candidate, overlap, -np.inf)
     index = overlap.argmax(axis=1) if len(segment_labels) else np.zeros(len(starts), int)
@@ -82,17 +89,30 @@ def decide(scores: np.ndarray, segment: np.ndarray) -> SegmentDecisions:
         evidence.append(int(evidence_sum.argmax()))
         margin.append(float(ranked[-1] - ranked[-2]) if classes > 1 else float("inf"))
         counts.append(int(mine.sum()))
-    return SegmentDecisions(ids.astype(int), np.array(vote, int), np.array(evidence, int),
-                            np.array(margin, float), np.array(counts, int))
+    return SegmentDecisions(
+        ids.astype(int),
+        np.array(vote, int),
+        np.array(evidence, int),
+        np.array(margin, float),
+        np.array(counts, int),
+    )
 
 
 def session_segments(sessions: Sequence[Session], classes: Sequence[str]) -> SegmentTable:
     """The gesture segments (labels in ``classes``) of ``sessions``, in session order."""
-    rows = [(s.key, seg.start, seg.end, list(classes).index(seg.label))
-            for s in sessions for seg in s.labels if seg.label in classes]
+    rows = [
+        (s.key, seg.start, seg.end, list(classes).index(seg.label))
+        for s in sessions
+        for seg in s.labels
+        if seg.label in classes
+    ]
     keys, starts, ends, labels = zip(*rows, strict=True) if rows else ((), (), (), ())
-    return SegmentTable(np.array(keys, dtype=str), np.array(starts, float),
-                        np.array(ends, float), np.array(labels, int))
+    return SegmentTable(
+        np.array(keys, dtype=str),
+        np.array(starts, float),
+        np.array(ends, float),
+        np.array(labels, int),
+    )
 
 
 def window_segments(windows: Windows, table: SegmentTable) -> np.ndarray:
@@ -103,25 +123,37 @@ def window_segments(windows: Windows, table: SegmentTable) -> np.ndarray:
         mine, theirs = np.flatnonzero(keys == key), np.flatnonzero(table.keys == key)
         if not len(theirs):
             continue
-        local = assign_windows(windows.starts[mine], windows.length_s, windows.labels[mine],
-                               gesture[mine], table.starts[theirs], table.ends[theirs],
-                               table.labels[theirs])
+        local = assign_windows(
+            windows.starts[mine],
+            windows.length_s,
+            windows.labels[mine],
+            gesture[mine],
+            table.starts[theirs],
+            table.ends[theirs],
+            table.labels[theirs],
+        )
         out[mine] = np.where(local == NO_SEGMENT, NO_SEGMENT, theirs[np.maximum(local, 0)])
     return out
 
 
-SEGMENT_KEYS = ("segment_vote_accuracy", "segment_vote_macro_f1", "segment_evidence_accuracy",
-                "segment_evidence_macro_f1")
+SEGMENT_KEYS = (
+    "segment_vote_accuracy",
+    "segment_vote_macro_f1",
+    "segment_evidence_accuracy",
+    "segment_evidence_macro_f1",
+)
 
 
-def segment_metrics(table: SegmentTable, decisions: SegmentDecisions,
-                    classes: int) -> dict[str, float | int]:
+def segment_metrics(
+    table: SegmentTable, decisions: SegmentDecisions, classes: int
+) -> dict[str, float | int]:
     """Accuracy and macro F1 of both rules over the decided segments (NaN when none is), how
     many were decided, and how many had no window at all."""
     true = table.labels[decisions.segments]
-    out: dict[str, float | int] = {"segments": len(decisions.segments),
-                                   "segments_without_windows":
-                                       len(table) - len(decisions.segments)}
+    out: dict[str, float | int] = {
+        "segments": len(decisions.segments),
+        "segments_without_windows": len(table) - len(decisions.segments),
+    }
     for rule, predicted in (("vote", decisions.vote), ("evidence", decisions.evidence)):
         scores = macro_scores(true, predicted, classes) if len(true) else {}
         out[f"segment_{rule}_accuracy"] = scores.get("accuracy", float("nan"))

@@ -51,23 +51,29 @@ def lopo_folds(keys: list[str]) -> list[Fold]:
     return folds
 
 
-def explicit_fold(keys: list[str], test_participants: list[str],
-                  validation_participants: int = 1) -> list[Fold]:
+def explicit_fold(
+    keys: list[str], test_participants: list[str], validation_participants: int = 1
+) -> list[Fold]:
     """One fold testing on the named participants; validation: the first
     ``validation_participants`` other participants."""
     keys = sorted(keys)
     people = sorted({_participant(k) for k in keys})
     unknown = sorted(set(test_participants) - set(people))
     if unknown:
-        raise ValueError(f"--test names participants not in the dataset: {', '.join(unknown)} "
-                         f"(have {', '.join(people)})")
+        raise ValueError(
+            f"--test names participants not in the dataset: {', '.join(unknown)} "
+            f"(have {', '.join(people)})"
+        )
     rest = [p for p in people if p not in test_participants]
     if validation_participants < 1:
-        raise ValueError(f"--validation-participants must be at least 1, got "
-                         f"{validation_participants}")
+        raise ValueError(
+            f"--validation-participants must be at least 1, got {validation_participants}"
+        )
     if len(rest) < validation_participants + 1:
-        raise ValueError(f"--test must leave at least {validation_participants + 1} "
-                         "participants for training and validation")
+        raise ValueError(
+            f"--test must leave at least {validation_participants + 1} "
+            "participants for training and validation"
+        )
     held = rest[:validation_participants]
     test = tuple(k for k in keys if _participant(k) in test_participants)
     validation = tuple(k for k in keys if _participant(k) in held)

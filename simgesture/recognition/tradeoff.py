@@ -49,17 +49,29 @@ OFFSETS = np.arange(-3.0, 6.01, 0.5)
 EVIDENCE_OFFSETS = 4.0 * OFFSETS
 
 
-def sweep(sessions: Sequence[HopScores], settings: DecisionSettings, margins: np.ndarray,
-          offsets: np.ndarray = OFFSETS) -> tuple[np.ndarray, np.ndarray]:
+def sweep(
+    sessions: Sequence[HopScores],
+    settings: DecisionSettings,
+    margins: np.ndarray,
+    offsets: np.ndarray = OFFSETS,
+) -> tuple[np.ndarray, np.ndarray]:
     """(recall, false activations per Null minute) with ``offset`` added to every margin."""
-    counts = [loop_counts(sessions, with_margins(settings, np.maximum(0.0, margins + d)))
-              for d in offsets]
-    return (np.array([c.overall_recall for c in counts]),
-            np.array([c.overall_fa_per_min for c in counts]))
+    counts = [
+        loop_counts(sessions, with_margins(settings, np.maximum(0.0, margins + d))) for d in offsets
+    ]
+    return (
+        np.array([c.overall_recall for c in counts]),
+        np.array([c.overall_fa_per_min for c in counts]),
+    )
 
 
-def tradeoff_png(curves: dict[str, tuple[np.ndarray, np.ndarray]], offsets: np.ndarray,
-                 targets: Targets, path: Path, title: str) -> Path:
+def tradeoff_png(
+    curves: dict[str, tuple[np.ndarray, np.ndarray]],
+    offsets: np.ndarray,
+    targets: Targets,
+    path: Path,
+    title: str,
+) -> Path:
     """Recall against false activations per Null minute, one line per curve, each marked
     where its offset is 0; the targets as dashed lines."""
     import matplotlib
@@ -70,9 +82,16 @@ def tradeoff_png(curves: dict[str, tuple[np.ndarray, np.ndarray]], offsets: np.n
     figure, axes = plt.subplots(figsize=(7, 4.5))
     zero = int(np.argmin(np.abs(offsets)))
     for label, (recall, fa) in curves.items():
-        line, = axes.plot(fa, recall, marker=".", label=f"{label} + offset")
-        axes.plot(fa[zero], recall[zero], marker="*", markersize=14, color=line.get_color(),
-                  linestyle="none", label=f"{label} (offset 0)")
+        (line,) = axes.plot(fa, recall, marker=".", label=f"{label} + offset")
+        axes.plot(
+            fa[zero],
+            recall[zero],
+            marker="*",
+            markersize=14,
+            color=line.get_color(),
+            linestyle="none",
+            label=f"{label} (offset 0)",
+        )
     axes.axhline(targets.recall, color="grey", linestyle="--", linewidth=1)
     axes.axvline(targets.fa_per_min, color="grey", linestyle="--", linewidth=1)
     axes.set_xscale("symlog", linthresh=0.1)
@@ -90,49 +109,77 @@ def tradeoff_png(curves: dict[str, tuple[np.ndarray, np.ndarray]], offsets: np.n
     return path
 
 
-def table(classes: Sequence[str], current: np.ndarray, today: LoopCounts,
-          points: OperatingPoints) -> str:
+def table(
+    classes: Sequence[str], current: np.ndarray, today: LoopCounts, points: OperatingPoints
+) -> str:
     """Per class: today's margin, recall and FA/min, then the chosen ones and the status."""
-    lines = [f"{'class':20s} {'today':>6s} {'recall':>6s} {'FA/min':>7s}   {'chosen':>6s} "
-             f"{'recall':>6s} {'FA/min':>7s} {'budget':>7s}  status"]
+    lines = [
+        f"{'class':20s} {'today':>6s} {'recall':>6s} {'FA/min':>7s}   {'chosen':>6s} "
+        f"{'recall':>6s} {'FA/min':>7s} {'budget':>7s}  status"
+    ]
     for i, name in enumerate(classes):
         p = points.points[name]
-        lines.append(f"{name + (' *' if p.dangerous else ''):20s} {current[i]:6.2f} "
-                     f"{today.recall[i]:6.2f} {today.fa_per_min[i]:7.2f}   {p.margin:6.2f} "
-                     f"{p.recall:6.2f} {p.fa_per_min:7.2f} {p.budget_per_min:7.3f}  {p.status}")
+        lines.append(
+            f"{name + (' *' if p.dangerous else ''):20s} {current[i]:6.2f} "
+            f"{today.recall[i]:6.2f} {today.fa_per_min[i]:7.2f}   {p.margin:6.2f} "
+            f"{p.recall:6.2f} {p.fa_per_min:7.2f} {p.budget_per_min:7.3f}  {p.status}"
+        )
     lines.append("(* dangerous pair: the stricter budget)")
     return "\n".join(lines)
 
 
 def _overall(counts: LoopCounts) -> dict[str, float]:
-    return {"recall": counts.overall_recall, "fa_per_min": counts.overall_fa_per_min,
-            "null_minutes": counts.null_minutes, "instances": int(counts.instances.sum())}
+    return {
+        "recall": counts.overall_recall,
+        "fa_per_min": counts.overall_fa_per_min,
+        "null_minutes": counts.null_minutes,
+        "instances": int(counts.instances.sum()),
+    }
 
 
-def run(recognizer: Recognizer, hops: dict[str, HopScores], select: list[str], out: Path,
-        settings: DecisionSettings, targets: Targets) -> dict[str, Any]:
+def run(
+    recognizer: Recognizer,
+    hops: dict[str, HopScores],
+    select: list[str],
+    out: Path,
+    settings: DecisionSettings,
+    targets: Targets,
+) -> dict[str, Any]:
     """Choose on ``select``, evaluate today's and the chosen margins, write ``out``."""
     chosen_on = [hops[k] for k in select]
     held_out = [h for k, h in hops.items() if k not in select]
     current = current_margins(recognizer, settings)
     points = select_operating_points(chosen_on, recognizer.classes, settings, targets, current)
     chosen = np.array(points.margins)
-    report: dict[str, Any] = {"selection_sessions": select,
-                              "held_out_sessions": [h.key for h in held_out]}
+    report: dict[str, Any] = {
+        "selection_sessions": select,
+        "held_out_sessions": [h.key for h in held_out],
+    }
     for name, margins in (("today", current), ("chosen", chosen)):
         settings_now = with_margins(settings, margins)
-        report[name] = {"margins": dict(zip(recognizer.classes, margins.tolist(), strict=True)),
-                        "selection": _overall(loop_counts(chosen_on, settings_now))}
+        report[name] = {
+            "margins": dict(zip(recognizer.classes, margins.tolist(), strict=True)),
+            "selection": _overall(loop_counts(chosen_on, settings_now)),
+        }
         if held_out:
             report[name]["held_out"] = _overall(loop_counts(held_out, settings_now))
-    report["table"] = table(recognizer.classes, current,
-                            loop_counts(chosen_on, with_margins(settings, current)), points)
+    report["table"] = table(
+        recognizer.classes, current, loop_counts(chosen_on, with_margins(settings, current)), points
+    )
     offsets = EVIDENCE_OFFSETS if settings.rule == "evidence" else OFFSETS
-    curves = {name: sweep(chosen_on, settings, margins, offsets)
-              for name, margins in (("today's margins", current), ("chosen margins", chosen))}
-    report["figure"] = str(tradeoff_png(curves, offsets, targets, out / "tradeoff.png",
-                                        f"{settings.rule} rule: trade-off on {len(chosen_on)} "
-                                        "session(s)"))
+    curves = {
+        name: sweep(chosen_on, settings, margins, offsets)
+        for name, margins in (("today's margins", current), ("chosen margins", chosen))
+    }
+    report["figure"] = str(
+        tradeoff_png(
+            curves,
+            offsets,
+            targets,
+            out / "tradeoff.png",
+            f"{settings.rule} rule: trade-off on {len(chosen_on)} session(s)",
+        )
+    )
     report["operating_points"] = points.to_info()
     out.mkdir(parents=True, exist_ok=True)
     write_json(out / "operating_points.json", report)
@@ -140,18 +187,27 @@ def run(recognizer: Recognizer, hops: dict[str, HopScores], select: list[str], o
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="simgesture operating-points",
-                                     description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(
+        prog="simgesture operating-points", description=__doc__.split("\n\n")[0]
+    )
     parser.add_argument("checkpoint")
     parser.add_argument("data", help="dataset folder (dataset.toml + sessions)")
     parser.add_argument("--out", required=True, help="folder for the JSON and the PNG")
-    parser.add_argument("--select", default=None,
-                        help="sessions to choose on (P01/S1,...; a participant id takes all "
-                             "of its sessions); the others are held out. Default: all")
-    parser.add_argument("--rule", choices=RULES, default="agreement",
-                        help="the decision rule to choose the margins for")
-    parser.add_argument("--write", default=None,
-                        help="save a copy of the checkpoint with these operating points")
+    parser.add_argument(
+        "--select",
+        default=None,
+        help="sessions to choose on (P01/S1,...; a participant id takes all "
+        "of its sessions); the others are held out. Default: all",
+    )
+    parser.add_argument(
+        "--rule",
+        choices=RULES,
+        default="agreement",
+        help="the decision rule to choose the margins for",
+    )
+    parser.add_argument(
+        "--write", default=None, help="save a copy of the checkpoint with these operating points"
+    )
     parser.add_argument("--recall", type=float, default=Targets.recall)
     parser.add_argument("--fa-per-min", type=float, default=Targets.fa_per_min)
     parser.add_argument("--dangerous-share", type=float, default=Targets.dangerous_share)
@@ -163,25 +219,38 @@ def main(argv: Sequence[str] | None = None) -> int:
         dataset = _read_dataset(args.data)
         check_streams(recognizer, dataset.manifest)
         keys = [s.key for s in dataset.sessions]
-        wanted = None if args.select is None else [
-            k for item in args.select.split(",") if item
-            for k in ([item] if "/" in item else [k for k in keys if k.startswith(item + "/")]
-                      or [item])]
+        wanted = (
+            None
+            if args.select is None
+            else [
+                k
+                for item in args.select.split(",")
+                if item
+                for k in (
+                    [item]
+                    if "/" in item
+                    else [k for k in keys if k.startswith(item + "/")] or [item]
+                )
+            ]
+        )
         select = check_sessions(keys, wanted)
-        settings = calibration_settings(recognizer.info, recognizer.classes, args.rule,
-                                        recognizer.has_null)
+        settings = calibration_settings(
+            recognizer.info, recognizer.classes, args.rule, recognizer.has_null
+        )
         targets = Targets(args.recall, args.fa_per_min, args.dangerous_share)
         hops = {}
         for i, session in enumerate(dataset.sessions, start=1):
-            print(f"\rclassifying every hop: session {i}/{len(keys)} ({session.key})",
-                  end="", file=sys.stderr, flush=True)
-            hops[session.key] = hop_scores(recognizer, session, dataset.manifest,
-                                           settings.hop_s)
+            print(
+                f"\rclassifying every hop: session {i}/{len(keys)} ({session.key})",
+                end="",
+                file=sys.stderr,
+                flush=True,
+            )
+            hops[session.key] = hop_scores(recognizer, session, dataset.manifest, settings.hop_s)
         print(file=sys.stderr)
         report = run(recognizer, hops, select, Path(args.out), settings, targets)
         if args.write:
-            recognizer.info = {**recognizer.info,
-                               points_key(args.rule): report["operating_points"]}
+            recognizer.info = {**recognizer.info, points_key(args.rule): report["operating_points"]}
             recognizer.save(args.write)
     except (CheckpointError, ValueError, OSError) as error:
         print(f"simgesture operating-points: error: {error}", file=sys.stderr)
@@ -190,10 +259,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     for name in ("today", "chosen"):
         for part, figures in report[name].items():
             if part != "margins":
-                print(f"{name:6s} margins on {part:9s} sessions: recall {figures['recall']:.3f}"
-                      f", {figures['fa_per_min']:.2f} false activations per Null minute "
-                      f"({figures['null_minutes']:.1f} Null min, {figures['instances']} "
-                      "gestures)")
-    print(f"written to {args.out}/ (operating_points.json, tradeoff.png)"
-          + (f"; checkpoint with operating points: {args.write}" if args.write else ""))
+                print(
+                    f"{name:6s} margins on {part:9s} sessions: recall {figures['recall']:.3f}"
+                    f", {figures['fa_per_min']:.2f} false activations per Null minute "
+                    f"({figures['null_minutes']:.1f} Null min, {figures['instances']} "
+                    "gestures)"
+                )
+    print(
+        f"written to {args.out}/ (operating_points.json, tradeoff.png)"
+        + (f"; checkpoint with operating points: {args.write}" if args.write else "")
+    )
     return 0

@@ -62,8 +62,9 @@ class TrainSettings:
     def for_schedule(cls, schedule: str, **overrides) -> TrainSettings:
         """The defaults of ``schedule`` (the study's for "paper"), with ``overrides``; an
         override of None keeps the default."""
-        base = {"paper": {"learning_rate": 1e-4, "batch_size": 32, "max_epochs": 150,
-                          "patience": 20}}.get(schedule, {})
+        base = {
+            "paper": {"learning_rate": 1e-4, "batch_size": 32, "max_epochs": 150, "patience": 20}
+        }.get(schedule, {})
         given = {k: v for k, v in overrides.items() if v is not None}
         return cls(schedule=schedule, **{**base, **given})
 
@@ -101,8 +102,9 @@ def null_draw(gestures: int, nulls: int, null_ratio: float) -> int:
     return min(nulls, round(null_ratio * gestures))
 
 
-def epoch_order(labels: np.ndarray, null_label: int, null_ratio: float,
-                generator: torch.Generator) -> torch.Tensor:
+def epoch_order(
+    labels: np.ndarray, null_label: int, null_ratio: float, generator: torch.Generator
+) -> torch.Tensor:
     """One epoch's shuffled window indices: every gesture window, and at most ``null_ratio``
     Null windows per gesture window, drawn afresh."""
     null = torch.from_numpy(np.flatnonzero(labels == null_label))
@@ -113,15 +115,16 @@ def epoch_order(labels: np.ndarray, null_label: int, null_ratio: float,
     return chosen[torch.randperm(len(chosen), generator=generator)]
 
 
-def predict_scores(recognizer: Recognizer, tensors: list[torch.Tensor], batch_size: int = 256
-                   ) -> torch.Tensor:
+def predict_scores(
+    recognizer: Recognizer, tensors: list[torch.Tensor], batch_size: int = 256
+) -> torch.Tensor:
     """Fused scores (N, classes[+1], Null's last) for already-normalised tensors (all
     modalities present)."""
     recognizer.model.eval()
     out = []
     with torch.no_grad():
         for start in range(0, len(tensors[0]), batch_size):
-            batch = [t[start:start + batch_size] for t in tensors]
+            batch = [t[start : start + batch_size] for t in tensors]
             out.append(recognizer.model(batch).with_null())
     return torch.cat(out)
 
@@ -129,8 +132,9 @@ def predict_scores(recognizer: Recognizer, tensors: list[torch.Tensor], batch_si
 CAPACITANCE_MODALITY = "capa"
 
 
-def glove_fit_jitter(batch: list[torch.Tensor], streams: list[int], scale: float,
-                     generator: torch.Generator) -> list[torch.Tensor]:
+def glove_fit_jitter(
+    batch: list[torch.Tensor], streams: list[int], scale: float, generator: torch.Generator
+) -> list[torch.Tensor]:
     """A random per-window, per-channel gain and offset on the capacitance streams."""
     if scale <= 0:
         return batch
@@ -144,23 +148,36 @@ def glove_fit_jitter(batch: list[torch.Tensor], streams: list[int], scale: float
     return out
 
 
-def _scheduler(optimiser: torch.optim.Optimizer, settings: TrainSettings,
-               steps_per_epoch: int) -> torch.optim.lr_scheduler.LRScheduler | None:
+def _scheduler(
+    optimiser: torch.optim.Optimizer, settings: TrainSettings, steps_per_epoch: int
+) -> torch.optim.lr_scheduler.LRScheduler | None:
     if settings.schedule == "paper":
         return None
     return torch.optim.lr_scheduler.OneCycleLR(
-        optimiser, max_lr=settings.learning_rate, total_steps=settings.max_epochs
-        * steps_per_epoch, pct_start=0.15, anneal_strategy="cos", cycle_momentum=False)
+        optimiser,
+        max_lr=settings.learning_rate,
+        total_steps=settings.max_epochs * steps_per_epoch,
+        pct_start=0.15,
+        anneal_strategy="cos",
+        cycle_momentum=False,
+    )
 
 
-def fit(recognizer: Recognizer, train: Windows, validation: Windows, settings: TrainSettings,
-        on_epoch: Callable[[EpochReport], None] | None = None) -> list[EpochReport]:
+def fit(
+    recognizer: Recognizer,
+    train: Windows,
+    validation: Windows,
+    settings: TrainSettings,
+    on_epoch: Callable[[EpochReport], None] | None = None,
+) -> list[EpochReport]:
     """Train ``recognizer`` in place on gesture windows (and Null ones, for a model with a
     Null class, validated on macro F1 over the gestures and Null); returns the epoch
     history."""
     if not isinstance(recognizer.model, GestureRecognizer):
-        raise TypeError("fit trains the deep model; the baseline has no epochs "
-                        "(use baseline_training.fit_baseline)")
+        raise TypeError(
+            "fit trains the deep model; the baseline has no epochs "
+            "(use baseline_training.fit_baseline)"
+        )
     torch.manual_seed(settings.seed)
     device = settings.torch_device()
     model = recognizer.model.to(device)
@@ -177,29 +194,36 @@ def fit(recognizer: Recognizer, train: Windows, validation: Windows, settings: T
     classes = null_label + null_class
     gestures = int((train.labels != null_label).sum())
     per_epoch = gestures + null_draw(gestures, len(train) - gestures, settings.null_ratio)
-    optimiser = torch.optim.Adam(model.parameters(), lr=settings.learning_rate,
-                                 betas=settings.betas)
-    scheduler = _scheduler(optimiser, settings, steps_per_epoch=-(-per_epoch
-                                                                   // settings.batch_size))
+    optimiser = torch.optim.Adam(
+        model.parameters(), lr=settings.learning_rate, betas=settings.betas
+    )
+    scheduler = _scheduler(
+        optimiser, settings, steps_per_epoch=-(-per_epoch // settings.batch_size)
+    )
     generator = torch.Generator().manual_seed(settings.seed)
     dropout = recognizer.config.modality_dropout
-    gloves = [i for i, sid in enumerate(recognizer.stream_ids)
-              if modality_of(sid) == CAPACITANCE_MODALITY]
+    gloves = [
+        i for i, sid in enumerate(recognizer.stream_ids) if modality_of(sid) == CAPACITANCE_MODALITY
+    ]
     best_f1, best_loss, best_epoch, best_state, history = -1.0, float("inf"), 0, None, []
     for epoch in range(1, settings.max_epochs + 1):
         started = time.perf_counter()
         model.train()
-        order = epoch_order(train.labels, null_label, settings.null_ratio,
-                            generator).to(device)
+        order = epoch_order(train.labels, null_label, settings.null_ratio, generator).to(device)
         total = 0.0
         for start in range(0, len(order), settings.batch_size):
-            index = order[start:start + settings.batch_size]
-            present = (torch.rand(len(index), len(x_train), generator=generator) >= dropout)
-            present[torch.arange(len(index)), torch.randint(  # never hide every modality
-                len(x_train), (len(index),), generator=generator)] = True
+            index = order[start : start + settings.batch_size]
+            present = torch.rand(len(index), len(x_train), generator=generator) >= dropout
+            present[
+                torch.arange(len(index)),
+                torch.randint(  # never hide every modality
+                    len(x_train), (len(index),), generator=generator
+                ),
+            ] = True
             present = present.float().to(device)
-            batch = glove_fit_jitter([x[index] for x in x_train], gloves,
-                                     settings.glove_fit_jitter, generator)
+            batch = glove_fit_jitter(
+                [x[index] for x in x_train], gloves, settings.glove_fit_jitter, generator
+            )
             batch = [x * present[:, i, None, None] for i, x in enumerate(batch)]
             loss = F.cross_entropy(model(batch, present).with_null(), y_train[index])
             optimiser.zero_grad()
@@ -209,16 +233,18 @@ def fit(recognizer: Recognizer, train: Windows, validation: Windows, settings: T
                 scheduler.step()
             total += loss.item() * len(index)
         scores = predict_scores(recognizer, x_val)
-        f1 = macro_scores(validation.labels, scores.argmax(dim=1).cpu().numpy(),
-                          classes)["macro_f1"]
+        f1 = macro_scores(validation.labels, scores.argmax(dim=1).cpu().numpy(), classes)[
+            "macro_f1"
+        ]
         # A few validation participants saturate F1 early; among equal F1s, the lower
         # validation loss (more confident on the right class) is the better model.
         validation_loss = F.cross_entropy(scores, y_val).item()
         if (f1, -validation_loss) > (best_f1, -best_loss):
             best_f1, best_loss, best_epoch = f1, validation_loss, epoch
             best_state = copy.deepcopy(model.state_dict())
-        report = EpochReport(epoch, total / len(order), f1, best_f1, best_epoch,
-                             time.perf_counter() - started)
+        report = EpochReport(
+            epoch, total / len(order), f1, best_f1, best_epoch, time.perf_counter() - started
+        )
         history.append(report)
         if on_epoch is not None:
             on_epoch(report)
@@ -227,4 +253,3 @@ def fit(recognizer: Recognizer, train: Windows, validation: Windows, settings: T
     model.load_state_dict(best_state)
     recognizer.model = model.cpu()
     return history
-

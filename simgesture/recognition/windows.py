@@ -25,8 +25,9 @@ class WindowSettings:
 
     def __post_init__(self) -> None:
         if not (self.length_s > 0 and self.step_s > 0 and 0.5 < self.threshold <= 1.0):
-            raise ValueError("window length and step must be positive and the threshold in "
-                             f"(0.5, 1], got {self}")
+            raise ValueError(
+                f"window length and step must be positive and the threshold in (0.5, 1], got {self}"
+            )
 
     def samples(self, rate_hz: float) -> int:
         return round(self.length_s * rate_hz)
@@ -50,30 +51,44 @@ class Windows:
 
     @property
     def keys(self) -> np.ndarray:
-        return np.char.add(np.char.add(self.participants.astype(str), "/"),
-                           self.sessions.astype(str))
+        return np.char.add(
+            np.char.add(self.participants.astype(str), "/"), self.sessions.astype(str)
+        )
 
     def select(self, mask: np.ndarray) -> Windows:
-        return Windows({k: v[mask] for k, v in self.inputs.items()}, self.labels[mask],
-                       self.kinds[mask], self.participants[mask], self.sessions[mask],
-                       self.starts[mask], self.length_s,
-                       None if self.touches is None else self.touches[mask])
+        return Windows(
+            {k: v[mask] for k, v in self.inputs.items()},
+            self.labels[mask],
+            self.kinds[mask],
+            self.participants[mask],
+            self.sessions[mask],
+            self.starts[mask],
+            self.length_s,
+            None if self.touches is None else self.touches[mask],
+        )
 
     @staticmethod
     def concatenate(parts: list[Windows]) -> Windows:
         if not parts:
             raise ValueError("no windows to concatenate")
         first = parts[0]
-        arrays = {f.name: np.concatenate([getattr(p, f.name) for p in parts])
-                  for f in fields(Windows) if f.name not in ("inputs", "length_s", "touches")}
+        arrays = {
+            f.name: np.concatenate([getattr(p, f.name) for p in parts])
+            for f in fields(Windows)
+            if f.name not in ("inputs", "length_s", "touches")
+        }
         inputs = {k: np.concatenate([p.inputs[k] for p in parts]) for k in first.inputs}
-        touches = (None if any(p.touches is None for p in parts)
-                   else np.concatenate([p.touches for p in parts]))
+        touches = (
+            None
+            if any(p.touches is None for p in parts)
+            else np.concatenate([p.touches for p in parts])
+        )
         return Windows(inputs=inputs, length_s=first.length_s, touches=touches, **arrays)
 
 
-def vote(start: float, end: float, segments: tuple[Segment, ...], manifest: Manifest,
-         threshold: float) -> tuple[int, int]:
+def vote(
+    start: float, end: float, segments: tuple[Segment, ...], manifest: Manifest, threshold: float
+) -> tuple[int, int]:
     """(label, kind) of the window [start, end) by threshold voting."""
     length = end - start
     cover: dict[str, float] = {}
@@ -93,32 +108,46 @@ def vote(start: float, end: float, segments: tuple[Segment, ...], manifest: Mani
     return len(manifest.classes), (SYNC if touches_sync else NULL)
 
 
-def session_windows(session: Session, manifest: Manifest, stream_ids: list[str],
-                    settings: WindowSettings) -> Windows:
+def session_windows(
+    session: Session, manifest: Manifest, stream_ids: list[str], settings: WindowSettings
+) -> Windows:
     """Every window of ``session`` over ``stream_ids``, starting at multiples of the step."""
     streams = [session.streams[s] for s in stream_ids]
     first = max(s.start for s in streams)
     last = min(s.start + len(s.values) / s.rate_hz for s in streams) - settings.length_s
-    starts = np.arange(math.ceil(first / settings.step_s - 1e-9),
-                       math.floor(last / settings.step_s + 1e-9) + 1) * settings.step_s
+    starts = (
+        np.arange(
+            math.ceil(first / settings.step_s - 1e-9), math.floor(last / settings.step_s + 1e-9) + 1
+        )
+        * settings.step_s
+    )
     inputs = {}
     for sid, stream in zip(stream_ids, streams, strict=True):
         n = settings.samples(stream.rate_hz)
         offsets = np.round((starts - stream.start) * stream.rate_hz).astype(int)
         index = offsets[:, None] + np.arange(n)[None, :]
         inputs[sid] = stream.values[index].astype(np.float32)
-    votes = [vote(t, t + settings.length_s, session.labels, manifest, settings.threshold)
-             for t in starts]
+    votes = [
+        vote(t, t + settings.length_s, session.labels, manifest, settings.threshold) for t in starts
+    ]
     labels = np.array([v[0] for v in votes], dtype=np.int64)
     kinds = np.array([v[1] for v in votes], dtype=np.int8)
     count = len(starts)
-    return Windows(inputs, labels, kinds, np.full(count, session.participant),
-                   np.full(count, session.session), starts, settings.length_s,
-                   _touches(starts, settings.length_s, session.labels, manifest))
+    return Windows(
+        inputs,
+        labels,
+        kinds,
+        np.full(count, session.participant),
+        np.full(count, session.session),
+        starts,
+        settings.length_s,
+        _touches(starts, settings.length_s, session.labels, manifest),
+    )
 
 
-def _touches(starts: np.ndarray, length_s: float, segments: tuple[Segment, ...],
-             manifest: Manifest) -> np.ndarray:
+def _touches(
+    starts: np.ndarray, length_s: float, segments: tuple[Segment, ...], manifest: Manifest
+) -> np.ndarray:
     """(N, classes) bool: which classes are performed at some time inside each window."""
     touches = np.zeros((len(starts), len(manifest.classes)), dtype=bool)
     for s in segments:

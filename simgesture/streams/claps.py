@@ -26,6 +26,7 @@ BURST_MIN_CLAPS = 3
 CLAP_FIT_TOLERANCE_S = 0.1  # largest residual of the four clap anchors
 CLAP_MAX_SCALE_ERROR = 1e-3  # |scale - 1| beyond this is no real clock
 
+
 def find_clap_bursts(time: np.ndarray, magnitude: np.ndarray, rate_hz: float) -> list[np.ndarray]:
     """Clap bursts in a magnitude signal: for each burst, its clap times (``time``'s clock).
 

@@ -31,27 +31,50 @@ WATCH_RATE_HZ, GLOVE_RATE_HZ = 100.0, 50.0
 
 # Written precision: a 16-bit IMU resolves ~0.5 mg and ~1 mdps; the writer and the
 # synthesiser both round to these, so a round trip through files is exact.
-DECIMALS = {"time": 6, **dict.fromkeys(WATCH_MODALITIES["acc"], 5),
-            **dict.fromkeys(WATCH_MODALITIES["gyro"], 5),
-            **dict.fromkeys(WATCH_MODALITIES["quat"], 6),
-            **dict.fromkeys(GLOVE_MODALITIES["capa"], 0),
-            **dict.fromkeys(GLOVE_IMU_COLUMNS, 4)}
+DECIMALS = {
+    "time": 6,
+    **dict.fromkeys(WATCH_MODALITIES["acc"], 5),
+    **dict.fromkeys(WATCH_MODALITIES["gyro"], 5),
+    **dict.fromkeys(WATCH_MODALITIES["quat"], 6),
+    **dict.fromkeys(GLOVE_MODALITIES["capa"], 0),
+    **dict.fromkeys(GLOVE_IMU_COLUMNS, 4),
+}
 
 
 def standard_devices() -> tuple[DeviceSpec, ...]:
     """The marshalling set: a watch and a glove on each side (eight modality streams)."""
     devices = []
     for side in ("left", "right"):
-        devices.append(DeviceSpec(f"watch_{side}", side, WATCH_RATE_HZ, dict(WATCH_MODALITIES),
-                                  sync_columns=WATCH_MODALITIES["acc"]))
-        devices.append(DeviceSpec(f"glove_{side}", side, GLOVE_RATE_HZ, dict(GLOVE_MODALITIES),
-                                  sync_columns=GLOVE_IMU_COLUMNS[:3]))
+        devices.append(
+            DeviceSpec(
+                f"watch_{side}",
+                side,
+                WATCH_RATE_HZ,
+                dict(WATCH_MODALITIES),
+                sync_columns=WATCH_MODALITIES["acc"],
+            )
+        )
+        devices.append(
+            DeviceSpec(
+                f"glove_{side}",
+                side,
+                GLOVE_RATE_HZ,
+                dict(GLOVE_MODALITIES),
+                sync_columns=GLOVE_IMU_COLUMNS[:3],
+            )
+        )
     return tuple(devices)
 
 
 def standard_manifest(name: str = "marshalling-synthetic", sync_method: str = "claps") -> Manifest:
-    return Manifest(name=name, classes=CLASS_NAMES, devices=standard_devices(),
-                    null_label=NULL_LABEL, sync_label=SYNC_LABEL, sync_method=sync_method)
+    return Manifest(
+        name=name,
+        classes=CLASS_NAMES,
+        devices=standard_devices(),
+        null_label=NULL_LABEL,
+        sync_label=SYNC_LABEL,
+        sync_method=sync_method,
+    )
 
 
 @dataclass(frozen=True)
@@ -74,18 +97,22 @@ class SampleTimes:
     reference: np.ndarray
 
 
-def sample_times(clock: DeviceClock, rate_hz: float, end_reference: float,
-                 rng: np.random.Generator, jitter_s: float = 0.0004,
-                 drop_probability: float = 0.0015) -> SampleTimes:
+def sample_times(
+    clock: DeviceClock,
+    rate_hz: float,
+    end_reference: float,
+    rng: np.random.Generator,
+    jitter_s: float = 0.0004,
+    drop_probability: float = 0.0015,
+) -> SampleTimes:
     """Nominal ticks of the device clock from its start to ``end_reference``, with jitter and
     occasional runs of one to three dropped samples."""
     span = clock.to_device(np.array([end_reference]))[0] - clock.origin
     ticks = clock.origin + np.arange(int(span * rate_hz)) / rate_hz
-    ticks = ticks + np.clip(rng.normal(0.0, jitter_s, len(ticks)), -0.3 / rate_hz,
-                            0.3 / rate_hz)
+    ticks = ticks + np.clip(rng.normal(0.0, jitter_s, len(ticks)), -0.3 / rate_hz, 0.3 / rate_hz)
     keep = np.ones(len(ticks), dtype=bool)
     for start in np.flatnonzero(rng.random(len(ticks)) < drop_probability):
-        keep[start:start + int(rng.integers(1, 4))] = False
+        keep[start : start + int(rng.integers(1, 4))] = False
     keep[[0, -1]] = True
     device = np.round(ticks[keep], DECIMALS["time"])
     return SampleTimes(device, clock.to_reference(device))
@@ -110,8 +137,9 @@ class _Imu:
         gyro = rotation.rotate(inverse_mount, readings.gyro)
         gyro += self.gyro_bias + rng.normal(0.0, noise.gyro_noise, (n, 3))
         previous = times[0] if self.last_time is None else self.last_time
-        steps = rng.normal(0.0, 1.0, n) * noise.heading_walk * np.sqrt(
-            np.diff(times, prepend=previous))
+        steps = (
+            rng.normal(0.0, 1.0, n) * noise.heading_walk * np.sqrt(np.diff(times, prepend=previous))
+        )
         yaw = self.yaw + np.cumsum(steps)
         self.yaw, self.last_time = float(yaw[-1]), float(times[-1])
         heading = rotation.from_axis_angle(np.array([0.0, 0.0, 1.0]), yaw)
@@ -122,8 +150,9 @@ class _Imu:
 class Watch:
     """A smartwatch strapped on with rotation ``strap`` (rad) about the forearm (its x axis)."""
 
-    def __init__(self, strap: float, rng: np.random.Generator,
-                 noise: ImuNoise = ImuNoise()) -> None:
+    def __init__(
+        self, strap: float, rng: np.random.Generator, noise: ImuNoise = ImuNoise()
+    ) -> None:
         self._imu = _Imu(rotation.from_axis_angle(np.array([1.0, 0.0, 0.0]), strap), noise, rng)
 
     def modalities(self, readings: ImuReadings, times: np.ndarray) -> dict[str, np.ndarray]:
@@ -147,32 +176,49 @@ class Glove:
     """A capacitive glove: four channels (thumb, index, middle-to-little, wrist) responding
     to flexion and contact, with its fit's gain and baseline, plus its own small IMU."""
 
-    def __init__(self, gain: np.ndarray, baseline: np.ndarray, rng: np.random.Generator,
-                 model: CapacitiveModel = CapacitiveModel(),
-                 noise: ImuNoise = ImuNoise()) -> None:
+    def __init__(
+        self,
+        gain: np.ndarray,
+        baseline: np.ndarray,
+        rng: np.random.Generator,
+        model: CapacitiveModel = CapacitiveModel(),
+        noise: ImuNoise = ImuNoise(),
+    ) -> None:
         self.gain, self.model, self.rng = gain, model, rng
         self.offset = np.array(baseline, dtype=float)  # baseline plus drift so far
         self.last_time: float | None = None
         self._imu = _Imu(np.array([1.0, 0.0, 0.0, 0.0]), noise, rng)
 
-    def modalities(self, fingers: np.ndarray, wrist_flex: np.ndarray, readings: ImuReadings,
-                   times: np.ndarray) -> dict[str, np.ndarray]:
+    def modalities(
+        self, fingers: np.ndarray, wrist_flex: np.ndarray, readings: ImuReadings, times: np.ndarray
+    ) -> dict[str, np.ndarray]:
         """capa (N, 4) counts from finger and wrist flexion (rad); imu (N, 6): acc g, gyro."""
         model, rng, n = self.model, self.rng, len(times)
         flex = np.clip(fingers / np.radians(95.0), 0.0, 1.2)
         response = np.empty((n, 4))
-        response[:, :3] = (model.flexion_counts * flex ** 1.4
-                           + model.contact_counts / (1.0 + np.exp(-(flex - 0.85) / 0.04)))
+        response[:, :3] = model.flexion_counts * flex**1.4 + model.contact_counts / (
+            1.0 + np.exp(-(flex - 0.85) / 0.04)
+        )
         response[:, 3] = model.wrist_counts * np.abs(wrist_flex) / np.radians(70.0)
         previous = times[0] if self.last_time is None else self.last_time
-        walk = np.cumsum(rng.normal(0.0, 1.0, (n, 4)) * model.drift * np.sqrt(
-            np.diff(times, prepend=previous))[:, None], axis=0) + self.offset
+        walk = (
+            np.cumsum(
+                rng.normal(0.0, 1.0, (n, 4))
+                * model.drift
+                * np.sqrt(np.diff(times, prepend=previous))[:, None],
+                axis=0,
+            )
+            + self.offset
+        )
         self.offset, self.last_time = walk[-1], float(times[-1])
         counts = walk + self.gain * response + rng.normal(0.0, model.noise, (n, 4))
         imu = self._imu.read(readings, times)
-        return {"capa": np.round(counts),
-                "imu": np.round(np.concatenate([imu["acc"], imu["gyro"]], axis=1),
-                                DECIMALS[GLOVE_IMU_COLUMNS[0]])}
+        return {
+            "capa": np.round(counts),
+            "imu": np.round(
+                np.concatenate([imu["acc"], imu["gyro"]], axis=1), DECIMALS[GLOVE_IMU_COLUMNS[0]]
+            ),
+        }
 
 
 _FILE_COLUMNS = {**WATCH_MODALITIES, **GLOVE_MODALITIES, "imu": GLOVE_IMU_COLUMNS}

@@ -41,12 +41,20 @@ class ReplaySource:
     def read(self, until: float) -> list[StreamChunk]:
         chunks = []
         for sid, stream in self.session.streams.items():
-            stop = min(len(stream.values), max(0, _first_index_at_or_after(
-                until - stream.start, stream.rate_hz)))
+            stop = min(
+                len(stream.values),
+                max(0, _first_index_at_or_after(until - stream.start, stream.rate_hz)),
+            )
             first = self._next[sid]
             if stop > first:
-                chunks.append(StreamChunk(sid, stream.start + first / stream.rate_hz,
-                                          stream.rate_hz, stream.values[first:stop]))
+                chunks.append(
+                    StreamChunk(
+                        sid,
+                        stream.start + first / stream.rate_hz,
+                        stream.rate_hz,
+                        stream.values[first:stop],
+                    )
+                )
                 self._next[sid] = stop
         self.time = max(self.time, until)
         return chunks
@@ -60,8 +68,13 @@ class SyntheticSource:
     up to ``until``. ``labels`` is the ground truth so far.
     """
 
-    def __init__(self, participant: ParticipantStyle, conditions: SessionConditions,
-                 start: float = 0.0, devices: tuple[DeviceSpec, ...] | None = None) -> None:
+    def __init__(
+        self,
+        participant: ParticipantStyle,
+        conditions: SessionConditions,
+        start: float = 0.0,
+        devices: tuple[DeviceSpec, ...] | None = None,
+    ) -> None:
         self.participant, self.conditions = participant, conditions
         self.rng = np.random.default_rng(conditions.seed)
         self.timeline = Timeline(start, Sway.draw(participant.sway, self.rng))
@@ -80,14 +93,16 @@ class SyntheticSource:
         """When the operator is free to start another gesture."""
         return self.timeline.end
 
-    def perform(self, gesture: Gesture, at: float | None = None,
-                emphasis: Emphasis = NORMAL) -> Segment:
+    def perform(
+        self, gesture: Gesture, at: float | None = None, emphasis: Emphasis = NORMAL
+    ) -> Segment:
         """Queue ``gesture`` to start at ``at`` (or as soon as the operator is free), performed
         with ``emphasis`` (larger, slower); without one the streams are as they always were."""
         start = max(self.timeline.end, self.time if at is None else at)
         if start > self.timeline.end:
-            idle_start = self.timeline.append(build_null("idle", start - self.timeline.end,
-                                                         self.conditions.motion, self.rng))
+            idle_start = self.timeline.append(
+                build_null("idle", start - self.timeline.end, self.conditions.motion, self.rng)
+            )
             self._labels.append(Segment(idle_start, start, NULL_LABEL))
         clip = build_gesture(gesture, self.conditions.motion, self.rng, emphasis)
         begin = self.timeline.append(clip)
@@ -109,8 +124,11 @@ class SyntheticSource:
             times = np.arange(first, stop) / device.rate_hz
             values = self._wearer.sample(device.name, self.timeline, times)
             for modality in device.modalities:
-                chunks.append(StreamChunk(device.stream_id(modality), times[0], device.rate_hz,
-                                          values[modality]))
+                chunks.append(
+                    StreamChunk(
+                        device.stream_id(modality), times[0], device.rate_hz, values[modality]
+                    )
+                )
             self._next[device.name] = stop
         self.time = max(self.time, until)
         return chunks

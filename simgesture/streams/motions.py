@@ -27,8 +27,15 @@ DEG = math.pi / 180.0
 SHAPES = ("sine", "raised", "clap")
 
 
-def arm(flex: float = 0, abd: float = 0, rot: float = 0, elbow: float = 0, pron: float = 0,
-        wflex: float = 0, wdev: float = 0) -> np.ndarray:
+def arm(
+    flex: float = 0,
+    abd: float = 0,
+    rot: float = 0,
+    elbow: float = 0,
+    pron: float = 0,
+    wflex: float = 0,
+    wdev: float = 0,
+) -> np.ndarray:
     """Arm joint angles (radians) from degrees: shoulder flexion, abduction, internal
     rotation, elbow flexion, pronation, wrist flexion, radial deviation."""
     return np.array([flex, abd, rot, elbow, pron, wflex, wdev]) * DEG
@@ -45,8 +52,13 @@ HANDS = {
 }
 
 
-def pose(right_arm: np.ndarray, right_hand: str, left_arm: np.ndarray, left_hand: str,
-         torso: Sequence[float] = (0.0, 0.0, 0.0)) -> np.ndarray:
+def pose(
+    right_arm: np.ndarray,
+    right_hand: str,
+    left_arm: np.ndarray,
+    left_hand: str,
+    torso: Sequence[float] = (0.0, 0.0, 0.0),
+) -> np.ndarray:
     """A whole-body pose: the drive vector (23,) in radians."""
     q = np.zeros(NUM_JOINTS)
     q[TORSO] = np.asarray(torso) * DEG
@@ -103,7 +115,8 @@ class Oscillation:
         elif self.shape == "clap":
             eps = math.sin(math.pi * self.softness / self.period)
             gap = (np.sqrt(np.cos(angle / 2.0) ** 2 + eps * eps) - eps) / (
-                math.sqrt(1.0 + eps * eps) - eps)
+                math.sqrt(1.0 + eps * eps) - eps
+            )
             wave = (1.0 - gap)[:, None] * np.ones(len(self.joints))
         else:
             fade_time = 0.25 * self.period
@@ -144,10 +157,18 @@ class Clip:
         """The mirror-image clip (arms swapped)."""
         swap = _swap_limbs(np.arange(NUM_JOINTS))
         oscillations = tuple(
-            Oscillation(tuple(int(swap[j]) for j in o.joints),
-                        o.amplitude * np.array([-1.0 if j in (0, 2) else 1.0 for j in o.joints]),
-                        o.period, o.start, o.cycles, o.shape, o.phase, o.softness)
-            for o in self.oscillations)
+            Oscillation(
+                tuple(int(swap[j]) for j in o.joints),
+                o.amplitude * np.array([-1.0 if j in (0, 2) else 1.0 for j in o.joints]),
+                o.period,
+                o.start,
+                o.cycles,
+                o.shape,
+                o.phase,
+                o.softness,
+            )
+            for o in self.oscillations
+        )
         return Clip(self.times, mirror(self.poses), oscillations)
 
 
@@ -193,10 +214,12 @@ class Emphasis:
         """``style`` performing with this emphasis."""
         if self == NORMAL:
             return style
-        return dataclasses.replace(style, amplitude=style.amplitude * self.amplitude,
-                                   tempo=style.tempo * self.tempo,
-                                   icao_convention=style.icao_convention
-                                   != self.other_convention)
+        return dataclasses.replace(
+            style,
+            amplitude=style.amplitude * self.amplitude,
+            tempo=style.tempo * self.tempo,
+            icao_convention=style.icao_convention != self.other_convention,
+        )
 
 
 NORMAL = Emphasis()  # the performer's usual
@@ -226,14 +249,21 @@ class ClipBuilder:
     def hold(self, seconds: float) -> ClipBuilder:
         return self.move(seconds, self._poses[-1])
 
-    def oscillate(self, joints: Sequence[int], amplitude_deg: Sequence[float], period: float,
-                  cycles: float, shape: str = "sine",
-                  phase_deg: Sequence[float] | float = 0.0) -> ClipBuilder:
+    def oscillate(
+        self,
+        joints: Sequence[int],
+        amplitude_deg: Sequence[float],
+        period: float,
+        cycles: float,
+        shape: str = "sine",
+        phase_deg: Sequence[float] | float = 0.0,
+    ) -> ClipBuilder:
         period /= self.style.tempo
         amplitude = np.asarray(amplitude_deg, dtype=float) * DEG * self.style.amplitude
         phase = np.asarray(phase_deg, dtype=float) * DEG
-        self._oscillations.append(Oscillation(tuple(joints), amplitude, period, self.now,
-                                              cycles, shape, phase))
+        self._oscillations.append(
+            Oscillation(tuple(joints), amplitude, period, self.now, cycles, shape, phase)
+        )
         self._times.append(self.now + cycles * period)
         self._poses.append(self._poses[-1])
         return self
@@ -248,8 +278,15 @@ class ClipBuilder:
 
 def joint(side: str, name: str) -> int:
     """Index of an arm or finger joint in the drive vector."""
-    arm_names = ("shoulder_flex", "shoulder_abd", "shoulder_rot", "elbow", "pronation",
-                 "wrist_flex", "wrist_dev")
+    arm_names = (
+        "shoulder_flex",
+        "shoulder_abd",
+        "shoulder_rot",
+        "elbow",
+        "pronation",
+        "wrist_flex",
+        "wrist_dev",
+    )
     if name in arm_names:
         return ARM[side].start + arm_names.index(name)
     return FINGERS[side].start + ("thumb", "index", "fingers").index(name)
@@ -287,8 +324,9 @@ def _brake_fire(b: ClipBuilder, v: Variation) -> None:
     fan = arm(100, 10, 0, 10, 0)
     point = arm(20, 40, 0, 0, 20)
     b.move(IN, pose(fan, "open", point, "point"))
-    b.oscillate([joint("right", "shoulder_flex")], [-90], v.uniform(0.8, 1.2), v.count(3, 4),
-                shape="raised")
+    b.oscillate(
+        [joint("right", "shoulder_flex")], [-90], v.uniform(0.8, 1.2), v.count(3, 4), shape="raised"
+    )
     b.move(OUT, REST)
 
 
@@ -308,17 +346,26 @@ def _cut_engine(b: ClipBuilder, v: Variation) -> None:
     throat = arm(60, 20, 70, 130, 90)
     point = arm(0, 85, 0, 0, 0)
     b.move(IN, pose(throat, "open", point, "point"))
-    b.oscillate([joint("right", "shoulder_rot"), joint("right", "shoulder_abd")], [25, 8],
-                v.uniform(0.5, 0.8), v.count(2, 3), phase_deg=[0, 90])
+    b.oscillate(
+        [joint("right", "shoulder_rot"), joint("right", "shoulder_abd")],
+        [25, 8],
+        v.uniform(0.5, 0.8),
+        v.count(2, 3),
+        phase_deg=[0, 90],
+    )
     b.move(OUT, REST)
 
 
 def _up_down(b: ClipBuilder, v: Variation, up: bool) -> None:
     side_arm = arm(0, 90, -90, 0, -90) if up else arm(0, 90, 0, 0, 0)
     b.move(IN, pose(side_arm, "open", side_arm, "open"))
-    b.oscillate([joint("right", "shoulder_abd"), joint("left", "shoulder_abd")],
-                [25, 25] if up else [-25, -25], v.uniform(0.7, 1.0), v.count(3, 4),
-                shape="raised")
+    b.oscillate(
+        [joint("right", "shoulder_abd"), joint("left", "shoulder_abd")],
+        [25, 25] if up else [-25, -25],
+        v.uniform(0.7, 1.0),
+        v.count(3, 4),
+        shape="raised",
+    )
     b.move(OUT, REST)
 
 
@@ -327,8 +374,13 @@ def _engine_start(b: ClipBuilder, v: Variation) -> None:
     circling = arm(0, 85, -90, 100, 0)
     raised = arm(0, 145, 0, 0, 0)
     b.move(IN, pose(circling, "point", raised, "point"))
-    b.oscillate([joint("right", "shoulder_abd"), joint("right", "elbow")], [10, 15],
-                v.uniform(0.6, 0.9), v.count(3, 5), phase_deg=[0, 90])
+    b.oscillate(
+        [joint("right", "shoulder_abd"), joint("right", "elbow")],
+        [10, 15],
+        v.uniform(0.6, 0.9),
+        v.count(3, 5),
+        phase_deg=[0, 90],
+    )
     b.move(OUT, REST)
 
 
@@ -336,8 +388,7 @@ def _follow(b: ClipBuilder, v: Variation) -> None:
     overhead = arm(160, 5, 0, 5, 0)
     b.move(IN, pose(overhead, "point" if v.variant == 1 else "open", REST_ARM, "relaxed"))
     b.hold(0.5)
-    b.oscillate([joint("right", "shoulder_flex")], [-70], v.uniform(1.0, 1.5), 2,
-                shape="raised")
+    b.oscillate([joint("right", "shoulder_flex")], [-70], v.uniform(1.0, 1.5), 2, shape="raised")
     b.move(OUT, REST)
 
 
@@ -346,8 +397,7 @@ def _turn(b: ClipBuilder, v: Variation) -> None:
     beckon = arm(0, 85, -90, 45, 0)
     static = arm(0, 90, 0, 0, 0)
     b.move(IN, pose(beckon, "open", static, "point" if v.variant == 1 else "open"))
-    b.oscillate([joint("right", "elbow")], [90], v.uniform(0.6, 1.0), v.count(3, 4),
-                shape="raised")
+    b.oscillate([joint("right", "elbow")], [90], v.uniform(0.6, 1.0), v.count(3, 4), shape="raised")
     b.move(OUT, REST)
 
 
@@ -362,8 +412,13 @@ def _negative(b: ClipBuilder, v: Variation) -> None:
     down = arm(0, 40, 0, 0, 90)
     b.move(IN, pose(down, "thumb_down", REST_ARM, "relaxed"))
     if v.variant == 1:  # small downward jabs
-        b.oscillate([joint("right", "shoulder_abd")], [-8], v.uniform(0.5, 0.7), v.count(2, 3),
-                    shape="raised")
+        b.oscillate(
+            [joint("right", "shoulder_abd")],
+            [-8],
+            v.uniform(0.5, 0.7),
+            v.count(2, 3),
+            shape="raised",
+        )
     else:
         b.hold(v.uniform(1.5, 2.0))
     b.move(OUT, REST)
@@ -372,8 +427,12 @@ def _negative(b: ClipBuilder, v: Variation) -> None:
 def _slow_down(b: ClipBuilder, v: Variation) -> None:
     palms_down = arm(30, 5, 0, 10, 90)
     b.move(IN, pose(palms_down, "open", palms_down, "open"))
-    b.oscillate([joint("right", "shoulder_flex"), joint("left", "shoulder_flex")], [10, 10],
-                v.uniform(0.5, 0.8), v.count(3, 5))
+    b.oscillate(
+        [joint("right", "shoulder_flex"), joint("left", "shoulder_flex")],
+        [10, 10],
+        v.uniform(0.5, 0.8),
+        v.count(3, 5),
+    )
     b.move(OUT, REST)
 
 
@@ -383,8 +442,13 @@ def _stop(b: ClipBuilder, v: Variation) -> None:
     b.move(IN, pose(out_arm, "open", out_arm, "open"))
     if v.variant == 1:  # emergency: abrupt, with repeated crossings
         b.move(0.5, pose(over, "open", over, "open"))
-        b.oscillate([joint("right", "shoulder_abd"), joint("left", "shoulder_abd")], [-30, -30],
-                    v.uniform(0.5, 0.7), v.count(2, 3), shape="raised")
+        b.oscillate(
+            [joint("right", "shoulder_abd"), joint("left", "shoulder_abd")],
+            [-30, -30],
+            v.uniform(0.5, 0.7),
+            v.count(2, 3),
+            shape="raised",
+        )
     else:
         b.move(v.uniform(1.5, 2.0), pose(over, "open", over, "open"))
         b.hold(v.uniform(0.5, 1.0))
@@ -394,8 +458,13 @@ def _stop(b: ClipBuilder, v: Variation) -> None:
 def _straight(b: ClipBuilder, v: Variation) -> None:
     bent = arm(0, 75, -90, 60, 0)
     b.move(IN, pose(bent, "open", bent, "open"))
-    b.oscillate([joint("right", "elbow"), joint("left", "elbow")], [90, 90],
-                v.uniform(0.8, 1.0), v.count(3, 4), shape="raised")
+    b.oscillate(
+        [joint("right", "elbow"), joint("left", "elbow")],
+        [90, 90],
+        v.uniform(0.8, 1.0),
+        v.count(3, 4),
+        shape="raised",
+    )
     b.move(OUT, REST)
 
 
@@ -426,14 +495,27 @@ _RIGHT_FORMS: dict[Gesture, GestureBuilder] = {
     Gesture.TAKE_PHOTO: _take_photo,
 }
 # One-armed gestures a left-handed performer does with the left arm.
-_HANDED = {Gesture.BRAKE, Gesture.RELEASE_BRAKE, Gesture.COME_CLOSE, Gesture.FOLLOW,
-           Gesture.MOVE_AWAY, Gesture.NEGATIVE}
-VARIANTS = {Gesture.COME_CLOSE: 2, Gesture.FOLLOW: 2, Gesture.LEFT: 2, Gesture.RIGHT: 2,
-            Gesture.NEGATIVE: 2, Gesture.STOP: 2}
+_HANDED = {
+    Gesture.BRAKE,
+    Gesture.RELEASE_BRAKE,
+    Gesture.COME_CLOSE,
+    Gesture.FOLLOW,
+    Gesture.MOVE_AWAY,
+    Gesture.NEGATIVE,
+}
+VARIANTS = {
+    Gesture.COME_CLOSE: 2,
+    Gesture.FOLLOW: 2,
+    Gesture.LEFT: 2,
+    Gesture.RIGHT: 2,
+    Gesture.NEGATIVE: 2,
+    Gesture.STOP: 2,
+}
 
 
-def build_gesture(gesture: Gesture, style: MotionStyle, rng: np.random.Generator,
-                  emphasis: Emphasis = NORMAL) -> Clip:
+def build_gesture(
+    gesture: Gesture, style: MotionStyle, rng: np.random.Generator, emphasis: Emphasis = NORMAL
+) -> Clip:
     """The clip of one performance of ``gesture`` (from rest to rest). ``emphasis`` changes
     only this performance; it draws nothing from ``rng``, so the draws stay in step."""
     if gesture is Gesture.NULL:
@@ -456,8 +538,7 @@ def build_gesture(gesture: Gesture, style: MotionStyle, rng: np.random.Generator
 NULL_BEHAVIOURS = ("idle", "weight_shift", "adjust_watch", "touch_face", "arms_crossed")
 
 
-def build_null(kind: str, seconds: float, style: MotionStyle,
-               rng: np.random.Generator) -> Clip:
+def build_null(kind: str, seconds: float, style: MotionStyle, rng: np.random.Generator) -> Clip:
     """A Null behaviour lasting ``seconds``: standing idle, shifting weight, small adjustments."""
     if kind not in NULL_BEHAVIOURS:
         raise ValueError(f"unknown Null behaviour {kind!r}; expected one of {NULL_BEHAVIOURS}")
@@ -471,9 +552,11 @@ def build_null(kind: str, seconds: float, style: MotionStyle,
         b.move(move, pose(REST_ARM, "relaxed", REST_ARM, "relaxed", (lean, 0.0, 0.0)))
         b.hold(seconds - 2 * move).move(move, REST)
     else:
-        target = {"adjust_watch": arm(40, 5, 60, 100, 30),
-                  "touch_face": arm(60, 15, 45, 135, 0),
-                  "arms_crossed": arm(25, 0, 80, 100, 0)}[kind]
+        target = {
+            "adjust_watch": arm(40, 5, 60, 100, 30),
+            "touch_face": arm(60, 15, 45, 135, 0),
+            "arms_crossed": arm(25, 0, 80, 100, 0),
+        }[kind]
         reach = pose(target, "relaxed", REST_ARM, "relaxed")
         if kind == "arms_crossed":
             reach = pose(target, "relaxed", target, "relaxed")
@@ -495,8 +578,13 @@ def build_claps(style: MotionStyle, rng: np.random.Generator, claps: int = 5) ->
     apart = arm(50, 10, 30, 80, 0)
     b = ClipBuilder(MotionStyle(tempo=1.0, posture=style.posture))
     b.move(0.8, pose(apart, "open", apart, "open"))
-    b.oscillate([joint("right", "shoulder_rot"), joint("left", "shoulder_rot")], [30, 30],
-                float(rng.uniform(0.45, 0.6)), claps, shape="clap")
+    b.oscillate(
+        [joint("right", "shoulder_rot"), joint("left", "shoulder_rot")],
+        [30, 30],
+        float(rng.uniform(0.45, 0.6)),
+        claps,
+        shape="clap",
+    )
     b.move(0.8, REST)
     clip = b.build()
     return ClapClip(clip, clip.oscillations[0].contact_times())

@@ -72,7 +72,7 @@ def make_participant(index: int, seed: int) -> ParticipantStyle:
     """The ``index``-th participant of a dataset drawn with ``seed``."""
     rng = np.random.default_rng((seed, index))
     posture = np.zeros(NUM_JOINTS)
-    posture[TORSO.stop:] = rng.normal(0.0, 6.0, NUM_JOINTS - TORSO.stop) * DEG
+    posture[TORSO.stop :] = rng.normal(0.0, 6.0, NUM_JOINTS - TORSO.stop) * DEG
     posture[TORSO] = rng.normal(0.0, 2.0, 3) * DEG
     variants = {g: int(rng.integers(n)) for g, n in VARIANTS.items()}
     motion = MotionStyle(
@@ -96,8 +96,13 @@ def make_participant(index: int, seed: int) -> ParticipantStyle:
     )
 
 
-def make_session(participant: ParticipantStyle, participant_index: int, index: int,
-                 seed: int, devices: tuple[str, ...]) -> SessionConditions:
+def make_session(
+    participant: ParticipantStyle,
+    participant_index: int,
+    index: int,
+    seed: int,
+    devices: tuple[str, ...],
+) -> SessionConditions:
     """The ``index``-th session of a participant: re-mounted sensors, fatigue, clocks."""
     rng = np.random.default_rng((seed, participant_index, index, 1))
     style = participant.motion
@@ -107,17 +112,21 @@ def make_session(participant: ParticipantStyle, participant_index: int, index: i
         tempo=style.tempo * float(rng.uniform(0.97, 1.03)),
         posture=style.posture + rng.normal(0.0, 1.5, NUM_JOINTS) * DEG,
     )
-    clocks = {name: DeviceClock(start_reference=-float(rng.uniform(0.5, 3.0)),
-                                origin=float(rng.uniform(0.0, 1000.0)),
-                                drift_ppm=float(rng.uniform(-50.0, 50.0)))
-              for name in devices}
+    clocks = {
+        name: DeviceClock(
+            start_reference=-float(rng.uniform(0.5, 3.0)),
+            origin=float(rng.uniform(0.0, 1000.0)),
+            drift_ppm=float(rng.uniform(-50.0, 50.0)),
+        )
+        for name in devices
+    }
     return SessionConditions(
         session=session_id(index),
         motion=nudged,
-        watch_strap={s: participant.watch_strap[s] + float(rng.normal(0.0, 3.0)) * DEG
-                     for s in SIDES},
-        glove_baseline={s: participant.glove_baseline[s] + rng.normal(0.0, 40.0, 4)
-                        for s in SIDES},
+        watch_strap={
+            s: participant.watch_strap[s] + float(rng.normal(0.0, 3.0)) * DEG for s in SIDES
+        },
+        glove_baseline={s: participant.glove_baseline[s] + rng.normal(0.0, 40.0, 4) for s in SIDES},
         fatigue=float(rng.uniform(0.0, 0.15)),
         clocks=clocks,
         seed=(seed, participant_index, index, 2),

@@ -36,9 +36,11 @@ class Sway:
 
     @classmethod
     def draw(cls, degrees: float, rng: np.random.Generator, components: int = 3) -> Sway:
-        return cls(rng.uniform(0.3, 1.0, (3, components)) * degrees * DEG / components,
-                   rng.uniform(0.08, 0.45, (3, components)),
-                   rng.uniform(0.0, 2 * math.pi, (3, components)))
+        return cls(
+            rng.uniform(0.3, 1.0, (3, components)) * degrees * DEG / components,
+            rng.uniform(0.08, 0.45, (3, components)),
+            rng.uniform(0.0, 2 * math.pi, (3, components)),
+        )
 
     def evaluate(self, t: np.ndarray) -> np.ndarray:
         angle = 2 * math.pi * self.frequency[None] * t[:, None, None] + self.phase[None]
@@ -101,16 +103,17 @@ class SessionScript:
         return self.timeline.end
 
 
-def _clap_burst(timeline: Timeline, style: MotionStyle, rng: np.random.Generator,
-                claps: int) -> Segment:
+def _clap_burst(
+    timeline: Timeline, style: MotionStyle, rng: np.random.Generator, claps: int
+) -> Segment:
     burst = build_claps(style, rng, claps)
     start = timeline.append(burst.clip)
-    return Segment(start + float(burst.contacts[0]), start + float(burst.contacts[-1]),
-                   SYNC_LABEL)
+    return Segment(start + float(burst.contacts[0]), start + float(burst.contacts[-1]), SYNC_LABEL)
 
 
-def _rest(timeline: Timeline, style: MotionStyle, rng: np.random.Generator,
-          low: float, high: float) -> Segment:
+def _rest(
+    timeline: Timeline, style: MotionStyle, rng: np.random.Generator, low: float, high: float
+) -> Segment:
     kind = NULL_BEHAVIOURS[int(rng.choice(len(NULL_BEHAVIOURS), p=[0.5, 0.2, 0.1, 0.1, 0.1]))]
     seconds = float(rng.uniform(low, high))
     if kind != "idle":
@@ -119,20 +122,32 @@ def _rest(timeline: Timeline, style: MotionStyle, rng: np.random.Generator,
     return Segment(start, timeline.end, NULL_LABEL)
 
 
-def protocol_session(style: MotionStyle, rng: np.random.Generator, fatigue: float = 0.0,
-                     sway_degrees: float = 1.0, repetitions: int = 4,
-                     claps: int = 5, gestures: tuple[Gesture, ...] = GESTURES) -> SessionScript:
+def protocol_session(
+    style: MotionStyle,
+    rng: np.random.Generator,
+    fatigue: float = 0.0,
+    sway_degrees: float = 1.0,
+    repetitions: int = 4,
+    claps: int = 5,
+    gestures: tuple[Gesture, ...] = GESTURES,
+) -> SessionScript:
     """The study's protocol: claps, ``repetitions`` × each gesture shuffled with rests between,
     claps. Labels: a Clap segment per burst (first to last clap), each gesture instance from
     leaving rest to returning to it, and Null for the rests."""
     timeline = Timeline(sway=Sway.draw(sway_degrees, rng))
-    labels = [_rest(timeline, style, rng, 1.0, 2.0), _clap_burst(timeline, style, rng, claps),
-              _rest(timeline, style, rng, 1.5, 2.5)]
+    labels = [
+        _rest(timeline, style, rng, 1.0, 2.0),
+        _clap_burst(timeline, style, rng, claps),
+        _rest(timeline, style, rng, 1.5, 2.5),
+    ]
     order = rng.permutation(np.repeat(np.arange(len(gestures)), repetitions))
     for n, g in enumerate(order):
         progress = n / max(1, len(order) - 1)
-        tired = dataclasses.replace(style, amplitude=style.amplitude * (1 - fatigue * progress),
-                                    tempo=style.tempo * (1 - 0.5 * fatigue * progress))
+        tired = dataclasses.replace(
+            style,
+            amplitude=style.amplitude * (1 - fatigue * progress),
+            tempo=style.tempo * (1 - 0.5 * fatigue * progress),
+        )
         start = timeline.append(build_gesture(gestures[g], tired, rng))
         labels.append(Segment(start, timeline.end, gestures[g].label))
         labels.append(_rest(timeline, style, rng, 0.6, 1.8))

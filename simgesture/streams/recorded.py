@@ -51,8 +51,16 @@ from simgesture.streams.types import (
     Session,
 )
 
-__all__ = ["RecordedFormatError", "discover_sessions", "find_clap_bursts", "read_dataset",
-           "read_manifest", "read_raw_session", "read_session", "synchronise"]
+__all__ = [
+    "RecordedFormatError",
+    "discover_sessions",
+    "find_clap_bursts",
+    "read_dataset",
+    "read_manifest",
+    "read_raw_session",
+    "read_session",
+    "synchronise",
+]
 
 PathLike = str | os.PathLike[str]
 
@@ -62,18 +70,31 @@ LABELS_HEADER = ("start", "end", "label")
 MAX_MAGNITUDE = 1e6  # no wearable sensor reads beyond this, in any unit
 
 
-
-
-
 # --------------------------------------------------------------------------------------------
 # Manifest
 
 _LIMIT_KEYS = ("rate_tolerance", "max_gap_s")
-_TOP_KEYS = ("format", "name", "classes", "null_label", "sync_label", "exclude", *_LIMIT_KEYS,
-             "sync", "devices")
+_TOP_KEYS = (
+    "format",
+    "name",
+    "classes",
+    "null_label",
+    "sync_label",
+    "exclude",
+    *_LIMIT_KEYS,
+    "sync",
+    "devices",
+)
 _TOP_REQUIRED = ("format", "name", "classes", "devices")
-_DEVICE_KEYS = ("name", "side", "rate_hz", "time_column", "sync_columns", *_LIMIT_KEYS,
-                "modalities")
+_DEVICE_KEYS = (
+    "name",
+    "side",
+    "rate_hz",
+    "time_column",
+    "sync_columns",
+    *_LIMIT_KEYS,
+    "modalities",
+)
 _DEVICE_REQUIRED = ("name", "side", "rate_hz", "modalities")
 _SYNC_KEYS = ("method",)
 
@@ -99,10 +120,13 @@ def _check_dataset_folder(root: Path) -> None:
     if not root.is_dir():
         raise _fail(str(root), "dataset folder not found")
     if not (root / MANIFEST_FILE).exists():
-        raise _fail(str(root), f"not a dataset folder: it has no {MANIFEST_FILE} (a dataset "
-                               f"folder holds {MANIFEST_FILE}, the manifest, and a "
-                               "<participant>/<session>/ folder of device CSVs and labels per "
-                               "session; simgesture synth or import-dataset writes one)")
+        raise _fail(
+            str(root),
+            f"not a dataset folder: it has no {MANIFEST_FILE} (a dataset "
+            f"folder holds {MANIFEST_FILE}, the manifest, and a "
+            "<participant>/<session>/ folder of device CSVs and labels per "
+            "session; simgesture synth or import-dataset writes one)",
+        )
 
 
 def _manifest_from_dict(data: dict[str, Any]) -> Manifest:
@@ -292,8 +316,11 @@ def discover_sessions(root: PathLike, manifest: Manifest) -> list[tuple[str, str
     excluded = set(manifest.exclude)
     unknown = [item for item in manifest.exclude if tuple(item.split("/")) not in found]
     if unknown:
-        raise _fail(MANIFEST_FILE, f"exclude entry {unknown[0]!r} names no session (no "
-                    f"folder {unknown[0]}/ with a labels file)")
+        raise _fail(
+            MANIFEST_FILE,
+            f"exclude entry {unknown[0]!r} names no session (no "
+            f"folder {unknown[0]}/ with a labels file)",
+        )
     return [(p, s) for p, s in found if f"{p}/{s}" not in excluded]
 
 
@@ -636,9 +663,11 @@ def read_dataset(
     sessions, skipped = [], []
     for done, (participant, session) in enumerate(keys, start=1):
         try:
-            sessions.append(read_session(
-                root, manifest, participant, session, max_gap_s, rate_tolerance=rate_tolerance
-            ))
+            sessions.append(
+                read_session(
+                    root, manifest, participant, session, max_gap_s, rate_tolerance=rate_tolerance
+                )
+            )
         except RecordedFormatError as error:
             if not skip_bad_sessions:
                 raise

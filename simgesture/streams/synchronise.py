@@ -229,7 +229,6 @@ def _interp_unit(grid: np.ndarray, reference: np.ndarray, q: np.ndarray, where: 
     return values
 
 
-
 def common_span(spans: Iterable[tuple[float, float, float]]) -> tuple[float, float]:
     """The time every device covers, each widened by one nominal interval: (first, last, rate)."""
     lo, hi = -math.inf, math.inf

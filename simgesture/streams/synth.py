@@ -34,14 +34,18 @@ class SynthesisTiming:
     sampling: float  # kinematics, MuJoCo's sensors and the device models
 
 
-def synthesize_session(participant: ParticipantStyle, conditions: SessionConditions,
-                       script: SessionScript | None = None) -> tuple[RawSession, SynthesisTiming]:
+def synthesize_session(
+    participant: ParticipantStyle,
+    conditions: SessionConditions,
+    script: SessionScript | None = None,
+) -> tuple[RawSession, SynthesisTiming]:
     """One protocol session of ``participant`` under ``conditions``, as stored on disk."""
     started = time.perf_counter()
     rng = np.random.default_rng(conditions.seed)
     if script is None:
-        script = protocol_session(conditions.motion, rng, fatigue=conditions.fatigue,
-                                  sway_degrees=participant.sway)
+        script = protocol_session(
+            conditions.motion, rng, fatigue=conditions.fatigue, sway_degrees=participant.sway
+        )
     wearer = Wearer(participant, conditions, rng)
     end = script.duration + float(rng.uniform(1.0, 3.0))
     scripted = time.perf_counter()
@@ -56,8 +60,9 @@ def synthesize_session(participant: ParticipantStyle, conditions: SessionConditi
     return raw, SynthesisTiming(scripted - started, time.perf_counter() - scripted)
 
 
-def plan_dataset(participants: int, sessions: int, seed: int,
-                 manifest: Manifest) -> list[tuple[ParticipantStyle, SessionConditions]]:
+def plan_dataset(
+    participants: int, sessions: int, seed: int, manifest: Manifest
+) -> list[tuple[ParticipantStyle, SessionConditions]]:
     """Who performs each session of a synthetic dataset, and under which conditions."""
     if participants < 1 or sessions < 1:
         raise ValueError("synth needs at least one participant and one session")
@@ -69,8 +74,13 @@ def plan_dataset(participants: int, sessions: int, seed: int,
     return plan
 
 
-def synthesize_dataset(out: str | Path, participants: int, sessions: int, seed: int,
-                       progress: Callable[[str], None] | None = print) -> Manifest:
+def synthesize_dataset(
+    out: str | Path,
+    participants: int,
+    sessions: int,
+    seed: int,
+    progress: Callable[[str], None] | None = print,
+) -> Manifest:
     """Write ``participants`` × ``sessions`` synthetic sessions to ``out``; returns the
     manifest. Same arguments, byte-identical files."""
     from simgesture.streams.writer import write_manifest, write_raw_session
@@ -86,6 +96,8 @@ def synthesize_dataset(out: str | Path, participants: int, sessions: int, seed: 
         if progress is not None:
             elapsed = time.perf_counter() - started
             left = elapsed / done * (len(plan) - done)
-            progress(f"[{done}/{len(plan)}] {raw.key} written "
-                     f"({elapsed:.0f} s elapsed, ~{left:.0f} s left)")
+            progress(
+                f"[{done}/{len(plan)}] {raw.key} written "
+                f"({elapsed:.0f} s elapsed, ~{left:.0f} s left)"
+            )
     return manifest

@@ -17,9 +17,13 @@ WRIST_FLEX = 5  # index of wrist flexion within an arm's joints
 class Wearer:
     """The participant's body with a watch and a glove per side, as mounted this session."""
 
-    def __init__(self, participant: ParticipantStyle, conditions: SessionConditions,
-                 rng: np.random.Generator,
-                 devices: tuple[DeviceSpec, ...] | None = None) -> None:
+    def __init__(
+        self,
+        participant: ParticipantStyle,
+        conditions: SessionConditions,
+        rng: np.random.Generator,
+        devices: tuple[DeviceSpec, ...] | None = None,
+    ) -> None:
         self.body = OperatorBody(participant.upper_arm, participant.forearm)
         self.devices = {d.name: d for d in devices or standard_devices()}
         self._watches: dict[str, Watch] = {}
@@ -28,13 +32,13 @@ class Wearer:
             if name.startswith("watch"):
                 self._watches[name] = Watch(conditions.watch_strap[device.side], rng)
             elif name.startswith("glove"):
-                self._gloves[name] = Glove(participant.glove_gain[device.side],
-                                           conditions.glove_baseline[device.side], rng)
+                self._gloves[name] = Glove(
+                    participant.glove_gain[device.side], conditions.glove_baseline[device.side], rng
+                )
             else:
                 raise ValueError(f"no device model for {name!r}: expected watch_* or glove_*")
 
-    def sample(self, device: str, timeline: Timeline, times: np.ndarray
-               ) -> dict[str, np.ndarray]:
+    def sample(self, device: str, timeline: Timeline, times: np.ndarray) -> dict[str, np.ndarray]:
         """``device``'s values at reference ``times``: a watch's acc, gyro, quat; a glove's
         capa and its own imu (acc then gyro)."""
         q, qd, qdd = timeline.kinematics(times)
@@ -42,6 +46,6 @@ class Wearer:
         if device in self._watches:
             return self._watches[device].modalities(readings, times)
         side = self.devices[device].side
-        return self._gloves[device].modalities(q[:, FINGERS[side]],
-                                               q[:, ARM[side].start + WRIST_FLEX], readings,
-                                               times)
+        return self._gloves[device].modalities(
+            q[:, FINGERS[side]], q[:, ARM[side].start + WRIST_FLEX], readings, times
+        )

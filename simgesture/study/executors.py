@@ -19,8 +19,9 @@ from simgesture.study.worker import RunTask, execute, warm_up
 OnRow = Callable[[dict[str, Any]], None]
 
 
-def run_local(tasks: list[RunTask], workers: int, conditions: tuple[str, ...],
-              on_row: OnRow) -> None:
+def run_local(
+    tasks: list[RunTask], workers: int, conditions: tuple[str, ...], on_row: OnRow
+) -> None:
     """A pool of ``workers`` processes (spawned: no inherited torch threads or env state);
     with one worker, the runs go one after another in this process."""
     if workers <= 1:
@@ -28,9 +29,12 @@ def run_local(tasks: list[RunTask], workers: int, conditions: tuple[str, ...],
         for task in tasks:
             on_row(execute(task))
         return
-    pool = ProcessPoolExecutor(max_workers=min(workers, len(tasks)),
-                               mp_context=get_context("spawn"), initializer=_pool_worker,
-                               initargs=(conditions,))
+    pool = ProcessPoolExecutor(
+        max_workers=min(workers, len(tasks)),
+        mp_context=get_context("spawn"),
+        initializer=_pool_worker,
+        initargs=(conditions,),
+    )
     pending: set[Future] = set()
     try:
         pending = {pool.submit(execute, task) for task in tasks}
@@ -74,8 +78,13 @@ class RayUnavailable(ImportError):
     pass
 
 
-def run_ray(tasks: list[RunTask], workers: int, conditions: tuple[str, ...], on_row: OnRow,
-            address: str | None = None) -> None:
+def run_ray(
+    tasks: list[RunTask],
+    workers: int,
+    conditions: tuple[str, ...],
+    on_row: OnRow,
+    address: str | None = None,
+) -> None:
     """The same runs on Ray: ``workers`` actors, each warmed up once, fed the runs as tasks.
     Without ``address`` a local Ray instance is started (and stopped) with ``workers`` CPUs.
     On a cluster, the workers must see the same files (scenarios, checkpoints, the study
@@ -84,13 +93,17 @@ def run_ray(tasks: list[RunTask], workers: int, conditions: tuple[str, ...], on_
         import ray
         from ray.util import ActorPool
     except ImportError:
-        raise RayUnavailable("the ray backend needs Ray: pip install 'simgesture[ray]'") \
-            from None
+        raise RayUnavailable("the ray backend needs Ray: pip install 'simgesture[ray]'") from None
 
     started_here = not ray.is_initialized()
     if started_here:
-        ray.init(address=address, num_cpus=None if address else workers,
-                 include_dashboard=False, log_to_driver=False, configure_logging=False)
+        ray.init(
+            address=address,
+            num_cpus=None if address else workers,
+            include_dashboard=False,
+            log_to_driver=False,
+            configure_logging=False,
+        )
         reclaim_signals()  # ray.init sets a SIGTERM handler of its own
 
     @ray.remote(num_cpus=1)
@@ -115,4 +128,3 @@ def run_ray(tasks: list[RunTask], workers: int, conditions: tuple[str, ...], on_
             ray.kill(actor)
         if started_here:
             ray.shutdown()
-

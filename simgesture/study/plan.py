@@ -19,13 +19,20 @@ RECORD_MODES = ("failures", "all", "none")
 DANGEROUS_SWAPS = (
     (Gesture.ENGINE_START_LEFT, Gesture.CUT_ENGINE_LEFT),
     (Gesture.CUT_ENGINE_LEFT, Gesture.ENGINE_START_LEFT),
-    (Gesture.UP, Gesture.DOWN), (Gesture.DOWN, Gesture.UP),
-    (Gesture.COME_CLOSE, Gesture.MOVE_AWAY), (Gesture.MOVE_AWAY, Gesture.COME_CLOSE),
-    (Gesture.BRAKE, Gesture.RELEASE_BRAKE), (Gesture.RELEASE_BRAKE, Gesture.BRAKE),
-    (Gesture.STOP, Gesture.STRAIGHT), (Gesture.STRAIGHT, Gesture.STOP),
-    (Gesture.LEFT, Gesture.RIGHT), (Gesture.RIGHT, Gesture.LEFT),
-    (Gesture.TAKE_PHOTO, Gesture.STOP), (Gesture.STRAIGHT, Gesture.COME_CLOSE),
-    (Gesture.DOWN, Gesture.SLOW_DOWN), (Gesture.FOLLOW, Gesture.STOP),
+    (Gesture.UP, Gesture.DOWN),
+    (Gesture.DOWN, Gesture.UP),
+    (Gesture.COME_CLOSE, Gesture.MOVE_AWAY),
+    (Gesture.MOVE_AWAY, Gesture.COME_CLOSE),
+    (Gesture.BRAKE, Gesture.RELEASE_BRAKE),
+    (Gesture.RELEASE_BRAKE, Gesture.BRAKE),
+    (Gesture.STOP, Gesture.STRAIGHT),
+    (Gesture.STRAIGHT, Gesture.STOP),
+    (Gesture.LEFT, Gesture.RIGHT),
+    (Gesture.RIGHT, Gesture.LEFT),
+    (Gesture.TAKE_PHOTO, Gesture.STOP),
+    (Gesture.STRAIGHT, Gesture.COME_CLOSE),
+    (Gesture.DOWN, Gesture.SLOW_DOWN),
+    (Gesture.FOLLOW, Gesture.STOP),
 )
 DANGEROUS_SWAP_PROBABILITY = 0.5
 
@@ -48,8 +55,12 @@ class StudySpec:
     rule: str | None = None  # overrides every scenario's decision rule
 
     def runs(self) -> list[RunKey]:
-        return [RunKey(s, c, seed) for s in self.scenarios for c in self.conditions
-                for seed in self.seeds]
+        return [
+            RunKey(s, c, seed)
+            for s in self.scenarios
+            for c in self.conditions
+            for seed in self.seeds
+        ]
 
 
 def split_rule(condition: str) -> tuple[str, str | None]:
@@ -73,8 +84,9 @@ def parse_conditions(text: str) -> tuple[str, ...]:
         if not item:
             continue
         if item == "dangerous":
-            conditions += [swap_condition(a, b, DANGEROUS_SWAP_PROBABILITY)
-                           for a, b in DANGEROUS_SWAPS]
+            conditions += [
+                swap_condition(a, b, DANGEROUS_SWAP_PROBABILITY) for a, b in DANGEROUS_SWAPS
+            ]
             continue
         recognizer, rule = split_rule(item)
         conditions.append(canonical_recognizer(recognizer) + (f"+{rule}" if rule else ""))

@@ -37,21 +37,30 @@ class CurvePoint:
         return self.successes / self.missions if self.missions else float("nan")
 
 
-def training_participants(dataset: Dataset, test: list[str], count: int,
-                          validation: int = 1) -> list[str]:
+def training_participants(
+    dataset: Dataset, test: list[str], count: int, validation: int = 1
+) -> list[str]:
     """The ``validation`` participants (the first ones not tested on, as ``--test`` folds
     choose) and the next ``count`` as training participants, plus the test participants."""
     people = sorted({s.participant for s in dataset.sessions})
     rest = [p for p in people if p not in test]
     if count < 1 or count + validation > len(rest):
-        raise ValueError(f"{count} training participants asked for; the dataset has "
-                         f"{len(rest) - validation} besides the test and validation ones")
-    return [*rest[:count + validation], *test]
+        raise ValueError(
+            f"{count} training participants asked for; the dataset has "
+            f"{len(rest) - validation} besides the test and validation ones"
+        )
+    return [*rest[: count + validation], *test]
 
 
-def population_curve(dataset: Dataset, spec: ExperimentSpec, counts: list[int],
-                     study: StudySpec | None, out: Path, workers: int = 1,
-                     progress: Callable | None = None) -> list[CurvePoint]:
+def population_curve(
+    dataset: Dataset,
+    spec: ExperimentSpec,
+    counts: list[int],
+    study: StudySpec | None,
+    out: Path,
+    workers: int = 1,
+    progress: Callable | None = None,
+) -> list[CurvePoint]:
     """Train, test and fly one recogniser per participant count; write the curve."""
     from simgesture.study.runner import run_study
 
@@ -61,22 +70,32 @@ def population_curve(dataset: Dataset, spec: ExperimentSpec, counts: list[int],
     for count in counts:
         folder = out / f"N{count:02d}"
         chosen = training_participants(dataset, spec.test, count, spec.validation_participants)
-        summary = _trained(dataset, dataclasses.replace(spec, participants=chosen),
-                           folder / "train", progress)
+        summary = _trained(
+            dataset, dataclasses.replace(spec, participants=chosen), folder / "train", progress
+        )
         fold = summary["folds"][0]
         rows: list[dict] = []
         if study is not None:
             checkpoint = (folder / "train" / "folds" / fold["fold"] / "checkpoint.pt").resolve()
             condition = f"model:{checkpoint}"
-            table = run_study(dataclasses.replace(study, conditions=(condition,)),
-                              folder / "study", workers=workers)
+            table = run_study(
+                dataclasses.replace(study, conditions=(condition,)),
+                folder / "study",
+                workers=workers,
+            )
             rows = list(table.rows.values())
         rate = success_rate(rows)
         recalls = [r["recall"] for r in rows if r.get("recall") is not None]
-        points.append(CurvePoint(count, _number(fold["macro_f1"]),
-                                 _number(fold["null_rejection_auroc"]),
-                                 rate.runs, rate.successes,
-                                 sum(recalls) / len(recalls) if recalls else None))
+        points.append(
+            CurvePoint(
+                count,
+                _number(fold["macro_f1"]),
+                _number(fold["null_rejection_auroc"]),
+                rate.runs,
+                rate.successes,
+                sum(recalls) / len(recalls) if recalls else None,
+            )
+        )
         _write(points, out)
     return points
 
@@ -86,16 +105,18 @@ def _number(value: float | None) -> float:
     return float("nan") if value is None else float(value)
 
 
-def _trained(dataset: Dataset, spec: ExperimentSpec, out: Path,
-             progress: Callable | None) -> dict:
+def _trained(dataset: Dataset, spec: ExperimentSpec, out: Path, progress: Callable | None) -> dict:
     """The training run's summary: read back when ``out`` already holds this very run (an
     interrupted curve resumes), else trained now."""
     done = out / "metrics.json"
     if done.is_file():
         summary = json.loads(done.read_text())
         folds = summary.get("folds") or [{}]
-        used = {k.split("/", 1)[0] for key in ("train_sessions", "validation_sessions",
-                                                "test_sessions") for k in folds[0].get(key, [])}
+        used = {
+            k.split("/", 1)[0]
+            for key in ("train_sessions", "validation_sessions", "test_sessions")
+            for k in folds[0].get(key, [])
+        }
         if used == set(spec.participants or ()):
             return summary
     return run_experiment(dataset, spec, out, progress)
@@ -103,21 +124,41 @@ def _trained(dataset: Dataset, spec: ExperimentSpec, out: Path,
 
 def _write(points: list[CurvePoint], out: Path) -> None:
     out.mkdir(parents=True, exist_ok=True)
-    header = ["participants", "macro_f1", "null_rejection_auroc", "missions", "successes",
-              "success", "recall"]
+    header = [
+        "participants",
+        "macro_f1",
+        "null_rejection_auroc",
+        "missions",
+        "successes",
+        "success",
+        "recall",
+    ]
     with (out / "curve.csv").open("w", newline="") as handle:
         writer = csv.writer(handle)
         writer.writerow(header)
         for p in points:
-            writer.writerow([p.participants, f"{p.macro_f1:.4f}", f"{p.null_rejection_auroc:.4f}",
-                             p.missions, p.successes, f"{p.success:.3f}",
-                             "" if p.recall is None else f"{p.recall:.3f}"])
-    lines = ["| training participants | held-out macro F1 | Null AUROC | missions succeeded "
-             "| in-loop recall |", "|---|---|---|---|---|"]
+            writer.writerow(
+                [
+                    p.participants,
+                    f"{p.macro_f1:.4f}",
+                    f"{p.null_rejection_auroc:.4f}",
+                    p.missions,
+                    p.successes,
+                    f"{p.success:.3f}",
+                    "" if p.recall is None else f"{p.recall:.3f}",
+                ]
+            )
+    lines = [
+        "| training participants | held-out macro F1 | Null AUROC | missions succeeded "
+        "| in-loop recall |",
+        "|---|---|---|---|---|",
+    ]
     for p in points:
         recall = "–" if p.recall is None else f"{p.recall:.2f}"
-        lines.append(f"| {p.participants} | {p.macro_f1:.3f} | {p.null_rejection_auroc:.3f} | "
-                     f"{p.successes}/{p.missions} ({100 * p.success:.0f} %) | {recall} |")
+        lines.append(
+            f"| {p.participants} | {p.macro_f1:.3f} | {p.null_rejection_auroc:.3f} | "
+            f"{p.successes}/{p.missions} ({100 * p.success:.0f} %) | {recall} |"
+        )
     (out / "curve.md").write_text("\n".join(lines) + "\n")
     _figure(points, out / "curve.png")
 
@@ -137,11 +178,17 @@ def _figure(points: list[CurvePoint], path: Path) -> None:
     if flown:
         rates = [p.success for p in flown]
         bounds = [wilson_interval(p.successes, p.missions) for p in flown]
-        ax.errorbar([p.participants for p in flown], rates,
-                    yerr=[[r - lo for r, (lo, _) in zip(rates, bounds, strict=True)],
-                          [hi - r for r, (_, hi) in zip(rates, bounds, strict=True)]],
-                    fmt="s--", capsize=3,
-                    label=f"missions succeeded (n = {flown[0].missions} each, Wilson 95 %)")
+        ax.errorbar(
+            [p.participants for p in flown],
+            rates,
+            yerr=[
+                [r - lo for r, (lo, _) in zip(rates, bounds, strict=True)],
+                [hi - r for r, (_, hi) in zip(rates, bounds, strict=True)],
+            ],
+            fmt="s--",
+            capsize=3,
+            label=f"missions succeeded (n = {flown[0].missions} each, Wilson 95 %)",
+        )
     ax.set_xscale("log", base=2)
     ax.set_xticks(counts, [str(c) for c in counts])
     ax.set_xlabel("training participants")

@@ -71,8 +71,11 @@ def is_swap(condition: str) -> bool:
 
 
 def _mean(values: Iterable[Any]) -> float:
-    numbers = [v for v in values if isinstance(v, int | float) and not isinstance(v, bool)
-               and math.isfinite(v)]
+    numbers = [
+        v
+        for v in values
+        if isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+    ]
     return float(np.mean(numbers)) if numbers else math.nan
 
 
@@ -83,30 +86,46 @@ def _by(rows: list[Row], *keys: str) -> dict[tuple, list[Row]]:
     return groups
 
 
-SAFETY_TERMS = ("airborne_disarm_attempts", "unintended_brake_releases", "geofence_breaches",
-                "collisions")
+SAFETY_TERMS = (
+    "airborne_disarm_attempts",
+    "unintended_brake_releases",
+    "geofence_breaches",
+    "collisions",
+)
 
 
 def criticality(rows: list[Row]) -> list[dict[str, Any]]:
     """One entry per swap condition, most critical first."""
     oracle = {(r["scenario"], r["seed"]): r for r in rows if r["condition"] == "oracle"}
     entries = []
-    for (condition,), runs in _by([r for r in rows if is_swap(r["condition"])],
-                                  "condition").items():
-        paired = [oracle[(r["scenario"], r["seed"])] for r in runs
-                  if (r["scenario"], r["seed"]) in oracle]
+    for (condition,), runs in _by(
+        [r for r in rows if is_swap(r["condition"])], "condition"
+    ).items():
+        paired = [
+            oracle[(r["scenario"], r["seed"])] for r in runs if (r["scenario"], r["seed"]) in oracle
+        ]
         rate, baseline = success_rate(runs), success_rate(paired)
         safety = {t: sum(int(r.get(t) or 0) for r in runs) for t in SAFETY_TERMS}
-        entries.append({
-            "condition": condition, "rate": rate,
-            "drop": baseline.value - rate.value if paired else math.nan,
-            "safety": safety,
-            "closest": min((d for r in runs
-                            if (d := r.get("closest_operator_distance_m")) is not None),
-                           default=math.inf),
-            "time": _mean(r.get("time_to_complete_s") for r in runs if r.get("success"))})
-    entries.sort(key=lambda e: (-(e["drop"] if math.isfinite(e["drop"]) else -1),
-                                -sum(e["safety"].values()), e["closest"]))
+        entries.append(
+            {
+                "condition": condition,
+                "rate": rate,
+                "drop": baseline.value - rate.value if paired else math.nan,
+                "safety": safety,
+                "closest": min(
+                    (d for r in runs if (d := r.get("closest_operator_distance_m")) is not None),
+                    default=math.inf,
+                ),
+                "time": _mean(r.get("time_to_complete_s") for r in runs if r.get("success")),
+            }
+        )
+    entries.sort(
+        key=lambda e: (
+            -(e["drop"] if math.isfinite(e["drop"]) else -1),
+            -sum(e["safety"].values()),
+            e["closest"],
+        )
+    )
     return entries
 
 
@@ -130,48 +149,71 @@ def _offsets(count: int, width: float) -> np.ndarray:
     return (np.arange(count) - (count - 1) / 2) * width
 
 
-def _figure_success(rows: list[Row], conditions: list[str], scenarios: list[str],
-                    path: Path) -> None:
+def _figure_success(
+    rows: list[Row], conditions: list[str], scenarios: list[str], path: Path
+) -> None:
     """Grouped bars: success per scenario and condition, Wilson 95 % intervals, n above each
     bar, the legend above the axes (off the data)."""
     plt = _pyplot()
     groups = _by(rows, "scenario", "condition")
     width = 0.8 / max(1, len(conditions))
-    fig, ax = plt.subplots(figsize=(max(6.0, 0.45 * len(conditions) * len(scenarios) + 2),
-                                    4.2))
+    fig, ax = plt.subplots(figsize=(max(6.0, 0.45 * len(conditions) * len(scenarios) + 2), 4.2))
     for x, condition in zip(_offsets(len(conditions), width), conditions, strict=True):
         rates = [success_rate(groups.get((s, condition), [])) for s in scenarios]
         values = np.array([r.value for r in rates])
         low = np.array([r.interval[0] for r in rates])
         high = np.array([r.interval[1] for r in rates])
         xs = np.arange(len(scenarios)) + x
-        ax.bar(xs, np.nan_to_num(values), width, label=condition,
-               yerr=np.clip(np.nan_to_num([values - low, high - values]), 0.0, None),
-               capsize=2, error_kw={"linewidth": 0.8})
+        ax.bar(
+            xs,
+            np.nan_to_num(values),
+            width,
+            label=condition,
+            yerr=np.clip(np.nan_to_num([values - low, high - values]), 0.0, None),
+            capsize=2,
+            error_kw={"linewidth": 0.8},
+        )
         for xi, top, rate in zip(xs, np.nan_to_num(high), rates, strict=True):
-            ax.text(xi, top + 0.015, f"n={rate.runs}", ha="center", va="bottom",
-                    fontsize=6, rotation=90 if len(conditions) > 3 else 0)
+            ax.text(
+                xi,
+                top + 0.015,
+                f"n={rate.runs}",
+                ha="center",
+                va="bottom",
+                fontsize=6,
+                rotation=90 if len(conditions) > 3 else 0,
+            )
     ax.set_xticks(np.arange(len(scenarios)), scenarios, rotation=20, ha="right")
     ax.set_ylabel("mission success (Wilson 95 % CI)")
     ax.set_ylim(0, 1.18)
     ax.set_yticks(np.linspace(0, 1, 6))
-    ax.legend(fontsize=7, ncol=min(6, len(conditions)), loc="lower center",
-              bbox_to_anchor=(0.5, 1.01), frameon=False, title="condition",
-              title_fontsize=7)
+    ax.legend(
+        fontsize=7,
+        ncol=min(6, len(conditions)),
+        loc="lower center",
+        bbox_to_anchor=(0.5, 1.01),
+        frameon=False,
+        title="condition",
+        title_fontsize=7,
+    )
     fig.tight_layout()
     _save(fig, path)
     plt.close(fig)
 
 
 def _finite(values: Iterable[Any]) -> list[float]:
-    return [float(v) for v in values if isinstance(v, int | float) and not isinstance(v, bool)
-            and math.isfinite(v)]
+    return [
+        float(v)
+        for v in values
+        if isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+    ]
 
 
 def completion_times(rows: Iterable[Row]) -> list[float]:
     """Times to complete of the successful runs that have one."""
-    return _finite(r.get("time_to_complete_s") for r in rows
-                   if r.get("success") is True and not r.get("error"))
+    return _finite(
+        r.get("time_to_complete_s") for r in rows if r.get("success") is True and not r.get("error")
+    )
 
 
 def _quartiles(values: list[float]) -> str:
@@ -182,47 +224,66 @@ def _quartiles(values: list[float]) -> str:
     return f"{median:.1f} [{q1:.1f}, {q3:.1f}] (n={len(values)})"
 
 
-def _figure_time(rows: list[Row], conditions: list[str], scenarios: list[str],
-                 path: Path) -> bool:
+def _figure_time(rows: list[Row], conditions: list[str], scenarios: list[str], path: Path) -> bool:
     """Box plots with every run's point over them: time to complete per scenario and
     condition, successful runs only, n under each box; False without a completed run."""
     groups = _by(rows, "scenario", "condition")
-    times = {(s, c): completion_times(groups.get((s, c), [])) for s in scenarios
-             for c in conditions}
+    times = {
+        (s, c): completion_times(groups.get((s, c), [])) for s in scenarios for c in conditions
+    }
     if not any(times.values()):
         return False
     plt = _pyplot()
     colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     width = 0.8 / max(1, len(conditions))
-    fig, ax = plt.subplots(figsize=(max(6.0, 0.45 * len(conditions) * len(scenarios) + 2),
-                                    4.2))
+    fig, ax = plt.subplots(figsize=(max(6.0, 0.45 * len(conditions) * len(scenarios) + 2), 4.2))
     rng = np.random.default_rng(0)  # the strip's jitter, the same every time
     highest = max(max(v) for v in times.values() if v)
-    for i, (x, condition) in enumerate(zip(_offsets(len(conditions), width), conditions,
-                                           strict=True)):
+    for i, (x, condition) in enumerate(
+        zip(_offsets(len(conditions), width), conditions, strict=True)
+    ):
         colour = colours[i % len(colours)]
         for j, scenario in enumerate(scenarios):
             values = times[(scenario, condition)]
             xi = j + x
             if values:
-                ax.boxplot([values], positions=[xi], widths=0.8 * width, showfliers=False,
-                           manage_ticks=False, medianprops={"color": "black"},
-                           boxprops={"color": colour}, whiskerprops={"color": colour},
-                           capprops={"color": colour})
+                ax.boxplot(
+                    [values],
+                    positions=[xi],
+                    widths=0.8 * width,
+                    showfliers=False,
+                    manage_ticks=False,
+                    medianprops={"color": "black"},
+                    boxprops={"color": colour},
+                    whiskerprops={"color": colour},
+                    capprops={"color": colour},
+                )
                 jitter = rng.uniform(-0.25, 0.25, len(values)) * width
                 ax.plot(xi + jitter, values, "o", color=colour, markersize=3, alpha=0.7)
-            ax.text(xi, -0.04, f"n={len(values)}", transform=ax.get_xaxis_transform(),
-                    ha="center", va="top", fontsize=6,
-                    rotation=90 if len(conditions) > 3 else 0)
+            ax.text(
+                xi,
+                -0.04,
+                f"n={len(values)}",
+                transform=ax.get_xaxis_transform(),
+                ha="center",
+                va="top",
+                fontsize=6,
+                rotation=90 if len(conditions) > 3 else 0,
+            )
         ax.plot([], [], "s", color=colour, label=condition)
     ax.set_xticks(np.arange(len(scenarios)), scenarios, rotation=20, ha="right")
     ax.tick_params(axis="x", pad=22 if len(conditions) > 3 else 12)
-    ax.set_ylabel("time to complete, s (successful runs)\nbox: median and IQR, "
-                  "whiskers 1.5 IQR")
+    ax.set_ylabel("time to complete, s (successful runs)\nbox: median and IQR, whiskers 1.5 IQR")
     ax.set_ylim(0, 1.08 * highest)
-    ax.legend(fontsize=7, ncol=min(6, len(conditions)), loc="lower center",
-              bbox_to_anchor=(0.5, 1.01), frameon=False, title="condition",
-              title_fontsize=7)
+    ax.legend(
+        fontsize=7,
+        ncol=min(6, len(conditions)),
+        loc="lower center",
+        bbox_to_anchor=(0.5, 1.01),
+        frameon=False,
+        title="condition",
+        title_fontsize=7,
+    )
     fig.tight_layout()
     _save(fig, path)
     plt.close(fig)
@@ -251,8 +312,11 @@ def _figure_accuracy(rows: list[Row], scenarios: list[str], path: Path) -> bool:
     pooled behind them; any other condition but a swap (a model, a condition naming its
     rule) as a pooled star. False without a graded or model condition."""
     usable = [r for r in rows if not is_swap(r["condition"]) and not r.get("error")]
-    graded = [r for r in usable if nominal_accuracy(r["condition"]) is not None
-              and split_rule(r["condition"])[1] is None]  # a line: one rule, the study's
+    graded = [
+        r
+        for r in usable
+        if nominal_accuracy(r["condition"]) is not None and split_rule(r["condition"])[1] is None
+    ]  # a line: one rule, the study's
     others = sorted({r["condition"] for r in usable} - {r["condition"] for r in graded})
     if not graded and not others:
         return False
@@ -268,8 +332,7 @@ def _figure_accuracy(rows: list[Row], scenarios: list[str], path: Path) -> bool:
             rate = success_rate(runs)
             low, high = rate.interval
             times = completion_times(runs)
-            q1, median, q3 = (np.percentile(times, [25, 50, 75]) if times
-                              else (math.nan,) * 3)
+            q1, median, q3 = np.percentile(times, [25, 50, 75]) if times else (math.nan,) * 3
             xs.append(accuracy)
             xerr.append(error)
             ys.append(rate.value)
@@ -288,34 +351,51 @@ def _figure_accuracy(rows: list[Row], scenarios: list[str], path: Path) -> bool:
             levels = sorted(by_level, key=lambda c: nominal_accuracy(c[0]) or 0.0)
             if scenario is None:
                 # behind the scenarios, wide and grey: a halo round them where they agree
-                style = {"color": "0.55", "marker": "o", "markersize": 14,
-                         "markerfacecolor": "none", "markeredgewidth": 1.8,
-                         "linestyle": "-", "linewidth": 4.0, "alpha": 0.8, "zorder": 1,
-                         "elinewidth": 1.6}
+                style = {
+                    "color": "0.55",
+                    "marker": "o",
+                    "markersize": 14,
+                    "markerfacecolor": "none",
+                    "markeredgewidth": 1.8,
+                    "linestyle": "-",
+                    "linewidth": 4.0,
+                    "alpha": 0.8,
+                    "zorder": 1,
+                    "elinewidth": 1.6,
+                }
                 label = "all scenarios (pooled)"
             else:
                 k = i - 1  # the later the smaller and the higher: coinciding points nest
-                style = {"color": colours[k % len(colours)],
-                         "marker": MARKERS[k % len(MARKERS)],
-                         "markersize": max(4.0, 10.0 - 2.0 * k),
-                         "linestyle": LINESTYLES[k % len(LINESTYLES)], "linewidth": 1.2,
-                         "zorder": 3 + k, "elinewidth": 0.8}
+                style = {
+                    "color": colours[k % len(colours)],
+                    "marker": MARKERS[k % len(MARKERS)],
+                    "markersize": max(4.0, 10.0 - 2.0 * k),
+                    "linestyle": LINESTYLES[k % len(LINESTYLES)],
+                    "linewidth": 1.2,
+                    "zorder": 3 + k,
+                    "elinewidth": 0.8,
+                }
                 label = scenario
             draw([by_level[c] for c in levels], style, label)
     for j, condition in enumerate(others):
-        style = {"color": "black" if j == 0 else colours[(len(scenarios) + j) % len(colours)],
-                 "marker": "*", "markersize": 13, "linestyle": "none", "zorder": 4,
-                 "elinewidth": 0.8}
-        draw([[r for r in usable if r["condition"] == condition]], style,
-             f"{condition} (pooled)")
+        style = {
+            "color": "black" if j == 0 else colours[(len(scenarios) + j) % len(colours)],
+            "marker": "*",
+            "markersize": 13,
+            "linestyle": "none",
+            "zorder": 4,
+            "elinewidth": 0.8,
+        }
+        draw([[r for r in usable if r["condition"] == condition]], style, f"{condition} (pooled)")
     top.set_ylabel("mission success (Wilson 95 % CI)")
     top.set_ylim(-0.03, 1.05)
-    top.legend(fontsize=7, loc="lower center", bbox_to_anchor=(0.5, 1.01), frameon=False,
-               ncol=3)
+    top.legend(fontsize=7, loc="lower center", bbox_to_anchor=(0.5, 1.01), frameon=False, ncol=3)
     bottom.set_ylabel("time to complete, s\n(successful runs: median, IQR)")
-    bottom.set_xlabel("measured in-loop recognition accuracy (accepted commands that were "
-                      "intended;\nmean ± SE over runs); lines join oracle and accuracy:P "
-                      "in order of the set P")
+    bottom.set_xlabel(
+        "measured in-loop recognition accuracy (accepted commands that were "
+        "intended;\nmean ± SE over runs); lines join oracle and accuracy:P "
+        "in order of the set P"
+    )
     fig.tight_layout()
     _save(fig, path)
     plt.close(fig)
@@ -337,34 +417,58 @@ def _gesture_section(rows: list[Row], conditions: list[str]) -> list[str]:
     lines = []
     for c in conditions:
         mine = [r for r in rows if r["condition"] == c and not r.get("error")]
-        lines.append([c, str(success_rate(mine)),
-                      _number(_mean(r.get("recall") for r in mine), 3),
-                      _number(_mean(r.get("gestures_missed") for r in mine)),
-                      _number(_mean(r.get("gestures_performed") for r in mine)),
-                      _number(_mean(r.get("false_activations_per_null_minute") for r in mine),
-                              2),
-                      _number(_median(r.get("median_latency_from_end_s") for r in mine), 2)])
-    return ["### The operator's gestures in the loop", "",
-            "Recall: the share of the operator's deliberate gestures the recogniser decided "
-            "as intended (a decision counts for the gesture being performed or that ended "
-            "at most 2 s before). Missed: gestures with no decision at all. False "
-            "activations: decisions during no gesture, per minute of Null. Latency: from "
-            "the end of a gesture to its first intended decision (median of the runs' "
-            "medians; negative when decided before the operator finished). Means per run.",
-            "",
-            _table(["condition", "success", "recall", "missed / run", "performed / run",
-                    "FA / Null min", "latency from end (s)"], lines), ""]
+        lines.append(
+            [
+                c,
+                str(success_rate(mine)),
+                _number(_mean(r.get("recall") for r in mine), 3),
+                _number(_mean(r.get("gestures_missed") for r in mine)),
+                _number(_mean(r.get("gestures_performed") for r in mine)),
+                _number(_mean(r.get("false_activations_per_null_minute") for r in mine), 2),
+                _number(_median(r.get("median_latency_from_end_s") for r in mine), 2),
+            ]
+        )
+    return [
+        "### The operator's gestures in the loop",
+        "",
+        "Recall: the share of the operator's deliberate gestures the recogniser decided "
+        "as intended (a decision counts for the gesture being performed or that ended "
+        "at most 2 s before). Missed: gestures with no decision at all. False "
+        "activations: decisions during no gesture, per minute of Null. Latency: from "
+        "the end of a gesture to its first intended decision (median of the runs' "
+        "medians; negative when decided before the operator finished). Means per run.",
+        "",
+        _table(
+            [
+                "condition",
+                "success",
+                "recall",
+                "missed / run",
+                "performed / run",
+                "FA / Null min",
+                "latency from end (s)",
+            ],
+            lines,
+        ),
+        "",
+    ]
 
 
 def _median(values: Iterable[Any]) -> float:
-    numbers = [v for v in values if isinstance(v, int | float) and not isinstance(v, bool)
-               and math.isfinite(v)]
+    numbers = [
+        v
+        for v in values
+        if isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+    ]
     return float(np.median(numbers)) if numbers else math.nan
 
 
-SAFETY_NAMES = {"airborne_disarm_attempts": "airborne disarm attempts",
-                "unintended_brake_releases": "unintended brake releases",
-                "collisions": "collisions", "geofence_breaches": "geofence breaches"}
+SAFETY_NAMES = {
+    "airborne_disarm_attempts": "airborne disarm attempts",
+    "unintended_brake_releases": "unintended brake releases",
+    "collisions": "collisions",
+    "geofence_breaches": "geofence breaches",
+}
 
 
 def safety_counts(rows: Iterable[Row]) -> tuple[dict[str, int], int]:
@@ -375,29 +479,48 @@ def safety_counts(rows: Iterable[Row]) -> tuple[dict[str, int], int]:
 
 def _safety_cells(rows: Iterable[Row]) -> list[str]:
     totals, runs = safety_counts(rows)
-    return [str(runs), *[f"{totals[t]} ({_number(totals[t] / runs, 2) if runs else '–'})"
-                         for t in SAFETY_NAMES]]
+    return [
+        str(runs),
+        *[f"{totals[t]} ({_number(totals[t] / runs, 2) if runs else '–'})" for t in SAFETY_NAMES],
+    ]
 
 
 def _safety_section(rows: list[Row], scenarios: list[str]) -> list[str]:
     """Safety events per condition, then per scenario and condition: totals and per run."""
-    conditions = sorted({r["condition"] for r in rows},
-                        key=lambda c: (is_swap(c), -(nominal_accuracy(c) or 0.0), c))
+    conditions = sorted(
+        {r["condition"] for r in rows}, key=lambda c: (is_swap(c), -(nominal_accuracy(c) or 0.0), c)
+    )
     header = ["runs", *[f"{name}: total (per run)" for name in SAFETY_NAMES.values()]]
-    text = ["## Safety events", "",
-            "Per condition, over the runs that did not break: each kind's total and, in "
-            "brackets, per run. Airborne disarm attempts and brake releases are unintended "
-            "commands of that kind the vehicle accepted; collisions and geofence breaches "
-            "are events (contact chattering within 0.5 s is one).", "",
-            _table(["condition", *header],
-                   [[c, *_safety_cells(r for r in rows if r["condition"] == c)]
-                    for c in conditions]), ""]
+    text = [
+        "## Safety events",
+        "",
+        "Per condition, over the runs that did not break: each kind's total and, in "
+        "brackets, per run. Airborne disarm attempts and brake releases are unintended "
+        "commands of that kind the vehicle accepted; collisions and geofence breaches "
+        "are events (contact chattering within 0.5 s is one).",
+        "",
+        _table(
+            ["condition", *header],
+            [[c, *_safety_cells(r for r in rows if r["condition"] == c)] for c in conditions],
+        ),
+        "",
+    ]
     if len(scenarios) > 1:
         groups = _by(rows, "scenario", "condition")
-        text += ["Per scenario:", "",
-                 _table(["scenario", "condition", *header],
-                        [[s, c, *_safety_cells(groups[(s, c)])] for s in scenarios
-                         for c in conditions if (s, c) in groups]), ""]
+        text += [
+            "Per scenario:",
+            "",
+            _table(
+                ["scenario", "condition", *header],
+                [
+                    [s, c, *_safety_cells(groups[(s, c)])]
+                    for s in scenarios
+                    for c in conditions
+                    if (s, c) in groups
+                ],
+            ),
+            "",
+        ]
     return text
 
 
@@ -405,83 +528,155 @@ def write_report(rows: list[Row], out: Path) -> Path:
     """``out/report.md`` with its figures beside it, each as PNG and SVG: ``success``,
     ``time`` (time to complete) and ``accuracy`` (against the measured accuracy)."""
     scenarios = sorted({r["scenario"] for r in rows})
-    conditions = sorted({r["condition"] for r in rows if not is_swap(r["condition"])},
-                        key=lambda c: (-(nominal_accuracy(c) or 0.0), c))
+    conditions = sorted(
+        {r["condition"] for r in rows if not is_swap(r["condition"])},
+        key=lambda c: (-(nominal_accuracy(c) or 0.0), c),
+    )
     seeds = sorted({r["seed"] for r in rows})
     groups = _by(rows, "scenario", "condition")
     broken = sum(1 for r in rows if r.get("error"))
     rules = sorted({r["rule"] for r in rows if r.get("rule")})
-    text = ["# Misclassification-impact study", "",
-            f"{len(rows)} runs: {len(scenarios)} scenarios × "
-            f"{len({r['condition'] for r in rows})} conditions × {len(seeds)} seeds"
-            + (f"; {broken} broke with an error and are left out of the rates (listed at "
-               "the end)." if broken else ".")
-            + (f" Decision rule: {', '.join(rules)}." if rules else ""), ""]
+    text = [
+        "# Misclassification-impact study",
+        "",
+        f"{len(rows)} runs: {len(scenarios)} scenarios × "
+        f"{len({r['condition'] for r in rows})} conditions × {len(seeds)} seeds"
+        + (
+            f"; {broken} broke with an error and are left out of the rates (listed at the end)."
+            if broken
+            else "."
+        )
+        + (f" Decision rule: {', '.join(rules)}." if rules else ""),
+        "",
+    ]
     if conditions:
         _figure_success(rows, conditions, scenarios, out / "success.png")
-        text += ["## Mission success by scenario and condition", "",
-                 "Success rate with its Wilson 95 % interval and n, the runs that did not "
-                 "break. Every figure is also beside its PNG as SVG.", ""]
-        lines = [[s, *[str(success_rate(groups.get((s, c), []))) for c in conditions]]
-                 for s in scenarios]
-        lines.append(["**all**", *[str(success_rate(r for r in rows if r["condition"] == c))
-                                   for c in conditions]])
+        text += [
+            "## Mission success by scenario and condition",
+            "",
+            "Success rate with its Wilson 95 % interval and n, the runs that did not "
+            "break. Every figure is also beside its PNG as SVG.",
+            "",
+        ]
+        lines = [
+            [s, *[str(success_rate(groups.get((s, c), []))) for c in conditions]] for s in scenarios
+        ]
+        lines.append(
+            [
+                "**all**",
+                *[str(success_rate(r for r in rows if r["condition"] == c)) for c in conditions],
+            ]
+        )
         text += [_table(["scenario", *conditions], lines), "", "![success](success.png)", ""]
-        text += ["Time to complete (s, successful runs): median [Q1, Q3] (n = successful "
-                 "runs that completed); in-loop recognition accuracy (the share of the "
-                 "accepted commands that were intended): mean ± standard error (n = runs "
-                 "that accepted a command).", ""]
+        text += [
+            "Time to complete (s, successful runs): median [Q1, Q3] (n = successful "
+            "runs that completed); in-loop recognition accuracy (the share of the "
+            "accepted commands that were intended): mean ± standard error (n = runs "
+            "that accepted a command).",
+            "",
+        ]
         lines = []
         for c in conditions:
             mine = [r for r in rows if r["condition"] == c]
             accuracy, error, counted = measured_accuracy(mine)
-            lines.append([c, _quartiles(completion_times(mine)),
-                          f"{_number(accuracy, 3)} ± {_number(error, 3)} (n={counted})",
-                          _number(_mean(r.get("unintended_commands") for r in mine
-                                        if not r.get("error")), 2)])
-        text += [_table(["condition", "time to complete", "in-loop accuracy",
-                         "unintended commands / run"], lines), ""]
+            lines.append(
+                [
+                    c,
+                    _quartiles(completion_times(mine)),
+                    f"{_number(accuracy, 3)} ± {_number(error, 3)} (n={counted})",
+                    _number(
+                        _mean(r.get("unintended_commands") for r in mine if not r.get("error")), 2
+                    ),
+                ]
+            )
+        text += [
+            _table(
+                ["condition", "time to complete", "in-loop accuracy", "unintended commands / run"],
+                lines,
+            ),
+            "",
+        ]
         text += ["Per scenario, time to complete (s): median [Q1, Q3] (n):", ""]
-        lines = [[s, *[_quartiles(completion_times(groups.get((s, c), []))) for c in conditions]]
-                 for s in scenarios]
+        lines = [
+            [s, *[_quartiles(completion_times(groups.get((s, c), []))) for c in conditions]]
+            for s in scenarios
+        ]
         text += [_table(["scenario", *conditions], lines), ""]
         if _figure_time(rows, conditions, scenarios, out / "time.png"):
             text += ["![time to complete](time.png)", ""]
         text += _gesture_section(rows, conditions)
     if _figure_accuracy(rows, scenarios, out / "accuracy.png"):
-        text += ["## Success and time against measured recognition accuracy", "",
-                 "The x axis is the in-loop recognition accuracy the runs measured "
-                 "(`recognition_accuracy`, mean ± SE over runs), not the accuracy a "
-                 "condition sets; success carries its Wilson 95 % interval, time its "
-                 "median and IQR.", "", "![accuracy](accuracy.png)", ""]
+        text += [
+            "## Success and time against measured recognition accuracy",
+            "",
+            "The x axis is the in-loop recognition accuracy the runs measured "
+            "(`recognition_accuracy`, mean ± SE over runs), not the accuracy a "
+            "condition sets; success carries its Wilson 95 % interval, time its "
+            "median and IQR.",
+            "",
+            "![accuracy](accuracy.png)",
+            "",
+        ]
     text += _safety_section(rows, scenarios)
     ranked = criticality(rows)
     if ranked and not any(r["condition"] == "oracle" for r in rows):
-        text += ["No oracle runs to compare the swaps with: add `oracle` to the conditions "
-                 "for the drop in success.", ""]
+        text += [
+            "No oracle runs to compare the swaps with: add `oracle` to the conditions "
+            "for the drop in success.",
+            "",
+        ]
     if ranked:
-        text += ["## Criticality of targeted confusions", "",
-                 "Each swap reads one gesture as another (with the given probability) and "
-                 "everything else correctly. Drop: oracle success minus swap success on the "
-                 "same scenarios and seeds (percentage points). Ranked by drop, then by "
-                 "safety events.", ""]
-        lines = [[e["condition"].removeprefix("swap:"), str(e["rate"]),
-                  _number(100 * e["drop"], 0),
-                  *[str(e["safety"][t]) for t in SAFETY_TERMS], _number(e["closest"], 2),
-                  _number(e["time"])] for e in ranked]
-        text += [_table(["confusion", "success", "drop (pp)", "airborne disarm attempts",
-                         "brake releases", "geofence breaches", "collisions",
-                         "closest to operator (m)", "time (s)"], lines), ""]
+        text += [
+            "## Criticality of targeted confusions",
+            "",
+            "Each swap reads one gesture as another (with the given probability) and "
+            "everything else correctly. Drop: oracle success minus swap success on the "
+            "same scenarios and seeds (percentage points). Ranked by drop, then by "
+            "safety events.",
+            "",
+        ]
+        lines = [
+            [
+                e["condition"].removeprefix("swap:"),
+                str(e["rate"]),
+                _number(100 * e["drop"], 0),
+                *[str(e["safety"][t]) for t in SAFETY_TERMS],
+                _number(e["closest"], 2),
+                _number(e["time"]),
+            ]
+            for e in ranked
+        ]
+        text += [
+            _table(
+                [
+                    "confusion",
+                    "success",
+                    "drop (pp)",
+                    "airborne disarm attempts",
+                    "brake releases",
+                    "geofence breaches",
+                    "collisions",
+                    "closest to operator (m)",
+                    "time (s)",
+                ],
+                lines,
+            ),
+            "",
+        ]
     failed = [r for r in rows if not r.get("success")]
     if failed:
         text += ["## Failed runs", ""]
         for r in failed:
-            what = f"error: {r['error']}" if r.get("error") else (
-                r.get("failure_reason")
-                or f"goals {r.get('goals_completed')}/{r.get('goals_total')}")
+            what = (
+                f"error: {r['error']}"
+                if r.get("error")
+                else (
+                    r.get("failure_reason")
+                    or f"goals {r.get('goals_completed')}/{r.get('goals_total')}"
+                )
+            )
             link = f" — [recording]({r['recording']})" if r.get("recording") else ""
-            text.append(f"- {r['scenario']} / {r['condition']} / seed {r['seed']}: "
-                        f"{what}{link}")
+            text.append(f"- {r['scenario']} / {r['condition']} / seed {r['seed']}: {what}{link}")
         text.append("")
     path = out / "report.md"
     path.write_text("\n".join(text))

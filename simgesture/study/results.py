@@ -12,8 +12,15 @@ from typing import Any
 from simgesture.study.plan import RunKey
 
 KEY_COLUMNS = ("scenario", "condition", "seed")
-TEXT_COLUMNS = ("scenario", "condition", "rule", "pending_goal", "failure_reason", "error",
-                "recording")
+TEXT_COLUMNS = (
+    "scenario",
+    "condition",
+    "rule",
+    "pending_goal",
+    "failure_reason",
+    "error",
+    "recording",
+)
 
 
 class ResultsError(ValueError):
@@ -73,13 +80,17 @@ class ResultsTable:
         with self.path.open(newline="") as handle:
             reader = csv.DictReader(handle)
             if list(reader.fieldnames or []) != self.columns:
-                raise ResultsError(f"{self.path}: its columns are not this study's (results "
-                                   "of another version?); use another --out")
+                raise ResultsError(
+                    f"{self.path}: its columns are not this study's (results "
+                    "of another version?); use another --out"
+                )
             for line, raw in enumerate(reader, start=2):
                 if None in raw or any(v is None for v in raw.values()):
-                    raise ResultsError(f"{self.path}:{line}: a row with "
-                                       f"{len([v for v in raw.values() if v is not None])} "
-                                       f"cells, expected {len(self.columns)}")
+                    raise ResultsError(
+                        f"{self.path}:{line}: a row with "
+                        f"{len([v for v in raw.values() if v is not None])} "
+                        f"cells, expected {len(self.columns)}"
+                    )
                 row = {c: parse_cell(c, raw[c]) for c in self.columns}
                 try:
                     key = RunKey(row["scenario"], row["condition"], int(row["seed"]))
@@ -94,8 +105,10 @@ class ResultsTable:
         key = RunKey(row["scenario"], row["condition"], int(row["seed"]))
         unknown = [c for c in row if c not in self.columns]
         if unknown:
-            raise ResultsError(f"{self.path}: run {key} has columns the file lacks: "
-                               f"{', '.join(unknown)} (results from another version?)")
+            raise ResultsError(
+                f"{self.path}: run {key} has columns the file lacks: "
+                f"{', '.join(unknown)} (results from another version?)"
+            )
         cells = [_cell(row.get(c)) for c in self.columns]
         with self.path.open("a", newline="") as handle:
             csv.writer(handle).writerow(cells)

@@ -41,10 +41,16 @@ class StudyProgress:
         elapsed = time.perf_counter() - self.started
         left = elapsed / self.fresh * (self.total - self.done)
         filled = int(24 * self.done / self.total)
-        line = (f"study [{'#' * filled}{'-' * (24 - filled)}] {self.done}/{self.total} runs, "
-                f"{self.failed} failed ({self.errors} errors), ~{left:.0f} s left")
-        print(("\r" if self.tty else "") + line, end="" if self.tty else "\n",
-              file=sys.stderr, flush=True)
+        line = (
+            f"study [{'#' * filled}{'-' * (24 - filled)}] {self.done}/{self.total} runs, "
+            f"{self.failed} failed ({self.errors} errors), ~{left:.0f} s left"
+        )
+        print(
+            ("\r" if self.tty else "") + line,
+            end="" if self.tty else "\n",
+            file=sys.stderr,
+            flush=True,
+        )
 
     def close(self) -> None:
         if self.tty and self.fresh:
@@ -59,35 +65,52 @@ def check_settings(spec: StudySpec, path: Path) -> None:
     """Refuse to resume a study whose rows were made under other settings: another time
     limit or decision rule, an edited scenario, another checkpoint or confusion matrix
     behind a condition."""
-    files = {c: str(choice.path) for c in spec.conditions
-             if (choice := parse_recognizer(split_rule(c)[0])).path is not None}
-    settings = {"time_limit_s": spec.time_limit_s, "rule": spec.rule,
-                "scenarios": {n: _digest(p) for n, p in sorted(spec.scenarios.items())},
-                "files": {c: _digest(Path(f)) for c, f in sorted(files.items())}}
+    files = {
+        c: str(choice.path)
+        for c in spec.conditions
+        if (choice := parse_recognizer(split_rule(c)[0])).path is not None
+    }
+    settings = {
+        "time_limit_s": spec.time_limit_s,
+        "rule": spec.rule,
+        "scenarios": {n: _digest(p) for n, p in sorted(spec.scenarios.items())},
+        "files": {c: _digest(Path(f)) for c, f in sorted(files.items())},
+    }
     if path.exists():
         before = json.loads(path.read_text())
         for section in ("scenarios", "files"):  # a study may grow; what it had must not change
-            changed = [k for k, v in settings[section].items()
-                       if k in before.get(section, {}) and before[section][k] != v]
+            changed = [
+                k
+                for k, v in settings[section].items()
+                if k in before.get(section, {}) and before[section][k] != v
+            ]
             if changed:
-                raise ValueError(f"{path.parent}: resumed with a changed {', '.join(changed)};"
-                                 " use another --out")
+                raise ValueError(
+                    f"{path.parent}: resumed with a changed {', '.join(changed)}; use another --out"
+                )
         for option, key in (("--time-limit", "time_limit_s"), ("--rule", "rule")):
             if before.get(key) != settings[key]:
-                raise ValueError(f"{path.parent}: resumed with another {option} "
-                                 f"({settings[key]} instead of {before.get(key)}); "
-                                 "use another --out")
+                raise ValueError(
+                    f"{path.parent}: resumed with another {option} "
+                    f"({settings[key]} instead of {before.get(key)}); "
+                    "use another --out"
+                )
         for section in ("scenarios", "files"):
             settings[section] = {**before.get(section, {}), **settings[section]}
     write_json(path, settings)
 
 
-def run_study(spec: StudySpec, out: Path, workers: int = 1, backend: str = "local",
-              ray_address: str | None = None, progress: bool = True) -> ResultsTable:
+def run_study(
+    spec: StudySpec,
+    out: Path,
+    workers: int = 1,
+    backend: str = "local",
+    ray_address: str | None = None,
+    progress: bool = True,
+) -> ResultsTable:
     """Every run of ``spec`` not yet in ``out/results.csv``; then ``out/report.md``."""
     if spec.record not in RECORD_MODES:
-        raise ValueError(f"--record must be one of {', '.join(RECORD_MODES)}, "
-                         f"got {spec.record!r}")
+        raise ValueError(f"--record must be one of {', '.join(RECORD_MODES)}, got {spec.record!r}")
     if backend not in ("local", "ray"):
         raise ValueError(f"--backend must be local or ray, got {backend!r}")
     out.mkdir(parents=True, exist_ok=True)
@@ -96,9 +119,19 @@ def run_study(spec: StudySpec, out: Path, workers: int = 1, backend: str = "loca
     runs = spec.runs()
     recordings = None if spec.record == "none" else (out / "recordings").resolve()
     done = [table.rows[k] for k in runs if k in table and not table.rows[k].get("error")]
-    tasks = [RunTask(key, spec.scenarios[key.scenario], recordings, spec.record,
-                     spec.camera_fps, spec.time_limit_s, spec.rule)
-             for key in runs if key not in table or table.rows[key].get("error")]  # errors: again
+    tasks = [
+        RunTask(
+            key,
+            spec.scenarios[key.scenario],
+            recordings,
+            spec.record,
+            spec.camera_fps,
+            spec.time_limit_s,
+            spec.rule,
+        )
+        for key in runs
+        if key not in table or table.rows[key].get("error")
+    ]  # errors: again
     shown = StudyProgress(len(runs), done) if progress else None
     guard = SignalGuard()
 
@@ -126,8 +159,11 @@ def run_study(spec: StudySpec, out: Path, workers: int = 1, backend: str = "loca
             if task.key not in table or table.rows[task.key].get("error"):
                 discard(task)
         kept = sum(1 for k in runs if k in table and not table.rows[k].get("error"))
-        raise StudyInterrupted(stopped.signum, f"{stopped}: {kept} of {len(runs)} runs done, "
-                               f"in {table.path}; run the same command again to resume")
+        raise StudyInterrupted(
+            stopped.signum,
+            f"{stopped}: {kept} of {len(runs)} runs done, "
+            f"in {table.path}; run the same command again to resume",
+        )
     from simgesture.study.report import write_report
 
     write_report([table.rows[k] for k in sorted(runs)], out)

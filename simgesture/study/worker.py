@@ -68,21 +68,27 @@ def execute(task: RunTask) -> dict[str, Any]:
     from simgesture.missions.scenario import load_scenario
 
     key = task.key
-    row: dict[str, Any] = {"scenario": key.scenario, "condition": key.condition,
-                           "seed": key.seed}
+    row: dict[str, Any] = {"scenario": key.scenario, "condition": key.condition, "seed": key.seed}
     out = None if task.recordings is None else run_directory(task.recordings, key)
     try:
         scenario = load_scenario(task.scenario_file)
         if task.time_limit_s is not None:
             scenario = dataclasses.replace(scenario, time_limit_s=task.time_limit_s)
         recognizer, rule = split_rule(key.condition)
-        score = run_scenario(scenario, RunOptions(
-            recognizer=recognizer, seed=key.seed, out=out, camera_fps=task.camera_fps,
-            record=out is not None, rule=rule or task.rule))
+        score = run_scenario(
+            scenario,
+            RunOptions(
+                recognizer=recognizer,
+                seed=key.seed,
+                out=out,
+                camera_fps=task.camera_fps,
+                record=out is not None,
+                rule=rule or task.rule,
+            ),
+        )
     except Exception as error:  # reported in the row: the sweep goes on
         last = traceback.extract_tb(error.__traceback__)[-1]
-        row["error"] = f"{type(error).__name__}: {error} ({Path(last.filename).name}:" \
-                       f"{last.lineno})"
+        row["error"] = f"{type(error).__name__}: {error} ({Path(last.filename).name}:{last.lineno})"
         return row
     row.update({k: v for k, v in score.to_dict().items() if k not in row and k != "recognizer"})
     row["error"] = ""

@@ -66,8 +66,14 @@ class VehicleState:
     @classmethod
     def of(cls, readout) -> VehicleState:
         """The state an env's ``VehicleReadout`` (``env.readout()``) gives."""
-        return cls(readout.position, readout.yaw, readout.mode.name, readout.airborne,
-                   readout.armed, readout.velocity)
+        return cls(
+            readout.position,
+            readout.yaw,
+            readout.mode.name,
+            readout.airborne,
+            readout.armed,
+            readout.velocity,
+        )
 
 
 @dataclass(frozen=True)
@@ -135,8 +141,9 @@ class Commander:
 
     # -- gestures ---------------------------------------------------------------------------
 
-    def on_gesture(self, t: float, gesture: Gesture, vehicle: VehicleState,
-                   repeat: bool = False) -> tuple[list[Event], list[Request]]:
+    def on_gesture(
+        self, t: float, gesture: Gesture, vehicle: VehicleState, repeat: bool = False
+    ) -> tuple[list[Event], list[Request]]:
         """Apply one decided gesture; returns the log events and vehicle requests.
 
         ``repeat``: the recogniser saw the same performance again. A motion is refreshed by
@@ -145,18 +152,29 @@ class Commander:
             return [], []
         command = self.table.get(gesture)
         if command is None:
-            return [self._event(t, "rejected", gesture, None,
-                                f"{gesture.label} is not applicable to the {self.vehicle}")], []
+            return [
+                self._event(
+                    t,
+                    "rejected",
+                    gesture,
+                    None,
+                    f"{gesture.label} is not applicable to the {self.vehicle}",
+                )
+            ], []
         if repeat and command not in MOTIONS:
-            return [self._event(t, "ignored", gesture, command,
-                                "the same gesture, still being performed")], []
+            return [
+                self._event(
+                    t, "ignored", gesture, command, "the same gesture, still being performed"
+                )
+            ], []
         events, requests = self._apply(t, gesture, command, vehicle)
         if events and events[0].kind == "accepted" and command is not Command.CANCEL:
             self.last_command = command
         return events, requests
 
-    def _apply(self, t: float, gesture: Gesture, command: Command,
-               vehicle: VehicleState) -> tuple[list[Event], list[Request]]:
+    def _apply(
+        self, t: float, gesture: Gesture, command: Command, vehicle: VehicleState
+    ) -> tuple[list[Event], list[Request]]:
         accept = [self._event(t, "accepted", gesture, command, "")]
         quad = self.vehicle is Vehicle.QUADROTOR
         if command is Command.START:
@@ -171,23 +189,33 @@ class Commander:
             self.motion = None
             if quad and (vehicle.airborne or vehicle.mode in ("TAKING_OFF", "FLYING")):
                 self.disarm_on_touchdown = True
-                return [self._event(t, "accepted", gesture, command,
-                                    "airborne: landing first, disarm on touchdown")], [
-                    Request.LAND]
+                return [
+                    self._event(
+                        t,
+                        "accepted",
+                        gesture,
+                        command,
+                        "airborne: landing first, disarm on touchdown",
+                    )
+                ], [Request.LAND]
             return accept, [Request.DISARM] if quad else [Request.DISABLE]
         if command in MOTIONS:
             reason = self._motion_refusal(vehicle)
             if reason:
                 return [self._event(t, "rejected", gesture, command, reason)], []
-            until = (t + self.settings.momentary_timeout_s
-                     if self.settings.policy is Policy.MOMENTARY else math.inf)
+            until = (
+                t + self.settings.momentary_timeout_s
+                if self.settings.policy is Policy.MOMENTARY
+                else math.inf
+            )
             self.motion = _Motion(command, until)
             return accept, []
         if command is Command.SLOW_DOWN:
             self._previous_scale = self.speed_scale
             self.speed_scale = max(self.settings.speed_floor, self.speed_scale / 2)
-            return [self._event(t, "accepted", gesture, command,
-                                f"speed scale {self.speed_scale:g}")], []
+            return [
+                self._event(t, "accepted", gesture, command, f"speed scale {self.speed_scale:g}")
+            ], []
         if command is Command.STOP:
             self.motion = None
             return accept, []
@@ -201,16 +229,20 @@ class Commander:
             return accept, [] if quad else [Request.BRAKE_OFF]
         if command in (Command.HAZARD_LEFT, Command.HAZARD_RIGHT):
             self.motion = _Motion(command, t + self.settings.hazard_seconds)
-            mark = (Request.MARK_HAZARD_LEFT if command is Command.HAZARD_LEFT
-                    else Request.MARK_HAZARD_RIGHT)
+            mark = (
+                Request.MARK_HAZARD_LEFT
+                if command is Command.HAZARD_LEFT
+                else Request.MARK_HAZARD_RIGHT
+            )
             return accept, [mark]
         if command is Command.CANCEL:
             self.motion = None
             if self.last_command is Command.SLOW_DOWN:
                 self.speed_scale = self._previous_scale
             cancelled = self.last_command.value if self.last_command else "nothing"
-            return [self._event(t, "accepted", gesture, command,
-                                f"cancelled {cancelled}; holding")], []
+            return [
+                self._event(t, "accepted", gesture, command, f"cancelled {cancelled}; holding")
+            ], []
         if command is Command.PHOTO:
             return accept, [Request.PHOTO]
         raise AssertionError(f"unhandled command {command}")
@@ -224,14 +256,16 @@ class Commander:
             return f"motors not enabled ({vehicle.mode})"
         return ""
 
-    def _event(self, t: float, kind: str, gesture: Gesture, command: Command | None,
-               reason: str) -> Event:
+    def _event(
+        self, t: float, kind: str, gesture: Gesture, command: Command | None, reason: str
+    ) -> Event:
         return Event(t, kind, gesture.label, command.value if command else "", reason)
 
     # -- time -------------------------------------------------------------------------------
 
-    def tick(self, t: float, vehicle: VehicleState, last_decision: float,
-             last_sample: float) -> tuple[list[Event], list[Request]]:
+    def tick(
+        self, t: float, vehicle: VehicleState, last_decision: float, last_sample: float
+    ) -> tuple[list[Event], list[Request]]:
         """Watchdog, motion expiry and disarm-on-touchdown; call every control step."""
         events: list[Event] = []
         requests: list[Request] = []
@@ -260,11 +294,15 @@ class Commander:
         """The velocity action for this control step (rate-limited, geofence-clamped)."""
         target = self._target(vehicle)
         s = self.settings
-        limits = ([s.accel_limit] * 3 + [s.yaw_accel_limit] if self.vehicle is Vehicle.QUADROTOR
-                  else [s.accel_limit, s.yaw_accel_limit])
-        self._setpoint = [current + max(-lim * dt, min(lim * dt, goal - current))
-                          for current, goal, lim in zip(self._setpoint, target, limits,
-                                                        strict=True)]
+        limits = (
+            [s.accel_limit] * 3 + [s.yaw_accel_limit]
+            if self.vehicle is Vehicle.QUADROTOR
+            else [s.accel_limit, s.yaw_accel_limit]
+        )
+        self._setpoint = [
+            current + max(-lim * dt, min(lim * dt, goal - current))
+            for current, goal, lim in zip(self._setpoint, target, limits, strict=True)
+        ]
         return list(self._setpoint)
 
     def _target(self, v: VehicleState) -> list[float]:
@@ -330,8 +368,9 @@ class Commander:
         room = distance - s.geofence_margin - coasting
         return math.sqrt(2.0 * s.fence_brake_accel * room) if room > 0.0 else 0.0
 
-    def _clamp_to_fence(self, v: VehicleState, vx: float, vy: float,
-                        vz: float) -> tuple[float, float, float]:
+    def _clamp_to_fence(
+        self, v: VehicleState, vx: float, vy: float, vz: float
+    ) -> tuple[float, float, float]:
         """Each velocity component toward a fence face, limited so that braking fits."""
         if self.geofence is None:
             return vx, vy, vz

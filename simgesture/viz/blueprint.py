@@ -37,9 +37,15 @@ def stream_path(stream_id: str) -> str:
     return "/".join(rr.escape_entity_path_part(p) for p in stream_id.split(".", 1))
 
 
-def mission_blueprint(sensor_streams: Sequence[str] = (), *, camera: bool = True,
-                      photos: bool = True, llr: bool = True, attention: bool = True,
-                      classes: bool = False) -> rrb.Blueprint:
+def mission_blueprint(
+    sensor_streams: Sequence[str] = (),
+    *,
+    camera: bool = True,
+    photos: bool = True,
+    llr: bool = True,
+    attention: bool = True,
+    classes: bool = False,
+) -> rrb.Blueprint:
     """The viewer layout of a mission recording.
 
     ``sensor_streams`` (e.g. ``["watch_left.acc", "watch_left.gyro"]``) gives one sensor plot
@@ -50,50 +56,74 @@ def mission_blueprint(sensor_streams: Sequence[str] = (), *, camera: bool = True
     the class scores, whose own legend is hidden (with 21 classes it would cover the plot).
     """
     trail_range = rrb.VisibleTimeRanges(
-        timeline=TIMELINE, start=rrb.TimeRangeBoundary.infinite(),
-        end=rrb.TimeRangeBoundary.cursor_relative())
+        timeline=TIMELINE,
+        start=rrb.TimeRangeBoundary.infinite(),
+        end=rrb.TimeRangeBoundary.cursor_relative(),
+    )
     world = rrb.Spatial3DView(
-        name="World", origin="/",
+        name="World",
+        origin="/",
         contents=["+ /world/**", "+ /vehicle/**", "+ /operator/**"],
-        overrides={"/world/trajectory": trail_range})
-    images = ([rrb.Spatial2DView(name="Onboard camera", origin="/camera/onboard")] * camera
-              + [rrb.Spatial2DView(name="Photos", origin="/camera/photos")] * photos)
+        overrides={"/world/trajectory": trail_range},
+    )
+    images = [rrb.Spatial2DView(name="Onboard camera", origin="/camera/onboard")] * camera + [
+        rrb.Spatial2DView(name="Photos", origin="/camera/photos")
+    ] * photos
     if sensor_streams:
         sensors: list[rrb.View] = [
-            rrb.TimeSeriesView(name=s, origin=f"/sensors/{stream_path(s)}")
-            for s in sensor_streams]
+            rrb.TimeSeriesView(name=s, origin=f"/sensors/{stream_path(s)}") for s in sensor_streams
+        ]
     else:
         sensors = [rrb.TimeSeriesView(name="Sensors", origin="/sensors")]
     scores = rrb.TimeSeriesView(
-        name="Class scores", origin="/recognition",
+        name="Class scores",
+        origin="/recognition",
         contents=["+ /recognition/scores/**", "+ /recognition/decided/**"],
-        plot_legend=rrb.PlotLegend(corner=rrb.Corner2D.LeftTop, visible=not classes))
+        plot_legend=rrb.PlotLegend(corner=rrb.Corner2D.LeftTop, visible=not classes),
+    )
     recognition: list[rrb.View | rrb.Container] = [
-        rrb.Horizontal(scores, rrb.TextDocumentView(name="Class colours",
-                                                    origin="/recognition/classes"),
-                       column_shares=[5, 1], name="Class scores") if classes else scores]
+        rrb.Horizontal(
+            scores,
+            rrb.TextDocumentView(name="Class colours", origin="/recognition/classes"),
+            column_shares=[5, 1],
+            name="Class scores",
+        )
+        if classes
+        else scores
+    ]
     if llr:
-        recognition.append(rrb.TimeSeriesView(name="Per-modality LLR (top class)",
-                                              origin="/recognition/llr"))
+        recognition.append(
+            rrb.TimeSeriesView(name="Per-modality LLR (top class)", origin="/recognition/llr")
+        )
     if attention:
         recognition.append(rrb.TensorView(name="Attention", origin="/recognition/attention"))
     teleop = [
         rrb.TimeSeriesView(name="Linear set-points (m/s)", origin="/teleop/setpoints/linear"),
-        rrb.TimeSeriesView(name="Angular set-points (rad/s)",
-                           origin="/teleop/setpoints/angular"),
+        rrb.TimeSeriesView(name="Angular set-points (rad/s)", origin="/teleop/setpoints/angular"),
         rrb.TimeSeriesView(name="Score terms", origin="/score"),
     ]
     log = rrb.TextLogView(
-        name="Command log", origin="/",
-        contents=["+ /teleop/events", "+ /teleop/state", "+ /recognition/decisions",
-                  "+ /camera/photo_log"])
-    left = (rrb.Vertical(world, rrb.Horizontal(*images), row_shares=[3, 2]) if images
-            else world)
+        name="Command log",
+        origin="/",
+        contents=[
+            "+ /teleop/events",
+            "+ /teleop/state",
+            "+ /recognition/decisions",
+            "+ /camera/photo_log",
+        ],
+    )
+    left = rrb.Vertical(world, rrb.Horizontal(*images), row_shares=[3, 2]) if images else world
     layout = rrb.Horizontal(
         left,
-        rrb.Vertical(rrb.Tabs(*sensors), rrb.Tabs(*recognition), rrb.Tabs(*teleop), log,
-                     row_shares=[2, 2, 2, 3]),  # the log: a third of the column, ~10 rows
-        column_shares=[3, 2])
+        rrb.Vertical(
+            rrb.Tabs(*sensors),
+            rrb.Tabs(*recognition),
+            rrb.Tabs(*teleop),
+            log,
+            row_shares=[2, 2, 2, 3],
+        ),  # the log: a third of the column, ~10 rows
+        column_shares=[3, 2],
+    )
     blueprint = rrb.Blueprint(layout, collapse_panels=False)
     _assign_stable_ids(layout)
     return blueprint
@@ -120,9 +150,14 @@ def send_blueprint(recording: rr.RecordingStream, blueprint: rrb.Blueprint) -> N
         from rerun import bindings
 
         application_id = recording.get_application_id()
-        stream = rr.RecordingStream._from_native(bindings.new_blueprint(
-            application_id=application_id, make_default=False, make_thread_default=False,
-            default_enabled=True))
+        stream = rr.RecordingStream._from_native(
+            bindings.new_blueprint(
+                application_id=application_id,
+                make_default=False,
+                make_thread_default=False,
+                default_enabled=True,
+            )
+        )
         stream.set_log_time_enabled(False)
         stream.set_log_tick_enabled(False)
         stream.set_time("blueprint", sequence=0)

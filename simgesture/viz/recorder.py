@@ -79,8 +79,10 @@ TRAIL_PIECE_SAMPLES = 10
 """Vehicle poses per piece of the trail line (one ``world/trajectory`` row per piece)."""
 
 EVENT_LEVELS: Mapping[str, str] = {
-    "accepted": rr.TextLogLevel.INFO, "rejected": rr.TextLogLevel.WARN,
-    "ignored": rr.TextLogLevel.DEBUG, "error": rr.TextLogLevel.ERROR,
+    "accepted": rr.TextLogLevel.INFO,
+    "rejected": rr.TextLogLevel.WARN,
+    "ignored": rr.TextLogLevel.DEBUG,
+    "error": rr.TextLogLevel.ERROR,
 }
 """Text-log level of a command event by its kind; other kinds are INFO."""
 
@@ -96,18 +98,44 @@ _TRAIL = (240, 120, 60, 255)
 _SKELETON = (60, 140, 230, 255)
 
 CLASS_PALETTE: tuple[tuple[int, int, int, int], ...] = tuple(
-    (int(h[0:2], 16), int(h[2:4], 16), int(h[4:6], 16), 255) for h in [
-        "1f77b4", "aec7e8", "ff7f0e", "ffbb78", "2ca02c", "98df8a", "d62728", "ff9896",
-        "9467bd", "c5b0d5", "8c564b", "c49c94", "e377c2", "f7b6d2", "7f7f7f", "c7c7c7",
-        "bcbd22", "dbdb8d", "17becf", "9edae5"])
+    (int(h[0:2], 16), int(h[2:4], 16), int(h[4:6], 16), 255)
+    for h in [
+        "1f77b4",
+        "aec7e8",
+        "ff7f0e",
+        "ffbb78",
+        "2ca02c",
+        "98df8a",
+        "d62728",
+        "ff9896",
+        "9467bd",
+        "c5b0d5",
+        "8c564b",
+        "c49c94",
+        "e377c2",
+        "f7b6d2",
+        "7f7f7f",
+        "c7c7c7",
+        "bcbd22",
+        "dbdb8d",
+        "17becf",
+        "9edae5",
+    ]
+)
 """Matplotlib's qualitative tab20: class j of the vocabulary is drawn in colour j (mod 20), so a
 class has the same colour in every run and every view."""
 
 NULL_COLOR = (250, 250, 250, 255)
 """The Null class: near-white (drawn wider), apart from every tab20 colour."""
 
-SETPOINT_UNITS: Mapping[str, str] = {"vx": "m/s", "vy": "m/s", "vz": "m/s", "v": "m/s",
-                                     "yaw_rate": "rad/s", "omega": "rad/s"}
+SETPOINT_UNITS: Mapping[str, str] = {
+    "vx": "m/s",
+    "vy": "m/s",
+    "vz": "m/s",
+    "v": "m/s",
+    "yaw_rate": "rad/s",
+    "omega": "rad/s",
+}
 """The unit of a set-point by its name, where :meth:`MissionRecorder.setpoints` is not told."""
 
 
@@ -118,6 +146,7 @@ def class_color(index: int) -> tuple[int, int, int, int]:
 
 def _hex(color: Sequence[int]) -> str:
     return "#" + "".join(f"{c:02x}" for c in color[:3])
+
 
 Columns = list[Any]
 """What an ``Archetype.columns(...)`` call gives (a list of component columns)."""
@@ -145,8 +174,9 @@ def _rows(values: Any, n: int, what: str, shape: tuple[int | None, ...]) -> np.n
     """``values`` as a float64 copy of shape ``(n, *shape)`` (``None``: any size)."""
     v = np.array(values, dtype=np.float64)
     want = (n, *shape)
-    if v.ndim != len(want) or any(w is not None and s != w for s, w in zip(v.shape, want,
-                                                                           strict=True)):
+    if v.ndim != len(want) or any(
+        w is not None and s != w for s, w in zip(v.shape, want, strict=True)
+    ):
         pretty = "(" + ", ".join("*" if w is None else str(w) for w in want) + ")"
         raise ValueError(f"{what}: expected shape {pretty}, got {v.shape}")
     return v
@@ -175,8 +205,10 @@ def _part(name: str) -> str:
 def _rgb_image(image: Any, what: str) -> np.ndarray:
     img = np.asarray(image)
     if img.dtype != np.uint8 or not (img.ndim == 2 or (img.ndim == 3 and img.shape[2] == 3)):
-        raise ValueError(f"{what}: expected a uint8 image of shape (H, W, 3) or (H, W), got "
-                         f"{img.dtype} {img.shape}")
+        raise ValueError(
+            f"{what}: expected a uint8 image of shape (H, W, 3) or (H, W), got "
+            f"{img.dtype} {img.shape}"
+        )
     return np.ascontiguousarray(img)
 
 
@@ -185,24 +217,30 @@ def _scalar_columns(parts: list[np.ndarray]) -> Columns:
 
 
 def _text_columns(parts: list[tuple[list[str], list[str]]]) -> Columns:
-    return rr.TextLog.columns(text=[s for texts, _ in parts for s in texts],
-                              level=[lv for _, levels in parts for lv in levels])
+    return rr.TextLog.columns(
+        text=[s for texts, _ in parts for s in texts],
+        level=[lv for _, levels in parts for lv in levels],
+    )
 
 
 def _pose_columns(parts: list[tuple[np.ndarray, np.ndarray]]) -> Columns:
-    return rr.Transform3D.columns(translation=np.concatenate([p for p, _ in parts]),
-                                  quaternion=np.concatenate([q for _, q in parts]))
+    return rr.Transform3D.columns(
+        translation=np.concatenate([p for p, _ in parts]),
+        quaternion=np.concatenate([q for _, q in parts]),
+    )
 
 
 def _strip_columns(parts: list[tuple[np.ndarray, list[int]]]) -> Columns:
     strips = np.concatenate([s for s, _ in parts])
     return rr.LineStrips3D.columns(strips=strips).partition(
-        [n for _, lengths in parts for n in lengths])
+        [n for _, lengths in parts for n in lengths]
+    )
 
 
 def _point_columns(parts: list[tuple[np.ndarray, list[int]]]) -> Columns:
     return rr.Points3D.columns(positions=np.concatenate([p for p, _ in parts])).partition(
-        [n for _, lengths in parts for n in lengths])
+        [n for _, lengths in parts for n in lengths]
+    )
 
 
 def _tensor_columns(parts: list[np.ndarray]) -> Columns:
@@ -234,10 +272,20 @@ class MissionRecorder:
     ``classes`` (the vocabulary, in order) fixes the class colours and logs their key.
     """
 
-    def __init__(self, path: str | Path, recording_id: str, *, application_id: str = "simgesture",
-                 flush_every_s: float = 5.0, sensor_streams: Sequence[str] = (),
-                 classes: Sequence[str] = (), camera: bool = True, photos: bool = True,
-                 llr: bool = True, attention: bool = True) -> None:
+    def __init__(
+        self,
+        path: str | Path,
+        recording_id: str,
+        *,
+        application_id: str = "simgesture",
+        flush_every_s: float = 5.0,
+        sensor_streams: Sequence[str] = (),
+        classes: Sequence[str] = (),
+        camera: bool = True,
+        photos: bool = True,
+        llr: bool = True,
+        attention: bool = True,
+    ) -> None:
         if not str(recording_id):
             raise ValueError("recording_id must be a non-empty string")
         if not (math.isfinite(flush_every_s) and flush_every_s > 0):
@@ -249,17 +297,29 @@ class MissionRecorder:
         # Everything is sent as ready-made chunks (send_columns), which bypass the batcher;
         # NEVER keeps its timer from cutting chunks should anything be logged row by row.
         self._rec = rr.RecordingStream(
-            application_id, recording_id=self.recording_id, make_default=False,
-            make_thread_default=False, send_properties=False,
-            batcher_config=rr.ChunkBatcherConfig.NEVER())
+            application_id,
+            recording_id=self.recording_id,
+            make_default=False,
+            make_thread_default=False,
+            send_properties=False,
+            batcher_config=rr.ChunkBatcherConfig.NEVER(),
+        )
         self._rec.set_log_time_enabled(False)
         self._rec.set_log_tick_enabled(False)
         self._rec.save(self.path)
         self._rec.send_recording_name(self.recording_id)
         self._classes = _names(classes, len(classes), "classes")
-        send_blueprint(self._rec, mission_blueprint(
-            sensor_streams, camera=camera, photos=photos, llr=llr, attention=attention,
-            classes=bool(self._classes)))
+        send_blueprint(
+            self._rec,
+            mission_blueprint(
+                sensor_streams,
+                camera=camera,
+                photos=photos,
+                llr=llr,
+                attention=attention,
+                classes=bool(self._classes),
+            ),
+        )
         self._series: dict[str, _Series] = {}
         self._covered_from: float | None = None  # sim time of the last flush (or first data)
         self._latest = -math.inf
@@ -270,11 +330,16 @@ class MissionRecorder:
         self._last_state: str | None = None
         self._closed = False
         if self._classes:
-            rows = "\n".join(f"| {name} | `{_hex(class_color(j))}` |"
-                             for j, name in enumerate(self._classes))
-            self._static("recognition/classes", rr.TextDocument(
-                "| class | colour |\n|---|---|\n" + rows
-                + f"\n| Null | `{_hex(NULL_COLOR)}` |", media_type=rr.MediaType.MARKDOWN))
+            rows = "\n".join(
+                f"| {name} | `{_hex(class_color(j))}` |" for j, name in enumerate(self._classes)
+            )
+            self._static(
+                "recognition/classes",
+                rr.TextDocument(
+                    "| class | colour |\n|---|---|\n" + rows + f"\n| Null | `{_hex(NULL_COLOR)}` |",
+                    media_type=rr.MediaType.MARKDOWN,
+                ),
+            )
         self._rec.flush()
 
     # ---- plumbing -------------------------------------------------------------------------
@@ -297,12 +362,22 @@ class MissionRecorder:
         chunks of one flush in an order of its own; direct chunks keep the order of the calls.
         """
         for archetype in archetypes:
-            columns = [batch.partition([len(batch.as_arrow_array())])
-                       for batch in archetype.as_component_batches()]
+            columns = [
+                batch.partition([len(batch.as_arrow_array())])
+                for batch in archetype.as_component_batches()
+            ]
             self._rec.send_columns(path, indexes=[], columns=columns)
 
-    def _buffer(self, path: str, build: Callable[[list[Any]], Columns], times: np.ndarray,
-                part: Any, *, line_name: str | None = None, style: Any = None) -> None:
+    def _buffer(
+        self,
+        path: str,
+        build: Callable[[list[Any]], Columns],
+        times: np.ndarray,
+        part: Any,
+        *,
+        line_name: str | None = None,
+        style: Any = None,
+    ) -> None:
         series = self._series.get(path)
         if series is None:
             series = self._series[path] = _Series(build)
@@ -324,8 +399,9 @@ class MissionRecorder:
             self.flush()
 
     def _send(self, path: str, times: np.ndarray, columns: Columns) -> None:
-        self._rec.send_columns(path, indexes=[rr.TimeColumn(TIMELINE, duration=times)],
-                               columns=columns)
+        self._rec.send_columns(
+            path, indexes=[rr.TimeColumn(TIMELINE, duration=times)], columns=columns
+        )
 
     def _buffer_trail(self) -> None:
         """Cut the poses that arrived since the last flush into trail pieces."""
@@ -341,11 +417,12 @@ class MissionRecorder:
         if len(times) < 2:
             return
         if self._once("world/trajectory"):
-            self._static("world/trajectory",
-                         rr.LineStrips3D.from_fields(colors=[_TRAIL], radii=[0.02]))
+            self._static(
+                "world/trajectory", rr.LineStrips3D.from_fields(colors=[_TRAIL], radii=[0.02])
+            )
         starts = np.arange(0, len(times) - 1, TRAIL_PIECE_SAMPLES)
         ends = np.minimum(starts + TRAIL_PIECE_SAMPLES, len(times) - 1)
-        strips = [points[a:b + 1] for a, b in zip(starts, ends, strict=True)]
+        strips = [points[a : b + 1] for a, b in zip(starts, ends, strict=True)]
         # a piece appears when the vehicle reaches its end: the trail follows the vehicle
         self._buffer("world/trajectory", self._trail_columns, times[ends], strips)
 
@@ -355,57 +432,115 @@ class MissionRecorder:
 
     # ---- static world ---------------------------------------------------------------------
 
-    def world(self, world: World, operator_xy: tuple[float, float],
-              operator_yaw: float) -> None:
+    def world(self, world: World, operator_xy: tuple[float, float], operator_yaw: float) -> None:
         """Log the static 3D world: floor, walls, obstacles, goals, pads, geofence, operator."""
         self._check_open()
         half, height, wall = world.arena_half_size, world.wall_height, WALL_HALF_THICKNESS
-        corners = [[-half, -half, 0.0], [half, -half, 0.0], [half, half, 0.0],
-                   [-half, half, 0.0], [-half, -half, 0.0]]
+        corners = [
+            [-half, -half, 0.0],
+            [half, -half, 0.0],
+            [half, half, 0.0],
+            [-half, half, 0.0],
+            [-half, -half, 0.0],
+        ]
         self._static("world/floor", rr.LineStrips3D([corners], colors=[_FLOOR], radii=0.02))
         offset, z = half + wall, height / 2
-        self._static("world/walls", rr.Boxes3D(
-            centers=[[0, offset, z], [0, -offset, z], [offset, 0, z], [-offset, 0, z]],
-            half_sizes=[[half + 2 * wall, wall, z]] * 2 + [[wall, half, z]] * 2,
-            labels=["north", "south", "east", "west"], colors=[_WALL],
-            fill_mode=rr.components.FillMode.Solid, show_labels=False))
+        self._static(
+            "world/walls",
+            rr.Boxes3D(
+                centers=[[0, offset, z], [0, -offset, z], [offset, 0, z], [-offset, 0, z]],
+                half_sizes=[[half + 2 * wall, wall, z]] * 2 + [[wall, half, z]] * 2,
+                labels=["north", "south", "east", "west"],
+                colors=[_WALL],
+                fill_mode=rr.components.FillMode.Solid,
+                show_labels=False,
+            ),
+        )
         for box in world.boxes:
-            self._static(f"world/obstacles/{_part(box.name)}", rr.Boxes3D(
-                centers=[box.center], half_sizes=[box.half_size],
-                rotation_axis_angles=[rr.RotationAxisAngle(axis=(0, 0, 1), radians=box.yaw)],
-                labels=[box.name], colors=[_OBSTACLE], fill_mode=rr.components.FillMode.Solid))
+            self._static(
+                f"world/obstacles/{_part(box.name)}",
+                rr.Boxes3D(
+                    centers=[box.center],
+                    half_sizes=[box.half_size],
+                    rotation_axis_angles=[rr.RotationAxisAngle(axis=(0, 0, 1), radians=box.yaw)],
+                    labels=[box.name],
+                    colors=[_OBSTACLE],
+                    fill_mode=rr.components.FillMode.Solid,
+                ),
+            )
         for cyl in world.cylinders:
-            self._static(f"world/obstacles/{_part(cyl.name)}", rr.Cylinders3D(
-                centers=[[cyl.xy[0], cyl.xy[1], cyl.height / 2]], lengths=[cyl.height],
-                radii=[cyl.radius], labels=[cyl.name], colors=[_OBSTACLE],
-                fill_mode=rr.components.FillMode.Solid))
+            self._static(
+                f"world/obstacles/{_part(cyl.name)}",
+                rr.Cylinders3D(
+                    centers=[[cyl.xy[0], cyl.xy[1], cyl.height / 2]],
+                    lengths=[cyl.height],
+                    radii=[cyl.radius],
+                    labels=[cyl.name],
+                    colors=[_OBSTACLE],
+                    fill_mode=rr.components.FillMode.Solid,
+                ),
+            )
         for goal in world.goals:
-            self._static(f"world/goals/{_part(goal.name)}", rr.Ellipsoids3D(
-                centers=[goal.position], half_sizes=[[goal.radius] * 3], labels=[goal.name],
-                colors=[_GOAL], fill_mode=rr.components.FillMode.MajorWireframe))
+            self._static(
+                f"world/goals/{_part(goal.name)}",
+                rr.Ellipsoids3D(
+                    centers=[goal.position],
+                    half_sizes=[[goal.radius] * 3],
+                    labels=[goal.name],
+                    colors=[_GOAL],
+                    fill_mode=rr.components.FillMode.MajorWireframe,
+                ),
+            )
         for pad in world.landing_pads:
-            self._static(f"world/pads/{_part(pad.name)}", rr.Cylinders3D(
-                centers=[[pad.xy[0], pad.xy[1], 0.005]], lengths=[0.01], radii=[pad.radius],
-                labels=[pad.name], colors=[_PAD], fill_mode=rr.components.FillMode.Solid))
+            self._static(
+                f"world/pads/{_part(pad.name)}",
+                rr.Cylinders3D(
+                    centers=[[pad.xy[0], pad.xy[1], 0.005]],
+                    lengths=[0.01],
+                    radii=[pad.radius],
+                    labels=[pad.name],
+                    colors=[_PAD],
+                    fill_mode=rr.components.FillMode.Solid,
+                ),
+            )
         if world.geofence is not None:
             lo, hi = np.array(world.geofence.lower), np.array(world.geofence.upper)
-            self._static("world/geofence", rr.Boxes3D(
-                centers=[(lo + hi) / 2], half_sizes=[(hi - lo) / 2], labels=["geofence"],
-                colors=[_FENCE], fill_mode=rr.components.FillMode.MajorWireframe,
-                show_labels=False))
+            self._static(
+                "world/geofence",
+                rr.Boxes3D(
+                    centers=[(lo + hi) / 2],
+                    half_sizes=[(hi - lo) / 2],
+                    labels=["geofence"],
+                    colors=[_FENCE],
+                    fill_mode=rr.components.FillMode.MajorWireframe,
+                    show_labels=False,
+                ),
+            )
         x, y = float(operator_xy[0]), float(operator_xy[1])
         heading = [math.cos(operator_yaw) * 0.6, math.sin(operator_yaw) * 0.6, 0.0]
         self._static(
             "world/operator",
-            rr.Capsules3D(lengths=[1.1], radii=[0.18], translations=[[x, y, 0.2]],
-                          labels=["operator"], colors=[_OPERATOR]),
-            rr.Arrows3D(origins=[[x, y, 0.02]], vectors=[heading], colors=[_OPERATOR]))
+            rr.Capsules3D(
+                lengths=[1.1],
+                radii=[0.18],
+                translations=[[x, y, 0.2]],
+                labels=["operator"],
+                colors=[_OPERATOR],
+            ),
+            rr.Arrows3D(origins=[[x, y, 0.02]], vectors=[heading], colors=[_OPERATOR]),
+        )
         self._rec.flush()
 
     # ---- series ---------------------------------------------------------------------------
 
-    def vehicle(self, times: np.ndarray, positions: np.ndarray, quats_wxyz: np.ndarray, *,
-                body_half_size: tuple[float, float, float] = (0.2, 0.2, 0.05)) -> None:
+    def vehicle(
+        self,
+        times: np.ndarray,
+        positions: np.ndarray,
+        quats_wxyz: np.ndarray,
+        *,
+        body_half_size: tuple[float, float, float] = (0.2, 0.2, 0.05),
+    ) -> None:
         """Vehicle poses (world frame): ``positions`` (N, 3), unit quaternions (N, 4) w-first."""
         self._check_open()
         t = _times(times, "vehicle")
@@ -413,17 +548,23 @@ class MissionRecorder:
         quat = _rows(quats_wxyz, len(t), "vehicle quaternions", (4,))
         if self._once("vehicle/body"):
             hx = float(body_half_size[0])
-            self._static("vehicle/body",
-                         rr.Boxes3D(half_sizes=[body_half_size], colors=[_VEHICLE],
-                                    fill_mode=rr.components.FillMode.Solid),
-                         rr.Arrows3D(vectors=[[2.5 * hx, 0, 0]], colors=[_VEHICLE]))
+            self._static(
+                "vehicle/body",
+                rr.Boxes3D(
+                    half_sizes=[body_half_size],
+                    colors=[_VEHICLE],
+                    fill_mode=rr.components.FillMode.Solid,
+                ),
+                rr.Arrows3D(vectors=[[2.5 * hx, 0, 0]], colors=[_VEHICLE]),
+            )
         self._buffer("vehicle", _pose_columns, t, (pos, quat[:, [1, 2, 3, 0]]))
         self._trail_times.append(t)
         self._trail_points.append(pos)
         self._covered(t)
 
-    def operator(self, times: np.ndarray, points: np.ndarray,
-                 bones: Sequence[tuple[int, int]]) -> None:
+    def operator(
+        self, times: np.ndarray, points: np.ndarray, bones: Sequence[tuple[int, int]]
+    ) -> None:
         """The operator's arm skeleton in the world frame: joints (N, K, 3), bones (i, j)."""
         self._check_open()
         t = _times(times, "operator")
@@ -434,18 +575,25 @@ class MissionRecorder:
             raise ValueError(f"operator: bones must index the {k} joints, got {list(bones)}")
         if pairs.size:
             strips = pts[:, pairs].reshape(-1, 2, 3)  # (N * bones, 2, 3)
-            self._buffer("operator/skeleton", _strip_columns, t,
-                         (strips, [len(pairs)] * len(t)))
+            self._buffer("operator/skeleton", _strip_columns, t, (strips, [len(pairs)] * len(t)))
         self._buffer("operator/joints", _point_columns, t, (pts.reshape(-1, 3), [k] * len(t)))
         if self._once("operator"):
-            self._static("operator/skeleton", rr.LineStrips3D.from_fields(
-                colors=[_SKELETON], radii=[0.015]))
-            self._static("operator/joints", rr.Points3D.from_fields(
-                colors=[_SKELETON], radii=[0.025]))
+            self._static(
+                "operator/skeleton", rr.LineStrips3D.from_fields(colors=[_SKELETON], radii=[0.015])
+            )
+            self._static(
+                "operator/joints", rr.Points3D.from_fields(colors=[_SKELETON], radii=[0.025])
+            )
         self._covered(t)
 
-    def sensors(self, stream_id: str, times: np.ndarray, values: np.ndarray,
-                columns: Sequence[str], unit: str | None = None) -> None:
+    def sensors(
+        self,
+        stream_id: str,
+        times: np.ndarray,
+        values: np.ndarray,
+        columns: Sequence[str],
+        unit: str | None = None,
+    ) -> None:
         """One sensor stream (``"watch_left.acc"``): values (n, C), one scalar line per column
         (``columns``: axis letters, e.g. ``"x"``), named ``"acc x (g)"`` with ``unit``."""
         self._check_open()
@@ -456,13 +604,25 @@ class MissionRecorder:
         modality = stream_id.split(".", 1)[-1]
         suffix = f" ({unit})" if unit else ""
         for j, name in enumerate(names):
-            self._buffer(f"{base}/{_part(name)}", _scalar_columns, t, v[:, j].copy(),
-                         line_name=f"{modality} {name}{suffix}")
+            self._buffer(
+                f"{base}/{_part(name)}",
+                _scalar_columns,
+                t,
+                v[:, j].copy(),
+                line_name=f"{modality} {name}{suffix}",
+            )
         self._covered(t)
 
-    def recognition(self, times: np.ndarray, scores: np.ndarray, classes: Sequence[str],
-                    llr: np.ndarray | None = None, attention: np.ndarray | None = None,
-                    stream_ids: Sequence[str] = (), null: np.ndarray | None = None) -> None:
+    def recognition(
+        self,
+        times: np.ndarray,
+        scores: np.ndarray,
+        classes: Sequence[str],
+        llr: np.ndarray | None = None,
+        attention: np.ndarray | None = None,
+        stream_ids: Sequence[str] = (),
+        null: np.ndarray | None = None,
+    ) -> None:
         """Recognition outputs per window: class scores (n, N); optionally per-modality LLRs
         (n, M, N), of which the top class's is recorded, attention weights (n, M, M), and the
         Null score (n,) of a recogniser with a Null class, as one more score line;
@@ -473,35 +633,54 @@ class MissionRecorder:
         names = _names(classes, n_classes, "recognition classes")
         s = _rows(scores, len(t), "recognition scores", (n_classes,))
         for j, name in enumerate(names):
-            self._buffer(f"recognition/scores/{_part(name)}", _scalar_columns, t,
-                         s[:, j].copy(), style=rr.SeriesLines(
-                             names=[name], colors=[self._color(name, j)], widths=[1.5]))
+            self._buffer(
+                f"recognition/scores/{_part(name)}",
+                _scalar_columns,
+                t,
+                s[:, j].copy(),
+                style=rr.SeriesLines(names=[name], colors=[self._color(name, j)], widths=[1.5]),
+            )
         if null is not None:
-            self._buffer("recognition/scores/Null", _scalar_columns, t,
-                         _rows(null, len(t), "recognition null", ()), style=rr.SeriesLines(
-                             names=["Null"], colors=[NULL_COLOR], widths=[2.5]))
+            self._buffer(
+                "recognition/scores/Null",
+                _scalar_columns,
+                t,
+                _rows(null, len(t), "recognition null", ()),
+                style=rr.SeriesLines(names=["Null"], colors=[NULL_COLOR], widths=[2.5]),
+            )
         if llr is not None or attention is not None:
             streams = _names(stream_ids, len(stream_ids), "recognition stream_ids")
             if not streams:
-                raise ValueError("recognition: stream_ids must name the modalities of the "
-                                 "LLRs / attention")
+                raise ValueError(
+                    "recognition: stream_ids must name the modalities of the LLRs / attention"
+                )
             if self._once("recognition/streams"):
-                self._static("recognition/streams", rr.TextDocument(
-                    "Modalities (attention rows and columns, in order):\n\n" + "\n".join(
-                        f"{i}. {name}" for i, name in enumerate(streams)),
-                    media_type=rr.MediaType.MARKDOWN))
+                self._static(
+                    "recognition/streams",
+                    rr.TextDocument(
+                        "Modalities (attention rows and columns, in order):\n\n"
+                        + "\n".join(f"{i}. {name}" for i, name in enumerate(streams)),
+                        media_type=rr.MediaType.MARKDOWN,
+                    ),
+                )
             m = len(streams)
             if llr is not None:
                 values = _rows(llr, len(t), "recognition llr", (m, n_classes))
                 top = np.argmax(s, axis=1)
                 top_llr = values[np.arange(len(t)), :, top]  # (n, M)
                 for i, stream in enumerate(streams):
-                    self._buffer(f"recognition/llr/{_part(stream)}", _scalar_columns, t,
-                                 top_llr[:, i].copy(), line_name=stream)
+                    self._buffer(
+                        f"recognition/llr/{_part(stream)}",
+                        _scalar_columns,
+                        t,
+                        top_llr[:, i].copy(),
+                        line_name=stream,
+                    )
             if attention is not None:
                 weights = _rows(attention, len(t), "recognition attention", (m, m))
-                self._buffer("recognition/attention", _tensor_columns, t,
-                             weights.astype(np.float32))
+                self._buffer(
+                    "recognition/attention", _tensor_columns, t, weights.astype(np.float32)
+                )
         self._covered(t)
 
     def _color(self, name: str, index: int) -> tuple[int, int, int, int]:
@@ -511,9 +690,13 @@ class MissionRecorder:
             index = self._classes.index(name)
         return class_color(index)
 
-    def decisions(self, times: np.ndarray, labels: Sequence[str],
-                  confidences: Sequence[float] | None = None,
-                  marks: Sequence[float] | None = None) -> None:
+    def decisions(
+        self,
+        times: np.ndarray,
+        labels: Sequence[str],
+        confidences: Sequence[float] | None = None,
+        marks: Sequence[float] | None = None,
+    ) -> None:
         """Accepted gesture decisions (one label per time) as a text log, with each one's
         ``confidence`` (a probability) where given; ``marks`` (the decided class's score at
         each time) mark the decisions as points on the class-score plot."""
@@ -522,23 +705,32 @@ class MissionRecorder:
         texts = _texts(labels, len(t), "decisions labels")
         if confidences is not None:
             conf = _rows(confidences, len(t), "decisions confidences", ())
-            lines = [f"{label} (confidence {c:.2f})" if math.isfinite(c) else label
-                     for label, c in zip(texts, conf, strict=True)]
+            lines = [
+                f"{label} (confidence {c:.2f})" if math.isfinite(c) else label
+                for label, c in zip(texts, conf, strict=True)
+            ]
         else:
             lines = texts
-        self._buffer("recognition/decisions", _text_columns, t,
-                     (lines, [rr.TextLogLevel.INFO] * len(t)))
+        self._buffer(
+            "recognition/decisions", _text_columns, t, (lines, [rr.TextLogLevel.INFO] * len(t))
+        )
         if marks is not None:
             y = _rows(marks, len(t), "decisions marks", ())
             for label in dict.fromkeys(texts):
                 at = np.array([x == label for x in texts])
                 index = self._classes.index(label) if label in self._classes else 0
-                self._buffer(f"recognition/decided/{_part(label)}", _scalar_columns, t[at],
-                             y[at], style=rr.SeriesPoints(
-                                 names=[f"decided: {label}"],
-                                 colors=[self._color(label, index)],
-                                 markers=[rr.components.MarkerShape.Diamond],
-                                 marker_sizes=[6.0]))
+                self._buffer(
+                    f"recognition/decided/{_part(label)}",
+                    _scalar_columns,
+                    t[at],
+                    y[at],
+                    style=rr.SeriesPoints(
+                        names=[f"decided: {label}"],
+                        colors=[self._color(label, index)],
+                        markers=[rr.components.MarkerShape.Diamond],
+                        marker_sizes=[6.0],
+                    ),
+                )
         self._covered(t)
 
     def events(self, times: np.ndarray, kinds: Sequence[str], texts: Sequence[str]) -> None:
@@ -552,8 +744,13 @@ class MissionRecorder:
         self._buffer("teleop/events", _text_columns, t, (lines, levels))
         self._covered(t)
 
-    def setpoints(self, times: np.ndarray, values: np.ndarray, names: Sequence[str],
-                  units: Sequence[str] | None = None) -> None:
+    def setpoints(
+        self,
+        times: np.ndarray,
+        values: np.ndarray,
+        names: Sequence[str],
+        units: Sequence[str] | None = None,
+    ) -> None:
         """Velocity set-points (n, K), one scalar line per name (``"vx"``, ``"yaw_rate"``...),
         under ``teleop/setpoints/linear`` (m/s) or ``.../angular`` (rad/s) by its unit
         (``units``, one per name; else from ``SETPOINT_UNITS``)."""
@@ -569,8 +766,13 @@ class MissionRecorder:
         units = _texts(units, len(names), "setpoints units")
         for j, (name, unit) in enumerate(zip(names, units, strict=True)):
             group = "angular" if unit.startswith("rad") else "linear"
-            self._buffer(f"teleop/setpoints/{group}/{_part(name)}", _scalar_columns, t,
-                         v[:, j].copy(), line_name=f"{name} ({unit})")
+            self._buffer(
+                f"teleop/setpoints/{group}/{_part(name)}",
+                _scalar_columns,
+                t,
+                v[:, j].copy(),
+                line_name=f"{name} ({unit})",
+            )
         self._covered(t)
 
     def states(self, times: np.ndarray, names: Sequence[str]) -> None:
@@ -582,8 +784,7 @@ class MissionRecorder:
         for name in names:
             lines.append(name if self._last_state is None else f"{self._last_state} -> {name}")
             self._last_state = name
-        self._buffer("teleop/state", _text_columns, t,
-                     (lines, [rr.TextLogLevel.INFO] * len(t)))
+        self._buffer("teleop/state", _text_columns, t, (lines, [rr.TextLogLevel.INFO] * len(t)))
         self._covered(t)
 
     def scores(self, times: np.ndarray, terms: Mapping[str, np.ndarray]) -> None:
@@ -604,8 +805,9 @@ class MissionRecorder:
         if not 1 <= int(jpeg_quality) <= 100:
             raise ValueError(f"camera: jpeg_quality must be in 1..100, got {jpeg_quality}")
         blob = _image_bytes(_rgb_image(image, "camera"), ".jpeg", quality=int(jpeg_quality))
-        self._send("camera/onboard", times,
-                   rr.EncodedImage.columns(blob=[blob], media_type=["image/jpeg"]))
+        self._send(
+            "camera/onboard", times, rr.EncodedImage.columns(blob=[blob], media_type=["image/jpeg"])
+        )
         self._rec.flush()
         self._covered(times)
 
@@ -614,10 +816,14 @@ class MissionRecorder:
         self._check_open()
         times = _times([t], "photo")
         blob = _image_bytes(_rgb_image(image, "photo"), ".png")
-        self._send("camera/photos", times,
-                   rr.EncodedImage.columns(blob=[blob], media_type=["image/png"]))
-        self._send("camera/photo_log", times, rr.TextLog.columns(
-            text=[f"photo {name}"], level=[rr.TextLogLevel.INFO]))
+        self._send(
+            "camera/photos", times, rr.EncodedImage.columns(blob=[blob], media_type=["image/png"])
+        )
+        self._send(
+            "camera/photo_log",
+            times,
+            rr.TextLog.columns(text=[f"photo {name}"], level=[rr.TextLogLevel.INFO]),
+        )
         self._rec.flush()
         self._covered(times)
 
@@ -653,6 +859,10 @@ class MissionRecorder:
     def __enter__(self) -> MissionRecorder:
         return self
 
-    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
-                 tb: TracebackType | None) -> None:
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
         self.close()

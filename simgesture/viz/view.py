@@ -70,8 +70,9 @@ def has_display(env: Mapping[str, str] | None = None, platform: str | None = Non
     return bool(env.get("DISPLAY") or env.get("WAYLAND_DISPLAY"))
 
 
-def viewer_command(executable: Path, recording: Path, *, web: bool = False,
-                   bind: str = DEFAULT_BIND) -> list[str]:
+def viewer_command(
+    executable: Path, recording: Path, *, web: bool = False, bind: str = DEFAULT_BIND
+) -> list[str]:
     """The command that opens ``recording`` (natively, or in the web viewer on ``bind``)."""
     served = ["--web-viewer", "--bind", bind] if web else []
     return [str(executable), *served, str(recording)]
@@ -79,15 +80,22 @@ def viewer_command(executable: Path, recording: Path, *, web: bool = False,
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
-        prog="simgesture view", description="Open a mission recording in the Rerun viewer.")
+        prog="simgesture view", description="Open a mission recording in the Rerun viewer."
+    )
     parser.add_argument("recording", type=Path, help="a .rrd file written by a mission")
-    parser.add_argument("--web", action="store_true",
-                        help="serve the web viewer (for a machine without a display)")
-    parser.add_argument("--bind", metavar="HOST", default=DEFAULT_BIND,
-                        help="the address --web listens on (default: %(default)s, this machine "
-                             "only; 0.0.0.0 or :: for every interface)")
-    parser.add_argument("--dry-run", action="store_true",
-                        help="print the viewer command instead of running it")
+    parser.add_argument(
+        "--web", action="store_true", help="serve the web viewer (for a machine without a display)"
+    )
+    parser.add_argument(
+        "--bind",
+        metavar="HOST",
+        default=DEFAULT_BIND,
+        help="the address --web listens on (default: %(default)s, this machine "
+        "only; 0.0.0.0 or :: for every interface)",
+    )
+    parser.add_argument(
+        "--dry-run", action="store_true", help="print the viewer command instead of running it"
+    )
     args = parser.parse_args(argv)
 
     problem = check_recording(args.recording)
@@ -96,8 +104,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     executable = find_rerun_executable()
     if executable is None:
-        print("simgesture view: the 'rerun' executable of rerun-sdk was not found; "
-              "install rerun-sdk in this environment", file=sys.stderr)
+        print(
+            "simgesture view: the 'rerun' executable of rerun-sdk was not found; "
+            "install rerun-sdk in this environment",
+            file=sys.stderr,
+        )
         return 2
     if not args.bind.strip():
         print("simgesture view: --bind needs an address (e.g. 127.0.0.1)", file=sys.stderr)
@@ -107,9 +118,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(shlex.join(command))
         return 0
     if not args.web and not has_display():
-        print("simgesture view: no display available (neither DISPLAY nor WAYLAND_DISPLAY is "
-              "set). Use --web to serve the web viewer and open it in a browser, or copy the "
-              "file to a machine with a display.", file=sys.stderr)
+        print(
+            "simgesture view: no display available (neither DISPLAY nor WAYLAND_DISPLAY is "
+            "set). Use --web to serve the web viewer and open it in a browser, or copy the "
+            "file to a machine with a display.",
+            file=sys.stderr,
+        )
         return 1
     try:
         return subprocess.call(command)

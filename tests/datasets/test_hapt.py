@@ -22,8 +22,9 @@ from simgesture.streams.recorded import (
 def _experiment(user: int, labels: list[int], seed: int) -> hapt.Experiment:
     rng = np.random.default_rng(seed)
     n = len(labels)
-    return hapt.Experiment(user, rng.normal(0, 1, (n, 3)), rng.normal(0, 2, (n, 3)),
-                           np.array(labels))
+    return hapt.Experiment(
+        user, rng.normal(0, 1, (n, 3)), rng.normal(0, 2, (n, 3)), np.array(labels)
+    )
 
 
 def _experiments() -> list[hapt.Experiment]:
@@ -42,8 +43,7 @@ def _check_round_trip(root, experiments: list[hapt.Experiment]) -> None:
     assert len(keys) == len(experiments)
     users = sorted({e.user for e in experiments})
     assert sorted({p for p, _ in keys}) == [f"P{u:02d}" for u in users]
-    by_key = dict(zip((r.key for r in hapt.raw_sessions(experiments)), experiments,
-                      strict=True))
+    by_key = dict(zip((r.key for r in hapt.raw_sessions(experiments)), experiments, strict=True))
     for participant, session in keys:
         source = by_key[f"{participant}/{session}"]
         raw = read_raw_session(root, manifest, participant, session)
@@ -54,8 +54,11 @@ def _check_round_trip(root, experiments: list[hapt.Experiment]) -> None:
         np.testing.assert_array_equal(gyro, np.round(source.gyro, hapt.DECIMALS))
         np.testing.assert_allclose(acc, source.acc, rtol=0, atol=1e-8)
         # one segment per labelled run, on the sample grid
-        runs = [(i, source.labels[i]) for i in range(len(source.labels))
-                if source.labels[i] != -1 and (i == 0 or source.labels[i - 1] != source.labels[i])]
+        runs = [
+            (i, source.labels[i])
+            for i in range(len(source.labels))
+            if source.labels[i] != -1 and (i == 0 or source.labels[i - 1] != source.labels[i])
+        ]
         assert [s.label for s in raw.labels] == [hapt.ACTIVITIES[code] for _, code in runs]
         assert [s.start for s in raw.labels] == [i / hapt.RATE_HZ for i, _ in runs]
         labelled = sum(round((s.end - s.start) * hapt.RATE_HZ) for s in raw.labels)
@@ -63,8 +66,9 @@ def _check_round_trip(root, experiments: list[hapt.Experiment]) -> None:
     dataset = read_dataset(root)
     stream = dataset.sessions[0].streams["phone.gyro"]
     assert stream.rate_hz == hapt.RATE_HZ and not dataset.sessions[0].repairs
-    np.testing.assert_allclose(stream.values, np.round(experiments[0].gyro, hapt.DECIMALS),
-                               rtol=0, atol=1e-12)
+    np.testing.assert_allclose(
+        stream.values, np.round(experiments[0].gyro, hapt.DECIMALS), rtol=0, atol=1e-12
+    )
 
 
 def test_hand_made_arrays_round_trip(tmp_path) -> None:
@@ -76,9 +80,10 @@ def test_hand_made_arrays_round_trip(tmp_path) -> None:
     assert [s.label for s in raw[2].labels] == ["Walking", "Walking", "Lie To Stand"]
 
 
-@pytest.mark.skipif(importlib.util.find_spec(hapt.PACKAGE) is None,
-                    reason=f"{hapt.DISTRIBUTION} not installed (the hand-made test covers the "
-                           "conversion)")
+@pytest.mark.skipif(
+    importlib.util.find_spec(hapt.PACKAGE) is None,
+    reason=f"{hapt.DISTRIBUTION} not installed (the hand-made test covers the conversion)",
+)
 def test_package_data_round_trip(tmp_path) -> None:
     experiments = hapt.load_package()
     assert len(experiments) == 61 and len({e.user for e in experiments}) == 30

@@ -9,8 +9,10 @@ import simgesture  # noqa: F401  (registers the envs)
 from simgesture.envs.registration import ENVS
 
 ENV_IDS = sorted(ENVS)
-START = {"simgesture/Quadrotor-v0": {"start_mode": "hover"},
-         "simgesture/Rover-v0": {"start_mode": "enabled"}}
+START = {
+    "simgesture/Quadrotor-v0": {"start_mode": "hover"},
+    "simgesture/Rover-v0": {"start_mode": "enabled"},
+}
 
 
 @pytest.fixture(params=ENV_IDS)
@@ -56,11 +58,14 @@ def test_a_start_outside_the_arena_is_an_error(env, start):
         env.reset(seed=0, options={"start": start})
 
 
-@pytest.mark.parametrize("start, message", [
-    ({"x": "far"}, "start.x: expected a finite number, got 'far'"),
-    ({"yaw": True}, "start.yaw: expected a finite number, got True"),
-    ({"z": float("nan")}, "start.z: expected a finite number"),
-])
+@pytest.mark.parametrize(
+    "start, message",
+    [
+        ({"x": "far"}, "start.x: expected a finite number, got 'far'"),
+        ({"yaw": True}, "start.yaw: expected a finite number, got True"),
+        ({"z": float("nan")}, "start.z: expected a finite number"),
+    ],
+)
 def test_a_start_that_is_not_numbers_names_the_key(env, start, message):
     with pytest.raises(ValueError, match=message):
         env.reset(seed=0, options={"start": start})

@@ -11,8 +11,10 @@ import simgesture  # noqa: F401  (registers the envs)
 from simgesture.envs.registration import ENVS
 
 ENV_IDS = sorted(ENVS)
-START = {"simgesture/Quadrotor-v0": {"start_mode": "hover"},
-         "simgesture/Rover-v0": {"start_mode": "enabled"}}
+START = {
+    "simgesture/Quadrotor-v0": {"start_mode": "hover"},
+    "simgesture/Rover-v0": {"start_mode": "enabled"},
+}
 
 
 def rollout(env, seed, steps=300):

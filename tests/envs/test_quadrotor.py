@@ -54,8 +54,9 @@ def test_climb_and_descent_at_half_a_metre_per_second(hovering, vz):
 
 
 def test_quaternion_stays_unit_norm_in_manoeuvres(hovering):
-    obs = np.concatenate([run(hovering, [1.0, -1.0, 0.5, 1.0], 2.0),
-                          run(hovering, [-1.0, 1.0, -0.5, -1.0], 2.0)])
+    obs = np.concatenate(
+        [run(hovering, [1.0, -1.0, 0.5, 1.0], 2.0), run(hovering, [-1.0, 1.0, -0.5, -1.0], 2.0)]
+    )
     assert np.allclose(np.linalg.norm(obs[:, 3:7], axis=1), 1.0, atol=1e-9)
 
 
@@ -124,8 +125,10 @@ def test_diverging_simulation_ends_the_episode_with_a_reason(hovering):
 
 
 def test_geofence_breach_and_collision_are_reported():
-    world = World(boxes=(BoxObstacle("wall", (2.0, 0.0, 1.0), (0.2, 1.0, 1.0)),),
-                  geofence=Geofence((-5, -5, 0), (1.0, 5, 4)))
+    world = World(
+        boxes=(BoxObstacle("wall", (2.0, 0.0, 1.0), (0.2, 1.0, 1.0)),),
+        geofence=Geofence((-5, -5, 0), (1.0, 5, 4)),
+    )
     env = QuadrotorEnv(world=world)
     env.reset(seed=0, options={"start_mode": "hover", "start": {"z": 1.0}})
     infos = [env.step(np.array([1.0, 0, 0, 0]))[4] for _ in range(300)]

@@ -19,9 +19,20 @@ from simgesture.vocabulary import COMMAND_TABLE, Gesture
 
 QUAD = load_scenario(scenario_path("quadrotor_waypoints.toml"))
 ROVER = load_scenario(scenario_path("rover_slalom.toml"))
-FLYING = MissionView(time=0.0, position=(3.0, 0.0, 1.5), yaw=0.0, speed=0.0, yaw_rate=0.0,
-                     mode="FLYING", armed=True, target=(20.0, 0.0, 1.5), target_radius=1.0,
-                     photo_pending=False, finished=False, moving_command="hold")
+FLYING = MissionView(
+    time=0.0,
+    position=(3.0, 0.0, 1.5),
+    yaw=0.0,
+    speed=0.0,
+    yaw_rate=0.0,
+    mode="FLYING",
+    armed=True,
+    target=(20.0, 0.0, 1.5),
+    target_radius=1.0,
+    photo_pending=False,
+    finished=False,
+    moving_command="hold",
+)
 GROUNDED = dataclasses.replace(FLYING, position=(3.0, 0.0, 0.0), mode="DISARMED", armed=False)
 
 
@@ -54,8 +65,10 @@ def test_an_unanswered_gesture_is_repeated_ever_larger_or_slower_a_bounded_numbe
     assert [p.repeat for p in repeats] == list(range(1, habits.max_repeats + 1))
     sizes = [p.emphasis.amplitude / p.emphasis.tempo for p in repeats]
     assert sizes[0] > 1.0 and sizes == sorted(sizes)
-    assert all(1.0 <= p.emphasis.amplitude <= AMPLITUDE_CAP and
-               TEMPO_FLOOR <= p.emphasis.tempo <= 1.0 for p in repeats)
+    assert all(
+        1.0 <= p.emphasis.amplitude <= AMPLITUDE_CAP and TEMPO_FLOOR <= p.emphasis.tempo <= 1.0
+        for p in repeats
+    )
     # Given up: a rest, then a first try again at the usual size.
     again, free = ask_until_performed(operator, GROUNDED, t)
     assert free - t >= habits.patience_s + habits.rest_s - 0.25
@@ -167,9 +180,12 @@ def test_an_unasked_brake_latch_is_released():
 
 def scripted(*steps):
     script = tuple(ScriptedGesture(t, g) for t, g in steps)
-    return ScriptedOperator(dataclasses.replace(
-        QUAD, operator=dataclasses.replace(QUAD.operator, kind="scripted", script=script)),
-        seed=4)
+    return ScriptedOperator(
+        dataclasses.replace(
+            QUAD, operator=dataclasses.replace(QUAD.operator, kind="scripted", script=script)
+        ),
+        seed=4,
+    )
 
 
 def test_a_scripted_step_is_repeated_only_while_there_is_room_before_the_next():
@@ -186,7 +202,7 @@ def test_after_its_last_step_a_script_repeats_a_bounded_number_of_times():
     operator = scripted((0.0, Gesture.ENGINE_START_LEFT))
     operator.next_gesture(GROUNDED)
     performed, t = [], 5.0
-    while (performance := ask_until_performed(operator, GROUNDED, t, limit=t + 20)[0]):
+    while performance := ask_until_performed(operator, GROUNDED, t, limit=t + 20)[0]:
         performed.append(performance)
         t += 10.0
     assert len(performed) == operator.persistence.habits.max_repeats
@@ -207,14 +223,14 @@ def test_operators_need_no_recogniser_to_decide(operator_class):
     parameters = inspect.signature(operator_class.next_gesture).parameters
     assert list(parameters) == ["self", "view"]
     assert {f.name for f in dataclasses.fields(MissionView)}.isdisjoint(
-        {"decision", "scores", "probabilities", "recognised"})
+        {"decision", "scores", "probabilities", "recognised"}
+    )
 
 
 def side_persistence(switch_after):
     import numpy as np
 
-    habits = dataclasses.replace(persistence_for("quadrotor", 3).habits,
-                                 switch_after=switch_after)
+    habits = dataclasses.replace(persistence_for("quadrotor", 3).habits, switch_after=switch_after)
     return Persistence("quadrotor", habits, np.random.default_rng(0))
 
 

@@ -11,29 +11,51 @@ RERUN = str(find_rerun_executable())
 
 
 def record(name, out, seed=0):
-    return run_scenario(load_scenario(scenario_path(f"{name}.toml")),
-                        RunOptions(recognizer="oracle", seed=seed, out=out, camera_fps=1.0))
+    return run_scenario(
+        load_scenario(scenario_path(f"{name}.toml")),
+        RunOptions(recognizer="oracle", seed=seed, out=out, camera_fps=1.0),
+    )
 
 
 def test_recordings_verify_and_the_same_seed_records_the_same_run(tmp_path):
     first = record("rover_delivery", tmp_path / "a")
     second = record("rover_delivery", tmp_path / "b")
     for run in ("a", "b"):
-        verified = subprocess.run([RERUN, "rrd", "verify", str(tmp_path / run / "recording.rrd")],
-                                  capture_output=True, text=True)
+        verified = subprocess.run(
+            [RERUN, "rrd", "verify", str(tmp_path / run / "recording.rrd")],
+            capture_output=True,
+            text=True,
+        )
         assert verified.returncode == 0, verified.stderr
-    compared = subprocess.run([RERUN, "rrd", "compare", str(tmp_path / "a" / "recording.rrd"),
-                               str(tmp_path / "b" / "recording.rrd")],
-                              capture_output=True, text=True)
+    compared = subprocess.run(
+        [
+            RERUN,
+            "rrd",
+            "compare",
+            str(tmp_path / "a" / "recording.rrd"),
+            str(tmp_path / "b" / "recording.rrd"),
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert compared.returncode == 0, compared.stdout + compared.stderr
     assert {k: v for k, v in first.to_dict().items() if k != "wall_time_s"} == {
-        k: v for k, v in second.to_dict().items() if k != "wall_time_s"}
+        k: v for k, v in second.to_dict().items() if k != "wall_time_s"
+    }
 
 
 def test_a_different_seed_records_a_different_run(tmp_path):
     record("rover_delivery", tmp_path / "a", seed=0)
     record("rover_delivery", tmp_path / "c", seed=1)
-    compared = subprocess.run([RERUN, "rrd", "compare", str(tmp_path / "a" / "recording.rrd"),
-                               str(tmp_path / "c" / "recording.rrd")],
-                              capture_output=True, text=True)
+    compared = subprocess.run(
+        [
+            RERUN,
+            "rrd",
+            "compare",
+            str(tmp_path / "a" / "recording.rrd"),
+            str(tmp_path / "c" / "recording.rrd"),
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert compared.returncode != 0

@@ -18,15 +18,26 @@ def operator() -> ReactiveOperator:
     return ReactiveOperator(load_scenario(SLALOM))
 
 
-def facing_the_cone(gap: float, moving: str, speed: float, scale: float = 1.0,
-                    offset: float = 0.0) -> MissionView:
+def facing_the_cone(
+    gap: float, moving: str, speed: float, scale: float = 1.0, offset: float = 0.0
+) -> MissionView:
     """The rover ``gap`` m short of cone_1 (``offset`` m to its right), heading +x at it, on
     the way to a target beyond it."""
-    return MissionView(time=50.0, position=(CONE[0] - gap, CONE[1] - offset, 0.08), yaw=0.0,
-                       speed=speed, yaw_rate=0.0, mode="ENABLED", armed=True,
-                       target=(CONE[0] + 4.0, CONE[1], 0.2), target_radius=0.8,
-                       photo_pending=False, finished=False, moving_command=moving,
-                       speed_scale=scale)
+    return MissionView(
+        time=50.0,
+        position=(CONE[0] - gap, CONE[1] - offset, 0.08),
+        yaw=0.0,
+        speed=speed,
+        yaw_rate=0.0,
+        mode="ENABLED",
+        armed=True,
+        target=(CONE[0] + 4.0, CONE[1], 0.2),
+        target_radius=0.8,
+        photo_pending=False,
+        finished=False,
+        moving_command=moving,
+        speed_scale=scale,
+    )
 
 
 def test_a_cone_within_one_more_straight_stops_the_rover_before_it_is_close(operator):
@@ -48,8 +59,9 @@ def test_a_clear_road_is_driven_at_full_speed(operator):
 
 def test_it_learns_that_its_gestures_are_slow_and_looks_further_ahead(operator):
     creeping = facing_the_cone(1.9, "hold", 0.0, scale=0.25, offset=0.1)  # 0.2 m/s
-    far = replace(creeping, position=(CONE[0] - 1.9, 3.0, 0.08),
-                  target=(CONE[0] + 4.0, 3.0, 0.2))  # a clear lane, to time that Straight
+    far = replace(
+        creeping, position=(CONE[0] - 1.9, 3.0, 0.08), target=(CONE[0] + 4.0, 3.0, 0.2)
+    )  # a clear lane, to time that Straight
     assert operator.plan(far) is Gesture.STRAIGHT
     # The next choice comes 8 s later (reaction time 0.8 s): that Straight took 7.2 s.
     later = replace(creeping, time=creeping.time + 8.0)
@@ -59,8 +71,19 @@ def test_it_learns_that_its_gestures_are_slow_and_looks_further_ahead(operator):
 def test_at_the_fence_it_turns_toward_the_target_rather_than_push_into_it(operator):
     # The slalom's fence is at x = 13.5 (the commander stops the rover 0.5 m inside it); the
     # goal (12.5, 1.5) is 0.5 rad to the left: too little for a turn gesture in open ground.
-    at_fence = MissionView(time=50.0, position=(13.0, 0.3, 0.08), yaw=1.45, speed=0.0,
-                           yaw_rate=0.0, mode="ENABLED", armed=True, target=(12.5, 1.5, 0.2),
-                           target_radius=0.8, photo_pending=False, finished=False,
-                           moving_command="hold", speed_scale=0.25)
+    at_fence = MissionView(
+        time=50.0,
+        position=(13.0, 0.3, 0.08),
+        yaw=1.45,
+        speed=0.0,
+        yaw_rate=0.0,
+        mode="ENABLED",
+        armed=True,
+        target=(12.5, 1.5, 0.2),
+        target_radius=0.8,
+        photo_pending=False,
+        finished=False,
+        moving_command="hold",
+        speed_scale=0.25,
+    )
     assert operator.plan(at_fence) is Gesture.LEFT

@@ -35,16 +35,25 @@ def variant(tmp_path, changes: dict) -> Path:
 # (key, value, the problem after "key: ")
 VALUES = [
     ("recognizer.hop_s", 0, "must be positive, got 0.0"),
-    ("recognizer.hop_s", 0.001, "must be a positive multiple of the control step 0.01 s, "
-                                "got 0.001"),
+    (
+        "recognizer.hop_s",
+        0.001,
+        "must be a positive multiple of the control step 0.01 s, got 0.001",
+    ),
     ("recognizer.hop_s", 0.015, "must be a positive multiple"),
     ("recognizer.min_probability", 5.0, r"must be in \[0, 1\), got 5.0"),
     ("recognizer.min_probability", 1, r"must be in \[0, 1\)"),
     ("recognizer.min_probability", -0.1, r"must be in \[0, 1\)"),
-    ("recognizer.agreement", [5, 4],
-     r"\[k, n\] \(k of the last n windows\) needs 1 <= k <= n, got \[5, 4\]"),
-    ("recognizer.agreement", [0, 4],
-     r"\[k, n\] \(k of the last n windows\) needs 1 <= k <= n, got \[0, 4\]"),
+    (
+        "recognizer.agreement",
+        [5, 4],
+        r"\[k, n\] \(k of the last n windows\) needs 1 <= k <= n, got \[5, 4\]",
+    ),
+    (
+        "recognizer.agreement",
+        [0, 4],
+        r"\[k, n\] \(k of the last n windows\) needs 1 <= k <= n, got \[0, 4\]",
+    ),
     ("recognizer.delay_s", -1, "must be at least 0, got -1.0"),
     ("recognizer.half_life_s", 0, "must be positive"),
     ("recognizer.refractory_s", -0.5, "must be at least 0"),
@@ -73,8 +82,9 @@ def test_meaningless_values_are_load_time_errors_naming_the_key(tmp_path, key, v
 
 
 def test_a_script_step_before_the_start_is_an_error(tmp_path):
-    path = variant(tmp_path, {"operator.kind": "scripted",
-                              "operator.script": [{"at": -1.0, "gesture": "Up"}]})
+    path = variant(
+        tmp_path, {"operator.kind": "scripted", "operator.script": [{"at": -1.0, "gesture": "Up"}]}
+    )
     with pytest.raises(ScenarioError, match=r"operator\.script\[0\]\.at: must be at least 0"):
         load_scenario(path)
 
@@ -82,16 +92,28 @@ def test_a_script_step_before_the_start_is_an_error(tmp_path):
 # (key, value, the message after the path): goals, pads, the start and the operator must
 # be inside the arena (|x|, |y| < 12 m) and, but the operator, the geofence.
 PLACES = [
-    ("world.geofence", {"lower": [11.0, -6.0, 0.0], "upper": [-2.0, 8.0, 4.0]},
-     r"world.geofence: lower \[11.0, -6.0, 0.0\] must be below upper \[-2.0, 8.0, 4.0\] on "
-     r"every axis \(not on x\)"),
-    ("world.goals.1.position", [8.0, 9.0, 1.5],
-     r"world: goal 'wp2' at \(8, 9, 1.5\) is outside the geofence \(-2, -6, 0\)–\(11, 8, 4\)"),
-    ("world.goals.1.position", [13.0, 0.0, 1.5],
-     r"world: goal 'wp2' at \(13, 0, 1.5\) is outside the arena \(\|x\|, \|y\| < 12 m\)"),
+    (
+        "world.geofence",
+        {"lower": [11.0, -6.0, 0.0], "upper": [-2.0, 8.0, 4.0]},
+        r"world.geofence: lower \[11.0, -6.0, 0.0\] must be below upper \[-2.0, 8.0, 4.0\] on "
+        r"every axis \(not on x\)",
+    ),
+    (
+        "world.goals.1.position",
+        [8.0, 9.0, 1.5],
+        r"world: goal 'wp2' at \(8, 9, 1.5\) is outside the geofence \(-2, -6, 0\)–\(11, 8, 4\)",
+    ),
+    (
+        "world.goals.1.position",
+        [13.0, 0.0, 1.5],
+        r"world: goal 'wp2' at \(13, 0, 1.5\) is outside the arena \(\|x\|, \|y\| < 12 m\)",
+    ),
     ("world.goals.0.position", [8.0, 0.0, 4.5], r"world: goal 'wp1' .* outside the geofence"),
-    ("world.landing_pads.0.xy", [3.0, -7.0],
-     r"world: landing pad 'home' at \(3, -7\) is outside the geofence"),
+    (
+        "world.landing_pads.0.xy",
+        [3.0, -7.0],
+        r"world: landing pad 'home' at \(3, -7\) is outside the geofence",
+    ),
     ("start.x", -3.0, r"start at \(-3, 0\) is outside the geofence"),
     ("start.x", 20.0, r"start at \(20, 0\) is outside the arena"),
     ("start.z", 5.0, r"start at \(3, 0, 5\) is outside the geofence"),
@@ -114,8 +136,10 @@ def test_every_shipped_scenario_passes_the_checks():
 def test_a_hop_the_loop_cannot_keep_is_an_error_not_a_division_by_zero():
     scenario = load_scenario(scenario_path("quadrotor_waypoints.toml"))
     spec = dataclasses.replace(scenario.recognizer, hop_s=0.001)
-    episode = Episode(dataclasses.replace(scenario, recognizer=spec),
-                      RunOptions(recognizer="oracle", record=False))
+    episode = Episode(
+        dataclasses.replace(scenario, recognizer=spec),
+        RunOptions(recognizer="oracle", record=False),
+    )
     with pytest.raises(ValueError, match=r"recognizer\.hop_s: must be a positive multiple"):
         episode.run()
     episode.env.close()

@@ -25,8 +25,9 @@ def test_at_least_six_scenarios_ship_for_both_vehicles():
 
 @pytest.mark.parametrize("name", SHIPPED)
 def test_the_oracle_succeeds_in_every_shipped_scenario(name, tmp_path):
-    scores = run_scenario(load_scenario(scenario_path(f"{name}.toml")),
-                          RunOptions(recognizer="oracle", out=tmp_path))
+    scores = run_scenario(
+        load_scenario(scenario_path(f"{name}.toml")), RunOptions(recognizer="oracle", out=tmp_path)
+    )
     assert scores.success, scores
     assert scores.collisions == 0 and scores.geofence_breaches == 0
     assert scores.goals_completed == scores.goals_total > 0
@@ -35,8 +36,11 @@ def test_the_oracle_succeeds_in_every_shipped_scenario(name, tmp_path):
     assert saved["success"] is True and saved["sim_time_s"] == scores.sim_time_s
     assert tuple(saved) == ("scenario", "recognizer", "rule", "seed", *SCORE_TERMS)
     assert saved["airborne_disarm_attempts"] == saved["unintended_brake_releases"] == 0
-    verified = subprocess.run([str(find_rerun_executable()), "rrd", "verify",
-                               str(tmp_path / "recording.rrd")], capture_output=True, text=True)
+    verified = subprocess.run(
+        [str(find_rerun_executable()), "rrd", "verify", str(tmp_path / "recording.rrd")],
+        capture_output=True,
+        text=True,
+    )
     assert verified.returncode == 0, verified.stderr
 
 
@@ -62,8 +66,10 @@ arena_half_size = 10.0
 
 def test_the_bundled_model_completes_the_waypoint_mission_on_the_default_seed():
     """The main job: the operator is a participant style the model never saw."""
-    scores = run_scenario(load_scenario(scenario_path("quadrotor_waypoints.toml")),
-                          RunOptions(recognizer="model", record=False))
+    scores = run_scenario(
+        load_scenario(scenario_path("quadrotor_waypoints.toml")),
+        RunOptions(recognizer="model", record=False),
+    )
     assert scores.success, scores
     assert scores.goals_completed == 2 and scores.collisions == 0
     assert scores.false_activations_during_null == 0
@@ -84,28 +90,34 @@ def test_a_scripted_operator_performs_its_timeline(tmp_path):
     assert first["Engine Start Right"][0] == "accepted"
     assert first["Up"] == ("rejected", "Up is not applicable to the rover")
     after_brake = [e for e in episode.events if e.gesture == "Straight" and e.time > 26.0]
-    assert after_brake and all(e.kind == "rejected" and "brake latched" in e.reason
-                               for e in after_brake)
+    assert after_brake and all(
+        e.kind == "rejected" and "brake latched" in e.reason for e in after_brake
+    )
     assert episode.vehicle.mode is DriveMode.DISABLED  # cut at the end
     assert episode.vehicle.position[0] > 1.0  # it drove forward before the brake
 
 
 def test_inspection_photos_show_their_targets(tmp_path):
-    scores = run_scenario(load_scenario(scenario_path("quadrotor_inspection.toml")),
-                          RunOptions(recognizer="oracle", out=tmp_path))
+    scores = run_scenario(
+        load_scenario(scenario_path("quadrotor_inspection.toml")),
+        RunOptions(recognizer="oracle", out=tmp_path),
+    )
     assert scores.photos_on_target == 2 == scores.photos_taken
     assert len(list((tmp_path / "photos").glob("*.png"))) == 2
 
 
 def test_the_emergency_is_obeyed_and_the_brake_latch_holds():
-    episode = Episode(load_scenario(scenario_path("quadrotor_emergency.toml")),
-                      RunOptions(recognizer="oracle"))
+    episode = Episode(
+        load_scenario(scenario_path("quadrotor_emergency.toml")), RunOptions(recognizer="oracle")
+    )
     scores = episode.run()
     accepted = [e.command for e in episode.events if e.kind == "accepted"]
     assert "brake" in accepted and "hazard_left" in accepted and "release" in accepted
     brake, release = accepted.index("brake"), accepted.index("release")
-    assert all(c not in ("forward", "turn_left", "turn_right", "approach")
-               for c in accepted[brake + 1:release])
+    assert all(
+        c not in ("forward", "turn_left", "turn_right", "approach")
+        for c in accepted[brake + 1 : release]
+    )
     assert scores.success
 
 
@@ -122,22 +134,31 @@ def test_same_seed_gives_the_same_score(tmp_path):
 GOOD = scenario_path("quadrotor_waypoints.toml").read_text()
 
 
-@pytest.mark.parametrize("change, message", [
-    (("vehicle = \"quadrotor\"", "vehicle = \"boat\""), "vehicle"),
-    (("time_limit_s = 240", "time_limit_s = \"long\""), "time_limit_s"),
-    (("policy = \"momentary\"", "policy = \"sometimes\""), "policy"),
-    (("[mission]", "[mission]\nspeed = 3"), r"mission: unknown keys \['speed'\]"),
-    (("waypoints = [\"wp1\", \"wp2\"]", "waypoints = [\"wp1\", \"wp9\"]"), "wp9"),
-    (("kind = \"reactive\"", "kind = \"scripted\"\nscript = [{ at = 1.0, gesture = \"Jump\" }]"),
-     "unknown gesture 'Jump'"),
-    (("participant_seed = 1000", "participant_seed = 1.5"), "participant_seed"),
-    (("name = \"quadrotor-waypoints\"", "nme = \"x\""), "unknown keys"),
-    (("[mission]", "[commander]\npolicy = \"latched\"\n[mission]"), "top-level 'policy'"),
-    (("kind = \"model\"", "kind = \"model\"\nrule = \"vote\""),
-     "recognizer.rule: expected one of agreement, evidence"),
-    (("[mission]", "[mission]\nfinish = \"stop\""),
-     "mission.finish: a quadrotor mission ends with 'land'"),
-])
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        (('vehicle = "quadrotor"', 'vehicle = "boat"'), "vehicle"),
+        (("time_limit_s = 240", 'time_limit_s = "long"'), "time_limit_s"),
+        (('policy = "momentary"', 'policy = "sometimes"'), "policy"),
+        (("[mission]", "[mission]\nspeed = 3"), r"mission: unknown keys \['speed'\]"),
+        (('waypoints = ["wp1", "wp2"]', 'waypoints = ["wp1", "wp9"]'), "wp9"),
+        (
+            ('kind = "reactive"', 'kind = "scripted"\nscript = [{ at = 1.0, gesture = "Jump" }]'),
+            "unknown gesture 'Jump'",
+        ),
+        (("participant_seed = 1000", "participant_seed = 1.5"), "participant_seed"),
+        (('name = "quadrotor-waypoints"', 'nme = "x"'), "unknown keys"),
+        (("[mission]", '[commander]\npolicy = "latched"\n[mission]'), "top-level 'policy'"),
+        (
+            ('kind = "model"', 'kind = "model"\nrule = "vote"'),
+            "recognizer.rule: expected one of agreement, evidence",
+        ),
+        (
+            ("[mission]", '[mission]\nfinish = "stop"'),
+            "mission.finish: a quadrotor mission ends with 'land'",
+        ),
+    ],
+)
 def test_malformed_scenarios_are_clear_errors(tmp_path, change, message):
     path = tmp_path / "bad.toml"
     path.write_text(GOOD.replace(*change, 1))
@@ -161,6 +182,10 @@ def test_run_command_reports_bad_input_without_a_traceback(tmp_path, capsys):
     assert "checkpoint not found" in capsys.readouterr().err
     blocked = tmp_path / "file"
     blocked.write_text("")
-    assert main(["run", "quadrotor_waypoints", "--recognizer", "oracle",
-                 "--out", str(blocked / "run")]) == 2
+    assert (
+        main(
+            ["run", "quadrotor_waypoints", "--recognizer", "oracle", "--out", str(blocked / "run")]
+        )
+        == 2
+    )
     assert "error" in capsys.readouterr().err

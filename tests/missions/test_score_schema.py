@@ -25,8 +25,11 @@ def loaded_after(statement: str) -> set[str]:
     paths = [str(Path(__file__).parents[2]), os.environ.get("PYTHONPATH", "")]
     listed = subprocess.run(
         [sys.executable, "-c", f"{statement}; import sys; print('\\n'.join(sys.modules))"],
-        capture_output=True, text=True, check=True,
-        env={**os.environ, "PYTHONPATH": os.pathsep.join(p for p in paths if p)})
+        capture_output=True,
+        text=True,
+        check=True,
+        env={**os.environ, "PYTHONPATH": os.pathsep.join(p for p in paths if p)},
+    )
     return set(listed.stdout.split())
 
 
@@ -45,17 +48,40 @@ def test_the_scores_import_no_env_and_no_episode():
 
 
 def score(**changes) -> MissionScore:
-    terms = dict(scenario="s", recognizer="oracle", rule="agreement", seed=3, success=False,
-                 goals_completed=1, goals_total=2, time_to_complete_s=None, path_length_m=4.0,
-                 path_length_ratio=1.5, collisions=0, geofence_breaches=0,
-                 closest_operator_distance_m=math.inf, photos_taken=0, photos_on_target=0,
-                 unintended_commands=0, false_activations_during_null=0,
-                 recognition_accuracy=math.nan, mean_latency_from_onset_s=math.nan,
-                 commands_accepted=0, gestures_performed=2, gestures_accepted_intended=0,
-                 gestures_accepted_other=1, gestures_missed=1, recall=0.0,
-                 false_activations_per_null_minute=0.0, median_latency_from_end_s=math.nan,
-                 airborne_disarm_attempts=0, unintended_brake_releases=0, pending_goal="wp2",
-                 sim_time_s=30.0, wall_time_s=0.5)
+    terms = dict(
+        scenario="s",
+        recognizer="oracle",
+        rule="agreement",
+        seed=3,
+        success=False,
+        goals_completed=1,
+        goals_total=2,
+        time_to_complete_s=None,
+        path_length_m=4.0,
+        path_length_ratio=1.5,
+        collisions=0,
+        geofence_breaches=0,
+        closest_operator_distance_m=math.inf,
+        photos_taken=0,
+        photos_on_target=0,
+        unintended_commands=0,
+        false_activations_during_null=0,
+        recognition_accuracy=math.nan,
+        mean_latency_from_onset_s=math.nan,
+        commands_accepted=0,
+        gestures_performed=2,
+        gestures_accepted_intended=0,
+        gestures_accepted_other=1,
+        gestures_missed=1,
+        recall=0.0,
+        false_activations_per_null_minute=0.0,
+        median_latency_from_end_s=math.nan,
+        airborne_disarm_attempts=0,
+        unintended_brake_releases=0,
+        pending_goal="wp2",
+        sim_time_s=30.0,
+        wall_time_s=0.5,
+    )
     return MissionScore(**{**terms, **changes})
 
 
@@ -72,6 +98,8 @@ def test_a_score_is_a_frozen_value_and_its_failure_reason_reads_its_terms():
     with pytest.raises(dataclasses.FrozenInstanceError):
         first.success = True
     reason = failure_reason(first, SuccessSpec(), time_limit_s=30.0)
-    assert reason == ("timed out at 30 s with goal wp2 pending (1/2 goals done); "
-                      "1 of 2 gestures missed, 1 read as another command")
+    assert reason == (
+        "timed out at 30 s with goal wp2 pending (1/2 goals done); "
+        "1 of 2 gestures missed, 1 read as another command"
+    )
     assert "2 collisions" in failure_reason(score(collisions=2), SuccessSpec(), 60.0)

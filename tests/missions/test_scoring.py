@@ -35,6 +35,7 @@ def test_contact_chatter_within_the_merge_window_is_one_collision():
 
 # -- deliberate gestures against the recogniser's decisions ---------------------------------
 
+
 def trace(*segments):
     """Segments as (start, end, label), Null idle between them as the source writes it."""
     labels, reached = [], 0.0
@@ -87,10 +88,14 @@ def test_a_late_decision_of_the_previous_gesture_is_not_charged_to_the_next():
 def test_misreadings_the_commander_ignored_still_show_as_accepted_other():
     """quadrotor_inspection, seed 0, bundled model: every Straight read as Engine Start Right,
     ignored as "already started", so the one accepted command was right (accuracy 1.0)."""
-    labels = trace((0.0, 4.0, "Engine Start Left"), *[(7.0 + 6.5 * i, 12.0 + 6.5 * i,
-                                                       "Straight") for i in range(4)])
-    decisions = [(3.5, "Engine Start Left"), *[(8.25 + 6.5 * i, "Engine Start Right")
-                                               for i in range(4)]]
+    labels = trace(
+        (0.0, 4.0, "Engine Start Left"),
+        *[(7.0 + 6.5 * i, 12.0 + 6.5 * i, "Straight") for i in range(4)],
+    )
+    decisions = [
+        (3.5, "Engine Start Left"),
+        *[(8.25 + 6.5 * i, "Engine Start Right") for i in range(4)],
+    ]
     outcomes = gesture_outcomes(labels, decisions, 40.0)
     assert (outcomes.accepted_intended, outcomes.accepted_other, outcomes.missed) == (1, 4, 0)
     assert outcomes.recall == 0.2
@@ -130,13 +135,20 @@ SHORT = Path(__file__).parents[1] / "study" / "short_quadrotor.toml"
 
 
 def test_a_real_episode_writes_consistent_gesture_terms(tmp_path):
-    scores = run_scenario(load_scenario(SHORT), RunOptions(recognizer="oracle", out=tmp_path,
-                                                           record=False))
+    scores = run_scenario(
+        load_scenario(SHORT), RunOptions(recognizer="oracle", out=tmp_path, record=False)
+    )
     saved = json.loads((tmp_path / "score.json").read_text())
     assert saved["success"] and saved["failure_reason"] is None
-    assert saved["gestures_performed"] == (saved["gestures_accepted_intended"]
-                                           + saved["gestures_accepted_other"]
-                                           + saved["gestures_missed"]) > 3
+    assert (
+        saved["gestures_performed"]
+        == (
+            saved["gestures_accepted_intended"]
+            + saved["gestures_accepted_other"]
+            + saved["gestures_missed"]
+        )
+        > 3
+    )
     # the oracle decides every gesture as intended, about 1.5 s after its onset
     assert saved["recall"] == 1.0 and saved["gestures_missed"] == 0
     assert saved["false_activations_per_null_minute"] == 0.0
@@ -146,10 +158,11 @@ def test_a_real_episode_writes_consistent_gesture_terms(tmp_path):
 
 def test_a_timed_out_episode_says_which_goal_was_pending_and_what_was_missed():
     scenario = dataclasses.replace(load_scenario(SHORT), time_limit_s=8.0)
-    scores = run_scenario(scenario, RunOptions(recognizer="accuracy:0.0", seed=1,
-                                               record=False))
+    scores = run_scenario(scenario, RunOptions(recognizer="accuracy:0.0", seed=1, record=False))
     assert not scores.success and scores.pending_goal == "wp1"
     assert scores.recall == 0.0 and scores.gestures_performed >= 1
     assert scores.failure_reason.startswith("timed out at 8 s with goal wp1 pending")
-    assert f"{scores.gestures_missed} of {scores.gestures_performed} gestures missed" \
+    assert (
+        f"{scores.gestures_missed} of {scores.gestures_performed} gestures missed"
         in scores.failure_reason
+    )

@@ -28,10 +28,17 @@ STREAMS = ["watch_left.acc", "watch_left.gyro", "glove_left.capa"]
 CHANNELS = [3, 3, 4]
 RATES = [100.0, 100.0, 50.0]
 MANIFEST = Manifest(
-    name="toy", classes=tuple(CLASS_NAMES), null_label="Null", sync_label="Clap",
-    devices=(DeviceSpec("watch_left", "left", 100.0,
-                        {"acc": ("ax", "ay", "az"), "gyro": ("gx", "gy", "gz")}),
-             DeviceSpec("glove_left", "left", 50.0, {"capa": ("c0", "c1", "c2", "c3")})))
+    name="toy",
+    classes=tuple(CLASS_NAMES),
+    null_label="Null",
+    sync_label="Clap",
+    devices=(
+        DeviceSpec(
+            "watch_left", "left", 100.0, {"acc": ("ax", "ay", "az"), "gyro": ("gx", "gy", "gz")}
+        ),
+        DeviceSpec("glove_left", "left", 50.0, {"capa": ("c0", "c1", "c2", "c3")}),
+    ),
+)
 PERFORMED = 4  # classes 0..3: +ax, +ay, +az, -ax while the gesture lasts
 
 
@@ -47,15 +54,16 @@ def toy_session(participant: str, seed: int) -> RawSession:
     recordings = {}
     for device in MANIFEST.devices:
         time = np.arange(int(41 * device.rate_hz)) / device.rate_hz
-        columns = {c: rng.normal(size=len(time))
-                   for cols in device.modalities.values() for c in cols}
+        columns = {
+            c: rng.normal(size=len(time)) for cols in device.modalities.values() for c in cols
+        }
         if device.name == "watch_left":
             for s in segments:
                 if s.label == "Null":
                     continue
                 k = CLASS_NAMES.index(s.label)
                 during = (time >= s.start) & (time < s.end)
-                columns["axayaz"[2 * (k % 3):2 * (k % 3) + 2]][during] += 3.0 if k < 3 else -3.0
+                columns["axayaz"[2 * (k % 3) : 2 * (k % 3) + 2]][during] += 3.0 if k < 3 else -3.0
         recordings[device.name] = DeviceRecording(device.name, time, columns)
     return RawSession(participant, "S1", recordings, tuple(segments))
 
@@ -71,24 +79,33 @@ def dataset(tmp_path_factory):
 
 def baseline_recognizer(seed: int = 0) -> Recognizer:
     pairs = list(zip(STREAMS, CHANNELS, strict=True))
-    std = Standardiser({s: np.zeros(c, np.float32) for s, c in pairs},
-                       {s: np.ones(c, np.float32) for s, c in pairs})
-    recognizer = Recognizer.create(STREAMS, CHANNELS, RATES, list(CLASS_NAMES),
-                                   BaselineConfig(), std, WINDOW)
+    std = Standardiser(
+        {s: np.zeros(c, np.float32) for s, c in pairs},
+        {s: np.ones(c, np.float32) for s, c in pairs},
+    )
+    recognizer = Recognizer.create(
+        STREAMS, CHANNELS, RATES, list(CLASS_NAMES), BaselineConfig(), std, WINDOW
+    )
     generator = torch.Generator().manual_seed(seed)
     with torch.no_grad():  # as if fitted: any weights, mean and scale
-        for tensor in (recognizer.model.weight, recognizer.model.bias,
-                       recognizer.model.feature_mean):
+        for tensor in (
+            recognizer.model.weight,
+            recognizer.model.bias,
+            recognizer.model.feature_mean,
+        ):
             tensor.copy_(torch.randn(tensor.shape, generator=generator))
         recognizer.model.feature_scale.copy_(
-            torch.rand(recognizer.model.feature_scale.shape, generator=generator) + 0.5)
+            torch.rand(recognizer.model.feature_scale.shape, generator=generator) + 0.5
+        )
     return recognizer
 
 
 def raw_inputs(count: int = 5, seed: int = 0) -> dict[str, np.ndarray]:
     rng = np.random.default_rng(seed)
-    return {s: rng.normal(size=(count, WINDOW.samples(r), c)).astype(np.float32)
-            for s, c, r in zip(STREAMS, CHANNELS, RATES, strict=True)}
+    return {
+        s: rng.normal(size=(count, WINDOW.samples(r), c)).astype(np.float32)
+        for s, c, r in zip(STREAMS, CHANNELS, RATES, strict=True)
+    }
 
 
 def test_window_features_are_slice_means_and_stds_then_min_and_max():
@@ -133,7 +150,7 @@ def test_a_missing_stream_adds_nothing_as_if_its_weights_were_zero():
     zeroed = baseline_recognizer()
     first = zeroed.model.widths[0]
     with torch.no_grad():
-        zeroed.model.weight[:, first:first + zeroed.model.widths[1]] = 0.0
+        zeroed.model.weight[:, first : first + zeroed.model.widths[1]] = 0.0
     assert torch.allclose(missing, zeroed.classify(inputs).scores, atol=1e-5)
     assert not torch.allclose(missing, recognizer.classify(inputs).scores, atol=1e-3)
 
@@ -151,11 +168,14 @@ def test_named_baseline_config_refuses_a_fusion():
 @pytest.fixture(scope="module")
 def experiment(dataset, tmp_path_factory):
     out = tmp_path_factory.mktemp("baseline-run")
-    spec = ExperimentSpec(test=["P03"], config=BaselineConfig(penalties=(0.01, 1.0)),
-                          config_name="baseline", window=WINDOW)
+    spec = ExperimentSpec(
+        test=["P03"],
+        config=BaselineConfig(penalties=(0.01, 1.0)),
+        config_name="baseline",
+        window=WINDOW,
+    )
     reports = []
-    summary = run_experiment(dataset, spec, out,
-                             progress=lambda *_: reports.append)
+    summary = run_experiment(dataset, spec, out, progress=lambda *_: reports.append)
     return out, summary, reports
 
 
@@ -171,8 +191,12 @@ def test_an_experiment_writes_metrics_predictions_segments_and_a_checkpoint(expe
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["config"] == "baseline" and metrics["fusion"] == "features"
     fold = metrics["folds"][0]
-    for key in ("segment_vote_accuracy", "segment_vote_macro_f1", "segment_evidence_accuracy",
-                "segment_evidence_macro_f1"):
+    for key in (
+        "segment_vote_accuracy",
+        "segment_vote_macro_f1",
+        "segment_evidence_accuracy",
+        "segment_evidence_macro_f1",
+    ):
         assert 0.0 <= fold[key] <= 1.0 and set(metrics[key]) == {"mean", "std"}
     assert fold["penalty"] in (0.01, 1.0) and fold["penalties_tried"] == 2
     assert metrics["segments"] == fold["segments"] == 20  # every gesture of P03 has windows
@@ -180,9 +204,17 @@ def test_an_experiment_writes_metrics_predictions_segments_and_a_checkpoint(expe
         assert list(csv.DictReader(handle))
     with (out / "predictions_segments.csv").open() as handle:
         rows = list(csv.DictReader(handle))
-    assert list(rows[0]) == ["participant", "session", "segment_start", "segment_end",
-                             "true_label", "vote_label", "evidence_label", "evidence_margin",
-                             "windows"]
+    assert list(rows[0]) == [
+        "participant",
+        "session",
+        "segment_start",
+        "segment_end",
+        "true_label",
+        "vote_label",
+        "evidence_label",
+        "evidence_margin",
+        "windows",
+    ]
     assert len(rows) == 20 and {r["participant"] for r in rows} == {"P03"}
     assert all(float(r["evidence_margin"]) >= 0 and int(r["windows"]) >= 1 for r in rows)
     recognizer = Recognizer.load(out / "folds" / fold["fold"] / "checkpoint.pt")
@@ -191,22 +223,36 @@ def test_an_experiment_writes_metrics_predictions_segments_and_a_checkpoint(expe
 
 
 def test_ablation_of_a_deep_config_ends_with_a_baseline_row(dataset, tmp_path):
-    spec = ExperimentSpec(test=["P03"], config=ModelConfig(width=8), config_name="tiny",
-                          window=WINDOW, train=TrainSettings(max_epochs=1, batch_size=64))
-    rows = run_ablation(dataset, spec, tmp_path, combinations=(("acc",),),
-                        baseline=BaselineConfig(penalties=(1.0,)))
-    assert [(r["modalities"], r["recognizer"]) for r in rows] == [("ACC", "tiny"),
-                                                                   ("ACC", "baseline")]
+    spec = ExperimentSpec(
+        test=["P03"],
+        config=ModelConfig(width=8),
+        config_name="tiny",
+        window=WINDOW,
+        train=TrainSettings(max_epochs=1, batch_size=64),
+    )
+    rows = run_ablation(
+        dataset, spec, tmp_path, combinations=(("acc",),), baseline=BaselineConfig(penalties=(1.0,))
+    )
+    assert [(r["modalities"], r["recognizer"]) for r in rows] == [
+        ("ACC", "tiny"),
+        ("ACC", "baseline"),
+    ]
     assert "| ACC | baseline | 1 |" in (tmp_path / "ablation.md").read_text()
-    plain = run_ablation(dataset, dataclasses.replace(spec, config=BaselineConfig(
-        penalties=(1.0,)), config_name="baseline"), tmp_path / "b", combinations=(("acc",),))
+    plain = run_ablation(
+        dataset,
+        dataclasses.replace(spec, config=BaselineConfig(penalties=(1.0,)), config_name="baseline"),
+        tmp_path / "b",
+        combinations=(("acc",),),
+    )
     assert [r["recognizer"] for r in plain] == ["baseline"]  # no second baseline row
 
 
 def test_an_ablation_reads_back_the_runs_it_finished_and_reruns_changed_ones(
-        dataset, tmp_path, monkeypatch):
-    spec = ExperimentSpec(test=["P03"], config=BaselineConfig(penalties=(1.0,)),
-                          config_name="baseline", window=WINDOW)
+    dataset, tmp_path, monkeypatch
+):
+    spec = ExperimentSpec(
+        test=["P03"], config=BaselineConfig(penalties=(1.0,)), config_name="baseline", window=WINDOW
+    )
     first = run_ablation(dataset, spec, tmp_path, combinations=(("acc",), ("gyro",)))
     trained = []
 

@@ -10,11 +10,19 @@ from tests.recognition.test_model import MIXED, make_recognizer
 
 def windows_of(n, touches=None, seed=0):
     rng = np.random.default_rng(seed)
-    inputs = {s.stream_id: rng.normal(size=(n, s.length, s.channels)).astype(np.float32)
-              for s in MIXED}
-    return Windows(inputs, np.zeros(n, dtype=np.int64), np.full(n, NULL, dtype=np.int8),
-                   np.full(n, "P01"), np.full(n, "S1"), np.arange(n, dtype=float), 3.0,
-                   touches)
+    inputs = {
+        s.stream_id: rng.normal(size=(n, s.length, s.channels)).astype(np.float32) for s in MIXED
+    }
+    return Windows(
+        inputs,
+        np.zeros(n, dtype=np.int64),
+        np.full(n, NULL, dtype=np.int8),
+        np.full(n, "P01"),
+        np.full(n, "S1"),
+        np.arange(n, dtype=float),
+        3.0,
+        touches,
+    )
 
 
 def test_thresholds_are_quantiles_of_each_class_impostor_margins():
@@ -32,11 +40,17 @@ def test_thresholds_are_quantiles_of_each_class_impostor_margins():
     never = np.ones(len(recognizer.classes), dtype=bool)
     never[np.unique(top[impostor])] = False
     if never.any():  # a class no impostor imitated has no threshold of its own
-        assert rejection_margins(recognizer, windows_of(60, touches))[
-            recognizer.classes[int(np.flatnonzero(never)[0])]] == 0.0
+        assert (
+            rejection_margins(recognizer, windows_of(60, touches))[
+                recognizer.classes[int(np.flatnonzero(never)[0])]
+            ]
+            == 0.0
+        )
     strictest = rejection_margins(recognizer, windows_of(60, touches))
-    assert all((margins[impostor & (top == i)] <= strictest[n]).all()
-               for i, n in enumerate(recognizer.classes))  # no impostor would pass
+    assert all(
+        (margins[impostor & (top == i)] <= strictest[n]).all()
+        for i, n in enumerate(recognizer.classes)
+    )  # no impostor would pass
 
 
 def test_windows_that_show_the_predicted_class_are_not_impostors():

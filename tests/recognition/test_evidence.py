@@ -43,10 +43,16 @@ def run_rule(settings: DecisionSettings, rows: list[np.ndarray]) -> list[tuple[f
     return decided
 
 
-def evidence(margin: float, half_life_s: float = 100.0, refractory_s: float = 0.0
-             ) -> DecisionSettings:
-    return DecisionSettings(rule="evidence", min_margin=margin, half_life_s=half_life_s,
-                            refractory_s=refractory_s, evidence_cap=4.0)
+def evidence(
+    margin: float, half_life_s: float = 100.0, refractory_s: float = 0.0
+) -> DecisionSettings:
+    return DecisionSettings(
+        rule="evidence",
+        min_margin=margin,
+        half_life_s=half_life_s,
+        refractory_s=refractory_s,
+        evidence_cap=4.0,
+    )
 
 
 def test_a_window_adds_its_scores_against_its_top_capped():
@@ -77,11 +83,20 @@ def test_the_evidence_resets_after_each_decision():
 def test_refractory_period_and_repeats():
     rule = EvidenceRule(evidence(3.0, refractory_s=0.5))
     rows = [leading(A, 4.0)] * 9 + [leading(B, 4.0)] * 2 + [leading(A, 4.0)] * 3
-    decisions = [rule.decide(WindowVerdict(h * HOP, s, np.full(N, 1 / N)), h * HOP)
-                 for h, s in enumerate(rows)]
+    decisions = [
+        rule.decide(WindowVerdict(h * HOP, s, np.full(N, 1 / N)), h * HOP)
+        for h, s in enumerate(rows)
+    ]
     accepted = [(d.time, int(d.gesture), d.repeat) for d in decisions if d.gesture]
-    assert accepted == [(0.0, A, False), (0.5, A, True), (1.0, A, True), (1.5, A, True),
-                        (2.0, A, True), (2.5, B, False), (3.0, A, False)]
+    assert accepted == [
+        (0.0, A, False),
+        (0.5, A, True),
+        (1.0, A, True),
+        (1.5, A, True),
+        (2.0, A, True),
+        (2.5, B, False),
+        (3.0, A, False),
+    ]
     assert decisions[1].reason == "refractory"
 
 
@@ -92,12 +107,17 @@ def test_the_replay_decides_exactly_as_the_rule_hop_by_hop():
         rows = rng.normal(0.0, 2.0, (300, N))
         rows[:, rng.integers(N)] += rng.uniform(0.0, 2.0)  # a class favoured throughout
         margins = tuple(rng.uniform(3.0, 12.0, N))
-        settings = DecisionSettings(rule="evidence", min_margin=0.0, class_margins=margins,
-                                    half_life_s=rng.uniform(0.3, 3.0),
-                                    refractory_s=float(rng.choice([0.0, 1.5])),
-                                    evidence_cap=rng.uniform(2.0, 8.0))
-        times, classes = evidence_decisions(np.arange(300) * HOP, rows, settings,
-                                            horizon=int(rng.integers(1, 80)))
+        settings = DecisionSettings(
+            rule="evidence",
+            min_margin=0.0,
+            class_margins=margins,
+            half_life_s=rng.uniform(0.3, 3.0),
+            refractory_s=float(rng.choice([0.0, 1.5])),
+            evidence_cap=rng.uniform(2.0, 8.0),
+        )
+        times, classes = evidence_decisions(
+            np.arange(300) * HOP, rows, settings, horizon=int(rng.integers(1, 80))
+        )
         online = run_rule(settings, list(rows))
         assert [(round(t / HOP), c) for t, c in zip(times, classes, strict=True)] == online
         decided += len(online)
@@ -105,8 +125,9 @@ def test_the_replay_decides_exactly_as_the_rule_hop_by_hop():
 
 
 def test_the_oracle_runs_under_the_evidence_rule():
-    recognizer = OnlineRecognizer(OracleBackend(lambda t: (GESTURES[A], 0) if t >= 1.0
-                                                else None), evidence(2.0))
+    recognizer = OnlineRecognizer(
+        OracleBackend(lambda t: (GESTURES[A], 0) if t >= 1.0 else None), evidence(2.0)
+    )
     decided = [d for h in range(16) if (d := recognizer.update(h * HOP, [])).gesture]
     assert decided and decided[0].time == 2.0 and int(decided[0].gesture) == A
 
@@ -122,9 +143,9 @@ def test_evidence_separates_sustained_gestures_from_strong_single_windows():
     points = select_operating_points(sessions, CLASSES, rule, ordinary)
     a = points.points["A"]
     assert a.recall == 1.0 and a.fa_per_min == 0.0 and a.margin > 4.0
-    window = select_operating_points(sessions, CLASSES,
-                                     DecisionSettings(agreement=(1, 1), refractory_s=1.5),
-                                     ordinary)
+    window = select_operating_points(
+        sessions, CLASSES, DecisionSettings(agreement=(1, 1), refractory_s=1.5), ordinary
+    )
     assert window.points["A"].fa_per_min > 0.0  # the agreement rule cannot avoid impostors
     counts = loop_counts(sessions, with_margins(rule, points.margins))
     assert counts.hits[0] == 8 and counts.null_fa[0] == 0
@@ -134,8 +155,10 @@ def test_a_checkpoint_brings_its_evidence_points_and_their_leak(tmp_path):
     recognizer = make_recognizer()
     classes = recognizer.classes
     chosen = DecisionSettings(rule="evidence", half_life_s=2.5, evidence_cap=6.0)
-    info = {"classes": {c: {"margin": 7.0 + i} for i, c in enumerate(classes)},
-            "rule": {"rule": "evidence", "half_life_s": 2.5, "evidence_cap": 6.0}}
+    info = {
+        "classes": {c: {"margin": 7.0 + i} for i, c in enumerate(classes)},
+        "rule": {"rule": "evidence", "half_life_s": 2.5, "evidence_cap": 6.0},
+    }
     recognizer.info = {points_key("evidence"): info}
     loaded = Recognizer.load(recognizer.save(tmp_path / "checkpoint.pt"))
     settings = decision_settings(RecognizerSpec(rule="evidence"), ModelBackend(loaded))

@@ -23,10 +23,17 @@ from simgesture.vocabulary import CLASS_NAMES
 WINDOW = WindowSettings(length_s=1.0, step_s=0.5)
 STREAMS = ["watch_left.acc", "watch_left.gyro", "glove_left.capa"]
 MANIFEST = Manifest(
-    name="tiny", classes=tuple(CLASS_NAMES), null_label="Null", sync_label="Clap",
-    devices=(DeviceSpec("watch_left", "left", 100.0,
-                        {"acc": ("ax", "ay", "az"), "gyro": ("gx", "gy", "gz")}),
-             DeviceSpec("glove_left", "left", 50.0, {"capa": ("c0", "c1", "c2", "c3")})))
+    name="tiny",
+    classes=tuple(CLASS_NAMES),
+    null_label="Null",
+    sync_label="Clap",
+    devices=(
+        DeviceSpec(
+            "watch_left", "left", 100.0, {"acc": ("ax", "ay", "az"), "gyro": ("gx", "gy", "gz")}
+        ),
+        DeviceSpec("glove_left", "left", 50.0, {"capa": ("c0", "c1", "c2", "c3")}),
+    ),
+)
 
 
 def raw_session(participant: str, seed: int) -> RawSession:
@@ -37,7 +44,8 @@ def raw_session(participant: str, seed: int) -> RawSession:
         time = np.arange(int(30 * device.rate_hz)) / device.rate_hz
         columns = [c for cols in device.modalities.values() for c in cols]
         recordings[device.name] = DeviceRecording(
-            device.name, time, {c: rng.normal(size=len(time)) for c in columns})
+            device.name, time, {c: rng.normal(size=len(time)) for c in columns}
+        )
     labels, t = [], 0.5
     for i in range(12):
         labels.append(Segment(t, t + 1.5, CLASS_NAMES[(i + seed) % 20]))
@@ -63,11 +71,19 @@ def dataset(data_root):
 def recognizer(fusion: str, streams=STREAMS) -> Recognizer:
     torch.manual_seed(0)
     channels = [4 if s.endswith("capa") else 3 for s in streams]
-    std = Standardiser({s: np.zeros(c, np.float32) for s, c in zip(streams, channels, strict=True)},
-                       {s: np.ones(c, np.float32) for s, c in zip(streams, channels, strict=True)})
-    return Recognizer.create(streams, channels, [50.0 if s.endswith("capa") else 100.0
-                                                 for s in streams],
-                             list(CLASS_NAMES), ModelConfig(width=8, fusion=fusion), std, WINDOW)
+    std = Standardiser(
+        {s: np.zeros(c, np.float32) for s, c in zip(streams, channels, strict=True)},
+        {s: np.ones(c, np.float32) for s, c in zip(streams, channels, strict=True)},
+    )
+    return Recognizer.create(
+        streams,
+        channels,
+        [50.0 if s.endswith("capa") else 100.0 for s in streams],
+        list(CLASS_NAMES),
+        ModelConfig(width=8, fusion=fusion),
+        std,
+        WINDOW,
+    )
 
 
 def direct(model: Recognizer, dataset, keys=None):
@@ -88,8 +104,11 @@ def direct(model: Recognizer, dataset, keys=None):
 def read_matrix(path):
     with path.open() as handle:
         rows = list(csv.reader(handle))
-    return rows[0], [r[0] for r in rows[1:]], np.array([[float(x) for x in r[1:]]
-                                                        for r in rows[1:]])
+    return (
+        rows[0],
+        [r[0] for r in rows[1:]],
+        np.array([[float(x) for x in r[1:]] for r in rows[1:]]),
+    )
 
 
 def test_llr_by_class_is_the_mean_llr_of_each_modality_for_the_true_class(dataset, tmp_path):
@@ -107,7 +126,8 @@ def test_llr_by_class_is_the_mean_llr_of_each_modality_for_the_true_class(datase
             expected = llr[labels == c][:, :, c].mean(axis=0)
             assert np.allclose(by_class[c], expected, rtol=1e-4, atol=1e-5)
             assert summary["per_class"][CLASS_NAMES[c]]["accuracy"] == pytest.approx(
-                float((predicted[labels == c] == c).mean()))
+                float((predicted[labels == c] == c).mean())
+            )
         else:
             assert np.isnan(by_class[c]).all()
             assert summary["per_class"][CLASS_NAMES[c]] == {"windows": 0, "accuracy": None}
@@ -152,10 +172,13 @@ def test_attention_maps_are_means_whose_rows_sum_to_one(dataset, tmp_path):
     assert not (tmp_path / "llr_by_class.csv").exists()
 
 
-@pytest.mark.parametrize("fusion, figures", [
-    ("llr", ["llr_by_class.png", "llr_by_predicted_class.png", "llr_share.png"]),
-    ("attention", ["attention_mean.png", "attention_received_by_class.png"]),
-])
+@pytest.mark.parametrize(
+    "fusion, figures",
+    [
+        ("llr", ["llr_by_class.png", "llr_by_predicted_class.png", "llr_share.png"]),
+        ("attention", ["attention_mean.png", "attention_received_by_class.png"]),
+    ],
+)
 def test_every_file_is_written_and_the_figures_are_not_blank(dataset, tmp_path, fusion, figures):
     summary = explain(recognizer(fusion), dataset, tmp_path, sessions=["P01/S1"])
     for name in [*summary["files"], *figures]:
@@ -170,20 +193,28 @@ def test_every_file_is_written_and_the_figures_are_not_blank(dataset, tmp_path, 
         inked = sum(count for count, colour in colours if colour != (255, 255, 255))
         assert inked > 0.5 * rows * 3 * 28 * 28  # at least half the grid's area is coloured
 
+
 def test_heatmaps_use_a_diverging_scale_grey_for_missing_and_grow_with_the_matrix(tmp_path):
     matrix = np.array([[-2.0, 0.0], [1.0, 2.0], [np.nan, 0.5]])
-    path = heatmap_png(matrix, ["a", "b", "c"], ["x.acc", "y.gyro"], "t", tmp_path / "h.png",
-                       diverging=True)
+    path = heatmap_png(
+        matrix, ["a", "b", "c"], ["x.acc", "y.gyro"], "t", tmp_path / "h.png", diverging=True
+    )
     colours = np.array([c for _, c in Image.open(path).convert("RGB").getcolors(1 << 20)])
     cmap = matplotlib.colormaps[DIVERGING]
     # -2, 0 and 2 are the ends and the middle of the scale; NaN is grey.
-    for expected in [*(np.round(255 * np.array(cmap(t)[:3])) for t in (0.0, 0.5, 1.0)),
-                     MISSING]:
+    for expected in [*(np.round(255 * np.array(cmap(t)[:3])) for t in (0.0, 0.5, 1.0)), MISSING]:
         assert np.abs(colours - expected).max(axis=1).min() <= 1, expected
     assert path.with_suffix(".svg").is_file()
-    small, large = (heatmap_png(np.zeros((n, 2)), [f"r{i}" for i in range(n)],
-                                ["x.acc", "y.gyro"], "t", tmp_path / f"{n}.png")
-                    for n in (6, 16))
+    small, large = (
+        heatmap_png(
+            np.zeros((n, 2)),
+            [f"r{i}" for i in range(n)],
+            ["x.acc", "y.gyro"],
+            "t",
+            tmp_path / f"{n}.png",
+        )
+        for n in (6, 16)
+    )
     small, large = Image.open(small), Image.open(large)
     assert large.height - small.height >= 10 * 28 and small.width >= 2 * 28 + 60
     with pytest.raises(ValueError, match="does not match"):
@@ -199,12 +230,15 @@ def test_main_writes_next_to_the_checkpoint_by_default(data_root, tmp_path, caps
     assert str(out) in capsys.readouterr().out
 
 
-@pytest.mark.parametrize("problem, message", [
-    ("no checkpoint", "checkpoint not found"),
-    ("unknown session", "unknown session(s) P09/S1"),
-    ("missing stream", "lacks the checkpoint's stream(s) watch_left.quat"),
-    ("no dataset", "nowhere: dataset folder not found"),
-])
+@pytest.mark.parametrize(
+    "problem, message",
+    [
+        ("no checkpoint", "checkpoint not found"),
+        ("unknown session", "unknown session(s) P09/S1"),
+        ("missing stream", "lacks the checkpoint's stream(s) watch_left.quat"),
+        ("no dataset", "nowhere: dataset folder not found"),
+    ],
+)
 def test_main_reports_problems_clearly(data_root, tmp_path, capsys, problem, message):
     streams = [*STREAMS, "watch_left.quat"] if problem == "missing stream" else STREAMS
     checkpoint = recognizer("llr", streams).save(tmp_path / "checkpoint.pt")

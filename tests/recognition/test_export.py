@@ -27,15 +27,18 @@ BUNDLED = asset_path(*BUNDLED_CHECKPOINT)
 
 def every_mask(streams: int) -> np.ndarray:
     """Each non-empty subset of present streams, one row per subset."""
-    return np.array([m for m in itertools.product((0.0, 1.0), repeat=streams) if any(m)],
-                    np.float32)
+    return np.array(
+        [m for m in itertools.product((0.0, 1.0), repeat=streams) if any(m)], np.float32
+    )
 
 
 def raw_windows(recognizer, count: int, seed: int = 0) -> dict[str, np.ndarray]:
     """Windows on the sensors' own scale (not standardised), so normalisation is exercised."""
     rng = np.random.default_rng(seed)
-    return {s.stream_id: (rng.normal(size=(count, s.length, s.channels)) * 3 + 2)
-            .astype(np.float32) for s in recognizer.shapes}
+    return {
+        s.stream_id: (rng.normal(size=(count, s.length, s.channels)) * 3 + 2).astype(np.float32)
+        for s in recognizer.shapes
+    }
 
 
 def torch_outputs(recognizer: Recognizer, windows, masks: np.ndarray):
@@ -64,14 +67,20 @@ def assert_parity(recognizer: Recognizer, tmp_path, outputs: set[str]) -> None:
 def small_recognizer(config) -> Recognizer:
     ids = [s.stream_id for s in MIXED]
     rng = np.random.default_rng(1)
-    std = Standardiser({s.stream_id: rng.normal(size=s.channels).astype(np.float32)
-                        for s in MIXED},
-                       {s.stream_id: rng.uniform(0.5, 2.0, s.channels).astype(np.float32)
-                        for s in MIXED})
+    std = Standardiser(
+        {s.stream_id: rng.normal(size=s.channels).astype(np.float32) for s in MIXED},
+        {s.stream_id: rng.uniform(0.5, 2.0, s.channels).astype(np.float32) for s in MIXED},
+    )
     torch.manual_seed(0)
-    return Recognizer.create(ids, [s.channels for s in MIXED],
-                             [100.0 if s.length == 300 else 50.0 for s in MIXED],
-                             [f"c{i}" for i in range(20)], config, std, WindowSettings())
+    return Recognizer.create(
+        ids,
+        [s.channels for s in MIXED],
+        [100.0 if s.length == 300 else 50.0 for s in MIXED],
+        [f"c{i}" for i in range(20)],
+        config,
+        std,
+        WindowSettings(),
+    )
 
 
 def test_the_bundled_checkpoint_exports_with_parity_for_every_mask(tmp_path):
@@ -120,16 +129,20 @@ def test_classify_matches_the_checkpoint_with_a_stream_left_out(tmp_path):
     del windows["glove_left.capa"]
     got, want = deployed.classify(windows, batch_size=2), recognizer.classify(windows)
     assert torch.allclose(got.scores, want.scores, atol=PARITY)
-    assert torch.allclose(got.llr[:, recognizer.stream_ids.index("glove_left.capa")],
-                          torch.zeros(5, len(recognizer.classes)))
+    assert torch.allclose(
+        got.llr[:, recognizer.stream_ids.index("glove_left.capa")],
+        torch.zeros(5, len(recognizer.classes)),
+    )
 
 
 def test_a_mission_decides_the_same_with_the_onnx_model(tmp_path):
     export_onnx(Recognizer.load(BUNDLED), tmp_path / "m.onnx")
     scenario = load_scenario(scenario_path("quadrotor_waypoints.toml"))
     runs = {}
-    for name, recognizer in (("checkpoint", f"model:{BUNDLED}"),
-                             ("onnx", f"model:{tmp_path / 'm.onnx'}")):
+    for name, recognizer in (
+        ("checkpoint", f"model:{BUNDLED}"),
+        ("onnx", f"model:{tmp_path / 'm.onnx'}"),
+    ):
         episode = Episode(scenario, RunOptions(recognizer=recognizer, record=False))
         scores = episode.run().to_dict()
         runs[name] = (scores, [(d.time, d.gesture, d.reason) for d in episode.decisions])

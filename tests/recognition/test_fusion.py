@@ -8,8 +8,9 @@ from simgesture.recognition.fusion import AttentionFusion, llr_fusion, log_likel
 
 
 def reference_llr(z: list[float]) -> list[float]:
-    return [z[i] - math.log(sum(math.exp(z[j]) for j in range(len(z)) if j != i))
-            for i in range(len(z))]
+    return [
+        z[i] - math.log(sum(math.exp(z[j]) for j in range(len(z)) if j != i)) for i in range(len(z))
+    ]
 
 
 def test_llr_equals_the_formula_on_hand_made_logits():

@@ -12,9 +12,11 @@ from simgesture.recognition.model import GestureRecognizer
 from simgesture.recognition.normalisation import Standardiser
 from simgesture.recognition.windows import WindowSettings
 
-STREAMS = ([StreamShape(f"watch_{s}.{m}", 4 if m == "quat" else 3, 300)
-            for s in ("left", "right") for m in ("acc", "gyro", "quat")]
-           + [StreamShape(f"glove_{s}.capa", 4, 150) for s in ("left", "right")])
+STREAMS = [
+    StreamShape(f"watch_{s}.{m}", 4 if m == "quat" else 3, 300)
+    for s in ("left", "right")
+    for m in ("acc", "gyro", "quat")
+] + [StreamShape(f"glove_{s}.capa", 4, 150) for s in ("left", "right")]
 MIXED = [STREAMS[i] for i in (6, 0, 3, 7, 1, 2, 4, 5)]  # input order need not be sorted
 
 
@@ -78,12 +80,19 @@ def test_named_configs_have_the_expected_sizes():
 
 def make_recognizer():
     ids = [s.stream_id for s in MIXED]
-    std = Standardiser({s.stream_id: np.zeros(s.channels, np.float32) for s in MIXED},
-                       {s.stream_id: np.ones(s.channels, np.float32) for s in MIXED})
-    return Recognizer.create(ids, [s.channels for s in MIXED],
-                             [100.0 if s.length == 300 else 50.0 for s in MIXED],
-                             [f"c{i}" for i in range(20)], ModelConfig(width=16), std,
-                             WindowSettings())
+    std = Standardiser(
+        {s.stream_id: np.zeros(s.channels, np.float32) for s in MIXED},
+        {s.stream_id: np.ones(s.channels, np.float32) for s in MIXED},
+    )
+    return Recognizer.create(
+        ids,
+        [s.channels for s in MIXED],
+        [100.0 if s.length == 300 else 50.0 for s in MIXED],
+        [f"c{i}" for i in range(20)],
+        ModelConfig(width=16),
+        std,
+        WindowSettings(),
+    )
 
 
 def test_checkpoint_round_trip_gives_the_same_scores(tmp_path):
@@ -129,10 +138,17 @@ def test_the_batched_gru_computes_what_torch_nn_gru_computes_with_the_same_weigh
 
     xp = (x @ reference.weight_ih_l0.detach().T + reference.bias_ih_l0.detach())[:, None]
     with torch.no_grad():
-        out, h1, h2 = _gru_segment(xp, h0[0][None], h0[1][None],
-                                   transposed("weight_hh_l0"), bias("bias_hh_l0"),
-                                   transposed("weight_ih_l1"), bias("bias_ih_l1"),
-                                   transposed("weight_hh_l1"), bias("bias_hh_l1"))
+        out, h1, h2 = _gru_segment(
+            xp,
+            h0[0][None],
+            h0[1][None],
+            transposed("weight_hh_l0"),
+            bias("bias_hh_l0"),
+            transposed("weight_ih_l1"),
+            bias("bias_ih_l1"),
+            transposed("weight_hh_l1"),
+            bias("bias_hh_l1"),
+        )
     assert torch.allclose(out[:, 0], expected, atol=1e-6)
     assert torch.allclose(h1[0], expected_last[0], atol=1e-6)
     assert torch.allclose(h2[0], expected_last[1], atol=1e-6)

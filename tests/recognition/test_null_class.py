@@ -56,8 +56,10 @@ def test_compact_has_a_null_class_and_the_studys_config_does_not():
     assert not named_config("compact", null_class=False).null_class
     with pytest.raises(ValueError, match="baseline has no Null class"):
         named_config("baseline", null_class=True)
-    sizes = [GestureRecognizer(STREAMS, N, ModelConfig(width=32, null_class=flag))
-             .parameter_count() for flag in (False, True)]
+    sizes = [
+        GestureRecognizer(STREAMS, N, ModelConfig(width=32, null_class=flag)).parameter_count()
+        for flag in (False, True)
+    ]
     assert 0 < sizes[1] - sizes[0] <= len(STREAMS) * 33  # one more output per modality head
 
 
@@ -65,19 +67,27 @@ def test_a_null_class_checkpoint_round_trips_and_an_older_one_has_none(tmp_path)
     torch.manual_seed(0)
     recognizer = make_recognizer()
     assert not recognizer.has_null
-    assert recognizer.classify({s.stream_id: x.numpy() for s, x in
-                                zip(MIXED, inputs(), strict=True)}).null is None
-    with_null = Recognizer.create(recognizer.stream_ids, [s.channels for s in MIXED],
-                                  recognizer.rates_hz, recognizer.classes,
-                                  ModelConfig(width=16, null_class=True),
-                                  recognizer.standardiser, recognizer.window)
+    assert (
+        recognizer.classify(
+            {s.stream_id: x.numpy() for s, x in zip(MIXED, inputs(), strict=True)}
+        ).null
+        is None
+    )
+    with_null = Recognizer.create(
+        recognizer.stream_ids,
+        [s.channels for s in MIXED],
+        recognizer.rates_hz,
+        recognizer.classes,
+        ModelConfig(width=16, null_class=True),
+        recognizer.standardiser,
+        recognizer.window,
+    )
     windows = {s.stream_id: x.numpy() for s, x in zip(MIXED, inputs(), strict=True)}
     before = with_null.classify(windows)
     loaded = Recognizer.load(with_null.save(tmp_path / "null.pt"))
     assert loaded.has_null
     after = loaded.classify(windows)
-    assert torch.allclose(after.null, before.null) and torch.allclose(after.scores,
-                                                                      before.scores)
+    assert torch.allclose(after.null, before.null) and torch.allclose(after.scores, before.scores)
 
 
 def test_a_window_null_tops_is_rejected_and_null_counts_as_runner_up():
@@ -92,8 +102,7 @@ def test_a_window_null_tops_is_rejected_and_null_counts_as_runner_up():
 
 def test_the_agreement_rule_never_accepts_what_the_model_calls_null():
     rule = AgreementRule(DecisionSettings(refractory_s=0.0))
-    decided = [rule.decide(_verdict(t, scores(A, 9.0), null=12.0), t)
-               for t in np.arange(8) * 0.25]
+    decided = [rule.decide(_verdict(t, scores(A, 9.0), null=12.0), t) for t in np.arange(8) * 0.25]
     assert all(d.gesture is None for d in decided)
     assert decided[-1].reason == "rejected: the recogniser scores Null highest"
     verdict = _verdict(0.0, scores(A, 9.0), null=12.0)
@@ -103,8 +112,9 @@ def test_the_agreement_rule_never_accepts_what_the_model_calls_null():
 
 
 def test_the_evidence_rule_weighs_the_models_null_as_one_more_hypothesis():
-    settings = DecisionSettings(rule="evidence", min_margin=6.0, half_life_s=100.0,
-                                refractory_s=0.0)
+    settings = DecisionSettings(
+        rule="evidence", min_margin=6.0, half_life_s=100.0, refractory_s=0.0
+    )
     rest = [(scores(A, 3.0), 5.0)] * 30  # A leads the gestures, but Null leads A
     gesture = rest[:4] + [(scores(A, 3.0), 0.0)] * 6  # then Null falls to the others' level
     for rows, expected in ((rest, []), (gesture, [(8, A)])):
@@ -118,10 +128,15 @@ def test_the_evidence_rule_weighs_the_models_null_as_one_more_hypothesis():
         # which reaches A's margin of 6 on the fifth (-8 + 15 = 7), at hop 8
         assert online == expected
         times, classes = evidence_decisions(
-            np.arange(len(rows)) * 0.25, np.stack([r for r, _ in rows]), settings,
-            null=np.array([n for _, n in rows]))
-        assert list(zip((times / 0.25).round().astype(int).tolist(), classes.tolist(),
-                        strict=True)) == expected
+            np.arange(len(rows)) * 0.25,
+            np.stack([r for r, _ in rows]),
+            settings,
+            null=np.array([n for _, n in rows]),
+        )
+        assert (
+            list(zip((times / 0.25).round().astype(int).tolist(), classes.tolist(), strict=True))
+            == expected
+        )
 
 
 def test_each_epoch_draws_its_null_windows_afresh_within_the_ratio():
@@ -143,24 +158,25 @@ def trained_with_null(tmp_path_factory):
     root = tmp_path_factory.mktemp("null")
     synthesize_dataset(root / "data", participants=1, sessions=3, seed=11, progress=None)
     dataset = read_dataset(root / "data")
-    spec = ExperimentSpec(split="loso", folds=["P01_S1"],
-                          config=ModelConfig(width=24, null_class=True), config_name="test",
-                          train=TrainSettings(learning_rate=3e-3, max_epochs=12, patience=12,
-                                              batch_size=32))
+    spec = ExperimentSpec(
+        split="loso",
+        folds=["P01_S1"],
+        config=ModelConfig(width=24, null_class=True),
+        config_name="test",
+        train=TrainSettings(learning_rate=3e-3, max_epochs=12, patience=12, batch_size=32),
+    )
     run_experiment(dataset, spec, root / "run")
     return root / "run", dataset
 
 
-def test_a_model_trained_with_null_puts_rest_on_null_and_gestures_on_gestures(
-        trained_with_null):
+def test_a_model_trained_with_null_puts_rest_on_null_and_gestures_on_gestures(trained_with_null):
     out, dataset = trained_with_null
     recognizer = Recognizer.load(out / "folds" / "P01_S1" / "checkpoint.pt")
     assert recognizer.has_null
     test = next(s for s in dataset.sessions if s.session == "S1")  # never trained on
-    windows = session_windows(test, dataset.manifest, recognizer.stream_ids,
-                              recognizer.window)
+    windows = session_windows(test, dataset.manifest, recognizer.stream_ids, recognizer.window)
     output = recognizer.classify(windows.inputs)
-    null_top = (output.null.numpy() > output.scores.numpy().max(axis=1))
+    null_top = output.null.numpy() > output.scores.numpy().max(axis=1)
     # one training session and 12 epochs: far from the bundled model, but Null is learnt
     assert null_top[windows.kinds == NULL].mean() > 0.6
     assert null_top[windows.kinds == NULL].mean() > 1.2 * null_top[windows.kinds == GESTURE].mean()
@@ -172,7 +188,6 @@ def test_a_model_trained_with_null_puts_rest_on_null_and_gestures_on_gestures(
 def test_the_evidence_rule_of_a_null_class_model_uses_its_own_null(trained_with_null):
     out, _ = trained_with_null
     recognizer = Recognizer.load(out / "folds" / "P01_S1" / "checkpoint.pt")
-    evidence = loop_settings(recognizer.info, recognizer.classes,
-                             DecisionSettings(rule="evidence"))
+    evidence = loop_settings(recognizer.info, recognizer.classes, DecisionSettings(rule="evidence"))
     assert evidence.null_margins is None  # no margins standing in for the model's Null
     assert len(evidence.class_margins) == len(recognizer.classes)

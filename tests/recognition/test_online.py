@@ -17,8 +17,7 @@ def verdict(t, index, strength=8.0):
 
 
 def run(rule, labels, hop=0.25, strength=8.0):
-    return [rule.decide(verdict(i * hop, g, strength), i * hop)
-            for i, g in enumerate(labels)]
+    return [rule.decide(verdict(i * hop, g, strength), i * hop) for i, g in enumerate(labels)]
 
 
 def test_k_of_n_agreement_before_a_decision_and_null_rejection():
@@ -49,8 +48,9 @@ def test_per_class_margins_reject_a_weak_class_and_accept_a_strong_one():
     margins = tuple(7.0 if i == 0 else 3.0 for i in range(len(GESTURES)))  # Brake: strict
     settings = DecisionSettings(min_margin=2.0, class_margins=margins, agreement=(1, 1))
     assert AgreementRule(settings).decide(verdict(0.0, 0, strength=6.0), 0.0).gesture is None
-    assert AgreementRule(settings).decide(verdict(0.0, 10, strength=6.0), 0.0).gesture \
-        is GESTURES[10]
+    assert (
+        AgreementRule(settings).decide(verdict(0.0, 10, strength=6.0), 0.0).gesture is GESTURES[10]
+    )
     floor = DecisionSettings(min_margin=5.0, class_margins=margins, agreement=(1, 1))
     assert AgreementRule(floor).decide(verdict(0.0, 10, strength=4.0), 0.0).gesture is None
 
@@ -88,5 +88,6 @@ def test_confusion_matrix_file_is_validated(tmp_path):
     with pytest.raises(ValueError, match="20-class"):
         ConfusionBackend.from_csv(bad, intended_schedule, np.random.default_rng(0))
     with pytest.raises(FileNotFoundError):
-        ConfusionBackend.from_csv(tmp_path / "none.csv", intended_schedule,
-                                  np.random.default_rng(0))
+        ConfusionBackend.from_csv(
+            tmp_path / "none.csv", intended_schedule, np.random.default_rng(0)
+        )

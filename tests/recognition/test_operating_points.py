@@ -32,16 +32,22 @@ def session(gestures, impostors, length_s=120.0, key="P01/S1"):
         scores[(times >= onset) & (times < end), c] = margin
     for c, t, margin in impostors:
         scores[np.argmin(np.abs(times - t)), c] = margin
-    return HopScores(key, times, scores, np.zeros(len(times), bool),
-                     np.array([g[1] for g in gestures], float),
-                     np.array([g[2] for g in gestures], float),
-                     np.array([g[0] for g in gestures], int))
+    return HopScores(
+        key,
+        times,
+        scores,
+        np.zeros(len(times), bool),
+        np.array([g[1] for g in gestures], float),
+        np.array([g[2] for g in gestures], float),
+        np.array([g[0] for g in gestures], int),
+    )
 
 
 def test_replay_accepts_through_the_decision_rule():
     hops = session([(0, 10.0, 13.0, 5.0)], [(1, 50.0, 5.0)])
-    times, classes = replay(hops, with_margins(DecisionSettings(refractory_s=10.0),
-                                               [4.0, 4.0, 4.0]))
+    times, classes = replay(
+        hops, with_margins(DecisionSettings(refractory_s=10.0), [4.0, 4.0, 4.0])
+    )
     # 3 of 4 agreeing windows: the third gesture window; Null windows (all zeros) rejected;
     # the single impostor window never gathers agreement
     assert times.tolist() == [10.5] and classes.tolist() == [0]
@@ -69,8 +75,9 @@ def test_excluded_hops_count_for_nothing():
     hops = session([(0, 10.0, 13.0, 5.0)], [], length_s=70.0)
     excluded = hops.excluded.copy()
     excluded[hops.times > 60.0] = True
-    hops = HopScores(hops.key, hops.times, hops.scores, excluded, hops.onsets, hops.ends,
-                     hops.classes)
+    hops = HopScores(
+        hops.key, hops.times, hops.scores, excluded, hops.onsets, hops.ends, hops.classes
+    )
     counts = count(hops, np.array([65.0]), np.array([2]), 3)
     assert counts.null_fa.sum() == 0
     assert counts.null_minutes == pytest.approx((60.0 - 3.0) / 60.0)
@@ -95,10 +102,17 @@ def noisy_sessions():
     gestures, impostors = [], []
     for i in range(8):
         base = 20.0 + 60.0 * i
-        gestures += [(0, base, base + 3.0, 5.0), (1, base + 15.0, base + 18.0, 4.0),
-                     (2, base + 30.0, base + 33.0, 2.0)]
-        impostors += [(0, base + 45.0, 1.5), (1, base + 48.0, 3.0), (2, base + 52.0, 3.0),
-                      (2, base + 55.0, 2.5)]
+        gestures += [
+            (0, base, base + 3.0, 5.0),
+            (1, base + 15.0, base + 18.0, 4.0),
+            (2, base + 30.0, base + 33.0, 2.0),
+        ]
+        impostors += [
+            (0, base + 45.0, 1.5),
+            (1, base + 48.0, 3.0),
+            (2, base + 52.0, 3.0),
+            (2, base + 55.0, 2.5),
+        ]
     impostors += [(1, 530.0, 5.0)]  # above B's gestures: B cannot avoid this one
     return [session(gestures, impostors, length_s=540.0)]
 
@@ -131,11 +145,13 @@ def test_dangerous_classes_get_the_stricter_budget_and_give_up_recall():
 
 def test_the_total_budget_makes_an_ordinary_class_give_way():
     sessions = noisy_sessions()
-    loose = select_operating_points(sessions, CLASSES, RULE, Targets(dangerous=frozenset(),
-                                                                     fa_per_min=100.0))
+    loose = select_operating_points(
+        sessions, CLASSES, RULE, Targets(dangerous=frozenset(), fa_per_min=100.0)
+    )
     assert loose.fa_per_min > 1.5
-    tight = select_operating_points(sessions, CLASSES, RULE, Targets(dangerous=frozenset(),
-                                                                     fa_per_min=1.5))
+    tight = select_operating_points(
+        sessions, CLASSES, RULE, Targets(dangerous=frozenset(), fa_per_min=1.5)
+    )
     assert tight.fa_per_min <= 1.5
     c = tight.points["C"]
     assert c.fa_per_min <= c.budget_per_min and c.recall < 0.95
@@ -151,10 +167,11 @@ def test_operating_points_round_trip_through_a_checkpoint_into_the_loop(tmp_path
     recognizer = make_recognizer()
     classes = recognizer.classes
     hops = [padded(session([(0, 10.0, 13.0, 5.0)], [], length_s=60.0), len(classes))]
-    points = select_operating_points(hops, classes, RULE,
-                                     fallback=[7.0] * len(classes))
-    recognizer.info = {"rejection_margins": dict.fromkeys(classes, 9.0),
-                       "operating_points": points.to_info()}
+    points = select_operating_points(hops, classes, RULE, fallback=[7.0] * len(classes))
+    recognizer.info = {
+        "rejection_margins": dict.fromkeys(classes, 9.0),
+        "operating_points": points.to_info(),
+    }
     path = recognizer.save(tmp_path / "checkpoint.pt")
     loaded = Recognizer.load(path)
     assert stored_margins(loaded.info, classes) == points.margins
@@ -167,22 +184,41 @@ def test_operating_points_round_trip_through_a_checkpoint_into_the_loop(tmp_path
 
 
 def padded(hops, classes):
-    return HopScores(hops.key, hops.times, np.pad(hops.scores, ((0, 0), (0, classes - 3))),
-                     hops.excluded, hops.onsets, hops.ends, hops.classes)
+    return HopScores(
+        hops.key,
+        hops.times,
+        np.pad(hops.scores, ((0, 0), (0, classes - 3))),
+        hops.excluded,
+        hops.onsets,
+        hops.ends,
+        hops.classes,
+    )
 
 
 def test_tradeoff_report_chooses_on_the_selection_and_evaluates_the_rest(tmp_path):
     recognizer = make_recognizer()
     n = len(recognizer.classes)
-    hops = {key: padded(session([(0, 10.0, 13.0, 5.0), (1, 30.0, 33.0, 4.0)],
-                                [(1, 50.0, 3.5)], length_s=60.0, key=key), n)
-            for key in ("P01/S1", "P02/S1")}
+    hops = {
+        key: padded(
+            session(
+                [(0, 10.0, 13.0, 5.0), (1, 30.0, 33.0, 4.0)],
+                [(1, 50.0, 3.5)],
+                length_s=60.0,
+                key=key,
+            ),
+            n,
+        )
+        for key in ("P01/S1", "P02/S1")
+    }
     report = run_tradeoff(recognizer, hops, ["P01/S1"], tmp_path, RULE, Targets())
     assert report["held_out_sessions"] == ["P02/S1"]
     assert report["today"]["selection"]["recall"] == 1.0  # both gestures pass the floor of 2
     assert report["today"]["held_out"]["fa_per_min"] > 0  # and so does the impostor
-    assert report["chosen"]["held_out"] == {**report["chosen"]["held_out"], "recall": 1.0,
-                                            "fa_per_min": 0.0}
+    assert report["chosen"]["held_out"] == {
+        **report["chosen"]["held_out"],
+        "recall": 1.0,
+        "fa_per_min": 0.0,
+    }
     assert (tmp_path / "tradeoff.png").read_bytes()[:4] == b"\x89PNG"
     assert "c1" in report["table"] and (tmp_path / "operating_points.json").is_file()
 

@@ -6,12 +6,22 @@ from simgesture.cli import main as cli_main
 
 
 def write_run(folder, split, fusion, f1s):
-    folds = [{"fold": f"P0{i + 1}", "macro_f1": f1, "macro_precision": f1, "macro_recall": f1,
-              "null_rejection_auroc": None, "segment_vote_macro_f1": f1,
-              "segment_evidence_macro_f1": f1} for i, f1 in enumerate(f1s)]
+    folds = [
+        {
+            "fold": f"P0{i + 1}",
+            "macro_f1": f1,
+            "macro_precision": f1,
+            "macro_recall": f1,
+            "null_rejection_auroc": None,
+            "segment_vote_macro_f1": f1,
+            "segment_evidence_macro_f1": f1,
+        }
+        for i, f1 in enumerate(f1s)
+    ]
     folder.mkdir()
-    (folder / "metrics.json").write_text(json.dumps(
-        {"split": split, "config": "compact", "fusion": fusion, "folds": folds}))
+    (folder / "metrics.json").write_text(
+        json.dumps({"split": split, "config": "compact", "fusion": fusion, "folds": folds})
+    )
 
 
 def test_runs_side_by_side_over_all_or_the_named_folds(tmp_path, capsys):

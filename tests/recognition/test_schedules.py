@@ -12,7 +12,11 @@ from simgesture.study.population import training_participants
 def test_the_paper_schedule_is_the_studys_and_fast_is_the_default():
     paper = TrainSettings.for_schedule("paper")
     assert (paper.learning_rate, paper.batch_size, paper.max_epochs, paper.patience) == (
-        1e-4, 32, 150, 20)
+        1e-4,
+        32,
+        150,
+        20,
+    )
     assert TrainSettings().schedule == "fast"
     fast = TrainSettings.for_schedule("fast", max_epochs=6, patience=None)
     assert (fast.max_epochs, fast.patience, fast.batch_size) == (6, 10, 128)
@@ -28,8 +32,7 @@ def test_unknown_schedules_and_bad_settings_are_errors_that_name_them():
 
 
 def _learning_rates(settings: TrainSettings, steps_per_epoch: int) -> list[float]:
-    optimiser = torch.optim.Adam([torch.nn.Parameter(torch.zeros(1))],
-                                 lr=settings.learning_rate)
+    optimiser = torch.optim.Adam([torch.nn.Parameter(torch.zeros(1))], lr=settings.learning_rate)
     scheduler = _scheduler(optimiser, settings, steps_per_epoch)
     rates = []
     for _ in range(settings.max_epochs * steps_per_epoch):
@@ -55,8 +58,12 @@ class _Session:
 
 
 def test_the_curve_trains_on_the_first_participants_after_the_validation_one():
-    dataset = Dataset(manifest=None, sessions=tuple(  # type: ignore[arg-type]
-        _Session(f"P{i:02d}") for i in range(1, 11) for _ in range(2)))
+    dataset = Dataset(
+        manifest=None,
+        sessions=tuple(  # type: ignore[arg-type]
+            _Session(f"P{i:02d}") for i in range(1, 11) for _ in range(2)
+        ),
+    )
     chosen = training_participants(dataset, ["P09", "P10"], 3)
     assert chosen == ["P01", "P02", "P03", "P04", "P09", "P10"]
     with pytest.raises(ValueError, match="7 besides"):

@@ -65,22 +65,29 @@ def test_a_window_belongs_to_the_segment_of_its_own_label_it_overlaps_most():
     starts = np.array([0.0, 1.0, 2.0, 3.0, 3.0, 3.0])
     labels = np.array([A, A, A, B, 3, A])
     kinds = np.array([GESTURE, GESTURE, GESTURE, GESTURE, NULL, SYNC])
-    index = assign_windows(starts, 3.0, labels, kinds == GESTURE, seg_starts, seg_ends,
-                           seg_labels)
+    index = assign_windows(starts, 3.0, labels, kinds == GESTURE, seg_starts, seg_ends, seg_labels)
     # [2, 5) overlaps A#0 by 0.5 and A#1 by 1.5; [3, 6) labelled B goes to B#2, not to A#1.
     assert index.tolist() == [0, 0, 1, 2, NO_SEGMENT, NO_SEGMENT]
 
 
 def test_a_gesture_window_without_a_segment_of_its_label_belongs_to_none():
-    index = assign_windows(np.array([0.0]), 1.0, np.array([C]), np.array([True]),
-                           np.array([0.0]), np.array([1.0]), np.array([A]))
+    index = assign_windows(
+        np.array([0.0]),
+        1.0,
+        np.array([C]),
+        np.array([True]),
+        np.array([0.0]),
+        np.array([1.0]),
+        np.array([A]),
+    )
     assert index.tolist() == [NO_SEGMENT]
 
 
 def test_segment_metrics_of_both_rules_and_the_count():
     table = SegmentTable(np.array(["P/S"] * 3), np.zeros(3), np.ones(3), np.array([A, B, B]))
-    d = SegmentDecisions(np.array([0, 1]), np.array([A, A]), np.array([A, B]),
-                         np.array([1.0, 2.0]), np.array([2, 2]))
+    d = SegmentDecisions(
+        np.array([0, 1]), np.array([A, A]), np.array([A, B]), np.array([1.0, 2.0]), np.array([2, 2])
+    )
     m = segment_metrics(table, d, 3)
     assert m["segments"] == 2 and m["segments_without_windows"] == 1
     assert m["segment_vote_accuracy"] == pytest.approx(0.5)

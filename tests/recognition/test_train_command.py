@@ -7,19 +7,27 @@ from simgesture.cli import main
 from simgesture.streams.types import DeviceRecording, DeviceSpec, Manifest, RawSession, Segment
 from simgesture.streams.writer import write_manifest, write_raw_session
 
-MANIFEST = Manifest(name="small", classes=("Up", "Down"), null_label="Null",
-                    devices=(DeviceSpec("watch_left", "left", 50.0,
-                                        {"acc": ("ax", "ay", "az")}),))
+MANIFEST = Manifest(
+    name="small",
+    classes=("Up", "Down"),
+    null_label="Null",
+    devices=(DeviceSpec("watch_left", "left", 50.0, {"acc": ("ax", "ay", "az")}),),
+)
 
 
 def session(participant: str, seed: int) -> RawSession:
     """6 s of noise: Up, Null, Down, Null."""
     rng = np.random.default_rng(seed)
     time = np.arange(300) / 50.0
-    recording = DeviceRecording("watch_left", time,
-                                {c: rng.normal(size=len(time)) for c in ("ax", "ay", "az")})
-    labels = (Segment(0.0, 1.5, "Up"), Segment(1.5, 3.0, "Null"), Segment(3.0, 4.5, "Down"),
-              Segment(4.5, 5.9, "Null"))
+    recording = DeviceRecording(
+        "watch_left", time, {c: rng.normal(size=len(time)) for c in ("ax", "ay", "az")}
+    )
+    labels = (
+        Segment(0.0, 1.5, "Up"),
+        Segment(1.5, 3.0, "Null"),
+        Segment(3.0, 4.5, "Down"),
+        Segment(4.5, 5.9, "Null"),
+    )
     return RawSession(participant, "S1", {"watch_left": recording}, labels)
 
 

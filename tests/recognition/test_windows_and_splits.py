@@ -17,19 +17,28 @@ from simgesture.streams.devices import standard_manifest
 from simgesture.streams.types import Segment, Session, Stream
 
 MANIFEST = standard_manifest()
-SEGMENTS = (Segment(0.0, 1.0, "Clap"), Segment(1.0, 2.0, "Null"), Segment(2.0, 6.0, "Brake"),
-            Segment(6.0, 6.5, "Null"), Segment(6.5, 8.0, "Up"), Segment(8.0, 9.9, "Down"))
+SEGMENTS = (
+    Segment(0.0, 1.0, "Clap"),
+    Segment(1.0, 2.0, "Null"),
+    Segment(2.0, 6.0, "Brake"),
+    Segment(6.0, 6.5, "Null"),
+    Segment(6.5, 8.0, "Up"),
+    Segment(8.0, 9.9, "Down"),
+)
 
 
-@pytest.mark.parametrize("start, label, kind", [
-    (2.0, "Brake", GESTURE),  # fully inside
-    (3.0, "Brake", GESTURE),  # 3.0-6.0 inside
-    (4.0, "Null", NULL),  # Brake covers 2 s of 3: below 0.75
-    (1.25, "Brake", GESTURE),  # Brake covers exactly 2.25 s: at the threshold
-    (3.76, "Null", NULL),  # Brake covers 2.24 s: just below
-    (6.5, "Null", NULL),  # Up 1.5 s and Down 1.5 s: neither reaches 0.75
-    (0.0, "Null", SYNC),  # touches the clap segment
-])
+@pytest.mark.parametrize(
+    "start, label, kind",
+    [
+        (2.0, "Brake", GESTURE),  # fully inside
+        (3.0, "Brake", GESTURE),  # 3.0-6.0 inside
+        (4.0, "Null", NULL),  # Brake covers 2 s of 3: below 0.75
+        (1.25, "Brake", GESTURE),  # Brake covers exactly 2.25 s: at the threshold
+        (3.76, "Null", NULL),  # Brake covers 2.24 s: just below
+        (6.5, "Null", NULL),  # Up 1.5 s and Down 1.5 s: neither reaches 0.75
+        (0.0, "Null", SYNC),  # touches the clap segment
+    ],
+)
 def test_threshold_voting_labels_hand_made_windows(start, label, kind):
     got_label, got_kind = vote(start, start + 3.0, SEGMENTS, MANIFEST, 0.75)
     names = [*MANIFEST.classes, "Null"]
@@ -38,10 +47,14 @@ def test_threshold_voting_labels_hand_made_windows(start, label, kind):
 
 def test_windows_have_fixed_lengths_per_stream_and_sit_on_the_step_grid():
     rng = np.random.default_rng(0)
-    streams = {"watch_left.acc": Stream("watch_left.acc", 0.0, 100.0,
-                                        rng.normal(size=(1000, 3)), ("x", "y", "z")),
-               "glove_left.capa": Stream("glove_left.capa", 0.02, 50.0,
-                                         rng.normal(size=(500, 4)), ("a", "b", "c", "d"))}
+    streams = {
+        "watch_left.acc": Stream(
+            "watch_left.acc", 0.0, 100.0, rng.normal(size=(1000, 3)), ("x", "y", "z")
+        ),
+        "glove_left.capa": Stream(
+            "glove_left.capa", 0.02, 50.0, rng.normal(size=(500, 4)), ("a", "b", "c", "d")
+        ),
+    }
     session = Session("P01", "S1", streams, SEGMENTS)
     windows = session_windows(session, MANIFEST, list(streams), WindowSettings())
     assert windows.inputs["watch_left.acc"].shape[1:] == (300, 3)
@@ -50,16 +63,22 @@ def test_windows_have_fixed_lengths_per_stream_and_sit_on_the_step_grid():
     # The window at 2 s is Brake and holds exactly the samples from 2 s on.
     i = int(np.flatnonzero(windows.starts == 2.0)[0])
     assert windows.labels[i] == MANIFEST.classes.index("Brake")
-    assert np.array_equal(windows.inputs["watch_left.acc"][i],
-                          streams["watch_left.acc"].values[200:500].astype(np.float32))
+    assert np.array_equal(
+        windows.inputs["watch_left.acc"][i],
+        streams["watch_left.acc"].values[200:500].astype(np.float32),
+    )
 
 
 def test_windows_record_every_class_performed_inside_them():
     rng = np.random.default_rng(0)
-    streams = {"watch_left.acc": Stream("watch_left.acc", 0.0, 100.0,
-                                        rng.normal(size=(1000, 3)), ("x", "y", "z"))}
-    windows = session_windows(Session("P01", "S1", streams, SEGMENTS), MANIFEST,
-                              list(streams), WindowSettings())
+    streams = {
+        "watch_left.acc": Stream(
+            "watch_left.acc", 0.0, 100.0, rng.normal(size=(1000, 3)), ("x", "y", "z")
+        )
+    }
+    windows = session_windows(
+        Session("P01", "S1", streams, SEGMENTS), MANIFEST, list(streams), WindowSettings()
+    )
     for name, start, end in (("Brake", 2.0, 6.0), ("Up", 6.5, 8.0), ("Down", 8.0, 9.9)):
         inside = (windows.starts < end) & (windows.starts + 3.0 > start)
         assert np.array_equal(windows.touches[:, MANIFEST.classes.index(name)], inside)
@@ -102,7 +121,10 @@ def test_explicit_split_rejects_unknown_participants():
 def test_modalities_resolve_stream_ids_and_sensor_kinds():
     assert resolve_modalities(MANIFEST, "acc") == ["watch_left.acc", "watch_right.acc"]
     assert resolve_modalities(MANIFEST, "capa,watch_left.gyro") == [
-        "watch_left.gyro", "glove_left.capa", "glove_right.capa"]
+        "watch_left.gyro",
+        "glove_left.capa",
+        "glove_right.capa",
+    ]
     assert len(resolve_modalities(MANIFEST, None)) == 8
     with pytest.raises(ValueError, match="'magnetometer'"):
         resolve_modalities(MANIFEST, "acc,magnetometer")

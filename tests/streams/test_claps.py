@@ -5,8 +5,9 @@ import numpy as np
 from simgesture.streams.claps import clap_clock_map
 from simgesture.streams.types import DeviceRecording, DeviceSpec, Segment
 
-DEVICE = DeviceSpec("watch", "left", 100.0, {"acc": ("ax", "ay", "az")},
-                    sync_columns=("ax", "ay", "az"))
+DEVICE = DeviceSpec(
+    "watch", "left", 100.0, {"acc": ("ax", "ay", "az")}, sync_columns=("ax", "ay", "az")
+)
 
 
 def recording(clap_times, drift_ppm=35.0, offset=12.3, seconds=120.0, seed=0):
@@ -20,7 +21,8 @@ def recording(clap_times, drift_ppm=35.0, offset=12.3, seconds=120.0, seed=0):
     device_time = offset + reference * (1 + drift_ppm * 1e-6)
     zeros = np.zeros(len(reference))
     return DeviceRecording("watch", device_time, {"ax": zeros, "ay": zeros, "az": az}), (
-        lambda t: (t - offset) / (1 + drift_ppm * 1e-6))
+        lambda t: (t - offset) / (1 + drift_ppm * 1e-6)
+    )
 
 
 def test_a_missed_first_clap_still_aligns_within_one_sample():

@@ -16,8 +16,11 @@ def perform(emphasis=None, gesture=Gesture.STRAIGHT, seed=5):
     """The streams of one performance from rest, and its segment."""
     style = make_participant(2, seed)
     source = SyntheticSource(style, make_session(style, 2, 0, seed, DEVICES))
-    segment = (source.perform(gesture, at=0.5) if emphasis is None
-               else source.perform(gesture, at=0.5, emphasis=emphasis))
+    segment = (
+        source.perform(gesture, at=0.5)
+        if emphasis is None
+        else source.perform(gesture, at=0.5, emphasis=emphasis)
+    )
     chunks = source.read(segment.end + 0.5)
     return {c.stream_id: c for c in chunks}, segment
 
@@ -72,8 +75,9 @@ def test_the_other_side_convention_performs_what_the_other_convention_usually_do
     egocentric = MotionStyle(icao_convention=False)
     icao = MotionStyle(icao_convention=True)
     usual = build_gesture(gesture, icao, np.random.default_rng(4))
-    switched = build_gesture(gesture, icao, np.random.default_rng(4),
-                             Emphasis(other_convention=True))
+    switched = build_gesture(
+        gesture, icao, np.random.default_rng(4), Emphasis(other_convention=True)
+    )
     other = build_gesture(gesture, egocentric, np.random.default_rng(4))
     assert np.allclose(switched.poses, other.poses)
     assert not np.allclose(usual.poses, other.poses)  # the conventions are mirror images
@@ -82,6 +86,7 @@ def test_the_other_side_convention_performs_what_the_other_convention_usually_do
 def test_the_side_convention_leaves_gestures_without_a_side_convention_alone():
     icao = MotionStyle(icao_convention=True)
     usual = build_gesture(Gesture.STRAIGHT, icao, np.random.default_rng(4))
-    switched = build_gesture(Gesture.STRAIGHT, icao, np.random.default_rng(4),
-                             Emphasis(other_convention=True))
+    switched = build_gesture(
+        Gesture.STRAIGHT, icao, np.random.default_rng(4), Emphasis(other_convention=True)
+    )
     assert np.allclose(usual.poses, switched.poses)

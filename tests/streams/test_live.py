@@ -32,9 +32,10 @@ def collect(source, until, hop):
 
 def test_replay_delivers_every_sample_once_in_order():
     rng = np.random.default_rng(0)
-    streams = {"w.acc": Stream("w.acc", 0.5, 100.0, rng.normal(size=(1000, 3)), ("x", "y", "z")),
-               "g.capa": Stream("g.capa", 0.52, 50.0, rng.normal(size=(500, 4)),
-                                ("a", "b", "c", "d"))}
+    streams = {
+        "w.acc": Stream("w.acc", 0.5, 100.0, rng.normal(size=(1000, 3)), ("x", "y", "z")),
+        "g.capa": Stream("g.capa", 0.52, 50.0, rng.normal(size=(500, 4)), ("a", "b", "c", "d")),
+    }
     session = Session("P01", "S1", streams, (Segment(1.0, 2.0, "Brake"),))
     chunks = collect(ReplaySource(session), 11.0, 0.25)
     for sid, stream in streams.items():
@@ -74,5 +75,6 @@ def test_synthetic_source_is_reproducible_and_chunking_does_not_change_the_motio
         source.perform(Gesture.COME_CLOSE, at=0.2)
     a, b = collect(one, 4.0, 0.25), collect(two, 4.0, 0.25)
     for sid in a:
-        assert np.array_equal(np.concatenate([c.values for c in a[sid]]),
-                              np.concatenate([c.values for c in b[sid]]))
+        assert np.array_equal(
+            np.concatenate([c.values for c in a[sid]]), np.concatenate([c.values for c in b[sid]])
+        )

@@ -231,8 +231,10 @@ def test_manifest_round_trips(tmp_path: Path) -> None:
             make_manifest(),
             rate_tolerance=0.5,
             max_gap_s=1,
-            devices=(replace(make_manifest().devices[0], rate_tolerance=0.1, max_gap_s=0.5),
-                     make_manifest().devices[1]),
+            devices=(
+                replace(make_manifest().devices[0], rate_tolerance=0.1, max_gap_s=0.5),
+                make_manifest().devices[1],
+            ),
         ),
     ):
         write_manifest(tmp_path, manifest)
@@ -308,15 +310,29 @@ def _bad_manifests() -> list[tuple[str, object, str]]:
         ("claps columns", drop_sync_columns, "dataset.toml: devices[1] (glove_left): sync.method"),
         ("claps label", no_sync_label, "dataset.toml: sync.method 'claps' needs a sync_label"),
         ("shared column", shared_column, "dataset.toml: devices[0] (watch_left).modalities.gyro"),
-        ("tolerance text", top("rate_tolerance", "0.5"), "dataset.toml: rate_tolerance must be a "
-         "number, got '0.5'"),
-        ("tolerance 1", top("rate_tolerance", 1), "dataset.toml: rate_tolerance must be a fraction "
-         "between 0 and 1"),
+        (
+            "tolerance text",
+            top("rate_tolerance", "0.5"),
+            "dataset.toml: rate_tolerance must be a number, got '0.5'",
+        ),
+        (
+            "tolerance 1",
+            top("rate_tolerance", 1),
+            "dataset.toml: rate_tolerance must be a fraction between 0 and 1",
+        ),
         ("gap bool", top("max_gap_s", True), "dataset.toml: max_gap_s must be a number, got True"),
-        ("device tolerance", device(1, "rate_tolerance", 0.0), "dataset.toml: devices[1] "
-         "(glove_left).rate_tolerance must be a fraction between 0 and 1 (0.2 is 20 %), got 0.0"),
-        ("device gap", device(0, "max_gap_s", -0.5), "dataset.toml: devices[0] (watch_left)."
-         "max_gap_s must be a positive number of seconds, got -0.5"),
+        (
+            "device tolerance",
+            device(1, "rate_tolerance", 0.0),
+            "dataset.toml: devices[1] "
+            "(glove_left).rate_tolerance must be a fraction between 0 and 1 (0.2 is 20 %), got 0.0",
+        ),
+        (
+            "device gap",
+            device(0, "max_gap_s", -0.5),
+            "dataset.toml: devices[0] (watch_left)."
+            "max_gap_s must be a positive number of seconds, got -0.5",
+        ),
     ]
 
 
@@ -331,8 +347,9 @@ def test_bad_manifest_is_rejected(tmp_path: Path, case: str, change, message: st
 
 
 def test_invalid_or_missing_toml_names_the_file(tmp_path: Path) -> None:
-    with pytest.raises(RecordedFormatError,
-                       match=r"not a dataset folder: it has no dataset\.toml") as error:
+    with pytest.raises(
+        RecordedFormatError, match=r"not a dataset folder: it has no dataset\.toml"
+    ) as error:
         read_manifest(tmp_path)
     assert str(error.value).startswith(str(tmp_path))  # the folder, named
     (tmp_path / "dataset.toml").write_text('format = "simgesture-recorded/1"\nname = \n')

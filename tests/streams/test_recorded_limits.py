@@ -46,19 +46,23 @@ def with_cell(root: Path, device: str, line: int, column: str, cell: str) -> int
     return position + 1
 
 
-@pytest.mark.parametrize("device, column, line, cell", [
-    ("watch_left", "accelerationX", 40, "1e300"),
-    ("watch_left", "quaternionW", 2, "-2e6"),
-    ("glove_left", "cap_2", 1500, "1000001"),
-    ("glove_left", "accY", 7, '"1e300"'),  # a quoted cell goes the slow way
-])
+@pytest.mark.parametrize(
+    "device, column, line, cell",
+    [
+        ("watch_left", "accelerationX", 40, "1e300"),
+        ("watch_left", "quaternionW", 2, "-2e6"),
+        ("glove_left", "cap_2", 1500, "1000001"),
+        ("glove_left", "accY", 7, '"1e300"'),  # a quoted cell goes the slow way
+    ],
+)
 def test_a_non_physical_value_names_file_line_and_column(root, device, column, line, cell):
     position = with_cell(root, device, line, column, cell)
     with pytest.raises(RecordedFormatError) as error:
         read_raw_session(root, read_manifest(root), "P01", "S1")
     assert str(error.value) == (
         f"P01/S1/{device}.csv:{line}:{position}: column {column!r}: "
-        f"{float(cell.strip(chr(34)))!r} is not a physical reading (beyond ±1,000,000)")
+        f"{float(cell.strip(chr(34)))!r} is not a physical reading (beyond ±1,000,000)"
+    )
 
 
 def test_values_up_to_the_limit_are_kept(root):

@@ -17,22 +17,44 @@ SEED = 4
 @pytest.fixture(scope="module")
 def dataset(tmp_path_factory) -> Path:
     root = tmp_path_factory.mktemp("synth") / "data"
-    assert main(["synth", "--out", str(root), "--participants", "1", "--sessions", "2",
-                 "--seed", str(SEED)]) == 0
+    assert (
+        main(
+            [
+                "synth",
+                "--out",
+                str(root),
+                "--participants",
+                "1",
+                "--sessions",
+                "2",
+                "--seed",
+                str(SEED),
+            ]
+        )
+        == 0
+    )
     return root
 
 
 def digest(root: Path) -> dict[str, str]:
-    return {str(p.relative_to(root)): hashlib.sha256(p.read_bytes()).hexdigest()
-            for p in sorted(root.rglob("*")) if p.is_file()}
+    return {
+        str(p.relative_to(root)): hashlib.sha256(p.read_bytes()).hexdigest()
+        for p in sorted(root.rglob("*"))
+        if p.is_file()
+    }
 
 
 def test_writes_the_recorded_layout(dataset):
     names = set(digest(dataset))
     assert "dataset.toml" in names
     for session in ("P01/S1", "P01/S2"):
-        for file in ("watch_left.csv", "watch_right.csv", "glove_left.csv", "glove_right.csv",
-                     "labels.csv"):
+        for file in (
+            "watch_left.csv",
+            "watch_right.csv",
+            "glove_left.csv",
+            "glove_right.csv",
+            "labels.csv",
+        ):
             assert f"{session}/{file}" in names
 
 
@@ -55,8 +77,7 @@ def test_reading_back_gives_the_same_samples_and_labels(dataset):
 def test_clap_alignment_recovers_each_device_clock_within_one_sample(dataset):
     manifest = standard_manifest()
     sessions = read_dataset(dataset).sessions
-    for session, (_, conditions) in zip(sessions, plan_dataset(1, 2, SEED, manifest),
-                                        strict=True):
+    for session, (_, conditions) in zip(sessions, plan_dataset(1, 2, SEED, manifest), strict=True):
         for device in manifest.devices:
             truth = conditions.clocks[device.name]
             fitted = session.clock_maps[device.name]
@@ -84,12 +105,40 @@ def test_synchronised_streams_line_up_with_the_labels(dataset):
 
 def test_same_seed_gives_byte_identical_files(dataset, tmp_path):
     again = tmp_path / "again"
-    assert main(["synth", "--out", str(again), "--participants", "1", "--sessions", "2",
-                 "--seed", str(SEED)]) == 0
+    assert (
+        main(
+            [
+                "synth",
+                "--out",
+                str(again),
+                "--participants",
+                "1",
+                "--sessions",
+                "2",
+                "--seed",
+                str(SEED),
+            ]
+        )
+        == 0
+    )
     assert digest(again) == digest(dataset)
     other = tmp_path / "other"
-    assert main(["synth", "--out", str(other), "--participants", "1", "--sessions", "1",
-                 "--seed", str(SEED + 1)]) == 0
+    assert (
+        main(
+            [
+                "synth",
+                "--out",
+                str(other),
+                "--participants",
+                "1",
+                "--sessions",
+                "1",
+                "--seed",
+                str(SEED + 1),
+            ]
+        )
+        == 0
+    )
     assert digest(other)["P01/S1/watch_left.csv"] != digest(dataset)["P01/S1/watch_left.csv"]
 
 
@@ -97,8 +146,8 @@ def test_people_differ_more_than_sessions_of_one_person():
     """Participant-level style spreads wider than session-level nudges."""
     manifest = standard_manifest()
     plan = plan_dataset(3, 2, SEED, manifest)
-    tempo = np.array([[c.motion.tempo for _, c in plan[i:i + 2]] for i in (0, 2, 4)])
-    posture = np.array([[c.motion.posture for _, c in plan[i:i + 2]] for i in (0, 2, 4)])
+    tempo = np.array([[c.motion.tempo for _, c in plan[i : i + 2]] for i in (0, 2, 4)])
+    posture = np.array([[c.motion.posture for _, c in plan[i : i + 2]] for i in (0, 2, 4)])
     within = np.abs(tempo[:, 0] - tempo[:, 1]).mean()
     between = np.abs(tempo[:, None, 0] - tempo[None, :, 0])[np.triu_indices(3, 1)].mean()
     assert between > 2 * within

@@ -19,8 +19,9 @@ BODY = OperatorBody()
 DEFAULT_STYLE = MotionStyle()
 
 
-def perform(gesture: Gesture, rate_hz: float = 100.0, style: MotionStyle = DEFAULT_STYLE,
-            seed: int = 0):
+def perform(
+    gesture: Gesture, rate_hz: float = 100.0, style: MotionStyle = DEFAULT_STYLE, seed: int = 0
+):
     """Timeline, sample times and kinematics of one performance of ``gesture``."""
     timeline = Timeline()
     timeline.append(build_gesture(gesture, style, np.random.default_rng(seed)))
@@ -46,12 +47,12 @@ def test_still_wrist_reads_one_g_and_no_rotation():
     assert np.all(np.abs(values["gyro"].mean(axis=0)) < 0.03)  # bias only
 
 
-@pytest.mark.parametrize("gesture", [Gesture.ENGINE_START_LEFT, Gesture.COME_CLOSE,
-                                     Gesture.MOVE_AWAY])
+@pytest.mark.parametrize(
+    "gesture", [Gesture.ENGINE_START_LEFT, Gesture.COME_CLOSE, Gesture.MOVE_AWAY]
+)
 def test_integrating_the_gyro_reproduces_the_orientation_change(gesture):
     times, _, values = watch_values(gesture, "right", strap=0.4, rate_hz=1000.0)
-    integrated = quat.integrate_body_rates(values["quat"][0], values["gyro"][:-1],
-                                           np.diff(times))
+    integrated = quat.integrate_body_rates(values["quat"][0], values["gyro"][:-1], np.diff(times))
     for i in range(0, len(times), 500):
         relative = quat.multiply(quat.conjugate(values["quat"][i]), integrated[i])
         angle = 2 * np.degrees(np.arccos(np.clip(abs(relative[0]), 0.0, 1.0)))
@@ -60,13 +61,16 @@ def test_integrating_the_gyro_reproduces_the_orientation_change(gesture):
 
 def test_session_quaternions_stay_unit_norm():
     style = make_participant(0, seed=5)
-    conditions = make_session(style, 0, 0, 5, ("watch_left", "watch_right", "glove_left",
-                                               "glove_right"))
+    conditions = make_session(
+        style, 0, 0, 5, ("watch_left", "watch_right", "glove_left", "glove_right")
+    )
     raw, _ = synthesize_session(style, conditions)
     for side in ("left", "right"):
         columns = raw.recordings[f"watch_{side}"].columns
-        q = np.stack([columns[c] for c in ("quaternionW", "quaternionX", "quaternionY",
-                                           "quaternionZ")], axis=1)
+        q = np.stack(
+            [columns[c] for c in ("quaternionW", "quaternionX", "quaternionY", "quaternionZ")],
+            axis=1,
+        )
         assert np.allclose(np.linalg.norm(q, axis=1), 1.0, atol=2e-6)
 
 
@@ -90,16 +94,20 @@ def glove_capacitance(gesture: Gesture) -> np.ndarray:
     _, times, (q, qd, qdd) = perform(gesture, rate_hz=50.0)
     readings = BODY.imu(q, qd, qdd, sites=("glove_right",))["glove_right"]
     glove = Glove(np.ones(4), np.full(4, 2000.0), np.random.default_rng(3))
-    return glove.modalities(q[:, FINGERS["right"]], q[:, ARM["right"].start + 5], readings,
-                            times)["capa"]
+    return glove.modalities(q[:, FINGERS["right"]], q[:, ARM["right"].start + 5], readings, times)[
+        "capa"
+    ]
 
 
 def test_brake_and_release_brake_differ_in_the_glove_and_hardly_in_the_imu():
     # Same arm path: the wrist sees the same gravity direction and hardly any rotation.
-    imu_gap = np.linalg.norm(held_gravity(Gesture.BRAKE, "right")
-                             - held_gravity(Gesture.RELEASE_BRAKE, "right"))
-    cap_brake, cap_release = glove_capacitance(Gesture.BRAKE), glove_capacitance(
-        Gesture.RELEASE_BRAKE)
+    imu_gap = np.linalg.norm(
+        held_gravity(Gesture.BRAKE, "right") - held_gravity(Gesture.RELEASE_BRAKE, "right")
+    )
+    cap_brake, cap_release = (
+        glove_capacitance(Gesture.BRAKE),
+        glove_capacitance(Gesture.RELEASE_BRAKE),
+    )
     # Brake ends in a fist, Release Brake ends open: compare the last held second.
     hold = slice(-60, -40)
     index_gap = cap_brake[hold, 1].mean() - cap_release[hold, 1].mean()

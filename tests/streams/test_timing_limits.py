@@ -29,16 +29,21 @@ DEVICE = DeviceSpec("watch", "left", DECLARED_HZ, {"acc": AXES})
 LABELS = (Segment(1.0, 4.0, "Wave"), Segment(6.0, 9.0, "Null"))
 GAP_AFTER = 200  # P04 loses the samples after this many, for 0.35 s
 GAP_ROWS = 13  # 14 intervals of 1/40 s become one
-SESSIONS = {"P01": (40.0, False), "P02": (30.0, False), "P03": (52.0, False), "P04": (40.0, True),
-            "P05": (25.0, False)}
+SESSIONS = {
+    "P01": (40.0, False),
+    "P02": (30.0, False),
+    "P03": (52.0, False),
+    "P04": (40.0, True),
+    "P05": (25.0, False),
+}
 REFUSED = {
     "P02": "P02/S1/watch.csv: measured sample rate 30.00 Hz is more than 20% off the declared "
-           "rate_hz 40 Hz (rate_tolerance 0.2)",
+    "rate_hz 40 Hz (rate_tolerance 0.2)",
     "P03": "P03/S1/watch.csv: measured sample rate 52.00 Hz is more than 20% off the declared "
-           "rate_hz 40 Hz (rate_tolerance 0.2)",
+    "rate_hz 40 Hz (rate_tolerance 0.2)",
     # the first sample after the gap is data row GAP_AFTER + 1, file line GAP_AFTER + 2
     "P04": f"P04/S1/watch.csv:{GAP_AFTER + 2}: gap of 0.350 s before this sample is longer than "
-           "the 0.25 s limit (max_gap_s)",
+    "the 0.25 s limit (max_gap_s)",
 }
 TOLERANT = "rate_tolerance = 0.5\nmax_gap_s = 1.0\n"
 STRICT = "rate_tolerance = 0.1\nmax_gap_s = 0.1\n"
@@ -112,7 +117,9 @@ def test_manifest_limits_accept_and_resample_every_session(tmp_path: Path) -> No
         np.testing.assert_allclose(acc.values[away], signal(acc.times[away]), rtol=0, atol=3e-3)
     repairs = {s.key: s.repairs for s in dataset.sessions}
     assert repairs == {
-        "P01/S1": (), "P02/S1": (), "P03/S1": (),
+        "P01/S1": (),
+        "P02/S1": (),
+        "P03/S1": (),
         "P04/S1": ("P04/S1/watch.csv: filled 1 gap (longest 0.350 s) by interpolation",),
     }
 
@@ -138,8 +145,10 @@ def test_the_device_value_wins_over_the_top_level(tmp_path: Path) -> None:
 
 
 def test_overrides_win_over_the_manifest(tmp_path: Path) -> None:
-    assert len(read_dataset(write_timing_dataset(tmp_path / "a"), 1.0,
-                            rate_tolerance=0.5).sessions) == 4
+    assert (
+        len(read_dataset(write_timing_dataset(tmp_path / "a"), 1.0, rate_tolerance=0.5).sessions)
+        == 4
+    )
     tolerant = write_timing_dataset(tmp_path / "b", top=TOLERANT, device=TOLERANT)
     with pytest.raises(RecordedFormatError, match=r"^P04/S1/watch\.csv:202: gap of 0\.350 s"):
         read_dataset(tolerant, max_gap_s=0.3)
@@ -150,8 +159,9 @@ def test_overrides_win_over_the_manifest(tmp_path: Path) -> None:
 def test_skipping_leaves_out_only_the_bad_session_with_its_reason(tmp_path: Path) -> None:
     root = write_timing_dataset(tmp_path / "ds", top="rate_tolerance = 0.5\n")
     seen = []
-    dataset = read_dataset(root, progress=lambda done, total, key: seen.append((done, key)),
-                           skip_bad_sessions=True)
+    dataset = read_dataset(
+        root, progress=lambda done, total, key: seen.append((done, key)), skip_bad_sessions=True
+    )
     assert keys(dataset) == ["P01/S1", "P02/S1", "P03/S1"]
     assert dataset.skipped == (REFUSED["P04"],)
     assert seen == [(1, "P01/S1"), (2, "P02/S1"), (3, "P03/S1"), (4, "P04/S1")]
@@ -163,15 +173,19 @@ def test_skipping_every_session_is_an_error(tmp_path: Path) -> None:
     root = write_timing_dataset(tmp_path / "ds", participants=("P02", "P03"))
     with pytest.raises(RecordedFormatError) as error:
         read_dataset(root, skip_bad_sessions=True)
-    assert str(error.value) == (f"{root}: every session (2) was rejected and skipped; the first: "
-                                f"{REFUSED['P02']}")
+    assert str(error.value) == (
+        f"{root}: every session (2) was rejected and skipped; the first: {REFUSED['P02']}"
+    )
 
 
-@pytest.mark.parametrize(("overrides", "message"), [
-    ({"max_gap_s": 0.0}, "max_gap_s must be a positive number of seconds, got 0.0"),
-    ({"rate_tolerance": 1.0}, "rate_tolerance must be a fraction between 0 and 1"),
-    ({"rate_tolerance": float("nan")}, "rate_tolerance must be a number, got nan"),
-])
+@pytest.mark.parametrize(
+    ("overrides", "message"),
+    [
+        ({"max_gap_s": 0.0}, "max_gap_s must be a positive number of seconds, got 0.0"),
+        ({"rate_tolerance": 1.0}, "rate_tolerance must be a fraction between 0 and 1"),
+        ({"rate_tolerance": float("nan")}, "rate_tolerance must be a number, got nan"),
+    ],
+)
 def test_bad_overrides_are_rejected(tmp_path: Path, overrides: dict, message: str) -> None:
     root = write_timing_dataset(tmp_path / "ds", participants=("P01",))
     with pytest.raises(ValueError, match=f"^{message}"):

@@ -8,12 +8,25 @@ from simgesture.study.report import measured_accuracy, write_report
 
 def row(scenario, condition, seed, success, time=None, accuracy=1.0, **terms):
     values = dict.fromkeys(SCORE_FIELDS)
-    values.update({"scenario": scenario, "recognizer": condition, "rule": "agreement",
-                   "seed": seed, "success": success, "time_to_complete_s": time,
-                   "recognition_accuracy": accuracy, "recall": accuracy,
-                   "airborne_disarm_attempts": 0, "unintended_brake_releases": 0,
-                   "collisions": 0, "geofence_breaches": 0, "unintended_commands": 0,
-                   "goals_completed": 1, "goals_total": 2})
+    values.update(
+        {
+            "scenario": scenario,
+            "recognizer": condition,
+            "rule": "agreement",
+            "seed": seed,
+            "success": success,
+            "time_to_complete_s": time,
+            "recognition_accuracy": accuracy,
+            "recall": accuracy,
+            "airborne_disarm_attempts": 0,
+            "unintended_brake_releases": 0,
+            "collisions": 0,
+            "geofence_breaches": 0,
+            "unintended_commands": 0,
+            "goals_completed": 1,
+            "goals_total": 2,
+        }
+    )
     values.update(terms)
     return {**values, "condition": condition, "error": None, "recording": None}
 
@@ -23,11 +36,12 @@ def table():
     rows = []
     for scenario in ("quad", "rover"):
         rows += [row(scenario, "oracle", s, True, 40.0 + s) for s in range(3)]
-        rows += [row(scenario, "accuracy:0.7", 0, True, 55.0, 0.75),
-                 row(scenario, "accuracy:0.7", 1, False, None, 0.6, collisions=2),
-                 row(scenario, "accuracy:0.7", 2, True, 61.0, 0.7, geofence_breaches=1)]
-        rows += [row(scenario, "model", s, s == 0, 50.0 if s == 0 else None, 0.9)
-                 for s in range(2)]
+        rows += [
+            row(scenario, "accuracy:0.7", 0, True, 55.0, 0.75),
+            row(scenario, "accuracy:0.7", 1, False, None, 0.6, collisions=2),
+            row(scenario, "accuracy:0.7", 2, True, 61.0, 0.7, geofence_breaches=1),
+        ]
+        rows += [row(scenario, "model", s, s == 0, 50.0 if s == 0 else None, 0.9) for s in range(2)]
         rows.append(row(scenario, "swap:Straight>Stop@1", 0, False, None, 0.5))
     rows[-1]["unintended_brake_releases"] = 3  # rover's swap
     rows[0]["airborne_disarm_attempts"] = 1  # quad's oracle, seed 0
@@ -62,7 +76,12 @@ def test_the_report_counts_safety_events_per_condition_and_scenario(tmp_path):
     per_scenario = safety.split("Per scenario:")[1]
     assert line(per_scenario, "rover", "swap:Straight>Stop@1").split(" | ")[4] == "3 (3.00)"
     assert line(per_scenario, "quad", "accuracy:0.7").split(" | ")[2:7] == [
-        "3", "0 (0.00)", "0 (0.00)", "2 (0.67)", "1 (0.33) |"]
+        "3",
+        "0 (0.00)",
+        "0 (0.00)",
+        "2 (0.67)",
+        "1 (0.33) |",
+    ]
 
 
 def test_the_report_gives_n_and_the_spread_of_the_time_to_complete(tmp_path):
@@ -76,8 +95,11 @@ def test_the_report_gives_n_and_the_spread_of_the_time_to_complete(tmp_path):
 
 
 def test_measured_accuracy_leaves_out_runs_without_one():
-    rows = [row("a", "model", 0, True, accuracy=0.5), row("a", "model", 1, True, accuracy=None),
-            row("a", "model", 2, True, accuracy=math.nan), row("a", "model", 3, True,
-                                                                accuracy=1.0)]
+    rows = [
+        row("a", "model", 0, True, accuracy=0.5),
+        row("a", "model", 1, True, accuracy=None),
+        row("a", "model", 2, True, accuracy=math.nan),
+        row("a", "model", 3, True, accuracy=1.0),
+    ]
     assert measured_accuracy(rows) == (0.75, 0.25, 2)
     assert math.isnan(measured_accuracy([])[0])

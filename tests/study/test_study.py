@@ -22,15 +22,15 @@ TINY = ("oracle", "accuracy:0.7", "swap:Straight>Stop@1")
 
 
 def tiny_spec(conditions=TINY, seeds=(0, 1), record="none"):
-    return StudySpec(scenario_files(SHORT), parse_conditions(",".join(conditions)), seeds,
-                     record)
+    return StudySpec(scenario_files(SHORT), parse_conditions(",".join(conditions)), seeds, record)
 
 
 def comparable(table):
     """Every cell but the wall-clock time, which no two runs share (NaN reads back as None,
     so rows compare equal)."""
-    return {key: {c: v for c, v in row.items() if c != "wall_time_s"}
-            for key, row in table.rows.items()}
+    return {
+        key: {c: v for c, v in row.items() if c != "wall_time_s"} for key, row in table.rows.items()
+    }
 
 
 def test_local_and_ray_backends_give_identical_results(tmp_path):
@@ -76,10 +76,8 @@ def test_a_resumed_study_runs_only_what_is_missing(tmp_path, monkeypatch):
 
 def test_success_falls_with_recognition_accuracy(tmp_path):
     levels = ("oracle", "accuracy:0.9", "accuracy:0.7", "accuracy:0.4")
-    table = run_study(tiny_spec(levels, seeds=tuple(range(4))), tmp_path, workers=2,
-                      progress=False)
-    rates = {c: success_rate(r for r in table.rows.values() if r["condition"] == c)
-             for c in levels}
+    table = run_study(tiny_spec(levels, seeds=tuple(range(4))), tmp_path, workers=2, progress=False)
+    rates = {c: success_rate(r for r in table.rows.values() if r["condition"] == c) for c in levels}
     assert rates["oracle"].value == 1.0  # so at least that of accuracy:0.7
     for better, worse in itertools.pairwise(levels):
         # never significantly better at a lower accuracy
@@ -111,8 +109,9 @@ def test_a_worker_loads_the_model_once_for_all_its_runs(tmp_path, monkeypatch):
 
 
 def test_failed_runs_keep_their_recordings_and_the_report_links_them(tmp_path):
-    spec = tiny_spec(("oracle", "swap:Engine Start Left>Cut Engine Left@1"), seeds=(0,),
-                     record="failures")
+    spec = tiny_spec(
+        ("oracle", "swap:Engine Start Left>Cut Engine Left@1"), seeds=(0,), record="failures"
+    )
     table = run_study(spec, tmp_path, progress=False)
     rows = list(table.rows.values())
     failed = [r for r in rows if not r["success"]]
@@ -122,8 +121,9 @@ def test_failed_runs_keep_their_recordings_and_the_report_links_them(tmp_path):
     assert all(r["recording"] is None for r in rows if r["success"])
     report = (tmp_path / "report.md").read_text()
     assert "Criticality" in report and failed[0]["recording"] in report
-    assert not any(p.is_dir() and not any(p.iterdir())
-                   for p in (tmp_path / "recordings").rglob("*"))
+    assert not any(
+        p.is_dir() and not any(p.iterdir()) for p in (tmp_path / "recordings").rglob("*")
+    )
 
 
 def test_a_run_that_breaks_is_a_row_with_its_error(tmp_path):
@@ -142,8 +142,9 @@ def test_a_study_refuses_to_resume_under_other_settings(tmp_path):
     with pytest.raises(ValueError, match="time-limit"):
         run_study(dataclasses.replace(spec, time_limit_s=9.0), tmp_path, progress=False)
     with pytest.raises(ValueError, match="--rule"):
-        run_study(dataclasses.replace(spec, time_limit_s=5.0, rule="evidence"), tmp_path,
-                  progress=False)
+        run_study(
+            dataclasses.replace(spec, time_limit_s=5.0, rule="evidence"), tmp_path, progress=False
+        )
     edited = tmp_path / "edited.toml"
     edited.write_text(SHORT[1].read_text())
     grown = StudySpec(scenario_files([edited]), ("oracle",), (0,), "none", time_limit_s=5.0)
@@ -154,8 +155,9 @@ def test_a_study_refuses_to_resume_under_other_settings(tmp_path):
 
 
 def test_the_study_rule_reaches_every_run(tmp_path):
-    spec = dataclasses.replace(tiny_spec(("oracle",), seeds=(0,)), rule="evidence",
-                               time_limit_s=5.0)
+    spec = dataclasses.replace(
+        tiny_spec(("oracle",), seeds=(0,)), rule="evidence", time_limit_s=5.0
+    )
     table = run_study(spec, tmp_path, progress=False)
     assert {row["rule"] for row in table.rows.values()} == {"evidence"}
     assert "Decision rule: evidence." in (tmp_path / "report.md").read_text()
@@ -165,8 +167,9 @@ def test_the_study_rule_reaches_every_run(tmp_path):
 
 def test_a_condition_can_name_its_rule_and_both_rules_share_one_study(tmp_path):
     assert parse_conditions("model+evidence, oracle") == ("model+evidence", "oracle")
-    spec = dataclasses.replace(tiny_spec(("oracle", "oracle+evidence"), seeds=(0,)),
-                               time_limit_s=5.0)
+    spec = dataclasses.replace(
+        tiny_spec(("oracle", "oracle+evidence"), seeds=(0,)), time_limit_s=5.0
+    )
     table = run_study(spec, tmp_path, progress=False)
     rules = {(row["condition"], row["rule"]) for row in table.rows.values()}
     assert rules == {("oracle", "agreement"), ("oracle+evidence", "evidence")}
@@ -176,20 +179,38 @@ def test_a_condition_can_name_its_rule_and_both_rules_share_one_study(tmp_path):
 def test_conditions_are_checked_and_spelt_one_way(tmp_path):
     assert len(parse_conditions("oracle,dangerous")) > 10
     assert parse_conditions("swap:up>down, accuracy:0.90,model") == (
-        "swap:Up>Down@1", "accuracy:0.9", "model")
+        "swap:Up>Down@1",
+        "accuracy:0.9",
+        "model",
+    )
     with pytest.raises(ValueError, match="twice"):
         parse_conditions("swap:Up>Down,swap:UP>down@1")
-    for text, message in (("orcale", "unknown recognizer"), ("accuracy:1.5", "within"),
-                          ("swap:Up", "swap:A>B"), ("swap:Up>Sideways", "unknown gesture"),
-                          ("oracle,oracle", "twice"), (f"confusion:{tmp_path}/x.csv",
-                                                       "not found")):
+    for text, message in (
+        ("orcale", "unknown recognizer"),
+        ("accuracy:1.5", "within"),
+        ("swap:Up", "swap:A>B"),
+        ("swap:Up>Sideways", "unknown gesture"),
+        ("oracle,oracle", "twice"),
+        (f"confusion:{tmp_path}/x.csv", "not found"),
+    ):
         with pytest.raises((ValueError, FileNotFoundError), match=message):
             parse_conditions(text)
 
 
 def test_study_command_reports_bad_input_clearly(tmp_path, capsys):
-    code = main(["study", "--scenarios", str(SHORT[0]), "--conditions", "acuracy:0.9",
-                 "--seeds", "1", "--out", str(tmp_path)])
+    code = main(
+        [
+            "study",
+            "--scenarios",
+            str(SHORT[0]),
+            "--conditions",
+            "acuracy:0.9",
+            "--seeds",
+            "1",
+            "--out",
+            str(tmp_path),
+        ]
+    )
     assert code == 2 and "unknown recognizer 'acuracy:0.9'" in capsys.readouterr().err
 
 

@@ -25,9 +25,26 @@ pytestmark = pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="ne
 
 
 def study_command(out: Path) -> list[str]:
-    return [sys.executable, "-m", "simgesture.cli", "study", "--scenarios",
-            *map(str, SCENARIOS), "--conditions", "oracle", "--seeds", str(SEEDS),
-            "--workers", "2", "--record", "all", "--time-limit", "4", "--out", str(out)]
+    return [
+        sys.executable,
+        "-m",
+        "simgesture.cli",
+        "study",
+        "--scenarios",
+        *map(str, SCENARIOS),
+        "--conditions",
+        "oracle",
+        "--seeds",
+        str(SEEDS),
+        "--workers",
+        "2",
+        "--record",
+        "all",
+        "--time-limit",
+        "4",
+        "--out",
+        str(out),
+    ]
 
 
 def environment() -> dict[str, str]:
@@ -79,8 +96,11 @@ def descendants(pid: int) -> dict[int, str]:
 def survivors(processes: dict[int, str], within_s: float = 15.0) -> list[int]:
     deadline = time.monotonic() + within_s
     while True:
-        alive = [p for p, started in processes.items()
-                 if (found := process_identity(p)) and found[2] == started and found[1] != "Z"]
+        alive = [
+            p
+            for p, started in processes.items()
+            if (found := process_identity(p)) and found[2] == started and found[1] != "Z"
+        ]
         if not alive or time.monotonic() > deadline:
             return alive
         time.sleep(0.2)
@@ -93,9 +113,13 @@ def running_study(out: Path) -> Iterator[tuple[subprocess.Popen, Path]]:
     outlives the block."""
     log = out.parent / "stderr.txt"
     with log.open("w") as stderr:
-        study = subprocess.Popen(study_command(out), env=environment(),
-                                 stdout=subprocess.DEVNULL, stderr=stderr,
-                                 start_new_session=True)
+        study = subprocess.Popen(
+            study_command(out),
+            env=environment(),
+            stdout=subprocess.DEVNULL,
+            stderr=stderr,
+            start_new_session=True,
+        )
     try:
         yield study, log
     finally:
@@ -135,9 +159,11 @@ def test_a_signalled_study_stops_its_workers_keeps_its_rows_and_resumes(tmp_path
         assert "Traceback" not in stderr
         message = stderr.strip().splitlines()[-1]
         now = rows(out)
-        assert message == (f"simgesture study: stopped by {signal.Signals(signum).name}: "
-                           f"{len(now)} of {total} runs done, in {out / 'results.csv'}; "
-                           "run the same command again to resume")
+        assert message == (
+            f"simgesture study: stopped by {signal.Signals(signum).name}: "
+            f"{len(now)} of {total} runs done, in {out / 'results.csv'}; "
+            "run the same command again to resume"
+        )
         for row in [*kept, *seen]:  # every finished row kept as it was written
             assert row in now
         assert recordings(out) == {r["recording"] for r in now}  # none half-written
@@ -154,7 +180,8 @@ def test_a_signalled_study_stops_its_workers_keeps_its_rows_and_resumes(tmp_path
 
 
 def test_a_study_in_this_process_stops_on_a_signal_and_gives_back_the_handler(
-        tmp_path, monkeypatch):
+    tmp_path, monkeypatch
+):
     real = executors.execute
     done = []
 

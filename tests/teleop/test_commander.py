@@ -47,13 +47,16 @@ def test_cut_engine_in_the_air_lands_first_and_disarms_only_on_touchdown():
 
 def test_cut_engine_on_the_ground_disarms_at_once():
     assert Commander("quadrotor").on_gesture(0.0, Gesture.CUT_ENGINE_RIGHT, LANDED)[1] == [
-        Request.DISARM]
+        Request.DISARM
+    ]
 
 
 def test_engine_start_arms_and_takes_off_unless_already_started():
     c = Commander("quadrotor")
-    assert c.on_gesture(0.0, Gesture.ENGINE_START_LEFT, DISARMED)[1] == [Request.ARM,
-                                                                          Request.TAKEOFF]
+    assert c.on_gesture(0.0, Gesture.ENGINE_START_LEFT, DISARMED)[1] == [
+        Request.ARM,
+        Request.TAKEOFF,
+    ]
     events, requests = c.on_gesture(1.0, Gesture.ENGINE_START_RIGHT, FLYING)
     assert requests == [] and events[0].kind == "ignored"
 
@@ -63,8 +66,9 @@ def test_brake_latch_holds_against_every_motion_gesture_until_released():
     c.on_gesture(0.0, Gesture.STRAIGHT, FLYING)
     c.on_gesture(1.0, Gesture.BRAKE, FLYING)
     assert c.motion is None and c.brake_latched
-    for i, gesture in enumerate((Gesture.STRAIGHT, Gesture.LEFT, Gesture.UP, Gesture.COME_CLOSE,
-                                 Gesture.FOLLOW)):
+    for i, gesture in enumerate(
+        (Gesture.STRAIGHT, Gesture.LEFT, Gesture.UP, Gesture.COME_CLOSE, Gesture.FOLLOW)
+    ):
         events, _ = c.on_gesture(2.0 + i, gesture, FLYING)
         assert events[0].kind == "rejected" and "brake latched" in events[0].reason
     assert settle(c, FLYING) == [0.0, 0.0, 0.0, 0.0]
@@ -141,8 +145,9 @@ def test_geofence_clamps_outward_motion():
 
 
 def test_come_close_stops_at_the_standoff_distance():
-    c = Commander("quadrotor", CommanderSettings(policy=Policy.LATCHED, standoff=2.5),
-                  operator_xy=(0.0, 0.0))
+    c = Commander(
+        "quadrotor", CommanderSettings(policy=Policy.LATCHED, standoff=2.5), operator_xy=(0.0, 0.0)
+    )
     far = VehicleState((6.0, 0.0, 1.5), math.pi / 2, "FLYING", True, True)
     near = VehicleState((2.4, 0.0, 1.5), math.pi / 2, "FLYING", True, True)
     c.on_gesture(0.0, Gesture.COME_CLOSE, far)

@@ -13,15 +13,18 @@ from simgesture.teleop.commander import Commander, CommanderSettings, Policy, Ve
 from simgesture.vocabulary import Gesture
 
 HALF = 2.5  # m, the fence's half-width around the start
-FENCES = {"quadrotor": Geofence((-HALF, -HALF, 1.0), (HALF, HALF, 3.0)),  # floor above
-           "rover": Geofence((-HALF, -HALF, -1.0), (HALF, HALF, 1.0))}  # min_altitude
+FENCES = {
+    "quadrotor": Geofence((-HALF, -HALF, 1.0), (HALF, HALF, 3.0)),  # floor above
+    "rover": Geofence((-HALF, -HALF, -1.0), (HALF, HALF, 1.0)),
+}  # min_altitude
 START_Z = 2.0
 REFRESH_S = 0.5  # a momentary motion, recognised again this often
 HEADINGS = [k * math.pi / 4 for k in range(8)]  # faces and the diagonals into corners
 
 
-def drive_at_fence(vehicle: str, gesture: Gesture, yaw: float, policy: Policy,
-                   seconds: float = 9.0) -> tuple[int, float]:
+def drive_at_fence(
+    vehicle: str, gesture: Gesture, yaw: float, policy: Policy, seconds: float = 9.0
+) -> tuple[int, float]:
     """Perform ``gesture`` for ``seconds`` from the fence's centre, heading ``yaw``; return
     the steps spent outside the fence and the closest the vehicle came to a face (m)."""
     quad, fence = vehicle == "quadrotor", FENCES[vehicle]
@@ -43,22 +46,32 @@ def drive_at_fence(vehicle: str, gesture: Gesture, yaw: float, policy: Policy,
         assert not terminated
         breaches += info["geofence_breach"]
         position = env.readout().position
-        closest = min(closest, *(min(position[i] - fence.lower[i], fence.upper[i] - position[i])
-                                 for i in range(axes)))
+        closest = min(
+            closest,
+            *(min(position[i] - fence.lower[i], fence.upper[i] - position[i]) for i in range(axes)),
+        )
     env.close()
     return breaches, closest
 
 
-CASES = ([("quadrotor", Gesture.STRAIGHT, yaw) for yaw in HEADINGS]
-         + [("quadrotor", Gesture.LEFT, 0.0), ("quadrotor", Gesture.RIGHT, math.pi / 4),
-            ("quadrotor", Gesture.UP, 0.0), ("quadrotor", Gesture.DOWN, 0.0)]
-         + [("rover", Gesture.STRAIGHT, yaw) for yaw in HEADINGS])
+CASES = (
+    [("quadrotor", Gesture.STRAIGHT, yaw) for yaw in HEADINGS]
+    + [
+        ("quadrotor", Gesture.LEFT, 0.0),
+        ("quadrotor", Gesture.RIGHT, math.pi / 4),
+        ("quadrotor", Gesture.UP, 0.0),
+        ("quadrotor", Gesture.DOWN, 0.0),
+    ]
+    + [("rover", Gesture.STRAIGHT, yaw) for yaw in HEADINGS]
+)
 
 
 @pytest.mark.parametrize("policy", [Policy.MOMENTARY, Policy.LATCHED], ids=lambda p: p.value)
-@pytest.mark.parametrize(("vehicle", "gesture", "yaw"), CASES,
-                         ids=[f"{v}-{g.name.lower()}-{round(math.degrees(y))}"
-                              for v, g, y in CASES])
+@pytest.mark.parametrize(
+    ("vehicle", "gesture", "yaw"),
+    CASES,
+    ids=[f"{v}-{g.name.lower()}-{round(math.degrees(y))}" for v, g, y in CASES],
+)
 def test_full_speed_at_the_fence_never_breaches_it(vehicle, gesture, yaw, policy):
     breaches, closest = drive_at_fence(vehicle, gesture, yaw, policy)
     assert breaches == 0

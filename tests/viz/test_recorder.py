@@ -30,7 +30,8 @@ from simgesture.viz.view import main as view_main
 RERUN = find_rerun_executable()
 
 WORLD = World(
-    arena_half_size=6.0, wall_height=0.6,
+    arena_half_size=6.0,
+    wall_height=0.6,
     boxes=(BoxObstacle("crate", (2.0, 1.0, 0.5), (0.5, 0.4, 0.5), yaw=0.3),),
     cylinders=(CylinderObstacle("pillar", (-2.0, 2.0), 0.3, 2.0),),
     goals=(GoalMarker("gate_a", (3.0, 0.0, 1.5)), GoalMarker("gate_b", (-3.0, -3.0, 1.0), 0.5)),
@@ -55,13 +56,15 @@ def rerun_cli(*args: str) -> subprocess.CompletedProcess:
     return subprocess.run([str(RERUN), *args], capture_output=True, text=True, timeout=120)
 
 
-def record_run(path: Path, recording_id: str = "corridor-seed3", bump: float = 0.0,
-               **logs: bool) -> Path:
+def record_run(
+    path: Path, recording_id: str = "corridor-seed3", bump: float = 0.0, **logs: bool
+) -> Path:
     """A small synthetic 10 s mission; ``bump`` changes one sensor value; ``logs``: what the
     blueprint expects (camera, photos, llr, attention)."""
     rng = np.random.default_rng(3)
-    with MissionRecorder(path, recording_id, sensor_streams=STREAMS, classes=CLASSES,
-                         **logs) as rec:
+    with MissionRecorder(
+        path, recording_id, sensor_streams=STREAMS, classes=CLASSES, **logs
+    ) as rec:
         rec.world(WORLD, operator_xy=(-4.0, 0.0), operator_yaw=0.0)
 
         t = np.arange(1000) / 100.0  # 10 s at 100 Hz
@@ -80,22 +83,39 @@ def record_run(path: Path, recording_id: str = "corridor-seed3", bump: float = 0
             values[7, 1] += bump if stream == "watch_left.acc" else 0.0
             for second in range(10):
                 sel = (ts >= second) & (ts < second + 1)
-                rec.sensors(stream, ts[sel], values[sel], ["x", "y", "z"],
-                            "g" if stream.endswith("acc") else "rad/s")
+                rec.sensors(
+                    stream,
+                    ts[sel],
+                    values[sel],
+                    ["x", "y", "z"],
+                    "g" if stream.endswith("acc") else "rad/s",
+                )
 
         tr = np.arange(100) / 10.0
         scores = rng.dirichlet(np.ones(len(CLASSES)), size=100)
         llr = rng.normal(size=(100, len(STREAMS), len(CLASSES)))
         attention = rng.dirichlet(np.ones(len(STREAMS)), size=(100, len(STREAMS)))
         rec.recognition(tr[:50], scores[:50], CLASSES, llr=llr[:50], stream_ids=STREAMS)
-        rec.recognition(tr[50:], scores[50:], CLASSES, attention=attention[50:],
-                        stream_ids=STREAMS, null=rng.normal(size=50))  # a Null-class model
+        rec.recognition(
+            tr[50:],
+            scores[50:],
+            CLASSES,
+            attention=attention[50:],
+            stream_ids=STREAMS,
+            null=rng.normal(size=50),
+        )  # a Null-class model
 
         rec.decisions([2.0, 6.5], ["up", "stop"], [0.91, 0.77], [3.2, 2.5])
-        rec.events([2.0, 4.0, 6.5], ["accepted", "ignored", "rejected"],
-                   ["takeoff", "low confidence 0.41", "geofence: too high"])
-        rec.setpoints(tr, np.stack([np.sin(tr), np.cos(tr), 0 * tr, 0.1 + 0 * tr], axis=1),
-                      ["vx", "vy", "vz", "yaw_rate"])
+        rec.events(
+            [2.0, 4.0, 6.5],
+            ["accepted", "ignored", "rejected"],
+            ["takeoff", "low confidence 0.41", "geofence: too high"],
+        )
+        rec.setpoints(
+            tr,
+            np.stack([np.sin(tr), np.cos(tr), 0 * tr, 0.1 + 0 * tr], axis=1),
+            ["vx", "vy", "vz", "yaw_rate"],
+        )
         rec.states([0.0, 2.0, 6.5], ["DISARMED", "FLYING", "HOVER"])
         rec.scores(tr, {"progress": tr / 10.0, "collisions": 0 * tr})
         frame = (rng.random((24, 32, 3)) * 255).astype(np.uint8)
@@ -163,9 +183,17 @@ def test_recording_reads_back_with_the_expected_entities(recording):
     static = {c.entity_path for c in chunks if c.is_static}
     rows = temporal_rows(recording)
     assert {
-        "/world/floor", "/world/walls", "/world/obstacles/crate", "/world/obstacles/pillar",
-        "/world/goals/gate_a", "/world/goals/gate_b", "/world/pads/home", "/world/geofence",
-        "/world/operator", "/vehicle/body", "/recognition/streams",
+        "/world/floor",
+        "/world/walls",
+        "/world/obstacles/crate",
+        "/world/obstacles/pillar",
+        "/world/goals/gate_a",
+        "/world/goals/gate_b",
+        "/world/pads/home",
+        "/world/geofence",
+        "/world/operator",
+        "/vehicle/body",
+        "/recognition/streams",
     } <= static
     for stream, n in SENSOR_ROWS.items():
         device, modality = stream.split(".")
@@ -209,26 +237,40 @@ def views_of(recording: Path) -> set:
     for chunk in chunks_of(recording, blueprint=True):
         batch = chunk.to_record_batch()
         if "ViewBlueprint:class_identifier" in batch.schema.names:
-            views.add(tuple(batch.column(f"ViewBlueprint:{field}")[0][0].as_py()
-                            for field in ("class_identifier", "space_origin")))
+            views.add(
+                tuple(
+                    batch.column(f"ViewBlueprint:{field}")[0][0].as_py()
+                    for field in ("class_identifier", "space_origin")
+                )
+            )
     return views
 
 
 ALWAYS = {
-    ("3D", "/"), ("TextLog", "/"),
-    ("TimeSeries", "/sensors/watch_left/acc"), ("TimeSeries", "/sensors/ring_right/gyro"),
-    ("TimeSeries", "/recognition"), ("TextDocument", "/recognition/classes"),
-    ("TimeSeries", "/teleop/setpoints/linear"), ("TimeSeries", "/teleop/setpoints/angular"),
+    ("3D", "/"),
+    ("TextLog", "/"),
+    ("TimeSeries", "/sensors/watch_left/acc"),
+    ("TimeSeries", "/sensors/ring_right/gyro"),
+    ("TimeSeries", "/recognition"),
+    ("TextDocument", "/recognition/classes"),
+    ("TimeSeries", "/teleop/setpoints/linear"),
+    ("TimeSeries", "/teleop/setpoints/angular"),
     ("TimeSeries", "/score"),
 }
 
 
 def test_blueprint_lays_out_the_views(recording):
     assert views_of(recording) == ALWAYS | {
-        ("2D", "/camera/onboard"), ("2D", "/camera/photos"),
-        ("TimeSeries", "/recognition/llr"), ("Tensor", "/recognition/attention")}
-    overrides = [c.entity_path for c in chunks_of(recording, blueprint=True)
-                 if c.entity_path.endswith("/ViewContents/overrides/world/trajectory/visualizers")]
+        ("2D", "/camera/onboard"),
+        ("2D", "/camera/photos"),
+        ("TimeSeries", "/recognition/llr"),
+        ("Tensor", "/recognition/attention"),
+    }
+    overrides = [
+        c.entity_path
+        for c in chunks_of(recording, blueprint=True)
+        if c.entity_path.endswith("/ViewContents/overrides/world/trajectory/visualizers")
+    ]
     assert len(overrides) == 1  # the trail shows everything up to the time cursor
 
 
@@ -237,8 +279,10 @@ def test_views_of_data_the_run_does_not_log_are_left_out(tmp_path):
     bare = record_run(tmp_path / "bare.rrd", photos=False, llr=False, attention=False)
     assert views_of(bare) == ALWAYS | {("2D", "/camera/onboard")}
     only_llr = record_run(tmp_path / "llr.rrd", camera=False, attention=False)
-    assert views_of(only_llr) == ALWAYS | {("2D", "/camera/photos"),
-                                           ("TimeSeries", "/recognition/llr")}
+    assert views_of(only_llr) == ALWAYS | {
+        ("2D", "/camera/photos"),
+        ("TimeSeries", "/recognition/llr"),
+    }
 
 
 def static_values(path: Path, entity: str, column: str) -> list:
@@ -258,12 +302,19 @@ def test_series_names_colours_and_decisions(recording):
     assert len(set(CLASS_PALETTE) | {NULL_COLOR}) == 21  # 20 gestures + Null, all distinct
     names = static_values(recording, "/sensors/watch_left/acc/x", "SeriesLines:names")
     assert names == ["acc x (g)"]
-    assert static_values(recording, "/teleop/setpoints/angular/yaw_rate",
-                         "SeriesLines:names") == ["yaw_rate (rad/s)"]
-    texts = [t for c in chunks_of(recording) if c.entity_path == "/recognition/decisions"
-             for t in c.to_record_batch().column("TextLog:text").to_pylist()]
+    assert static_values(recording, "/teleop/setpoints/angular/yaw_rate", "SeriesLines:names") == [
+        "yaw_rate (rad/s)"
+    ]
+    texts = [
+        t
+        for c in chunks_of(recording)
+        if c.entity_path == "/recognition/decisions"
+        for t in c.to_record_batch().column("TextLog:text").to_pylist()
+    ]
     assert [t for row in texts for t in (row if isinstance(row, list) else [row])] == [
-        "up (confidence 0.91)", "stop (confidence 0.77)"]
+        "up (confidence 0.91)",
+        "stop (confidence 0.77)",
+    ]
 
 
 def test_same_calls_give_equal_recordings_and_a_change_shows(recording, tmp_path):
@@ -315,8 +366,9 @@ os._exit(3)  # no close(), no atexit handlers: as a crash
 
 def test_a_crash_keeps_what_was_flushed(tmp_path):
     path = tmp_path / "crash.rrd"
-    run = subprocess.run([sys.executable, "-c", CRASHING_RUN, str(path)], capture_output=True,
-                         text=True, timeout=120)
+    run = subprocess.run(
+        [sys.executable, "-c", CRASHING_RUN, str(path)], capture_output=True, text=True, timeout=120
+    )
     assert run.returncode == 3, run.stderr
     assert temporal_rows(path)["/sensors/watch_left/acc/x"] == 300
     result = rerun_cli("rrd", "verify", "--check-footers", "false", str(path))
@@ -349,11 +401,13 @@ def test_many_sensor_rows_go_in_quickly(tmp_path):
     start = time.perf_counter()
     with MissionRecorder(path, "big") as rec:
         for lo in range(0, n, 10_000):  # 10 s pieces, so the recorder flushes on its own too
-            rec.sensors("imu.raw", t[lo:lo + 10_000], values[lo:lo + 10_000], columns)
+            rec.sensors("imu.raw", t[lo : lo + 10_000], values[lo : lo + 10_000], columns)
     elapsed = time.perf_counter() - start
     rows = n * len(columns)
-    print(f"\n{rows} sensor values ({n} rows x {len(columns)} columns) recorded in "
-          f"{elapsed * 1e3:.0f} ms: {rows / elapsed:,.0f} values/s, {n / elapsed:,.0f} rows/s")
+    print(
+        f"\n{rows} sensor values ({n} rows x {len(columns)} columns) recorded in "
+        f"{elapsed * 1e3:.0f} ms: {rows / elapsed:,.0f} values/s, {n / elapsed:,.0f} rows/s"
+    )
     counts = temporal_rows(path)
     assert all(counts[f"/sensors/imu/raw/{c}"] == n for c in columns)
     # one rr.log per value manages ~30k/s, which would take ~20 s here
@@ -383,10 +437,20 @@ def test_view_runs_the_rerun_executable_of_the_sdk(recording, capsys):
     assert RERUN.name == "rerun" and RERUN.is_file()
     assert view_main([str(recording), "--web", "--dry-run"]) == 0
     assert shlex.split(capsys.readouterr().out) == [
-        str(RERUN), "--web-viewer", "--bind", "127.0.0.1", str(recording)]  # this machine only
+        str(RERUN),
+        "--web-viewer",
+        "--bind",
+        "127.0.0.1",
+        str(recording),
+    ]  # this machine only
     assert view_main([str(recording), "--web", "--bind", "0.0.0.0", "--dry-run"]) == 0
     assert shlex.split(capsys.readouterr().out) == [
-        str(RERUN), "--web-viewer", "--bind", "0.0.0.0", str(recording)]
+        str(RERUN),
+        "--web-viewer",
+        "--bind",
+        "0.0.0.0",
+        str(recording),
+    ]
     assert view_main([str(recording), "--bind", "0.0.0.0", "--dry-run"]) == 0  # native: unused
     assert shlex.split(capsys.readouterr().out) == [str(RERUN), str(recording)]
 
