@@ -17,8 +17,11 @@ import importlib.util
 import os
 import shlex
 import shutil
+import socket
 import subprocess
 import sys
+import tempfile
+import time
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
@@ -78,6 +81,133 @@ def viewer_command(
     return [str(executable), *served, str(recording)]
 
 
+VULKAN_HINT = (
+    "the viewer needs a Vulkan driver to render; on a machine without a GPU install Mesa's "
+    "software one (Debian/Ubuntu: apt-get install mesa-vulkan-drivers)"
+)
+
+DEFAULT_WINDOW_SIZE = "1600x900"
+"""The viewer's size, in logical points, for ``--screenshot`` (the PNG is at the screen scale)."""
+
+
+class ScreenshotError(RuntimeError):
+    """The headless viewer could not take the screenshot (the message says why)."""
+
+
+def _free_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def _viewer_failure(log: str) -> str:
+    tail = " | ".join(line.strip() for line in log.strip().splitlines()[-3:])
+    lowered = log.lower()
+    if "adapter" in lowered or "vulkan" in lowered or "wgpu" in lowered:
+        return f"the viewer could not start ({tail}); {VULKAN_HINT}"
+    return f"the viewer stopped before the screenshot ({tail or 'no output'})"
+
+
+def take_screenshot(
+    executable: Path,
+    recording: Path,
+    out: Path,
+    *,
+    time_s: float | None = None,
+    window_size: str = DEFAULT_WINDOW_SIZE,
+    timeout_s: float = 120.0,
+) -> float:
+    """Save a PNG of ``recording`` in its layout at sim time ``time_s`` (default: its end).
+
+    Starts the viewer headless (no window; it renders offscreen, with Mesa's lavapipe on a
+    machine without a GPU) on a free port of 127.0.0.1, opens the file, waits for it to load,
+    moves the time cursor with rerun's (experimental) viewer-control API, pauses and saves the
+    screenshot. Returns the sim time shown, in seconds. Raises :class:`ScreenshotError`.
+    """
+    from rerun.experimental import ViewerClient
+
+    from simgesture.viz.blueprint import TIMELINE
+
+    port = _free_port()
+    command = [
+        str(executable),
+        "--headless",
+        "--hide-welcome-screen",
+        "--window-size",
+        window_size,
+        "--bind",
+        "127.0.0.1",
+        "--port",
+        str(port),
+    ]
+    deadline = time.monotonic() + timeout_s
+    with tempfile.TemporaryFile(mode="w+") as log:
+        proc = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT)
+
+        def read_log() -> str:
+            log.flush()
+            log.seek(0)
+            return log.read()
+
+        try:
+            client = ViewerClient.connect(f"rerun+http://127.0.0.1:{port}/proxy")
+            while True:  # wait for the viewer's server to answer
+                if proc.poll() is not None:
+                    raise ScreenshotError(_viewer_failure(read_log()))
+                try:
+                    client.get_state()
+                    break
+                except Exception:  # not listening yet
+                    if time.monotonic() > deadline:
+                        raise ScreenshotError("the viewer did not start in time") from None
+                    time.sleep(0.2)
+            client.open(str(recording.resolve()))
+            shown: float | None = None
+            while True:  # until everything has arrived and the timeline is known
+                if proc.poll() is not None:
+                    raise ScreenshotError(_viewer_failure(read_log()))
+                state = client.get_state()
+                timeline = next(
+                    (
+                        t
+                        for r in state.recordings
+                        if r.store_id == state.active_recording
+                        for t in r.timelines
+                        if t.name == TIMELINE and t.end is not None
+                    ),
+                    None,
+                )
+                if not state.loading and timeline is not None:
+                    break
+                if time.monotonic() > deadline:
+                    raise ScreenshotError(f"{recording}: did not load in time")
+                time.sleep(0.2)
+            end_s = timeline.end / 1e9
+            shown = end_s if time_s is None else min(max(time_s, timeline.start / 1e9), end_s)
+            client.set_time(TIMELINE, duration=shown, play_state="paused")
+            time.sleep(1.0)  # let the chunks at the cursor arrive and a frame be painted
+            client.save_screenshot(str(out.resolve()))
+            time.sleep(1.0)
+            client.save_screenshot(str(out.resolve()))  # again: chunks fetched on demand
+        except ScreenshotError:
+            raise
+        except Exception as e:  # the control API failed
+            if proc.poll() is not None:
+                raise ScreenshotError(_viewer_failure(read_log())) from e
+            raise ScreenshotError(f"the viewer failed: {e}") from e
+        finally:
+            if proc.poll() is None:
+                proc.terminate()
+                try:
+                    proc.wait(timeout=10)
+                except subprocess.TimeoutExpired:
+                    proc.kill()
+                    proc.wait()
+    if not out.is_file():
+        raise ScreenshotError(f"the viewer did not write {out}")
+    return shown
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="simgesture view", description="Open a mission recording in the Rerun viewer."
@@ -96,7 +226,27 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument(
         "--dry-run", action="store_true", help="print the viewer command instead of running it"
     )
+    parser.add_argument(
+        "--screenshot",
+        metavar="OUT.png",
+        type=Path,
+        help="save a picture of the layout (headless viewer, no display needed) and exit",
+    )
+    parser.add_argument(
+        "--time",
+        metavar="T",
+        type=float,
+        help="with --screenshot: the sim time to show, in seconds (default: the end)",
+    )
+    parser.add_argument(
+        "--window-size",
+        metavar="WxH",
+        default=DEFAULT_WINDOW_SIZE,
+        help="with --screenshot: the viewer's size (default: %(default)s)",
+    )
     args = parser.parse_args(argv)
+    if args.time is not None and args.screenshot is None:
+        parser.error("--time needs --screenshot")
 
     problem = check_recording(args.recording)
     if problem is not None:
@@ -113,6 +263,22 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not args.bind.strip():
         print("simgesture view: --bind needs an address (e.g. 127.0.0.1)", file=sys.stderr)
         return 2
+    if args.screenshot is not None:
+        if args.web:
+            parser.error("--screenshot and --web exclude each other")
+        try:
+            shown = take_screenshot(
+                executable,
+                args.recording,
+                args.screenshot,
+                time_s=args.time,
+                window_size=args.window_size,
+            )
+        except ScreenshotError as e:
+            print(f"simgesture view: screenshot failed: {e}", file=sys.stderr)
+            return 1
+        print(f"{args.screenshot}: the layout at sim time {shown:.2f} s")
+        return 0
     command = viewer_command(executable, args.recording, web=args.web, bind=args.bind.strip())
     if args.dry_run:
         print(shlex.join(command))
