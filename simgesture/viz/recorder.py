@@ -58,6 +58,9 @@ stream is ``"<device>.<modality>"`` (``"watch_left.acc"``). The blueprint (viewe
 from __future__ import annotations
 
 import math
+import os
+import subprocess
+import sys
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -137,6 +140,42 @@ SETPOINT_UNITS: Mapping[str, str] = {
     "omega": "rad/s",
 }
 """The unit of a set-point by its name, where :meth:`MissionRecorder.setpoints` is not told."""
+
+
+def optimize_recording(path: Path, *, timeout_s: float = 600.0) -> bool:
+    """Compact ``path`` in place with ``rerun rrd optimize`` (fewer, larger chunks).
+
+    The optimised copy replaces the file only when the command succeeds; otherwise the file is
+    left as written and one warning line is printed. Returns whether it was replaced.
+    """
+    from simgesture.viz.view import find_rerun_executable
+
+    executable = find_rerun_executable()
+    if executable is None:
+        print(f"warning: {path} left unoptimised: no 'rerun' executable found", file=sys.stderr)
+        return False
+    tmp = path.with_name(path.name + ".optimized.tmp")
+    try:
+        done = subprocess.run(
+            [str(executable), "rrd", "optimize", str(path), "-o", str(tmp)],
+            capture_output=True,
+            text=True,
+            timeout=timeout_s,
+        )
+        if done.returncode != 0 or not tmp.is_file() or tmp.stat().st_size == 0:
+            last = (done.stderr.strip().splitlines() or ["no output"])[-1]
+            print(
+                f"warning: {path} left unoptimised: rerun rrd optimize failed ({last})",
+                file=sys.stderr,
+            )
+            return False
+        os.replace(tmp, path)
+        return True
+    except (OSError, subprocess.SubprocessError) as e:
+        print(f"warning: {path} left unoptimised: {e}", file=sys.stderr)
+        return False
+    finally:
+        tmp.unlink(missing_ok=True)
 
 
 def class_color(index: int) -> tuple[int, int, int, int]:
@@ -855,6 +894,7 @@ class MissionRecorder:
             self._closed = True
             self._rec.flush()
             self._rec.disconnect()
+            optimize_recording(self.path)
 
     def __enter__(self) -> MissionRecorder:
         return self

@@ -150,18 +150,25 @@ def take_screenshot(
             return log.read()
 
         try:
-            client = ViewerClient.connect(f"rerun+http://127.0.0.1:{port}/proxy")
-            while True:  # wait for the viewer's server to answer
+            while True:  # wait for the viewer's server to answer (connect is eager)
                 if proc.poll() is not None:
                     raise ScreenshotError(_viewer_failure(read_log()))
                 try:
+                    client = ViewerClient.connect(f"rerun+http://127.0.0.1:{port}/proxy")
                     client.get_state()
                     break
                 except Exception:  # not listening yet
                     if time.monotonic() > deadline:
                         raise ScreenshotError("the viewer did not start in time") from None
                     time.sleep(0.2)
-            client.open(str(recording.resolve()))
+            while True:  # the control service may refuse the first calls while starting
+                try:
+                    client.open(str(recording.resolve()))
+                    break
+                except Exception:
+                    if proc.poll() is not None or time.monotonic() > deadline:
+                        raise
+                    time.sleep(0.5)
             shown: float | None = None
             while True:  # until everything has arrived and the timeline is known
                 if proc.poll() is not None:

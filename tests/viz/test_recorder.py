@@ -466,3 +466,52 @@ def test_view_without_a_display_says_so(recording, capsys, monkeypatch):
     monkeypatch.setattr("sys.platform", "linux")
     assert view_main([str(recording)]) == 1
     assert "no display" in capsys.readouterr().err
+
+
+LAVAPIPE = sorted(Path("/usr/share/vulkan/icd.d").glob("lvp_icd*.json"))
+
+
+def _has_vulkan_driver() -> bool:
+    return bool(LAVAPIPE) or bool(sorted(Path("/usr/share/vulkan/icd.d").glob("*.json")))
+
+
+def test_close_optimizes_the_recording(tmp_path: Path) -> None:
+    path = record_run(tmp_path / "rec.rrd")
+    assert not list(tmp_path.glob("*.tmp"))  # the optimised copy replaced the file
+    stats = rerun_cli("rrd", "stats", str(path))
+    assert stats.returncode == 0, stats.stderr
+    again = tmp_path / "again.rrd"
+    done = rerun_cli("rrd", "optimize", str(path), "-o", str(again))
+    assert done.returncode == 0, done.stderr
+    assert rerun_cli("rrd", "compare", str(path), str(again)).returncode == 0
+
+
+def test_optimize_failure_keeps_the_file(tmp_path: Path, monkeypatch, capsys) -> None:
+    from simgesture.viz import recorder, view
+
+    path = tmp_path / "not.rrd"
+    path.write_bytes(b"RRF2 not really a recording")
+    monkeypatch.setattr(view, "find_rerun_executable", lambda: RERUN)
+    assert recorder.optimize_recording(path) is False
+    assert path.read_bytes() == b"RRF2 not really a recording"
+    assert capsys.readouterr().err.count("\n") == 1
+    assert not list(tmp_path.glob("*.tmp"))
+
+
+@pytest.mark.skipif(
+    not _has_vulkan_driver(),
+    reason="no Vulkan driver (install mesa-vulkan-drivers for the headless viewer)",
+)
+def test_view_screenshot(tmp_path: Path, capsys) -> None:
+    path = record_run(tmp_path / "rec.rrd")
+    out = tmp_path / "shot.png"
+    assert (
+        view_main([str(path), "--screenshot", str(out), "--time", "5", "--window-size", "800x450"])
+        == 0
+    ), capsys.readouterr().err
+    assert "5.00 s" in capsys.readouterr().out
+    import imageio.v3 as iio
+
+    image = iio.imread(out)
+    assert image.ndim == 3 and image.shape[0] >= 450 and image.shape[1] >= 800
+    assert float(image[..., :3].std()) > 5.0  # not blank
