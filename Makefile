@@ -54,7 +54,7 @@ ABLATE := $(ONE_THREAD) $(BIN)/simgesture ablate $(RESULTS_DATA) --split lopo --
 	--epochs $(RESULTS_EPOCHS) --out $(RESULTS)/ablation
 TABLE_RUNS := lopo-llr lopo-attention loso-llr loso-attention lopo-baseline loso-baseline
 
-results: setup $(RESULTS)/ablation/ablation.md $(TABLE_RUNS:%=$(RESULTS)/%/metrics.json)
+results: setup $(RESULTS)/ablation/assembled $(TABLE_RUNS:%=$(RESULTS)/%/metrics.json)
 	$(BIN)/simgesture results-table $(TABLE_RUNS:%=$(RESULTS)/%) | tee $(RESULTS)/table.md
 	cat $(RESULTS)/ablation/ablation.md
 
@@ -81,9 +81,12 @@ $(RESULTS)/ablation/baseline-CAP+ACC+GYRO+QUAT/metrics.json: $(RESULTS)/lopo-bas
 $(RESULTS)/ablation/%/metrics.json: $(RESULTS_DATA)/dataset.toml
 	$(ABLATE) --combinations $* --no-baseline
 
-$(RESULTS)/ablation/ablation.md: $(COMBINATIONS:%=$(RESULTS)/ablation/%/metrics.json) \
+# Each row's run writes a table of its own rows; this last run reads them all back and writes
+# the whole table (ablation.md), then stamps it.
+$(RESULTS)/ablation/assembled: $(COMBINATIONS:%=$(RESULTS)/ablation/%/metrics.json) \
 		$(RESULTS)/ablation/baseline-CAP+ACC+GYRO+QUAT/metrics.json
 	$(ABLATE) --combinations $(subst $(eval) ,$(comma),$(COMBINATIONS))
+	touch $@
 
 comma := ,
 

@@ -83,12 +83,14 @@ def _scripted(function):
 _gru_segment_scripted = _scripted(_gru_segment)
 
 
+def _exporting() -> bool:
+    return torch.onnx.is_in_onnx_export() or torch.jit.is_tracing() or torch.compiler.is_compiling()
+
+
 def _recurrence():
     """The scripted recurrence, except while exporting (ONNX, tracing, compiling): exporters
-    follow the eager Python, whose loop over time steps they unroll into the graph."""
-    if torch.onnx.is_in_onnx_export() or torch.jit.is_tracing() or torch.compiler.is_compiling():
-        return _gru_segment
-    return _gru_segment_scripted
+    follow eager Python."""
+    return _gru_segment if _exporting() else _gru_segment_scripted
 
 
 class EncoderBank(nn.Module):
@@ -230,6 +232,9 @@ class EncoderBank(nn.Module):
         x = torch.cat(steps, dim=1)
         m, batch = x.shape[1], x.shape[2]
         span = slice(first, last)
+        if _exporting():
+            states, last_state = self._recur_per_stream(x, first, lengths)
+            return self._pool(states, last_state, span, lengths)
         xp = torch.einsum("tmbd,mdg->tmbg", x, self.gru_w_ih[0][span]) + self.gru_b_ih[0][span]
         h1 = x.new_zeros(m, batch, d)
         h2 = x.new_zeros(m, batch, d)
@@ -256,11 +261,44 @@ class EncoderBank(nn.Module):
             t = until
         states = torch.cat(pieces)  # (T, M, B, D)
         last_state = torch.stack(finals)  # (M, B, D)
-        # Temporal attention over each modality's own steps.
+        return self._pool(states, last_state, span, lengths)
+
+    def _recur_per_stream(
+        self, x: torch.Tensor, first: int, lengths: list[int]
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """The same two GRU layers as ``_gru_segment``, one stream at a time through torch's
+        GRU kernel (same gates), which an ONNX export writes as one GRU node per stream: an
+        exporter would otherwise unroll every time step into the graph."""
+        longest, states, finals = lengths[0], [], []
+        for j, length in enumerate(lengths):
+            i = first + j
+            params = [
+                p
+                for layer in range(2)
+                for p in (
+                    self.gru_w_ih[layer][i].T,
+                    self.gru_w_hh[layer][i].T,
+                    self.gru_b_ih[layer][i, 0],
+                    self.gru_b_hh[layer][i, 0],
+                )
+            ]
+            sequence = x[:length, j]  # (T_j, B, D)
+            hidden = sequence.new_zeros(2, sequence.shape[1], self.width)
+            out, _ = torch._VF.gru(sequence, hidden, params, True, 2, 0.0, False, False, False)
+            states.append(F.pad(out, (0, 0, 0, 0, 0, longest - length)))
+            finals.append(out[-1])
+        return torch.stack(states, dim=1), torch.stack(finals)
+
+    def _pool(
+        self, states: torch.Tensor, last_state: torch.Tensor, span: slice, lengths: list[int]
+    ) -> torch.Tensor:
+        """Gated temporal attention over each modality's own steps of ``states`` (T, M, B, D),
+        added to its last state (M, B, D) → features (B, M, D)."""
+        longest = lengths[0]
         scores = torch.einsum("tmbd,md->tmb", states, self.attention[span])
         valid = (
-            torch.arange(longest, device=x.device)[:, None]
-            < torch.tensor(lengths, device=x.device)[None, :]
+            torch.arange(longest, device=states.device)[:, None]
+            < torch.tensor(lengths, device=states.device)[None, :]
         )
         scores = scores.masked_fill(~valid[:, :, None], float("-inf"))
         weights = torch.softmax(scores, dim=0)

@@ -91,6 +91,9 @@ def export_onnx(recognizer: Recognizer, path: str | Path, source: str = "") -> P
         # torch marks this (TorchScript) exporter deprecated. Its torch.export successor takes
         # about 7 minutes on the unrolled recurrence here and writes a graph 1.8x the size.
         warnings.simplefilter("ignore", DeprecationWarning)
+        # Its notes on the GRU node's batch size and on slices it cannot fold: the graph is
+        # exported at batch 2 and runs at any batch (tests/recognition/test_export.py).
+        warnings.filterwarnings("ignore", category=UserWarning, module=r"torch\.onnx")
         torch.onnx.export(
             graph,
             _Graph.example(recognizer, batch=2),
