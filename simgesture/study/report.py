@@ -187,15 +187,7 @@ def _figure_success(
     ax.set_ylabel("mission success (Wilson 95 % CI)")
     ax.set_ylim(0, 1.18)
     ax.set_yticks(np.linspace(0, 1, 6))
-    ax.legend(
-        fontsize=7,
-        ncol=min(6, len(conditions)),
-        loc="lower center",
-        bbox_to_anchor=(0.5, 1.01),
-        frameon=False,
-        title="condition",
-        title_fontsize=7,
-    )
+    _legend_above(ax, len(conditions))
     fig.tight_layout()
     _save(fig, path)
     plt.close(fig)
@@ -275,15 +267,7 @@ def _figure_time(rows: list[Row], conditions: list[str], scenarios: list[str], p
     ax.tick_params(axis="x", pad=22 if len(conditions) > 3 else 12)
     ax.set_ylabel("time to complete, s (successful runs)\nbox: median and IQR, whiskers 1.5 IQR")
     ax.set_ylim(0, 1.08 * highest)
-    ax.legend(
-        fontsize=7,
-        ncol=min(6, len(conditions)),
-        loc="lower center",
-        bbox_to_anchor=(0.5, 1.01),
-        frameon=False,
-        title="condition",
-        title_fontsize=7,
-    )
+    _legend_above(ax, len(conditions))
     fig.tight_layout()
     _save(fig, path)
     plt.close(fig)
@@ -681,3 +665,16 @@ def write_report(rows: list[Row], out: Path) -> Path:
     path = out / "report.md"
     path.write_text("\n".join(text))
     return path
+
+
+def _legend_above(ax, conditions: int) -> None:
+    """The conditions' legend in one row above the axes (up to six a row), off the data."""
+    ax.legend(
+        fontsize=7,
+        ncol=min(6, conditions),
+        loc="lower center",
+        bbox_to_anchor=(0.5, 1.01),
+        frameon=False,
+        title="condition",
+        title_fontsize=7,
+    )
