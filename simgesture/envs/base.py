@@ -8,7 +8,6 @@ here; what a mission wants from them is the mission's business.
 from __future__ import annotations
 
 import copy
-import enum
 import math
 from dataclasses import dataclass
 from typing import Any, ClassVar
@@ -19,6 +18,7 @@ import numpy as np
 
 from simgesture.envs import constants as names
 from simgesture.envs import scene as scene_lib
+from simgesture.envs.modes import VehicleMode
 from simgesture.envs.registration import CONTROL_RATE_HZ
 from simgesture.envs.world import StartPose, World
 from simgesture.rotation import yaw_of, yaw_to_quat
@@ -84,7 +84,7 @@ class VehicleReadout:
     quaternion: tuple[float, float, float, float]  # w x y z, body→world
     velocity: tuple[float, float, float]  # m/s, world
     angular_velocity: tuple[float, float, float]  # rad/s, body
-    mode: enum.IntEnum  # the vehicle's FlightMode or DriveMode
+    mode: VehicleMode  # FlightMode or DriveMode
     armed: bool
     airborne: bool
     collided: bool
@@ -416,7 +416,7 @@ class VehicleEnv(gymnasium.Env):
     # -- per vehicle ------------------------------------------------------------------------
 
     ground_clearance: ClassVar[float]  # root height when resting on the floor
-    mode: enum.IntEnum  # the vehicle's current FlightMode or DriveMode
+    mode: VehicleMode  # the vehicle's current mode
 
     def _reset_vehicle(self, start: StartPose, options: dict[str, Any]) -> None:
         raise NotImplementedError

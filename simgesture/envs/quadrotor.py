@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import enum
 import math
 from typing import Any, ClassVar
 
@@ -12,6 +11,7 @@ import numpy as np
 from simgesture.envs import constants as names
 from simgesture.envs.base import ContactReadout, VehicleEnv, observation_box
 from simgesture.envs.controllers import QuadrotorParams, QuadrotorVelocityController
+from simgesture.envs.modes import FlightMode
 from simgesture.envs.scene import VehicleSpec
 from simgesture.envs.world import StartPose
 from simgesture.rotation import yaw_of
@@ -21,16 +21,6 @@ TAKEOFF_SPEED = 0.8  # m/s
 LANDING_SPEED = 0.5  # m/s
 TOUCHDOWN_SECONDS = 0.2  # ground contact at low speed for this long ends a landing
 GROUNDED_SECONDS = 0.5  # ground contact in flight for this long means landed
-
-
-class FlightMode(enum.IntEnum):
-    """The quadrotor's flight mode; its value is the observation's last element."""
-
-    DISARMED = 0  # rotors off
-    LANDED = 1  # armed, on the ground, rotors at idle
-    TAKING_OFF = 2  # climbing to the take-off height; actions are ignored
-    FLYING = 3  # actions are velocity commands
-    LANDING = 4  # descending until touchdown; actions are ignored
 
 
 class QuadrotorEnv(VehicleEnv):

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import enum
 from typing import Any, ClassVar
 
 import mujoco
@@ -11,18 +10,11 @@ import numpy as np
 from simgesture.envs import constants as names
 from simgesture.envs.base import STATE_LIMITS, ContactReadout, VehicleEnv, observation_box
 from simgesture.envs.controllers import RoverDriveController, RoverParams
+from simgesture.envs.modes import DriveMode
 from simgesture.envs.scene import VehicleSpec
 from simgesture.envs.world import StartPose
 
 _DRIVE_GROUP = 1  # actuator group of the wheel motors in assets/rover/rover.xml
-
-
-class DriveMode(enum.IntEnum):
-    """The rover's drive mode; its value is the observation's last element."""
-
-    DISABLED = 0  # motors off: wheels turn freely
-    ENABLED = 1  # actions are (v, ω) commands
-    BRAKED = 2  # motors hold the wheels still; actions are ignored
 
 
 class RoverEnv(VehicleEnv):

@@ -147,7 +147,7 @@ class Episode:
             v.yaw,
             v.ground_speed,
             v.yaw_rate,
-            v.mode.name,
+            v.mode,
             v.armed,
             *(target or (None, 0.0, False, False))[:3],
             target is None,

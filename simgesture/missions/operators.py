@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from simgesture.envs.modes import FlightMode, VehicleMode, mode_in
 from simgesture.missions.persistence import HAZARDS, Performance, persistence_for
 from simgesture.missions.scenario import Scenario
 from simgesture.rotation import wrap_angle
@@ -40,7 +41,7 @@ class MissionView:
     yaw: float
     speed: float  # horizontal, m/s
     yaw_rate: float
-    mode: str
+    mode: VehicleMode
     armed: bool
     target: tuple[float, float, float] | None  # next waypoint or photo target
     target_radius: float
@@ -154,7 +155,7 @@ class ReactiveOperator:
         """The gesture that takes the mission on from what the operator sees."""
         if not view.armed:
             return None if view.finished else Gesture.ENGINE_START_LEFT
-        if self.quad and view.mode in ("TAKING_OFF", "LANDING"):
+        if self.quad and mode_in(view.mode, FlightMode.TAKING_OFF, FlightMode.LANDING):
             return None
         if view.moving_command == "brake_latched":
             return Gesture.RELEASE_BRAKE

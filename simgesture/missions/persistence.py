@@ -21,6 +21,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from simgesture.envs.modes import FlightMode, mode_in
 from simgesture.streams.motions import NORMAL, SIDE_CONVENTION_GESTURES, Emphasis
 from simgesture.vocabulary import COMMAND_TABLE, MOTIONS, Command, Gesture, Vehicle
 
@@ -93,7 +94,7 @@ def shows(command: Command | None, before: MissionView, now: MissionView) -> boo
     if command is Command.START:
         return now.armed
     if command is Command.CUT:
-        return not now.armed or now.mode in ("LANDING", "LANDED")
+        return not now.armed or mode_in(now.mode, FlightMode.LANDING, FlightMode.LANDED)
     if command is Command.STOP:
         return now.moving_command == "hold"
     if command is Command.CANCEL:

@@ -8,8 +8,7 @@ import math
 from typing import NamedTuple
 
 from simgesture.envs.base import VehicleReadout
-from simgesture.envs.quadrotor import FlightMode
-from simgesture.envs.rover import DriveMode
+from simgesture.envs.modes import DriveMode, FlightMode
 from simgesture.envs.world import GoalMarker, LandingPad
 from simgesture.missions.scenario import Scenario
 from simgesture.vocabulary import Vehicle

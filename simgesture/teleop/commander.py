@@ -15,6 +15,7 @@ import enum
 import math
 from dataclasses import dataclass, field
 
+from simgesture.envs.modes import DriveMode, FlightMode, VehicleMode, mode_in
 from simgesture.envs.world import Geofence
 from simgesture.rotation import wrap_angle
 from simgesture.vocabulary import COMMAND_TABLE, MOTIONS, Command, Gesture, Vehicle
@@ -58,7 +59,7 @@ class VehicleState:
 
     position: tuple[float, float, float]
     yaw: float
-    mode: str  # the env's flight or drive mode name
+    mode: VehicleMode
     airborne: bool
     armed: bool
     velocity: tuple[float, float, float] = (0.0, 0.0, 0.0)  # m/s, world frame
@@ -69,7 +70,7 @@ class VehicleState:
         return cls(
             readout.position,
             readout.yaw,
-            readout.mode.name,
+            readout.mode,
             readout.airborne,
             readout.armed,
             readout.velocity,
@@ -187,7 +188,9 @@ class Commander:
             if self.disarm_on_touchdown:
                 return [self._event(t, "ignored", gesture, command, "already landing")], []
             self.motion = None
-            if quad and (vehicle.airborne or vehicle.mode in ("TAKING_OFF", "FLYING")):
+            if quad and (
+                vehicle.airborne or mode_in(vehicle.mode, FlightMode.TAKING_OFF, FlightMode.FLYING)
+            ):
                 self.disarm_on_touchdown = True
                 return [
                     self._event(
@@ -250,10 +253,10 @@ class Commander:
     def _motion_refusal(self, vehicle: VehicleState) -> str:
         if self.brake_latched:
             return "brake latched: release the brake first"
-        if self.vehicle is Vehicle.QUADROTOR and vehicle.mode != "FLYING":
-            return f"not flying ({vehicle.mode})"
-        if self.vehicle is Vehicle.ROVER and vehicle.mode != "ENABLED":
-            return f"motors not enabled ({vehicle.mode})"
+        if self.vehicle is Vehicle.QUADROTOR and vehicle.mode is not FlightMode.FLYING:
+            return f"not flying ({vehicle.mode.name})"
+        if self.vehicle is Vehicle.ROVER and vehicle.mode is not DriveMode.ENABLED:
+            return f"motors not enabled ({vehicle.mode.name})"
         return ""
 
     def _event(
@@ -282,7 +285,7 @@ class Commander:
         self.holding_reason = stalled
         if self.motion is not None and t >= self.motion.until:
             self.motion = None
-        if self.disarm_on_touchdown and vehicle.mode == "LANDED":
+        if self.disarm_on_touchdown and vehicle.mode is FlightMode.LANDED:
             self.disarm_on_touchdown = False
             requests.append(Request.DISARM)
             events.append(Event(t, "safety", "", "disarm", "touchdown: disarming"))

@@ -4,6 +4,7 @@ import dataclasses
 
 import pytest
 
+from simgesture.envs.modes import FlightMode
 from simgesture.missions.operators import MissionView, ReactiveOperator, ScriptedOperator
 from simgesture.missions.persistence import (
     AMPLITUDE_CAP,
@@ -25,7 +26,7 @@ FLYING = MissionView(
     yaw=0.0,
     speed=0.0,
     yaw_rate=0.0,
-    mode="FLYING",
+    mode=FlightMode.FLYING,
     armed=True,
     target=(20.0, 0.0, 1.5),
     target_radius=1.0,
@@ -33,7 +34,9 @@ FLYING = MissionView(
     finished=False,
     moving_command="hold",
 )
-GROUNDED = dataclasses.replace(FLYING, position=(3.0, 0.0, 0.0), mode="DISARMED", armed=False)
+GROUNDED = dataclasses.replace(
+    FLYING, position=(3.0, 0.0, 0.0), mode=FlightMode.DISARMED, armed=False
+)
 
 
 def at(view, t, **changes):
@@ -211,7 +214,7 @@ def test_after_its_last_step_a_script_repeats_a_bounded_number_of_times():
 def test_an_answered_scripted_step_is_not_repeated():
     operator = scripted((0.0, Gesture.ENGINE_START_LEFT))
     operator.next_gesture(GROUNDED)
-    operator.watch(at(GROUNDED, 2.0, armed=True, mode="TAKING_OFF"))
+    operator.watch(at(GROUNDED, 2.0, armed=True, mode=FlightMode.TAKING_OFF))
     assert ask_until_performed(operator, GROUNDED, 5.0)[0] is None
 
 

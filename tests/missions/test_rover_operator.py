@@ -5,6 +5,7 @@ from pathlib import Path
 
 import pytest
 
+from simgesture.envs.modes import DriveMode
 from simgesture.missions.operators import MissionView, ReactiveOperator
 from simgesture.missions.scenario import load_scenario
 from simgesture.vocabulary import Gesture
@@ -29,7 +30,7 @@ def facing_the_cone(
         yaw=0.0,
         speed=speed,
         yaw_rate=0.0,
-        mode="ENABLED",
+        mode=DriveMode.ENABLED,
         armed=True,
         target=(CONE[0] + 4.0, CONE[1], 0.2),
         target_radius=0.8,
@@ -77,7 +78,7 @@ def test_at_the_fence_it_turns_toward_the_target_rather_than_push_into_it(operat
         yaw=1.45,
         speed=0.0,
         yaw_rate=0.0,
-        mode="ENABLED",
+        mode=DriveMode.ENABLED,
         armed=True,
         target=(12.5, 1.5, 0.2),
         target_radius=0.8,
@@ -87,3 +88,14 @@ def test_at_the_fence_it_turns_toward_the_target_rather_than_push_into_it(operat
         speed_scale=0.25,
     )
     assert operator.plan(at_fence) is Gesture.LEFT
+
+
+def test_a_running_rover_does_not_look_landed_to_an_operator_who_asked_it_to_cut():
+    # The modes are IntEnums and DriveMode.ENABLED == FlightMode.LANDED == 1: the operator
+    # must tell them apart by identity, or an armed, driving rover would look cut.
+    from simgesture.missions.persistence import shows
+    from simgesture.vocabulary import Command
+
+    driving = facing_the_cone(3.0, "forward", 0.8)
+    assert not shows(Command.CUT, driving, driving)
+    assert shows(Command.CUT, driving, replace(driving, mode=DriveMode.DISABLED, armed=False))

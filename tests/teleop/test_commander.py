@@ -4,6 +4,7 @@ import math
 
 import pytest
 
+from simgesture.envs.modes import DriveMode, FlightMode
 from simgesture.envs.world import Geofence
 from simgesture.teleop.commander import (
     Commander,
@@ -14,10 +15,10 @@ from simgesture.teleop.commander import (
 )
 from simgesture.vocabulary import COMMAND_TABLE, Gesture, Vehicle
 
-FLYING = VehicleState((0.0, 0.0, 1.5), 0.0, "FLYING", airborne=True, armed=True)
-LANDED = VehicleState((0.0, 0.0, 0.09), 0.0, "LANDED", airborne=False, armed=True)
-DISARMED = VehicleState((0.0, 0.0, 0.09), 0.0, "DISARMED", airborne=False, armed=False)
-ROVER_ON = VehicleState((0.0, 0.0, 0.08), 0.0, "ENABLED", airborne=False, armed=True)
+FLYING = VehicleState((0.0, 0.0, 1.5), 0.0, FlightMode.FLYING, airborne=True, armed=True)
+LANDED = VehicleState((0.0, 0.0, 0.09), 0.0, FlightMode.LANDED, airborne=False, armed=True)
+DISARMED = VehicleState((0.0, 0.0, 0.09), 0.0, FlightMode.DISARMED, airborne=False, armed=False)
+ROVER_ON = VehicleState((0.0, 0.0, 0.08), 0.0, DriveMode.ENABLED, airborne=False, armed=True)
 
 
 def settle(commander, vehicle, seconds=3.0, dt=0.01):
@@ -136,11 +137,11 @@ def test_setpoints_are_rate_limited():
 def test_geofence_clamps_outward_motion():
     fence = Geofence((-5.0, -5.0, 0.0), (5.0, 5.0, 3.0))
     c = Commander("quadrotor", CommanderSettings(policy=Policy.LATCHED), geofence=fence)
-    at_edge = VehicleState((4.8, 0.0, 1.5), 0.0, "FLYING", True, True)
+    at_edge = VehicleState((4.8, 0.0, 1.5), 0.0, FlightMode.FLYING, True, True)
     c.on_gesture(0.0, Gesture.STRAIGHT, at_edge)
     assert settle(c, at_edge)[0] == 0.0
     c.on_gesture(1.0, Gesture.UP, FLYING)
-    ceiling = VehicleState((0.0, 0.0, 2.8), 0.0, "FLYING", True, True)
+    ceiling = VehicleState((0.0, 0.0, 2.8), 0.0, FlightMode.FLYING, True, True)
     assert settle(c, ceiling)[2] == 0.0
 
 
@@ -148,8 +149,8 @@ def test_come_close_stops_at_the_standoff_distance():
     c = Commander(
         "quadrotor", CommanderSettings(policy=Policy.LATCHED, standoff=2.5), operator_xy=(0.0, 0.0)
     )
-    far = VehicleState((6.0, 0.0, 1.5), math.pi / 2, "FLYING", True, True)
-    near = VehicleState((2.4, 0.0, 1.5), math.pi / 2, "FLYING", True, True)
+    far = VehicleState((6.0, 0.0, 1.5), math.pi / 2, FlightMode.FLYING, True, True)
+    near = VehicleState((2.4, 0.0, 1.5), math.pi / 2, FlightMode.FLYING, True, True)
     c.on_gesture(0.0, Gesture.COME_CLOSE, far)
     toward = settle(c, far)
     assert toward[0] < -0.5 and abs(toward[1]) < 1e-9  # world -x, toward the operator

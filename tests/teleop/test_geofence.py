@@ -6,6 +6,7 @@ import math
 import numpy as np
 import pytest
 
+from simgesture.envs.modes import FlightMode
 from simgesture.envs.quadrotor import QuadrotorEnv
 from simgesture.envs.rover import RoverEnv
 from simgesture.envs.world import Geofence, World
@@ -82,7 +83,7 @@ def settled_speed(x: float, vx: float = 0.0) -> float:
     """The forward set-point a commander settles to at ``x`` (heading +x) moving at ``vx``."""
     fence = Geofence((-20.0, -20.0, 0.0), (20.0, 20.0, 10.0))
     c = Commander("quadrotor", CommanderSettings(policy=Policy.LATCHED), geofence=fence)
-    state = VehicleState((x, 0.0, 1.5), 0.0, "FLYING", True, True, (vx, 0.0, 0.0))
+    state = VehicleState((x, 0.0, 1.5), 0.0, FlightMode.FLYING, True, True, (vx, 0.0, 0.0))
     c.on_gesture(0.0, Gesture.STRAIGHT, state)
     for _ in range(300):
         action = c.setpoint(state, 0.01)
