@@ -1,7 +1,8 @@
-"""What an episode sends to its Rerun recording, batched per recognition hop.
+"""What an episode sends to its Rerun recording, one recognition hop at a time.
 
-The episode loop hands over plain values as they happen; this module keeps them in small
-buffers and passes whole batches to ``viz.MissionRecorder`` (which only imports rerun there).
+The episode loop hands over plain values as they happen; this module turns each hop's values
+into arrays for ``viz.MissionRecorder``, the one buffering layer (it gathers them into chunks
+and writes them every few seconds of simulation; only viz imports rerun).
 The onboard photos are written as PNG files beside it (``write_photos``).
 """
 
@@ -37,7 +38,6 @@ def _bones() -> list[tuple[int, int]]:
 SKELETON_BONES = _bones()
 SKELETON_HZ = 10.0
 SCORE_HZ = 1.0
-BATCH_S = 1.0  # simulation seconds gathered per batch sent to the recorder
 SENSOR_AXES = {"acc": ("xyz", "g"), "gyro": ("xyz", "rad/s"), "quat": ("wxyz", None)}
 """Axis letters and unit of a modality's columns (the recorded format's units: acceleration in
 g with gravity, rotation rate in rad/s, a unit quaternion w-first); others are numbered."""
@@ -62,7 +62,7 @@ def fusion_of(backend) -> str | None:
 
 
 class EpisodeRecording:
-    """Buffers one episode's signals and sends them to a ``MissionRecorder``."""
+    """Sends one episode's signals to a ``MissionRecorder``, hop by hop."""
 
     def __init__(
         self,
@@ -97,7 +97,6 @@ class EpisodeRecording:
         self._next_camera = 0.0
         self._next_skeleton = 0.0
         self._next_score = 0.0
-        self._next_batch = BATCH_S
         self._steps: list[tuple[float, np.ndarray, np.ndarray, list[float]]] = []
         self._chunks: list[StreamChunk] = []
         self._verdicts: list = []
@@ -130,7 +129,7 @@ class EpisodeRecording:
         events: list,
         camera_image,
     ) -> None:
-        """Everything since the last hop; sent on in batches of ``BATCH_S`` of simulation."""
+        """Everything since the last hop, sent on to the recorder."""
         self._chunks.extend(chunks)
         if decision.verdict is not None:
             self._verdicts.append((t, decision.verdict))
@@ -140,9 +139,7 @@ class EpisodeRecording:
         if t >= self._next_camera:
             self.recorder.camera(t, camera_image())
             self._next_camera = t + self.camera_period
-        if t >= self._next_batch:
-            self._send(t, source)
-            self._next_batch = t + BATCH_S
+        self._send(t, source)
 
     def _confidence(self, decision) -> tuple[float, float]:
         """The decided class's probability and score in the window behind the decision."""

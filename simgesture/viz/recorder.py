@@ -362,7 +362,6 @@ class MissionRecorder:
         self._series: dict[str, _Series] = {}
         self._covered_from: float | None = None  # sim time of the last flush (or first data)
         self._latest = -math.inf
-        self._trail_carry: tuple[float, np.ndarray] | None = None
         self._trail_times: list[np.ndarray] = []
         self._trail_points: list[np.ndarray] = []
         self._done: set[str] = set()  # static extras already logged
@@ -442,25 +441,28 @@ class MissionRecorder:
             path, indexes=[rr.TimeColumn(TIMELINE, duration=times)], columns=columns
         )
 
-    def _buffer_trail(self) -> None:
-        """Cut the poses that arrived since the last flush into trail pieces."""
+    def _buffer_trail(self, *, final: bool = False) -> None:
+        """Cut the poses that arrived into trail pieces of ``TRAIL_PIECE_SAMPLES`` steps, each
+        starting where the previous one ended. Pieces are counted from the first pose, not
+        from the last flush, so how callers batch their calls does not change the trail; the
+        poses of an unfinished piece wait for the next flush (``final``: the last piece, at
+        close, may be shorter)."""
         if not self._trail_times:
             return
         times, points = np.concatenate(self._trail_times), np.concatenate(self._trail_points)
-        self._trail_times.clear()
-        self._trail_points.clear()
-        if self._trail_carry is not None:  # start where the previous piece ended
-            times = np.concatenate([[self._trail_carry[0]], times])
-            points = np.concatenate([self._trail_carry[1][None], points])
-        self._trail_carry = (float(times[-1]), points[-1].copy())
-        if len(times) < 2:
+        steps = len(times) - 1
+        cut = steps if final else steps - steps % TRAIL_PIECE_SAMPLES
+        # the pose at the cut starts the next piece
+        self._trail_times[:] = [times[cut:]]
+        self._trail_points[:] = [points[cut:]]
+        if cut < 1:
             return
         if self._once("world/trajectory"):
             self._static(
                 "world/trajectory", rr.LineStrips3D.from_fields(colors=[_TRAIL], radii=[0.02])
             )
-        starts = np.arange(0, len(times) - 1, TRAIL_PIECE_SAMPLES)
-        ends = np.minimum(starts + TRAIL_PIECE_SAMPLES, len(times) - 1)
+        starts = np.arange(0, cut, TRAIL_PIECE_SAMPLES)
+        ends = np.minimum(starts + TRAIL_PIECE_SAMPLES, cut)
         strips = [points[a : b + 1] for a, b in zip(starts, ends, strict=True)]
         # a piece appears when the vehicle reaches its end: the trail follows the vehicle
         self._buffer("world/trajectory", self._trail_columns, times[ends], strips)
@@ -868,10 +870,11 @@ class MissionRecorder:
 
     # ---- lifetime -------------------------------------------------------------------------
 
-    def flush(self) -> None:
-        """Send every buffered series (``send_columns``) and wait until it is in the file."""
+    def flush(self, *, final: bool = False) -> None:
+        """Send every buffered series (``send_columns``) and wait until it is in the file
+        (``final``: the trail's unfinished piece too, as at close)."""
         self._check_open()
-        self._buffer_trail()
+        self._buffer_trail(final=final)
         for path, series in self._series.items():
             if not series.times:
                 continue
@@ -889,7 +892,7 @@ class MissionRecorder:
         if self._closed:
             return
         try:
-            self.flush()
+            self.flush(final=True)
         finally:
             self._closed = True
             self._rec.flush()

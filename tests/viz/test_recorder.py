@@ -327,6 +327,23 @@ def test_same_calls_give_equal_recordings_and_a_change_shows(recording, tmp_path
     assert "sensors/watch_left/acc/y" in result.stdout + result.stderr
 
 
+def test_how_calls_are_batched_does_not_change_the_recording(tmp_path):
+    # The same poses sent in one call, or hop by hop with a flush every 0.3 s: the trail's
+    # pieces are counted from the first pose, so the data compare equal.
+    t = np.arange(1000) / 100.0
+    positions = np.stack([np.cos(0.2 * t), np.sin(0.2 * t), 1.0 + 0.05 * t], axis=1)
+    quats = np.tile([1.0, 0.0, 0.0, 0.0], (len(t), 1))
+    files = []
+    for name, flush_every_s, hop in (("whole", 5.0, 1000), ("hops", 0.3, 7)):
+        files.append(tmp_path / f"{name}.rrd")
+        with MissionRecorder(files[-1], "batching", flush_every_s=flush_every_s) as rec:
+            for a in range(0, len(t), hop):
+                rec.vehicle(t[a : a + hop], positions[a : a + hop], quats[a : a + hop])
+    result = rerun_cli("rrd", "compare", "--unordered", *map(str, files))
+    assert result.returncode == 0, result.stdout[-2000:] + result.stderr[-2000:]
+    assert temporal_rows(files[0])["/world/trajectory"] == math.ceil(999 / 10)
+
+
 def test_file_holds_data_before_close(tmp_path):
     path = tmp_path / "live.rrd"
     rec = MissionRecorder(path, "live", flush_every_s=2.0)
