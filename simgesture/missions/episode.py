@@ -194,6 +194,7 @@ class Episode:
                     np.array(v.quaternion),
                     action,
                     f"{v.mode.name} / {self.commander.state}",
+                    self.progress.current,
                 )
                 self.timings["recording"] += time.perf_counter() - clock
             if progress is not None and step % PROGRESS_STEPS == 0:

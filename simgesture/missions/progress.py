@@ -70,8 +70,13 @@ class MissionProgress:
         self.started = False  # the vehicle has been armed (or its motors enabled)
 
     @property
+    def current(self) -> GoalMarker | None:
+        """The goal being worked on (None once all are done): over the pad, the goal above it."""
+        return self.plan[0].goal if self.plan else None
+
+    @property
     def pending_goal(self) -> str | None:
-        """The goal being worked on (None once all are done)."""
+        """The name of the goal being worked on (None once all are done)."""
         return self.plan[0].goal.name if self.plan else None
 
     def target(self, yaw: float) -> Target | None:

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from simgesture.envs.world import GoalMarker
 from simgesture.missions.scenario import Scenario
 from simgesture.rotation import from_axis_angle, rotate
 from simgesture.streams.live import SyntheticSource
@@ -77,6 +78,7 @@ class EpisodeRecording:
     ) -> None:
         """``backend``: the recogniser's backend, whose fusion says whether per-modality LLRs
         or attention weights come (neither from the oracle or a confusion model)."""
+        from simgesture.viz.blueprint import Framing
         from simgesture.viz.recorder import MissionRecorder
 
         fusion = fusion_of(backend)
@@ -90,6 +92,7 @@ class EpisodeRecording:
             photos=bool(scenario.mission.photo_targets),
             llr=llr,
             attention=attention,
+            framing=Framing.of_mission(scenario.world, scenario.operator.position),
         )
         self.recorder.world(scenario.world, scenario.operator.position, scenario.operator.yaw)
         self.scenario, self.classes, self.stream_ids = scenario, classes, stream_ids
@@ -100,7 +103,7 @@ class EpisodeRecording:
         self._steps: list[tuple[float, np.ndarray, np.ndarray, list[float]]] = []
         self._chunks: list[StreamChunk] = []
         self._verdicts: list = []
-        self._decisions: list[tuple[float, str, float, float]] = []
+        self._decisions: list[tuple[float, str, float, float, np.ndarray | None]] = []
         self._events: list = []
         self._setpoint_names = (
             ["vx", "vy", "vz", "yaw_rate"]
@@ -108,17 +111,32 @@ class EpisodeRecording:
             else ["v", "omega"]
         )
         self._state: str | None = None
+        self._goal: GoalMarker | bool | None = False  # False: not told yet
         yaw = scenario.operator.yaw
         self._operator_rotation = from_axis_angle(np.array([0.0, 0.0, 1.0]), yaw)
         self._operator_offset = np.array([*scenario.operator.position, 0.0])
 
     def step(
-        self, t: float, position: np.ndarray, quat: np.ndarray, action: list[float], state: str
+        self,
+        t: float,
+        position: np.ndarray,
+        quat: np.ndarray,
+        action: list[float],
+        state: str,
+        goal: GoalMarker | None,
     ) -> None:
+        """One control step: the pose, the set-point, the state (logged when it changes) and
+        the goal being worked on (highlighted from when it becomes the next one)."""
         self._steps.append((t, position, quat, action))
         if state != self._state:
             self.recorder.states(np.array([t]), [state])
             self._state = state
+        if goal != self._goal:
+            self._goal = goal
+            if goal is None:
+                self.recorder.goal(t, None)
+            else:
+                self.recorder.goal(t, goal.name, goal.position, goal.radius)
 
     def hop(
         self,
@@ -134,7 +152,9 @@ class EpisodeRecording:
         if decision.verdict is not None:
             self._verdicts.append((t, decision.verdict))
         if decision.gesture is not None:
-            self._decisions.append((t, decision.gesture.label, *self._confidence(decision)))
+            self._decisions.append(
+                (t, decision.gesture.label, *self._confidence(decision), self._llr(decision))
+            )
         self._events.extend(events)
         if t >= self._next_camera:
             self.recorder.camera(t, camera_image())
@@ -148,6 +168,13 @@ class EpisodeRecording:
             return math.nan, math.nan
         j = self.classes.index(label)
         return float(verdict.probabilities[j]), float(verdict.scores[j])
+
+    def _llr(self, decision) -> np.ndarray | None:
+        """The decided class's LLR from each modality (LLR fusion only)."""
+        verdict, label = decision.verdict, decision.gesture.label
+        if verdict is None or verdict.llr is None or label not in self.classes:
+            return None
+        return np.asarray(verdict.llr)[:, self.classes.index(label)]
 
     def _send(self, t: float, source: SyntheticSource) -> None:
         r = self.recorder
@@ -169,7 +196,6 @@ class EpisodeRecording:
         self._chunks.clear()
         if self._verdicts:
             verdicts = [v for _, v in self._verdicts]
-            llr = None if verdicts[0].llr is None else np.stack([v.llr for v in verdicts])
             attention = (
                 None if verdicts[0].attention is None else np.stack([v.attention for v in verdicts])
             )
@@ -182,18 +208,20 @@ class EpisodeRecording:
                 np.array([t for t, _ in self._verdicts]),
                 np.stack([v.scores for v in verdicts]),
                 self.classes,
-                llr,
                 attention,
-                self.stream_ids if llr is not None or attention is not None else (),
+                self.stream_ids if attention is not None else (),
                 null,
             )
             self._verdicts.clear()
         if self._decisions:
+            llr = [d[4] for d in self._decisions]
             r.decisions(
                 np.array([d[0] for d in self._decisions]),
                 [d[1] for d in self._decisions],
                 [d[2] for d in self._decisions],
                 [d[3] for d in self._decisions],
+                None if any(x is None for x in llr) else np.stack(llr),
+                self.stream_ids,
             )
             self._decisions.clear()
         if self._events:

@@ -1,12 +1,15 @@
 """The one Rerun blueprint (viewer layout) of a mission recording, and how it is sent.
 
-``mission_blueprint`` declares the layout: on the left the 3D world with the vehicle, its trail
-and the operator's arm skeleton above the onboard camera and the photos; on the right tabs of
-time-series views (sensors, recognition scores with the decisions marked and per-modality LLRs,
-the attention tensor, linear and angular velocity set-points, score terms) above one text log
-of the command events, state transitions, gesture decisions and photos. Views of data a run
-does not log (no camera, no photos, no LLRs or no attention) are left out. Entity paths are
-those documented in :mod:`simgesture.viz.recorder`.
+``mission_blueprint`` declares the layout: on the left the 3D world (framed on the mission's
+geofence, goals and operator, seen over the operator's shoulder) with the vehicle, its trail,
+the goal being worked on in gold and the operator's arm skeleton, above a view that rides
+behind the vehicle, the onboard camera and the photos; on the right tabs of time-series views
+(sensors, recognition scores with the decisions marked, the decided class's LLR per modality
+beside a table of the last decision's, the attention tensor, linear and angular velocity
+set-points, score terms) above one text log of the command events, state transitions, goals,
+gesture decisions and photos. The side panels start collapsed. Views of data a run does not
+log (no camera, no photos, no LLRs or no attention) are left out. Entity paths are those
+documented in :mod:`simgesture.viz.recorder`.
 
 Two details keep a recording deterministic (the same calls give the same file content):
 
@@ -20,16 +23,82 @@ Two details keep a recording deterministic (the same calls give the same file co
 
 from __future__ import annotations
 
+import math
 import uuid
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import rerun as rr
 import rerun.blueprint as rrb
+
+if TYPE_CHECKING:
+    from simgesture.envs.world import World
 
 TIMELINE = "sim_time"
 """The one timeline of a recording: simulation time, in seconds."""
 
 _ID_NAMESPACE = uuid.UUID("6c1d3f0e-9a51-5b7e-8f0a-51b6e5a9c0de")
+_EYE_ELEVATION = math.radians(35.0)  # how far above the horizon the World view looks down
+_EYE_FIT = 2.2  # eye distance over the framed box's half diagonal: the box fills the view
+FOLLOW_OFFSET = (-3.5, 0.0, 1.5)  # m behind and above the vehicle, in its frame
+WORLD_CONTENTS = ["+ /world/**", "+ /vehicle/**", "+ /operator/**"]
+
+
+@dataclass(frozen=True)
+class Framing:
+    """The box (m, world axes) the World view shows whole, seen from ``viewer_xy``'s side (the
+    operator's: the view looks over their shoulder) or from the south-west."""
+
+    lower: tuple[float, float, float]
+    upper: tuple[float, float, float]
+    viewer_xy: tuple[float, float] | None = None
+
+    @classmethod
+    def around(
+        cls, points: Iterable[Sequence[float]], viewer_xy: tuple[float, float] | None = None
+    ) -> Framing:
+        """The box around ``points`` (x, y, z each)."""
+        xyz = list(zip(*points, strict=True))
+        if not xyz:
+            raise ValueError("a framing needs at least one point")
+        return cls(
+            tuple(float(min(a)) for a in xyz),
+            tuple(float(max(a)) for a in xyz),
+            None if viewer_xy is None else (float(viewer_xy[0]), float(viewer_xy[1])),
+        )
+
+    @classmethod
+    def of_mission(cls, world: World, operator_xy: tuple[float, float]) -> Framing:
+        """The geofence (or the arena), the goals, the pads and the operator."""
+        if world.geofence is not None:
+            lower, upper = world.geofence.lower, world.geofence.upper
+        else:
+            half = world.arena_half_size
+            lower, upper = (-half, -half, 0.0), (half, half, world.wall_height)
+        points = [lower, upper, (*operator_xy, 1.8)]  # the operator, head high
+        points += [g.position for g in world.goals]
+        points += [(*p.xy, 0.0) for p in world.landing_pads]
+        return cls.around(points, operator_xy)
+
+    def eye(self) -> rrb.EyeControls3D:
+        """An orbital eye on the box's centre, far enough back to show all of it."""
+        centre = [(a + b) / 2 for a, b in zip(self.lower, self.upper, strict=True)]
+        radius = max(0.5, math.dist(self.lower, self.upper) / 2)
+        away = (-1.0, -1.0)  # from the centre toward the eye, in the plane
+        if self.viewer_xy is not None:
+            dx, dy = self.viewer_xy[0] - centre[0], self.viewer_xy[1] - centre[1]
+            if math.hypot(dx, dy) > 1e-6:
+                away = (dx, dy)
+        norm = math.hypot(*away)
+        distance = _EYE_FIT * radius
+        flat = distance * math.cos(_EYE_ELEVATION) / norm
+        position = [
+            centre[0] + away[0] * flat,
+            centre[1] + away[1] * flat,
+            centre[2] + distance * math.sin(_EYE_ELEVATION),
+        ]
+        return rrb.EyeControls3D(position=position, look_target=centre, eye_up=[0.0, 0.0, 1.0])
 
 
 def stream_path(stream_id: str) -> str:
@@ -45,6 +114,7 @@ def mission_blueprint(
     llr: bool = True,
     attention: bool = True,
     classes: bool = False,
+    framing: Framing | None = None,
 ) -> rrb.Blueprint:
     """The viewer layout of a mission recording.
 
@@ -54,6 +124,8 @@ def mission_blueprint(
     (per-modality LLRs, LLR fusion) and ``attention`` (attention fusion) say what it logs.
     ``classes``: the recording holds a class-colour key (``/recognition/classes``), shown beside
     the class scores, whose own legend is hidden (with 21 classes it would cover the plot).
+    ``framing``: the part of the world the World view shows at first (by default the viewer
+    fits everything, the whole arena); beside it a Follow view keeps the vehicle in sight.
     """
     trail_range = rrb.VisibleTimeRanges(
         timeline=TIMELINE,
@@ -63,8 +135,20 @@ def mission_blueprint(
     world = rrb.Spatial3DView(
         name="World",
         origin="/",
-        contents=["+ /world/**", "+ /vehicle/**", "+ /operator/**"],
+        contents=WORLD_CONTENTS,
         overrides={"/world/trajectory": trail_range},
+        eye_controls=None if framing is None else framing.eye(),
+    )
+    # The vehicle's own frame as the view's space: the eye rides behind the vehicle (the
+    # viewer's tracking_entity does not move the eye when a screenshot jumps in time).
+    follow = rrb.Spatial3DView(
+        name="Follow vehicle",
+        origin="/vehicle",
+        contents=WORLD_CONTENTS,
+        overrides={"/world/trajectory": trail_range},
+        eye_controls=rrb.EyeControls3D(
+            position=list(FOLLOW_OFFSET), look_target=[0.0, 0.0, 0.0], eye_up=[0.0, 0.0, 1.0]
+        ),
     )
     images = [rrb.Spatial2DView(name="Onboard camera", origin="/camera/onboard")] * camera + [
         rrb.Spatial2DView(name="Photos", origin="/camera/photos")
@@ -93,7 +177,18 @@ def mission_blueprint(
     ]
     if llr:
         recognition.append(
-            rrb.TimeSeriesView(name="Per-modality LLR (top class)", origin="/recognition/llr")
+            rrb.Horizontal(
+                rrb.TimeSeriesView(
+                    name="Decided class: LLR per modality",
+                    origin="/recognition/llr",
+                    plot_legend=rrb.PlotLegend(corner=rrb.Corner2D.LeftTop),
+                ),
+                rrb.TextDocumentView(
+                    name="Last decision, by modality", origin="/recognition/contribution"
+                ),
+                column_shares=[3, 2],
+                name="LLR per modality",
+            )
         )
     if attention:
         recognition.append(rrb.TensorView(name="Attention", origin="/recognition/attention"))
@@ -108,11 +203,12 @@ def mission_blueprint(
         contents=[
             "+ /teleop/events",
             "+ /teleop/state",
+            "+ /mission/goal",
             "+ /recognition/decisions",
             "+ /camera/photo_log",
         ],
     )
-    left = rrb.Vertical(world, rrb.Horizontal(*images), row_shares=[3, 2]) if images else world
+    left = rrb.Vertical(world, rrb.Horizontal(follow, *images), row_shares=[3, 2])
     layout = rrb.Horizontal(
         left,
         rrb.Vertical(
@@ -124,7 +220,13 @@ def mission_blueprint(
         ),  # the log: a third of the column, ~10 rows
         column_shares=[3, 2],
     )
-    blueprint = rrb.Blueprint(layout, collapse_panels=False)
+    blueprint = rrb.Blueprint(
+        layout,
+        # the layout gets the window; the panels are a click away
+        rrb.BlueprintPanel(state="collapsed"),
+        rrb.SelectionPanel(state="collapsed"),
+        rrb.TimePanel(state="collapsed"),
+    )
     _assign_stable_ids(layout)
     return blueprint
 

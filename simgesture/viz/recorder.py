@@ -19,13 +19,17 @@ Entity layout (all temporal data on ``sim_time``; *static* = timeless)::
     world/walls                     static  Boxes3D       boundary walls (north/south/east/west)
     world/obstacles/<name>          static  Boxes3D (yawed) or Cylinders3D
     world/goals/<name>              static  Ellipsoids3D  goal sphere (reach radius)
+    world/goals/current                     Ellipsoids3D  the goal worked on (gold); empty
+                                                          once every goal is done
+    mission/goal                            TextLog       "next goal: <name>" as it changes
     world/pads/<name>               static  Cylinders3D   landing pad disc
     world/geofence                  static  Boxes3D       geofence (wireframe)
     world/operator                  static  Capsules3D + Arrows3D  operator and heading
     world/trajectory                        LineStrips3D  trail pieces (blueprint shows all up
                                                           to the time cursor)
     vehicle                                 Transform3D   vehicle pose (translation, quaternion)
-    vehicle/body                    static  Boxes3D + Arrows3D  body and heading (vehicle frame)
+    vehicle/body                    static  Boxes3D + Arrows3D  body (labelled "vehicle") and
+                                                          heading (vehicle frame)
     operator/skeleton                       LineStrips3D  arm bones, world frame
     operator/joints                         Points3D      arm joints, world frame
     sensors/<device>/<modality>/<column>    Scalars       e.g. sensors/watch_left/acc/x, line
@@ -34,7 +38,10 @@ Entity layout (all temporal data on ``sim_time``; *static* = timeless)::
     recognition/classes             static  TextDocument  the colour of each class
     recognition/decided/<class>             Scalars       decisions: points at the decided
                                                           class's score, in its colour
-    recognition/llr/<stream>                Scalars       per-modality LLR of the top class
+    recognition/llr/<stream>                Scalars       at each decision, the decided class's
+                                                          LLR from the modality (points)
+    recognition/contribution                TextDocument  the last decision's class and its
+                                                          LLR per modality, largest first
     recognition/attention                   Tensor        modality attention (query x key)
     recognition/streams             static  TextDocument  the order of the modalities
     recognition/decisions                   TextLog       accepted gesture decisions and
@@ -73,7 +80,13 @@ import pyarrow as pa
 import rerun as rr
 
 from simgesture.envs.world import WALL_HALF_THICKNESS
-from simgesture.viz.blueprint import TIMELINE, mission_blueprint, send_blueprint, stream_path
+from simgesture.viz.blueprint import (
+    TIMELINE,
+    Framing,
+    mission_blueprint,
+    send_blueprint,
+    stream_path,
+)
 
 if TYPE_CHECKING:
     from simgesture.envs.world import World
@@ -98,6 +111,7 @@ _FENCE = (230, 80, 60, 255)
 _OPERATOR = (60, 140, 230, 255)
 _VEHICLE = (220, 60, 60, 255)
 _TRAIL = (240, 120, 60, 255)
+_CURRENT_GOAL = (255, 215, 0, 110)  # translucent gold over the goal's green wireframe
 _SKELETON = (60, 140, 230, 255)
 
 CLASS_PALETTE: tuple[tuple[int, int, int, int], ...] = tuple(
@@ -282,6 +296,28 @@ def _point_columns(parts: list[tuple[np.ndarray, list[int]]]) -> Columns:
     )
 
 
+def _document_columns(parts: list[list[str]]) -> Columns:
+    texts = [text for block in parts for text in block]
+    return rr.TextDocument.columns(text=texts, media_type=[rr.MediaType.MARKDOWN] * len(texts))
+
+
+def _goal_columns(parts: list[tuple[np.ndarray, np.ndarray]]) -> Columns:
+    return rr.Ellipsoids3D.columns(
+        centers=np.concatenate([c for c, _ in parts]),
+        half_sizes=np.concatenate([h for _, h in parts]),
+    ).partition([len(c) for c, _ in parts])
+
+
+def _contribution_table(label: str, time: float, llr: np.ndarray, streams: Sequence[str]) -> str:
+    """A decision's per-modality LLRs of its class, largest first, as Markdown."""
+    rows = sorted(zip(streams, llr, strict=True), key=lambda r: -r[1])
+    body = "\n".join(f"| {stream} | {value:+.2f} |" for stream, value in rows)
+    return (
+        f"**{label}** at {time:.1f} s: each modality's log-likelihood ratio for it "
+        f"(sum {float(np.sum(llr)):+.2f})\n\n| modality | LLR |\n|---|---:|\n{body}"
+    )
+
+
 def _tensor_columns(parts: list[np.ndarray]) -> Columns:
     # rr.Tensor.columns refuses batches ("Tensors do not support batches"): build one row's
     # arrow value per tensor with rr.Tensor and concatenate them into a column.
@@ -324,6 +360,7 @@ class MissionRecorder:
         photos: bool = True,
         llr: bool = True,
         attention: bool = True,
+        framing: Framing | None = None,
     ) -> None:
         if not str(recording_id):
             raise ValueError("recording_id must be a non-empty string")
@@ -357,6 +394,7 @@ class MissionRecorder:
                 llr=llr,
                 attention=attention,
                 classes=bool(self._classes),
+                framing=framing,
             ),
         )
         self._series: dict[str, _Series] = {}
@@ -595,6 +633,8 @@ class MissionRecorder:
                     half_sizes=[body_half_size],
                     colors=[_VEHICLE],
                     fill_mode=rr.components.FillMode.Solid,
+                    labels=["vehicle"],
+                    show_labels=True,
                 ),
                 rr.Arrows3D(vectors=[[2.5 * hx, 0, 0]], colors=[_VEHICLE]),
             )
@@ -659,15 +699,14 @@ class MissionRecorder:
         times: np.ndarray,
         scores: np.ndarray,
         classes: Sequence[str],
-        llr: np.ndarray | None = None,
         attention: np.ndarray | None = None,
         stream_ids: Sequence[str] = (),
         null: np.ndarray | None = None,
     ) -> None:
-        """Recognition outputs per window: class scores (n, N); optionally per-modality LLRs
-        (n, M, N), of which the top class's is recorded, attention weights (n, M, M), and the
-        Null score (n,) of a recogniser with a Null class, as one more score line;
-        ``stream_ids`` names the M modalities."""
+        """Recognition outputs per window: class scores (n, N); optionally attention weights
+        (n, M, M) between the M modalities ``stream_ids`` names, and the Null score (n,) of a
+        recogniser with a Null class, as one more score line. (Per-modality LLRs are recorded
+        for the decided class, with :meth:`decisions`.)"""
         self._check_open()
         t = _times(times, "recognition")
         n_classes = len(classes)
@@ -689,40 +728,28 @@ class MissionRecorder:
                 _rows(null, len(t), "recognition null", ()),
                 style=rr.SeriesLines(names=["Null"], colors=[NULL_COLOR], widths=[2.5]),
             )
-        if llr is not None or attention is not None:
-            streams = _names(stream_ids, len(stream_ids), "recognition stream_ids")
-            if not streams:
-                raise ValueError(
-                    "recognition: stream_ids must name the modalities of the LLRs / attention"
-                )
-            if self._once("recognition/streams"):
-                self._static(
-                    "recognition/streams",
-                    rr.TextDocument(
-                        "Modalities (attention rows and columns, in order):\n\n"
-                        + "\n".join(f"{i}. {name}" for i, name in enumerate(streams)),
-                        media_type=rr.MediaType.MARKDOWN,
-                    ),
-                )
+        if attention is not None:
+            streams = self._streams(stream_ids, "recognition")
             m = len(streams)
-            if llr is not None:
-                values = _rows(llr, len(t), "recognition llr", (m, n_classes))
-                top = np.argmax(s, axis=1)
-                top_llr = values[np.arange(len(t)), :, top]  # (n, M)
-                for i, stream in enumerate(streams):
-                    self._buffer(
-                        f"recognition/llr/{_part(stream)}",
-                        _scalar_columns,
-                        t,
-                        top_llr[:, i].copy(),
-                        line_name=stream,
-                    )
-            if attention is not None:
-                weights = _rows(attention, len(t), "recognition attention", (m, m))
-                self._buffer(
-                    "recognition/attention", _tensor_columns, t, weights.astype(np.float32)
-                )
+            weights = _rows(attention, len(t), "recognition attention", (m, m))
+            self._buffer("recognition/attention", _tensor_columns, t, weights.astype(np.float32))
         self._covered(t)
+
+    def _streams(self, stream_ids: Sequence[str], what: str) -> list[str]:
+        """The modalities' names, checked; their order is logged once (``recognition/streams``)."""
+        streams = _names(stream_ids, len(stream_ids), f"{what} stream_ids")
+        if not streams:
+            raise ValueError(f"{what}: stream_ids must name the modalities")
+        if self._once("recognition/streams"):
+            self._static(
+                "recognition/streams",
+                rr.TextDocument(
+                    "Modalities (attention rows and columns, in order):\n\n"
+                    + "\n".join(f"{i}. {name}" for i, name in enumerate(streams)),
+                    media_type=rr.MediaType.MARKDOWN,
+                ),
+            )
+        return streams
 
     def _color(self, name: str, index: int) -> tuple[int, int, int, int]:
         """A class's colour: by its place in the vocabulary given to the recorder, else by
@@ -737,10 +764,14 @@ class MissionRecorder:
         labels: Sequence[str],
         confidences: Sequence[float] | None = None,
         marks: Sequence[float] | None = None,
+        contributions: np.ndarray | None = None,
+        stream_ids: Sequence[str] = (),
     ) -> None:
         """Accepted gesture decisions (one label per time) as a text log, with each one's
         ``confidence`` (a probability) where given; ``marks`` (the decided class's score at
-        each time) mark the decisions as points on the class-score plot."""
+        each time) mark the decisions as points on the class-score plot; ``contributions``
+        (n, M), the decided class's LLR from each of the M modalities ``stream_ids`` names
+        (LLR fusion), as points per modality and a table naming the class."""
         self._check_open()
         t = _times(times, "decisions")
         texts = _texts(labels, len(t), "decisions labels")
@@ -772,7 +803,55 @@ class MissionRecorder:
                         marker_sizes=[6.0],
                     ),
                 )
+        if contributions is not None:
+            streams = self._streams(stream_ids, "decisions")
+            llr = _rows(contributions, len(t), "decisions contributions", (len(streams),))
+            for i, stream in enumerate(streams):
+                self._buffer(
+                    f"recognition/llr/{_part(stream)}",
+                    _scalar_columns,
+                    t,
+                    llr[:, i].copy(),
+                    style=rr.SeriesPoints(
+                        names=[stream],
+                        colors=[class_color(2 * i)],  # tab20's darker half: tab10
+                        markers=[rr.components.MarkerShape.Circle],
+                        marker_sizes=[4.0],
+                    ),
+                )
+            tables = [
+                _contribution_table(label, time, row, streams)
+                for label, time, row in zip(texts, t, llr, strict=True)
+            ]
+            self._buffer("recognition/contribution", _document_columns, t, tables)
         self._covered(t)
+
+    def goal(
+        self,
+        t: float,
+        name: str | None,
+        position: Sequence[float] = (0.0, 0.0, 0.0),
+        radius: float = 0.3,
+    ) -> None:
+        """From ``t`` on, the mission works toward goal ``name`` at ``position`` (reached
+        within ``radius``): a highlighted sphere (``world/goals/current``); ``None``: every
+        goal is done, and the highlight goes."""
+        self._check_open()
+        times = _times([t], "goal")
+        if name is None:
+            part = (np.zeros((0, 3)), np.zeros((0, 3)))
+            line = "every goal done"
+        else:
+            centre = _rows([position], 1, f"goal {name} position", (3,))
+            part = (centre, np.full((1, 3), float(radius) * 1.15))
+            line = f"next goal: {name}"
+        # unlabelled: the goal's own label is already there; the command log names it
+        style = rr.Ellipsoids3D.from_fields(
+            colors=[_CURRENT_GOAL], fill_mode=rr.components.FillMode.Solid
+        )
+        self._buffer("world/goals/current", _goal_columns, times, part, style=style)
+        self._buffer("mission/goal", _text_columns, times, ([line], [rr.TextLogLevel.INFO]))
+        self._covered(times)
 
     def events(self, times: np.ndarray, kinds: Sequence[str], texts: Sequence[str]) -> None:
         """Command events: ``kinds`` (accepted / rejected / ignored / ...) with their reasons."""

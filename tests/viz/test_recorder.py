@@ -23,6 +23,7 @@ from simgesture.envs.world import (
     LandingPad,
     World,
 )
+from simgesture.viz.blueprint import Framing
 from simgesture.viz.recorder import CLASS_PALETTE, NULL_COLOR, MissionRecorder
 from simgesture.viz.view import find_rerun_executable
 from simgesture.viz.view import main as view_main
@@ -93,9 +94,8 @@ def record_run(
 
         tr = np.arange(100) / 10.0
         scores = rng.dirichlet(np.ones(len(CLASSES)), size=100)
-        llr = rng.normal(size=(100, len(STREAMS), len(CLASSES)))
         attention = rng.dirichlet(np.ones(len(STREAMS)), size=(100, len(STREAMS)))
-        rec.recognition(tr[:50], scores[:50], CLASSES, llr=llr[:50], stream_ids=STREAMS)
+        rec.recognition(tr[:50], scores[:50], CLASSES)
         rec.recognition(
             tr[50:],
             scores[50:],
@@ -105,7 +105,17 @@ def record_run(
             null=rng.normal(size=50),
         )  # a Null-class model
 
-        rec.decisions([2.0, 6.5], ["up", "stop"], [0.91, 0.77], [3.2, 2.5])
+        rec.decisions(
+            [2.0, 6.5],
+            ["up", "stop"],
+            [0.91, 0.77],
+            [3.2, 2.5],
+            contributions=np.array([[1.5, -0.5], [0.25, 2.0]]),  # per stream, of the class
+            stream_ids=STREAMS,
+        )
+        rec.goal(0.0, "gate_a", (3.0, 0.0, 1.5), 0.3)
+        rec.goal(5.0, "gate_b", (-3.0, -3.0, 1.0), 0.5)
+        rec.goal(9.0, None)
         rec.events(
             [2.0, 4.0, 6.5],
             ["accepted", "ignored", "rejected"],
@@ -205,7 +215,9 @@ def test_recording_reads_back_with_the_expected_entities(recording):
     for name in CLASSES:
         assert rows[f"/recognition/scores/{name}"] == 100
     for stream in STREAMS:
-        assert rows[f"/recognition/llr/{stream}"] == 50
+        assert rows[f"/recognition/llr/{stream}"] == 2  # one point per decision
+    assert rows["/recognition/contribution"] == 2
+    assert rows["/world/goals/current"] == rows["/mission/goal"] == 3
     assert rows["/recognition/attention"] == 50
     assert rows["/recognition/scores/Null"] == 50
     assert rows["/recognition/decisions"] == 2
@@ -248,6 +260,7 @@ def views_of(recording: Path) -> set:
 
 ALWAYS = {
     ("3D", "/"),
+    ("3D", "/vehicle"),  # the follow view
     ("TextLog", "/"),
     ("TimeSeries", "/sensors/watch_left/acc"),
     ("TimeSeries", "/sensors/ring_right/gyro"),
@@ -264,6 +277,7 @@ def test_blueprint_lays_out_the_views(recording):
         ("2D", "/camera/onboard"),
         ("2D", "/camera/photos"),
         ("TimeSeries", "/recognition/llr"),
+        ("TextDocument", "/recognition/contribution"),
         ("Tensor", "/recognition/attention"),
     }
     overrides = [
@@ -271,7 +285,7 @@ def test_blueprint_lays_out_the_views(recording):
         for c in chunks_of(recording, blueprint=True)
         if c.entity_path.endswith("/ViewContents/overrides/world/trajectory/visualizers")
     ]
-    assert len(overrides) == 1  # the trail shows everything up to the time cursor
+    assert len(overrides) == 2  # both 3D views: the trail shows all up to the time cursor
 
 
 def test_views_of_data_the_run_does_not_log_are_left_out(tmp_path):
@@ -282,7 +296,25 @@ def test_views_of_data_the_run_does_not_log_are_left_out(tmp_path):
     assert views_of(only_llr) == ALWAYS | {
         ("2D", "/camera/photos"),
         ("TimeSeries", "/recognition/llr"),
+        ("TextDocument", "/recognition/contribution"),
     }
+
+
+def test_the_world_view_frames_the_mission_over_the_operator_s_shoulder():
+    framing = Framing.of_mission(WORLD, operator_xy=(-4.0, 0.0))
+    # the geofence holds the goals, the pad and the operator here: the box is the fence
+    assert (framing.lower, framing.upper) == ((-5.0, -5.0, 0.0), (5.0, 5.0, 3.0))
+    eye = framing.eye()
+    (position,) = eye.position.as_arrow_array().to_pylist()
+    (target,) = eye.look_target.as_arrow_array().to_pylist()
+    assert target == pytest.approx([0.0, 0.0, 1.5])
+    assert position[0] < -4.0 and position[1] == pytest.approx(0.0)  # behind the operator
+    assert position[2] > 3.0  # looking down on the fence
+    half_diagonal = math.dist(framing.lower, framing.upper) / 2
+    assert 1.5 * half_diagonal < math.dist(position, target) < 3.0 * half_diagonal
+    # without a fence, the arena is framed
+    open_world = Framing.of_mission(World(arena_half_size=8.0), operator_xy=(0.0, -6.0))
+    assert open_world.lower[:2] == (-8.0, -8.0) and open_world.upper[:2] == (8.0, 8.0)
 
 
 def static_values(path: Path, entity: str, column: str) -> list:
@@ -315,6 +347,42 @@ def test_series_names_colours_and_decisions(recording):
         "up (confidence 0.91)",
         "stop (confidence 0.77)",
     ]
+
+
+def texts_of(path: Path, entity: str, column: str) -> list[str]:
+    rows = [
+        t
+        for c in chunks_of(path)
+        if c.entity_path == entity and not c.is_static
+        for t in c.to_record_batch().column(column).to_pylist()
+    ]
+    return [t for row in rows for t in (row if isinstance(row, list) else [row])]
+
+
+def test_decisions_name_their_class_and_each_modality_s_share(recording):
+    # The LLR view holds the decided class's LLRs, not whichever class leads each window.
+    assert static_values(recording, "/recognition/llr/watch_left.acc", "SeriesPoints:names") == [
+        "watch_left.acc"
+    ]
+    up, stop = texts_of(recording, "/recognition/contribution", "TextDocument:text")
+    assert up.startswith("**up** at 2.0 s") and "(sum +1.00)" in up
+    assert up.index("watch_left.acc | +1.50") < up.index("ring_right.gyro | -0.50")
+    assert stop.index("ring_right.gyro | +2.00") < stop.index("watch_left.acc | +0.25")
+
+
+def test_the_goal_worked_on_is_highlighted_and_logged(recording):
+    assert texts_of(recording, "/mission/goal", "TextLog:text") == [
+        "next goal: gate_a",
+        "next goal: gate_b",
+        "every goal done",
+    ]
+    centres = [
+        c.to_record_batch().column("Ellipsoids3D:centers").to_pylist()
+        for c in chunks_of(recording)
+        if c.entity_path == "/world/goals/current" and not c.is_static
+    ]
+    flat = [row for chunk in centres for row in chunk]
+    assert flat == [[[3.0, 0.0, 1.5]], [[-3.0, -3.0, 1.0]], []]  # cleared at the end
 
 
 def test_same_calls_give_equal_recordings_and_a_change_shows(recording, tmp_path):
@@ -401,7 +469,9 @@ def test_bad_input_is_a_clear_error(tmp_path):
         with pytest.raises(ValueError, match="bones"):
             rec.operator([0.0], np.zeros((1, 3, 3)), [(0, 3)])
         with pytest.raises(ValueError, match="stream_ids"):
-            rec.recognition([0.0], np.ones((1, 2)), ["a", "b"], llr=np.ones((1, 1, 2)))
+            rec.recognition([0.0], np.ones((1, 2)), ["a", "b"], attention=np.ones((1, 1, 1)))
+        with pytest.raises(ValueError, match="stream_ids"):
+            rec.decisions([0.0], ["a"], contributions=np.ones((1, 2)))
         with pytest.raises(ValueError, match="uint8"):
             rec.camera(0.0, np.zeros((4, 4, 3)))
         with pytest.raises(ValueError, match="entries"):
