@@ -24,9 +24,9 @@ from simgesture.missions.operators import MissionView, ReactiveOperator, Scripte
 from simgesture.missions.progress import MissionProgress, route_of
 from simgesture.missions.recognizers import (
     Intended,
+    RecognizerChoice,
     decision_settings,
     make_backend,
-    parse_recognizer,
 )
 from simgesture.missions.scenario import Scenario
 from simgesture.missions.scenario_checks import control_steps
@@ -52,7 +52,9 @@ PROGRESS_STEPS = 100  # control steps (1 s) between progress reports
 
 @dataclass(frozen=True)
 class RunOptions:
-    recognizer: str | None = None  # overrides the scenario's: model[:CKPT], oracle, ...
+    # Overrides the scenario's: a RecognizerChoice, or its string (model[:CKPT], oracle, ...),
+    # parsed here (a bad one raises at once).
+    recognizer: RecognizerChoice | str | None = None
     rule: str | None = None  # overrides the scenario's decision rule: agreement | evidence
     seed: int | None = None  # overrides the scenario's default seed
     out: Path | None = None  # where score.json, photos/ and recording.rrd go
@@ -60,8 +62,12 @@ class RunOptions:
     record: bool = True
 
     def __post_init__(self) -> None:
-        if self.recognizer is not None:
-            parse_recognizer(self.recognizer)
+        if isinstance(self.recognizer, str):
+            object.__setattr__(self, "recognizer", RecognizerChoice.parse(self.recognizer))
+        elif not isinstance(self.recognizer, RecognizerChoice | None):
+            raise TypeError(
+                f"recognizer: expected a string or a RecognizerChoice, got {self.recognizer!r}"
+            )
         if self.seed is not None and self.seed < 0:
             raise ValueError(f"seed must be at least 0, got {self.seed}")
         if not (math.isfinite(self.camera_fps) and self.camera_fps >= 0):
@@ -89,9 +95,8 @@ class Episode:
         self.source = SyntheticSource(style, conditions)
         self.intended = Intended(self.source)
         r = scenario.recognizer
-        kind = options.recognizer or r.kind
-        self.recognizer_kind = kind
-        backend = make_backend(kind, self.intended, r.delay_s, self.rng)
+        self.recognizer_choice = r.kind if options.recognizer is None else options.recognizer
+        backend = make_backend(self.recognizer_choice, self.intended, r.delay_s, self.rng)
         self.recognizer = OnlineRecognizer(backend, decision_settings(r, backend, options.rule))
         self.commander = Commander(
             scenario.vehicle,
@@ -126,7 +131,7 @@ class Episode:
                 Path(options.out) / "recording.rrd",
                 scenario,
                 self.seed,
-                kind,
+                str(self.recognizer_choice),
                 [g.label for g in GESTURES],
                 list(streams),
                 options.camera_fps,
@@ -212,7 +217,7 @@ class Episode:
             self.progress.pending_goal,
             t,
             wall,
-            recognizer=self.recognizer_kind,
+            recognizer=str(self.recognizer_choice),
             rule=self.recognizer.settings.rule,
             seed=self.seed,
         )

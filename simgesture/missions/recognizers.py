@@ -1,16 +1,17 @@
-"""Which recogniser a mission runs with, from one string.
+"""Which recogniser a mission runs with: a ``RecognizerChoice``, parsed once from its string.
 
 ``model[:CKPT]`` (a checkpoint, the bundled one by default; a ``.onnx`` file written by
 ``simgesture export`` runs through onnxruntime), ``oracle``, ``accuracy:P``
 (uniform confusion at accuracy P), ``confusion:FILE`` (a confusion matrix as ``simgesture
 train`` writes it) or ``swap:A>B[@P]`` (gesture A read as B with probability P, 1 by default;
-everything else read correctly). ``parse_recognizer`` checks a string without building
-anything, so a sweep can reject a bad condition before its first run. ``decision_settings``
-gives the decision rule the recogniser runs under.
+everything else read correctly). ``RecognizerChoice.parse`` checks a string without building
+anything, so a sweep can reject a bad condition before its first run; ``str`` of the choice
+spells it one way. ``decision_settings`` gives the decision rule the recogniser runs under.
 """
 
 from __future__ import annotations
 
+import enum
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
@@ -30,12 +31,12 @@ BUNDLED_CHECKPOINT = ("recognizer", "compact_llr.pt")
 KINDS = "model[:CKPT], oracle, accuracy:P, confusion:FILE or swap:A>B[@P]"
 
 
-@dataclass(frozen=True)
-class RecognizerChoice:
-    name: str  # model | oracle | accuracy | confusion | swap
-    path: Path | None = None  # model checkpoint or confusion matrix
-    probability: float = 1.0  # accuracy:P, or the swap probability
-    swap: tuple[Gesture, Gesture] | None = None
+class RecognizerKind(enum.StrEnum):
+    MODEL = "model"
+    ORACLE = "oracle"
+    ACCURACY = "accuracy"
+    CONFUSION = "confusion"
+    SWAP = "swap"
 
 
 def _probability(text: str, what: str) -> float:
@@ -48,60 +49,81 @@ def _probability(text: str, what: str) -> float:
     return value
 
 
-def parse_recognizer(kind: str) -> RecognizerChoice:
-    """The recogniser a string names; ``ValueError`` (or ``FileNotFoundError`` for a missing
-    file) saying what is wrong otherwise."""
-    name, _, argument = kind.strip().partition(":")
-    if name == "model":
-        if kind.strip() != "model" and not argument.strip():
-            raise ValueError(
-                f"recognizer {kind!r}: no checkpoint after 'model:' (give "
-                "model:PATH, or model for the bundled one)"
-            )
-        path = Path(argument) if argument else asset_path(*BUNDLED_CHECKPOINT)
-        if not path.is_file():
-            raise FileNotFoundError(f"recognizer {kind!r}: checkpoint not found: {path}")
-        return RecognizerChoice("model", path)
-    if name == "oracle" and not argument:
-        return RecognizerChoice("oracle")
-    if name == "accuracy":
-        return RecognizerChoice("accuracy", probability=_probability(argument, "accuracy:P"))
-    if name == "confusion":
-        if not argument.strip():
-            raise ValueError(f"recognizer {kind!r}: no file after 'confusion:'")
-        path = Path(argument)
-        if not path.is_file():
-            raise FileNotFoundError(f"recognizer {kind!r}: confusion matrix not found: {path}")
-        return RecognizerChoice("confusion", path)
-    if name == "swap":
-        pair, _, probability = argument.partition("@")
-        source, arrow, target = pair.partition(">")
-        if not arrow:
-            raise ValueError(
-                f"recognizer {kind!r}: expected swap:A>B[@P], e.g. swap:Release Brake>Brake@0.5"
-            )
-        a, b = Gesture.from_label(source), Gesture.from_label(target)
-        if Gesture.NULL in (a, b) or a is b:
-            raise ValueError(f"recognizer {kind!r}: a swap needs two different gestures")
-        p = _probability(probability, "swap:A>B@P") if probability else 1.0
-        return RecognizerChoice("swap", probability=p, swap=(a, b))
-    raise ValueError(f"unknown recognizer {kind!r}: expected {KINDS}")
+@dataclass(frozen=True)
+class RecognizerChoice:
+    """A recogniser, parsed: what ``make_backend`` builds and what a study's condition and a
+    scenario's ``recognizer.kind`` hold. ``str`` gives its one spelling: gesture labels as in
+    the vocabulary, probabilities as numbers, files as absolute paths (so that every worker,
+    wherever it runs, finds them), and ``model`` for the bundled checkpoint."""
+
+    kind: RecognizerKind
+    path: Path | None = None  # the checkpoint or confusion matrix named (absolute); None: bundled
+    probability: float = 1.0  # accuracy:P, or the swap probability
+    swap: tuple[Gesture, Gesture] | None = None
+
+    @classmethod
+    def parse(cls, text: str, require_files: bool = True) -> RecognizerChoice:
+        """The recogniser a string names; ``ValueError`` (or ``FileNotFoundError`` for a
+        missing file) saying what is wrong otherwise. ``require_files=False`` skips the
+        checks that files exist (a string read back from a study's results, whose checkpoint
+        may be gone)."""
+        name, _, argument = text.strip().partition(":")
+        if name == RecognizerKind.MODEL:
+            if text.strip() != "model" and not argument.strip():
+                raise ValueError(
+                    f"recognizer {text!r}: no checkpoint after 'model:' (give "
+                    "model:PATH, or model for the bundled one)"
+                )
+            choice = cls(RecognizerKind.MODEL, Path(argument).resolve() if argument else None)
+            if require_files and not choice.file.is_file():
+                shown = Path(argument) if argument else choice.file
+                raise FileNotFoundError(f"recognizer {text!r}: checkpoint not found: {shown}")
+            return choice
+        if name == RecognizerKind.ORACLE and not argument:
+            return cls(RecognizerKind.ORACLE)
+        if name == RecognizerKind.ACCURACY:
+            return cls(RecognizerKind.ACCURACY, probability=_probability(argument, "accuracy:P"))
+        if name == RecognizerKind.CONFUSION:
+            if not argument.strip():
+                raise ValueError(f"recognizer {text!r}: no file after 'confusion:'")
+            path = Path(argument)
+            if require_files and not path.is_file():
+                raise FileNotFoundError(f"recognizer {text!r}: confusion matrix not found: {path}")
+            return cls(RecognizerKind.CONFUSION, path.resolve())
+        if name == RecognizerKind.SWAP:
+            pair, _, probability = argument.partition("@")
+            source, arrow, target = pair.partition(">")
+            if not arrow:
+                raise ValueError(
+                    f"recognizer {text!r}: expected swap:A>B[@P], e.g. swap:Release Brake>Brake@0.5"
+                )
+            a, b = Gesture.from_label(source), Gesture.from_label(target)
+            if Gesture.NULL in (a, b) or a is b:
+                raise ValueError(f"recognizer {text!r}: a swap needs two different gestures")
+            p = _probability(probability, "swap:A>B@P") if probability else 1.0
+            return cls(RecognizerKind.SWAP, probability=p, swap=(a, b))
+        raise ValueError(f"unknown recognizer {text!r}: expected {KINDS}")
+
+    @property
+    def file(self) -> Path | None:
+        """The file the backend reads: the checkpoint (the bundled one for plain ``model``)
+        or the confusion matrix; None for the other kinds."""
+        if self.kind == RecognizerKind.MODEL and self.path is None:
+            return asset_path(*BUNDLED_CHECKPOINT)
+        return self.path
+
+    def __str__(self) -> str:
+        if self.kind in (RecognizerKind.MODEL, RecognizerKind.CONFUSION):
+            return str(self.kind) if self.path is None else f"{self.kind}:{self.path}"
+        if self.kind == RecognizerKind.ORACLE:
+            return "oracle"
+        if self.kind == RecognizerKind.ACCURACY:
+            return f"accuracy:{self.probability:g}"
+        source, target = self.swap
+        return f"swap:{source.label}>{target.label}@{self.probability:g}"
 
 
-def canonical_recognizer(kind: str) -> str:
-    """One spelling per recogniser: gesture labels as in the vocabulary, probabilities as
-    numbers, files as absolute paths (so that every worker, wherever it runs, finds them)."""
-    choice = parse_recognizer(kind)
-    if choice.name == "model":
-        return "model" if kind.strip() == "model" else f"model:{choice.path.resolve()}"
-    if choice.name == "oracle":
-        return "oracle"
-    if choice.name == "accuracy":
-        return f"accuracy:{choice.probability:g}"
-    if choice.name == "confusion":
-        return f"confusion:{choice.path.resolve()}"
-    source, target = choice.swap
-    return f"swap:{source.label}>{target.label}@{choice.probability:g}"
+BUNDLED_MODEL = RecognizerChoice(RecognizerKind.MODEL)  # plain ``model``
 
 
 @lru_cache(maxsize=8)
@@ -125,20 +147,24 @@ def swap_matrix(source: Gesture, target: Gesture, probability: float) -> np.ndar
     return matrix
 
 
-def make_backend(kind: str, intended, delay_s: float, rng: np.random.Generator):
-    """The recogniser backend ``kind`` names (see the module docstring)."""
+def make_backend(choice: RecognizerChoice, intended, delay_s: float, rng: np.random.Generator):
+    """The recogniser backend ``choice`` names (see the module docstring); a string must be
+    parsed first (``RecognizerChoice.parse``)."""
     # Here, not at the top: checking a string (a scenario being loaded) needs no torch.
     from simgesture.recognition.online import ConfusionBackend, ModelBackend, OracleBackend
 
-    choice = parse_recognizer(kind)
-    if choice.name == "model":
-        return ModelBackend(load_recognizer(choice.path))
-    if choice.name == "oracle":
+    if not isinstance(choice, RecognizerChoice):
+        raise TypeError(
+            f"make_backend needs a RecognizerChoice (RecognizerChoice.parse), got {choice!r}"
+        )
+    if choice.kind == RecognizerKind.MODEL:
+        return ModelBackend(load_recognizer(choice.file))
+    if choice.kind == RecognizerKind.ORACLE:
         return OracleBackend(intended, delay_s)
-    if choice.name == "accuracy":
+    if choice.kind == RecognizerKind.ACCURACY:
         return ConfusionBackend.uniform(intended, choice.probability, rng, delay_s)
-    if choice.name == "confusion":
-        return ConfusionBackend.from_csv(choice.path, intended, rng, delay_s)
+    if choice.kind == RecognizerKind.CONFUSION:
+        return ConfusionBackend.from_csv(choice.file, intended, rng, delay_s)
     return ConfusionBackend(intended, swap_matrix(*choice.swap, choice.probability), rng, delay_s)
 
 

@@ -12,6 +12,7 @@ from typing import Any
 
 from simgesture.envs.world import StartPose, World
 from simgesture.missions import scenario_checks as checks
+from simgesture.missions.recognizers import BUNDLED_MODEL, RecognizerChoice
 from simgesture.recognition.decision import RULES, DecisionSettings
 from simgesture.teleop.commander import CommanderSettings, Policy
 from simgesture.vocabulary import Gesture, Vehicle
@@ -42,7 +43,9 @@ class RecognizerSpec:
     """The recogniser and its decision rule. The rule's defaults are ``DecisionSettings``' own,
     except ``min_margin``'s: by default, the checkpoint's own margins."""
 
-    kind: str = "model"  # model[:CKPT] | oracle | confusion:FILE | accuracy:P
+    # model[:CKPT] | oracle | accuracy:P | confusion:FILE | swap:A>B[@P], as the file spells
+    # it; parsed (and its files checked) when the scenario is loaded
+    kind: RecognizerChoice = BUNDLED_MODEL
     delay_s: float = 1.0  # oracle and confusion backends
     hop_s: float = DecisionSettings.hop_s
     min_probability: float = DecisionSettings.min_probability
@@ -260,11 +263,16 @@ def _scenario(data: dict[str, Any], path: str) -> Scenario:
     if operator.kind == "scripted" and not operator.script:
         raise ValueError("operator.script: a scripted operator needs a script")
     checks.check_operator(operator)
+    table = data.get("recognizer", {})
     recognizer = _dataclass_from(
         RecognizerSpec,
-        data.get("recognizer", {}),
+        # The default kind is checked like a written one (the bundled checkpoint is there).
+        {"kind": "model", **table} if isinstance(table, dict) else table,
         "recognizer",
-        {"agreement": lambda v, w: _pair(v, w, int)},
+        {
+            "agreement": lambda v, w: _pair(v, w, int),
+            "kind": lambda v, w: checks.recognizer_choice(_typed(v, str, w)),
+        },
     )
     if recognizer.rule not in RULES:
         raise ValueError(

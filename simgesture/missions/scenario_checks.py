@@ -10,7 +10,7 @@ from dataclasses import fields
 from typing import Any
 
 from simgesture.envs.registration import CONTROL_RATE_HZ
-from simgesture.missions.recognizers import parse_recognizer
+from simgesture.missions.recognizers import RecognizerChoice
 
 CONTROL_STEP_S = 1.0 / CONTROL_RATE_HZ
 
@@ -50,12 +50,17 @@ def check_numbers(section: str, spec: Any) -> None:
             raise ValueError(f"{section}.{f.name}: must be {least}, got {value!r}")
 
 
-def check_recognizer(spec: Any) -> None:
-    """The recogniser's kind, hop, probability floor and agreement rule."""
+def recognizer_choice(kind: str) -> RecognizerChoice:
+    """``recognizer.kind``, parsed (its files checked); an error naming the key otherwise."""
     try:
-        parse_recognizer(spec.kind)
+        return RecognizerChoice.parse(kind)
     except (ValueError, OSError) as error:
         raise ValueError(f"recognizer.kind: {error}") from None
+
+
+def check_recognizer(spec: Any) -> None:
+    """The recogniser's hop, probability floor and agreement rule (its kind is parsed, so
+    checked, by ``recognizer_choice``)."""
     check_numbers("recognizer", spec)
     control_steps(spec.hop_s)
     if not 0.0 <= spec.min_probability < 1.0:

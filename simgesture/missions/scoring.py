@@ -249,7 +249,7 @@ class MissionScore:
     value (no command accepted, no step taken); ``jsonio`` writes those as null."""
 
     scenario: str
-    recognizer: str  # as run: model[:CKPT], oracle, accuracy:P, ...
+    recognizer: str  # as run, spelt one way (RecognizerChoice): model, oracle, accuracy:P, ...
     rule: str  # the decision rule: agreement | evidence
     seed: int
     success: bool  # finished, within every success criterion

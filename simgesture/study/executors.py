@@ -14,13 +14,14 @@ from multiprocessing import get_context
 from typing import Any
 
 from simgesture.study.interrupt import reclaim_signals
+from simgesture.study.plan import Condition
 from simgesture.study.worker import RunTask, execute, warm_up
 
 OnRow = Callable[[dict[str, Any]], None]
 
 
 def run_local(
-    tasks: list[RunTask], workers: int, conditions: tuple[str, ...], on_row: OnRow
+    tasks: list[RunTask], workers: int, conditions: tuple[Condition, ...], on_row: OnRow
 ) -> None:
     """A pool of ``workers`` processes (spawned: no inherited torch threads or env state);
     with one worker, the runs go one after another in this process."""
@@ -53,7 +54,7 @@ def run_local(
     pool.shutdown()
 
 
-def _pool_worker(conditions: tuple[str, ...]) -> None:
+def _pool_worker(conditions: tuple[Condition, ...]) -> None:
     """A pool worker leaves Ctrl-C (which a terminal sends its whole process group) to the
     study, which ends its workers itself."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
@@ -81,7 +82,7 @@ class RayUnavailable(ImportError):
 def run_ray(
     tasks: list[RunTask],
     workers: int,
-    conditions: tuple[str, ...],
+    conditions: tuple[Condition, ...],
     on_row: OnRow,
     address: str | None = None,
 ) -> None:
@@ -108,7 +109,7 @@ def run_ray(
 
     @ray.remote(num_cpus=1)
     class StudyWorker:
-        def __init__(self, conditions: tuple[str, ...]) -> None:
+        def __init__(self, conditions: tuple[Condition, ...]) -> None:
             warm_up(conditions)
 
         def run(self, task: RunTask) -> dict[str, Any]:

@@ -7,7 +7,7 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
-from simgesture.missions.recognizers import canonical_recognizer
+from simgesture.missions.recognizers import RecognizerChoice, RecognizerKind
 from simgesture.missions.scenario import load_scenario
 from simgesture.recognition.decision import RULES
 from simgesture.vocabulary import Gesture
@@ -37,17 +37,40 @@ DANGEROUS_SWAPS = (
 DANGEROUS_SWAP_PROBABILITY = 0.5
 
 
+@dataclass(frozen=True)
+class Condition:
+    """What a study flies a scenario with: a recogniser and, optionally, the decision rule
+    (``model+evidence`` flies the model under the evidence rule; a condition without
+    ``+RULE`` leaves the rule to the study or the scenario). ``str`` spells it one way: the
+    recogniser's spelling, then ``+RULE``."""
+
+    recognizer: RecognizerChoice
+    rule: str | None = None  # agreement | evidence; None: the study's or the scenario's
+
+    @classmethod
+    def parse(cls, text: str, require_files: bool = True) -> Condition:
+        """The condition a string names (errors as ``RecognizerChoice.parse`` raises them;
+        ``require_files=False`` for a condition read back from a study's results)."""
+        recognizer, plus, rule = text.rpartition("+")
+        if not (plus and rule in RULES):
+            recognizer, rule = text, None
+        return cls(RecognizerChoice.parse(recognizer, require_files), rule)
+
+    def __str__(self) -> str:
+        return f"{self.recognizer}+{self.rule}" if self.rule else str(self.recognizer)
+
+
 @dataclass(frozen=True, order=True)
 class RunKey:
     scenario: str  # the scenario's name
-    condition: str  # a recogniser string (see simgesture.missions.recognizers)
+    condition: str  # the condition as str(Condition) spells it: the row's identity
     seed: int
 
 
 @dataclass(frozen=True)
 class StudySpec:
     scenarios: dict[str, Path]  # name -> scenario file
-    conditions: tuple[str, ...]
+    conditions: tuple[Condition, ...]
     seeds: tuple[int, ...]
     record: str = "failures"  # which runs keep a recording: failures | all | none
     camera_fps: float = 0.0  # onboard frames in kept recordings
@@ -56,30 +79,23 @@ class StudySpec:
 
     def runs(self) -> list[RunKey]:
         return [
-            RunKey(s, c, seed)
+            RunKey(s, str(c), seed)
             for s in self.scenarios
             for c in self.conditions
             for seed in self.seeds
         ]
 
 
-def split_rule(condition: str) -> tuple[str, str | None]:
-    """A condition as (recogniser, decision rule or None): ``model+evidence`` flies the model
-    under the evidence rule; a condition without ``+RULE`` leaves the rule to the study or
-    the scenario."""
-    recognizer, plus, rule = condition.rpartition("+")
-    return (recognizer, rule) if plus and rule in RULES else (condition, None)
+def swap_condition(source: Gesture, target: Gesture, probability: float) -> Condition:
+    swap = RecognizerChoice(RecognizerKind.SWAP, probability=probability, swap=(source, target))
+    return Condition(swap)
 
 
-def swap_condition(source: Gesture, target: Gesture, probability: float) -> str:
-    return f"swap:{source.label}>{target.label}@{probability:g}"
-
-
-def parse_conditions(text: str) -> tuple[str, ...]:
-    """Comma-separated recogniser strings, each checked and spelt one way and optionally
-    followed by ``+agreement`` or ``+evidence`` (the decision rule it flies under);
-    ``dangerous`` expands to a swap probe of every dangerous pair."""
-    conditions: list[str] = []
+def parse_conditions(text: str) -> tuple[Condition, ...]:
+    """Comma-separated recogniser strings, each checked and optionally followed by
+    ``+agreement`` or ``+evidence`` (the decision rule it flies under); ``dangerous`` expands
+    to a swap probe of every dangerous pair. Two that spell the same condition are an error."""
+    conditions: list[Condition] = []
     for item in (part.strip() for part in text.split(",")):
         if not item:
             continue
@@ -88,11 +104,11 @@ def parse_conditions(text: str) -> tuple[str, ...]:
                 swap_condition(a, b, DANGEROUS_SWAP_PROBABILITY) for a, b in DANGEROUS_SWAPS
             ]
             continue
-        recognizer, rule = split_rule(item)
-        conditions.append(canonical_recognizer(recognizer) + (f"+{rule}" if rule else ""))
+        conditions.append(Condition.parse(item))
     if not conditions:
         raise ValueError("--conditions: give at least one condition")
-    twice = sorted({c for c in conditions if conditions.count(c) > 1})
+    spelt = [str(c) for c in conditions]
+    twice = sorted({c for c in spelt if spelt.count(c) > 1})
     if twice:
         raise ValueError(f"--conditions: {', '.join(twice)} given twice in {text!r}")
     return tuple(conditions)

@@ -17,9 +17,10 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+from simgesture.missions.recognizers import RecognizerChoice, RecognizerKind
 from simgesture.recognition.experiment import ExperimentSpec, run_experiment
 from simgesture.streams.types import Dataset
-from simgesture.study.plan import StudySpec
+from simgesture.study.plan import Condition, StudySpec
 from simgesture.study.report import success_rate
 
 
@@ -77,7 +78,7 @@ def population_curve(
         rows: list[dict] = []
         if study is not None:
             checkpoint = (folder / "train" / "folds" / fold["fold"] / "checkpoint.pt").resolve()
-            condition = f"model:{checkpoint}"
+            condition = Condition(RecognizerChoice(RecognizerKind.MODEL, checkpoint))
             table = run_study(
                 dataclasses.replace(study, conditions=(condition,)),
                 folder / "study",

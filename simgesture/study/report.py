@@ -11,12 +11,14 @@ import math
 from collections import defaultdict
 from collections.abc import Iterable
 from dataclasses import dataclass
+from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from simgesture.study.plan import split_rule
+from simgesture.missions.recognizers import RecognizerKind
+from simgesture.study.plan import Condition
 
 Row = dict[str, Any]
 
@@ -55,19 +57,38 @@ def success_rate(rows: Iterable[Row]) -> Rate:
     return Rate(sum(1 for r in rows if r.get("success") is True), len(rows))
 
 
+@lru_cache(maxsize=256)
+def read_condition(text: str) -> Condition | None:
+    """A condition column's value, parsed without looking for its files (a study's checkpoint
+    may be gone since); None for one this version cannot read."""
+    try:
+        return Condition.parse(text, require_files=False)
+    except ValueError:
+        return None
+
+
 def nominal_accuracy(condition: str) -> float | None:
     """The accuracy a condition stands for: 1 for the oracle, P for ``accuracy:P`` (under
     any decision rule, ``accuracy:P+evidence``)."""
-    condition = split_rule(condition)[0]
-    if condition == "oracle":
+    parsed = read_condition(condition)
+    if parsed is None:
+        return None
+    if parsed.recognizer.kind == RecognizerKind.ORACLE:
         return 1.0
-    if condition.startswith("accuracy:"):
-        return float(condition.partition(":")[2])
+    if parsed.recognizer.kind == RecognizerKind.ACCURACY:
+        return parsed.recognizer.probability
     return None
 
 
 def is_swap(condition: str) -> bool:
-    return condition.startswith("swap:")
+    parsed = read_condition(condition)
+    return parsed is not None and parsed.recognizer.kind == RecognizerKind.SWAP
+
+
+def names_rule(condition: str) -> bool:
+    """Whether a condition names its own decision rule (``oracle+evidence``)."""
+    parsed = read_condition(condition)
+    return parsed is not None and parsed.rule is not None
 
 
 def _mean(values: Iterable[Any]) -> float:
@@ -299,7 +320,7 @@ def _figure_accuracy(rows: list[Row], scenarios: list[str], path: Path) -> bool:
     graded = [
         r
         for r in usable
-        if nominal_accuracy(r["condition"]) is not None and split_rule(r["condition"])[1] is None
+        if nominal_accuracy(r["condition"]) is not None and not names_rule(r["condition"])
     ]  # a line: one rule, the study's
     others = sorted({r["condition"] for r in usable} - {r["condition"] for r in graded})
     if not graded and not others:

@@ -12,11 +12,10 @@ from pathlib import Path
 from typing import Any
 
 from simgesture.jsonio import write_json
-from simgesture.missions.recognizers import parse_recognizer
 from simgesture.missions.scoring import SCORE_TERMS
 from simgesture.study.executors import run_local, run_ray
 from simgesture.study.interrupt import SignalGuard, StudyInterrupted
-from simgesture.study.plan import RECORD_MODES, StudySpec, split_rule
+from simgesture.study.plan import RECORD_MODES, StudySpec
 from simgesture.study.results import KEY_COLUMNS, ResultsTable
 from simgesture.study.worker import RunTask, discard
 
@@ -65,16 +64,12 @@ def check_settings(spec: StudySpec, path: Path) -> None:
     """Refuse to resume a study whose rows were made under other settings: another time
     limit or decision rule, an edited scenario, another checkpoint or confusion matrix
     behind a condition."""
-    files = {
-        c: str(choice.path)
-        for c in spec.conditions
-        if (choice := parse_recognizer(split_rule(c)[0])).path is not None
-    }
+    files = {str(c): c.recognizer.file for c in spec.conditions if c.recognizer.file is not None}
     settings = {
         "time_limit_s": spec.time_limit_s,
         "rule": spec.rule,
         "scenarios": {n: _digest(p) for n, p in sorted(spec.scenarios.items())},
-        "files": {c: _digest(Path(f)) for c, f in sorted(files.items())},
+        "files": {c: _digest(f) for c, f in sorted(files.items())},
     }
     if path.exists():
         before = json.loads(path.read_text())
@@ -119,9 +114,11 @@ def run_study(
     runs = spec.runs()
     recordings = None if spec.record == "none" else (out / "recordings").resolve()
     done = [table.rows[k] for k in runs if k in table and not table.rows[k].get("error")]
+    conditions = {str(c): c for c in spec.conditions}
     tasks = [
         RunTask(
             key,
+            conditions[key.condition],
             spec.scenarios[key.scenario],
             recordings,
             spec.record,

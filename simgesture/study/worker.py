@@ -13,13 +13,14 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from simgesture.missions.recognizers import load_recognizer, parse_recognizer
-from simgesture.study.plan import RunKey, slug, split_rule
+from simgesture.missions.recognizers import RecognizerKind, load_recognizer
+from simgesture.study.plan import Condition, RunKey, slug
 
 
 @dataclass(frozen=True)
 class RunTask:
     key: RunKey
+    condition: Condition  # what key.condition spells, parsed
     scenario_file: Path
     recordings: Path | None  # where kept recordings go; None: record nothing
     keep: str  # failures | all
@@ -28,16 +29,15 @@ class RunTask:
     rule: str | None = None  # the decision rule, over the scenario's
 
 
-def warm_up(conditions: tuple[str, ...]) -> None:
+def warm_up(conditions: tuple[Condition, ...]) -> None:
     """Pin torch to one thread (workers run side by side, and every backend must compute the
     same numbers) and load each model checkpoint once for all the runs of this process."""
     import torch
 
     torch.set_num_threads(1)
     for condition in conditions:
-        choice = parse_recognizer(split_rule(condition)[0])
-        if choice.name == "model":
-            load_recognizer(choice.path)
+        if condition.recognizer.kind == RecognizerKind.MODEL:
+            load_recognizer(condition.recognizer.file)
 
 
 def run_directory(recordings: Path, key: RunKey) -> Path:
@@ -74,16 +74,15 @@ def execute(task: RunTask) -> dict[str, Any]:
         scenario = load_scenario(task.scenario_file)
         if task.time_limit_s is not None:
             scenario = dataclasses.replace(scenario, time_limit_s=task.time_limit_s)
-        recognizer, rule = split_rule(key.condition)
         score = run_scenario(
             scenario,
             RunOptions(
-                recognizer=recognizer,
+                recognizer=task.condition.recognizer,
                 seed=key.seed,
                 out=out,
                 camera_fps=task.camera_fps,
                 record=out is not None,
-                rule=rule or task.rule,
+                rule=task.condition.rule or task.rule,
             ),
         )
     except Exception as error:  # reported in the row: the sweep goes on
