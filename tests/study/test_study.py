@@ -102,7 +102,9 @@ def test_a_worker_loads_the_model_once_for_all_its_runs(tmp_path, monkeypatch):
 
     monkeypatch.setattr(Recognizer, "load", classmethod(counting))
     recognizers.load_recognizer.cache_clear()
-    spec = StudySpec(scenario_files(SHORT), ("model",), (0, 1), "none", time_limit_s=4.0)
+    spec = StudySpec(
+        scenario_files(SHORT), parse_conditions("model"), (0, 1), "none", time_limit_s=4.0
+    )
     table = run_study(spec, tmp_path, workers=1, progress=False)
     assert len(table.rows) == 4 and not any(r["error"] for r in table.rows.values())
     assert len(loads) == 1
@@ -129,7 +131,7 @@ def test_failed_runs_keep_their_recordings_and_the_report_links_them(tmp_path):
 def test_a_run_that_breaks_is_a_row_with_its_error(tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text((HERE / "short_rover.toml").read_text())
-    spec = StudySpec(scenario_files([bad]), ("oracle",), (0,), "none")
+    spec = StudySpec(scenario_files([bad]), parse_conditions("oracle"), (0,), "none")
     bad.write_text("name = 'short-rover'\n")  # broken after planning
     table = run_study(spec, tmp_path / "out", progress=False)
     (row,) = table.rows.values()
@@ -147,7 +149,9 @@ def test_a_study_refuses_to_resume_under_other_settings(tmp_path):
         )
     edited = tmp_path / "edited.toml"
     edited.write_text(SHORT[1].read_text())
-    grown = StudySpec(scenario_files([edited]), ("oracle",), (0,), "none", time_limit_s=5.0)
+    grown = StudySpec(
+        scenario_files([edited]), parse_conditions("oracle"), (0,), "none", time_limit_s=5.0
+    )
     run_study(grown, tmp_path / "other", progress=False)
     edited.write_text(SHORT[1].read_text().replace("time_limit_s = 120", "time_limit_s = 90"))
     with pytest.raises(ValueError, match="short-rover"):
@@ -166,7 +170,10 @@ def test_the_study_rule_reaches_every_run(tmp_path):
 
 
 def test_a_condition_can_name_its_rule_and_both_rules_share_one_study(tmp_path):
-    assert parse_conditions("model+evidence, oracle") == ("model+evidence", "oracle")
+    assert tuple(map(str, parse_conditions("model+evidence, oracle"))) == (
+        "model+evidence",
+        "oracle",
+    )
     spec = dataclasses.replace(
         tiny_spec(("oracle", "oracle+evidence"), seeds=(0,)), time_limit_s=5.0
     )
@@ -178,7 +185,7 @@ def test_a_condition_can_name_its_rule_and_both_rules_share_one_study(tmp_path):
 
 def test_conditions_are_checked_and_spelt_one_way(tmp_path):
     assert len(parse_conditions("oracle,dangerous")) > 10
-    assert parse_conditions("swap:up>down, accuracy:0.90,model") == (
+    assert tuple(map(str, parse_conditions("swap:up>down, accuracy:0.90,model"))) == (
         "swap:Up>Down@1",
         "accuracy:0.9",
         "model",

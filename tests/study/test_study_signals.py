@@ -15,7 +15,7 @@ import pytest
 
 from simgesture.study import executors
 from simgesture.study.interrupt import StudyInterrupted
-from simgesture.study.plan import StudySpec, scenario_files
+from simgesture.study.plan import StudySpec, parse_conditions, scenario_files
 from simgesture.study.runner import run_study
 
 HERE = Path(__file__).parent
@@ -196,7 +196,9 @@ def test_a_study_in_this_process_stops_on_a_signal_and_gives_back_the_handler(
 
     monkeypatch.setattr(executors, "execute", then_signalled)
     before = signal.signal(signal.SIGTERM, unhandled)
-    spec = StudySpec(scenario_files(SCENARIOS), ("oracle",), (0, 1), "none", time_limit_s=3.0)
+    spec = StudySpec(
+        scenario_files(SCENARIOS), parse_conditions("oracle"), (0, 1), "none", time_limit_s=3.0
+    )
     try:
         with pytest.raises(StudyInterrupted, match=r"stopped by SIGTERM: . of 4 runs") as stop:
             run_study(spec, tmp_path, workers=1, progress=False)
