@@ -129,7 +129,8 @@ def _run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from simgesture.jsonio import dumps
-    from simgesture.missions.episode import RunOptions, run_scenario
+    from simgesture.missions.episode import run_scenario
+    from simgesture.missions.options import RunOptions
     from simgesture.missions.scenario import load_scenario
 
     scenario = load_scenario(_scenario_file(args.scenario))

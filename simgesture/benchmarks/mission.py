@@ -15,7 +15,8 @@ from pathlib import Path
 
 import torch
 
-from simgesture.missions.episode import Episode, RunOptions
+from simgesture.missions.episode import Episode
+from simgesture.missions.options import RunOptions
 from simgesture.missions.scenario import load_scenario
 from simgesture.paths import scenario_path
 

@@ -8,10 +8,8 @@ commander; whenever the synthetic operator is free, the operator picks the next 
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -21,13 +19,9 @@ from simgesture.envs.quadrotor import QuadrotorEnv
 from simgesture.envs.rover import RoverEnv
 from simgesture.jsonio import write_json
 from simgesture.missions.operators import MissionView, ReactiveOperator, ScriptedOperator
+from simgesture.missions.options import DEFAULT_OPTIONS, RunOptions
 from simgesture.missions.progress import MissionProgress, route_of
-from simgesture.missions.recognizers import (
-    Intended,
-    RecognizerChoice,
-    decision_settings,
-    make_backend,
-)
+from simgesture.missions.recognizers import Intended, decision_settings, make_backend
 from simgesture.missions.scenario import Scenario
 from simgesture.missions.scenario_checks import control_steps
 from simgesture.missions.scoring import (
@@ -36,50 +30,23 @@ from simgesture.missions.scoring import (
     Trace,
     mission_score,
     running_scores,
-    safety_event,
 )
-from simgesture.recognition.online import ModelBackend, OnlineRecognizer
+from simgesture.recognition.online import OnlineRecognizer
 from simgesture.streams.devices import standard_devices
 from simgesture.streams.live import SyntheticSource
 from simgesture.streams.participants import make_participant, make_session
 from simgesture.teleop.commander import Commander, Request, VehicleState
-from simgesture.vocabulary import GESTURES, Vehicle
+from simgesture.vocabulary import Vehicle
 
 CONTACT_CHATTER_S = 0.5  # contacts closer together than this are one collision
 LOOK_S = 0.25  # s between the operator's looks at the vehicle while performing
 PROGRESS_STEPS = 100  # control steps (1 s) between progress reports
 
 
-@dataclass(frozen=True)
-class RunOptions:
-    # Overrides the scenario's: a RecognizerChoice, or its string (model[:CKPT], oracle, ...),
-    # parsed here (a bad one raises at once).
-    recognizer: RecognizerChoice | str | None = None
-    rule: str | None = None  # overrides the scenario's decision rule: agreement | evidence
-    seed: int | None = None  # overrides the scenario's default seed
-    out: Path | None = None  # where score.json, photos/ and recording.rrd go
-    camera_fps: float = 2.0  # onboard frames into the recording; 0 = no camera
-    record: bool = True
-
-    def __post_init__(self) -> None:
-        if isinstance(self.recognizer, str):
-            object.__setattr__(self, "recognizer", RecognizerChoice.parse(self.recognizer))
-        elif not isinstance(self.recognizer, RecognizerChoice | None):
-            raise TypeError(
-                f"recognizer: expected a string or a RecognizerChoice, got {self.recognizer!r}"
-            )
-        if self.seed is not None and self.seed < 0:
-            raise ValueError(f"seed must be at least 0, got {self.seed}")
-        if not (math.isfinite(self.camera_fps) and self.camera_fps >= 0):
-            raise ValueError(
-                f"camera_fps must be a finite number at least 0, got {self.camera_fps}"
-            )
-
-
 class Episode:
     """One mission run."""
 
-    def __init__(self, scenario: Scenario, options: RunOptions = RunOptions()) -> None:
+    def __init__(self, scenario: Scenario, options: RunOptions = DEFAULT_OPTIONS) -> None:
         self.scenario, self.options = scenario, options
         self.seed = scenario.seed if options.seed is None else options.seed
         self.rng = np.random.default_rng((self.seed, 7))
@@ -121,21 +88,14 @@ class Episode:
         if options.record and options.out is not None:
             from simgesture.missions.recording import EpisodeRecording
 
-            backend = self.recognizer.backend
-            streams = (
-                backend.recognizer.stream_ids
-                if isinstance(backend, ModelBackend)
-                else [s for d in devices for s in d.stream_ids]
-            )
             self.recording = EpisodeRecording(
                 Path(options.out) / "recording.rrd",
                 scenario,
                 self.seed,
                 str(self.recognizer_choice),
-                [g.label for g in GESTURES],
-                list(streams),
+                self.recognizer.backend,
+                [s for d in devices for s in d.stream_ids],
                 options.camera_fps,
-                backend,
             )
 
     # -- readouts ---------------------------------------------------------------------------
@@ -144,22 +104,9 @@ class Episode:
         return VehicleState.of(self.vehicle)
 
     def view(self, t: float) -> MissionView:
-        v = self.vehicle
-        target = self.progress.target(v.yaw)
-        return MissionView(
-            t,
-            v.position,
-            v.yaw,
-            v.ground_speed,
-            v.yaw_rate,
-            v.mode,
-            v.armed,
-            *(target or (None, 0.0, False, False))[:3],
-            target is None,
-            self.commander.state,
-            target is not None and target.precise,
-            self.commander.speed_scale,
-        )
+        target = self.progress.target(self.vehicle.yaw)
+        c = self.commander
+        return MissionView.of(t, self.vehicle, target, c.state, c.speed_scale)
 
     # -- the loop ---------------------------------------------------------------------------
 
@@ -256,20 +203,14 @@ class Episode:
             t, decision.gesture, self.vehicle_state(), decision.repeat
         )
         if events and events[0].kind == "accepted":
-            now = self.intended(t - self.scenario.recognizer.delay_s)
-            intended = self.intended(t)
-            truth = now or intended
-            self.trace.accepted.append(
-                (t, decision.gesture.label, truth[0].label if truth else None)
+            delayed = t - self.scenario.recognizer.delay_s  # what a late decision answers
+            self.trace.record_accepted(
+                t,
+                decision.gesture,
+                self.intended(delayed) or self.intended(t),
+                self.vehicle.airborne,
+                lambda instance: self.source.labels[instance].start,
             )
-            if truth is None or truth[0] is not decision.gesture:
-                kind = safety_event(decision.gesture, self.vehicle.airborne)
-                if kind is not None:
-                    self.trace.safety_events.append((t, kind))
-            if truth and truth[0] is decision.gesture and truth[1] not in self.trace.onsets:
-                onset = self.source.labels[truth[1]].start
-                self.trace.onsets[truth[1]] = onset
-                self.trace.latencies.append(t - onset)
         self._log(events, requests, t)
 
     def _choose_gesture(self, t: float) -> None:
@@ -321,22 +262,18 @@ class Episode:
             self.trace.goal_times[self.progress.photographed()] = t
 
     def _score_step(self, t: float) -> None:
-        position = self.vehicle.position
-        self.trace.positions.append(position)
-        self.trace.collisions.update(self.vehicle.collided)
-        self.trace.breaches.update(self.vehicle.geofence_breach)
-        ox, oy = self.scenario.operator.position
-        self.trace.operator_distances.append(math.hypot(position[0] - ox, position[1] - oy))
-        reached = self.progress.reached(self.vehicle)
+        v = self.vehicle
+        self.trace.record_step(
+            v.position, v.collided, v.geofence_breach, self.scenario.operator.position
+        )
+        reached = self.progress.reached(v)
         if reached is not None:
             self.trace.goal_times[reached] = t
-
-    # -- scores -----------------------------------------------------------------------------
 
 
 def run_scenario(
     scenario: Scenario,
-    options: RunOptions = RunOptions(),
+    options: RunOptions = DEFAULT_OPTIONS,
     progress: Callable[[float, dict[str, float]], None] | None = None,
 ) -> MissionScore:
     """Run one mission; write ``score.json`` (and photos) under ``options.out``."""

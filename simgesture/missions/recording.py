@@ -20,7 +20,7 @@ from simgesture.rotation import from_axis_angle, rotate
 from simgesture.streams.live import SyntheticSource
 from simgesture.streams.operator import SKELETON_SITES
 from simgesture.streams.types import StreamChunk, modality_of
-from simgesture.vocabulary import Vehicle
+from simgesture.vocabulary import GESTURES, Vehicle
 
 
 def _bones() -> list[tuple[int, int]]:
@@ -71,16 +71,20 @@ class EpisodeRecording:
         scenario: Scenario,
         seed: int,
         recognizer: str,
-        classes: list[str],
-        stream_ids: list[str],
+        backend,
+        device_streams: list[str],
         camera_fps: float,
-        backend=None,
     ) -> None:
-        """``backend``: the recogniser's backend, whose fusion says whether per-modality LLRs
-        or attention weights come (neither from the oracle or a confusion model)."""
+        """``backend``: the recogniser's backend: a model's streams are the ones recorded (the
+        devices' otherwise), and its fusion says whether per-modality LLRs or attention
+        weights come (neither from the oracle or a confusion model)."""
+        from simgesture.recognition.online import ModelBackend
         from simgesture.viz.blueprint import Framing
         from simgesture.viz.recorder import MissionRecorder
 
+        classes = [g.label for g in GESTURES]
+        model = isinstance(backend, ModelBackend)
+        stream_ids = list(backend.recognizer.stream_ids) if model else list(device_streams)
         fusion = fusion_of(backend)
         llr, attention = fusion in ("llr", None), fusion in ("attention", None)
         self.recorder = MissionRecorder(

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, fields, replace
 from typing import TYPE_CHECKING, Any
 
@@ -55,6 +55,40 @@ class Trace:
     # recogniser decided), whether or not the commander then accepted it
     safety_events: list[tuple[float, str]] = field(default_factory=list)  # (t, kind)
     finished_at: float | None = None
+
+    def record_step(
+        self,
+        position: tuple[float, float, float],
+        collided: bool,
+        breach: bool,
+        operator_xy: tuple[float, float],
+    ) -> None:
+        """One control step: where the vehicle is, and whether it touches or breaches."""
+        self.positions.append(position)
+        self.collisions.update(collided)
+        self.breaches.update(breach)
+        distance = math.hypot(position[0] - operator_xy[0], position[1] - operator_xy[1])
+        self.operator_distances.append(distance)
+
+    def record_accepted(
+        self,
+        t: float,
+        decided: Gesture,
+        truth: tuple[Gesture, int] | None,
+        airborne: bool,
+        onset: Callable[[int], float],
+    ) -> None:
+        """A command the commander accepted, against ``truth`` (the gesture and instance the
+        operator performs, or None): unintended, it may be a safety event; the first intended
+        acceptance of an instance gives its latency from ``onset(instance)``."""
+        self.accepted.append((t, decided.label, truth[0].label if truth else None))
+        if truth is None or truth[0] is not decided:
+            kind = safety_event(decided, airborne)
+            if kind is not None:
+                self.safety_events.append((t, kind))
+        elif truth[1] not in self.onsets:
+            self.onsets[truth[1]] = onset(truth[1])
+            self.latencies.append(t - self.onsets[truth[1]])
 
 
 def path_length(positions: list[tuple[float, float, float]]) -> float:

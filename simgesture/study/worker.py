@@ -64,7 +64,8 @@ def discard(task: RunTask) -> None:
 
 def execute(task: RunTask) -> dict[str, Any]:
     """The run's row: its key, every score term, the recording kept (if any) and any error."""
-    from simgesture.missions.episode import RunOptions, run_scenario
+    from simgesture.missions.episode import run_scenario
+    from simgesture.missions.options import RunOptions
     from simgesture.missions.scenario import load_scenario
 
     key = task.key

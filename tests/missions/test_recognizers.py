@@ -3,7 +3,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from simgesture.missions.episode import RunOptions
+from simgesture.missions.options import RunOptions
 from simgesture.missions.recognizers import (
     BUNDLED_CHECKPOINT,
     RecognizerChoice,

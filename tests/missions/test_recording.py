@@ -2,7 +2,8 @@
 
 import subprocess
 
-from simgesture.missions.episode import RunOptions, run_scenario
+from simgesture.missions.episode import run_scenario
+from simgesture.missions.options import RunOptions
 from simgesture.missions.scenario import load_scenario
 from simgesture.paths import scenario_path
 from simgesture.viz.view import find_rerun_executable

@@ -10,7 +10,8 @@ from pathlib import Path
 import pytest
 
 from simgesture.cli import main
-from simgesture.missions.episode import Episode, RunOptions
+from simgesture.missions.episode import Episode
+from simgesture.missions.options import RunOptions
 from simgesture.missions.scenario import ScenarioError, load_scenario
 from simgesture.paths import scenario_path
 from simgesture.streams.writer import format_toml

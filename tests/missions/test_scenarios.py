@@ -8,7 +8,8 @@ import pytest
 
 from simgesture.cli import main
 from simgesture.envs.rover import DriveMode
-from simgesture.missions.episode import Episode, RunOptions, run_scenario
+from simgesture.missions.episode import Episode, run_scenario
+from simgesture.missions.options import RunOptions
 from simgesture.missions.scenario import ScenarioError, load_scenario
 from simgesture.missions.scoring import SCORE_TERMS
 from simgesture.paths import scenario_path

@@ -7,7 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from simgesture.missions.episode import RunOptions, run_scenario
+from simgesture.missions.episode import run_scenario
+from simgesture.missions.options import RunOptions
 from simgesture.missions.scenario import load_scenario
 from simgesture.missions.scoring import EventCounter, gesture_outcomes
 from simgesture.streams.types import Segment

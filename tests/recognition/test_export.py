@@ -9,7 +9,8 @@ import pytest
 import torch
 
 from simgesture.cli import main as cli_main
-from simgesture.missions.episode import Episode, RunOptions
+from simgesture.missions.episode import Episode
+from simgesture.missions.options import RunOptions
 from simgesture.missions.recognizers import BUNDLED_CHECKPOINT
 from simgesture.missions.scenario import load_scenario
 from simgesture.paths import asset_path, scenario_path

@@ -1,0 +1,40 @@
+"""How one mission run is asked for: the overrides of its scenario and where its files go."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+from simgesture.missions.recognizers import RecognizerChoice
+
+
+@dataclass(frozen=True)
+class RunOptions:
+    """What ``run_scenario`` changes of the scenario, and whether and where it writes."""
+
+    # Overrides the scenario's: a RecognizerChoice, or its string (model[:CKPT], oracle, ...),
+    # parsed here (a bad one raises at once).
+    recognizer: RecognizerChoice | str | None = None
+    rule: str | None = None  # overrides the scenario's decision rule: agreement | evidence
+    seed: int | None = None  # overrides the scenario's default seed
+    out: Path | None = None  # where score.json, photos/ and recording.rrd go
+    camera_fps: float = 2.0  # onboard frames into the recording; 0 = no camera
+    record: bool = True
+
+    def __post_init__(self) -> None:
+        if isinstance(self.recognizer, str):
+            object.__setattr__(self, "recognizer", RecognizerChoice.parse(self.recognizer))
+        elif not isinstance(self.recognizer, RecognizerChoice | None):
+            raise TypeError(
+                f"recognizer: expected a string or a RecognizerChoice, got {self.recognizer!r}"
+            )
+        if self.seed is not None and self.seed < 0:
+            raise ValueError(f"seed must be at least 0, got {self.seed}")
+        if not (math.isfinite(self.camera_fps) and self.camera_fps >= 0):
+            raise ValueError(
+                f"camera_fps must be a finite number at least 0, got {self.camera_fps}"
+            )
+
+
+DEFAULT_OPTIONS = RunOptions()  # the scenario as it is; nothing written
