@@ -132,8 +132,10 @@ def _run(args: argparse.Namespace) -> int:
     from simgesture.missions.episode import run_scenario
     from simgesture.missions.options import RunOptions
     from simgesture.missions.scenario import load_scenario
+    from simgesture.recognition.online import use_mission_threads
 
     scenario = load_scenario(_scenario_file(args.scenario))
+    use_mission_threads()  # as a study's workers do
     out = Path(args.out) if args.out else Path("runs") / scenario.name
     mission = scenario.mission
     progress = RunProgress(

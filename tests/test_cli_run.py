@@ -57,7 +57,11 @@ def test_json_is_strict_however_deeply_the_nan_sits(tmp_path):
     assert strict_json((tmp_path / "deep" / "x.json").read_text()) == strict_json(dumps(value))
 
 
-def test_a_reused_out_folder_keeps_no_stale_photos(tmp_path, capsys):
+def test_a_reused_out_folder_keeps_no_stale_photos(tmp_path, capsys, monkeypatch):
+    import torch
+
+    asked: list[int] = []  # the process's thread count stays as it is for the other tests
+    monkeypatch.setattr(torch, "set_num_threads", asked.append)
     out = tmp_path / "run"
     (out / "photos").mkdir(parents=True)
     (out / "photos" / "photo_00_0012.50s.png").write_bytes(b"an earlier run's")
@@ -70,3 +74,5 @@ def test_a_reused_out_folder_keeps_no_stale_photos(tmp_path, capsys):
     assert strict_json((out / "score.json").read_text())["photos_taken"] == 0
     assert not (out / "photos").exists()
     assert captured.err.strip().splitlines()[-1] == f"written to {out}/ (score.json, recording.rrd)"
+    # a mission classifies a window at a time: one torch thread, as a study's workers use
+    assert asked == [1]

@@ -13,12 +13,11 @@ import tempfile
 import time
 from pathlib import Path
 
-import torch
-
 from simgesture.missions.episode import Episode
 from simgesture.missions.options import RunOptions
 from simgesture.missions.scenario import load_scenario
 from simgesture.paths import scenario_path
+from simgesture.recognition.online import use_mission_threads
 
 
 def run_case(
@@ -40,7 +39,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--recognizer", default="model")
     parser.add_argument("--seconds", type=float, default=120.0)
     args = parser.parse_args(argv)
-    torch.set_num_threads(1)  # one core, as the target says
+    use_mission_threads()  # one core, as the target says
     print(
         f"{args.scenario}, recognizer {args.recognizer}, up to {args.seconds:.0f} s of "
         "simulation, one thread"

@@ -34,6 +34,20 @@ from simgesture.recognition.evidence import EvidenceRule
 from simgesture.streams.types import StreamChunk
 from simgesture.vocabulary import GESTURES, Gesture
 
+MISSION_THREADS = 1
+"""Torch threads for a process that runs missions. A mission classifies one window at a time,
+where more threads only contend, with each other and with any process beside them (a window
+took 80 ms on 2 threads with the other core busy, 6.5 ms on one); and one thread gives every
+process, a study's workers or ``simgesture run``, the same numbers."""
+
+
+def use_mission_threads() -> None:
+    """Set torch to ``MISSION_THREADS`` for this process."""
+    import torch
+
+    torch.set_num_threads(MISSION_THREADS)
+
+
 if TYPE_CHECKING:
     from simgesture.recognition.deployed import OnnxRecognizer
 

@@ -32,9 +32,9 @@ class RunTask:
 def warm_up(conditions: tuple[Condition, ...]) -> None:
     """Pin torch to one thread (workers run side by side, and every backend must compute the
     same numbers) and load each model checkpoint once for all the runs of this process."""
-    import torch
+    from simgesture.recognition.online import use_mission_threads
 
-    torch.set_num_threads(1)
+    use_mission_threads()
     for condition in conditions:
         if condition.recognizer.kind == RecognizerKind.MODEL:
             load_recognizer(condition.recognizer.file)
