@@ -132,27 +132,24 @@ def _run(args: argparse.Namespace) -> int:
     from simgesture.missions.episode import run_scenario
     from simgesture.missions.options import RunOptions
     from simgesture.missions.scenario import load_scenario
-    from simgesture.recognition.online import use_mission_threads
+    from simgesture.recognition.online import mission_threads
 
     scenario = load_scenario(_scenario_file(args.scenario))
-    use_mission_threads()  # as a study's workers do
     out = Path(args.out) if args.out else Path("runs") / scenario.name
     mission = scenario.mission
     progress = RunProgress(
         scenario.time_limit_s, len(mission.waypoints) + len(mission.photo_targets)
     )
+    options = RunOptions(
+        recognizer=args.recognizer,
+        seed=args.seed,
+        out=out,
+        rule=args.rule,
+        camera_fps=0.0 if args.no_camera else args.camera_fps,
+    )
     try:
-        score = run_scenario(
-            scenario,
-            RunOptions(
-                recognizer=args.recognizer,
-                seed=args.seed,
-                out=out,
-                rule=args.rule,
-                camera_fps=0.0 if args.no_camera else args.camera_fps,
-            ),
-            progress,
-        )
+        with mission_threads():  # as a study's workers run
+            score = run_scenario(scenario, options, progress)
     finally:
         progress.close()
     terms = score.to_dict()

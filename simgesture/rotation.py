@@ -61,6 +61,14 @@ def from_axis_angle(axis: np.ndarray, angle: np.ndarray | float) -> np.ndarray:
     return np.concatenate([np.cos(half), np.sin(half) * np.asarray(axis, dtype=float)], axis=-1)
 
 
+def heading_only(q: np.ndarray) -> np.ndarray:
+    """The rotations about world z alone of unit quaternions ``q`` (..., 4), w-first: their
+    headings, roll and pitch taken out."""
+    w, x, y, z = np.moveaxis(np.asarray(q, dtype=float), -1, 0)
+    yaw = np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    return from_axis_angle(np.array([0.0, 0.0, 1.0]), yaw)
+
+
 def rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
     """v expressed after rotation by q: q ⊗ (0, v) ⊗ q*."""
     pure = np.concatenate([np.zeros((*np.shape(v)[:-1], 1)), v], axis=-1)

@@ -60,7 +60,7 @@ def test_json_is_strict_however_deeply_the_nan_sits(tmp_path):
 def test_a_reused_out_folder_keeps_no_stale_photos(tmp_path, capsys, monkeypatch):
     import torch
 
-    asked: list[int] = []  # the process's thread count stays as it is for the other tests
+    asked: list[int] = []
     monkeypatch.setattr(torch, "set_num_threads", asked.append)
     out = tmp_path / "run"
     (out / "photos").mkdir(parents=True)
@@ -74,5 +74,6 @@ def test_a_reused_out_folder_keeps_no_stale_photos(tmp_path, capsys, monkeypatch
     assert strict_json((out / "score.json").read_text())["photos_taken"] == 0
     assert not (out / "photos").exists()
     assert captured.err.strip().splitlines()[-1] == f"written to {out}/ (score.json, recording.rrd)"
-    # a mission classifies a window at a time: one torch thread, as a study's workers use
-    assert asked == [1]
+    # a mission classifies a window at a time: one torch thread, as a study's workers use,
+    # and the caller's count again afterwards
+    assert asked == [1, torch.get_num_threads()]

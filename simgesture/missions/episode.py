@@ -21,7 +21,12 @@ from simgesture.jsonio import write_json
 from simgesture.missions.operators import MissionView, ReactiveOperator, ScriptedOperator
 from simgesture.missions.options import DEFAULT_OPTIONS, RunOptions
 from simgesture.missions.progress import MissionProgress, route_of
-from simgesture.missions.recognizers import Intended, decision_settings, make_backend
+from simgesture.missions.recognizers import (
+    Intended,
+    RecognizerChoice,
+    decision_settings,
+    make_backend,
+)
 from simgesture.missions.scenario import Scenario
 from simgesture.missions.scenario_checks import control_steps
 from simgesture.missions.scoring import (
@@ -62,7 +67,7 @@ class Episode:
         self.source = SyntheticSource(style, conditions)
         self.intended = Intended(self.source)
         r = scenario.recognizer
-        self.recognizer_choice = r.kind if options.recognizer is None else options.recognizer
+        self.recognizer_choice: RecognizerChoice = options.recognizer or r.kind
         backend = make_backend(self.recognizer_choice, self.intended, r.delay_s, self.rng)
         self.recognizer = OnlineRecognizer(backend, decision_settings(r, backend, options.rule))
         self.commander = Commander(
@@ -139,15 +144,8 @@ class Episode:
             self.timings["control_and_physics"] += time.perf_counter() - clock
             if self.recording is not None:
                 clock = time.perf_counter()
-                v = self.vehicle
-                self.recording.step(
-                    t,
-                    np.array(v.position),
-                    np.array(v.quaternion),
-                    action,
-                    f"{v.mode.name} / {self.commander.state}",
-                    self.progress.current,
-                )
+                state = f"{self.vehicle.mode.name} / {self.commander.state}"
+                self.recording.step(t, self.vehicle, action, state, self.progress.current)
                 self.timings["recording"] += time.perf_counter() - clock
             if progress is not None and step % PROGRESS_STEPS == 0:
                 progress(t, running_scores(self.trace))

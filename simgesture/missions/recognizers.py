@@ -61,6 +61,16 @@ class RecognizerChoice:
     probability: float = 1.0  # accuracy:P, or the swap probability
     swap: tuple[Gesture, Gesture] | None = None
 
+    def __post_init__(self) -> None:
+        """A value made directly, not parsed, must still be one a string can spell."""
+        object.__setattr__(self, "kind", RecognizerKind(self.kind))
+        if self.kind == RecognizerKind.CONFUSION and self.path is None:
+            raise ValueError("a confusion recogniser needs its matrix's path")
+        if self.kind == RecognizerKind.SWAP and self.swap is None:
+            raise ValueError("a swap recogniser needs its (source, target) gestures")
+        if not 0.0 <= self.probability <= 1.0:
+            raise ValueError(f"probability must be within [0, 1], got {self.probability}")
+
     @classmethod
     def parse(cls, text: str, require_files: bool = True) -> RecognizerChoice:
         """The recogniser a string names; ``ValueError`` (or ``FileNotFoundError`` for a

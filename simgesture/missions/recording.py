@@ -11,6 +11,7 @@ from __future__ import annotations
 import itertools
 import math
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -21,6 +22,9 @@ from simgesture.streams.live import SyntheticSource
 from simgesture.streams.operator import SKELETON_SITES
 from simgesture.streams.types import StreamChunk, modality_of
 from simgesture.vocabulary import GESTURES, Vehicle
+
+if TYPE_CHECKING:
+    from simgesture.envs.base import VehicleReadout
 
 
 def _bones() -> list[tuple[int, int]]:
@@ -57,7 +61,7 @@ def fusion_of(backend) -> str | None:
     model does not say (an exported graph: it may give either)."""
     from simgesture.recognition.online import ModelBackend
 
-    if backend is None or not isinstance(backend, ModelBackend):
+    if not isinstance(backend, ModelBackend):
         return "none"
     return getattr(getattr(backend.recognizer, "config", None), "fusion", None)
 
@@ -115,7 +119,7 @@ class EpisodeRecording:
             else ["v", "omega"]
         )
         self._state: str | None = None
-        self._goal: GoalMarker | bool | None = False  # False: not told yet
+        self._goal: GoalMarker | None = None  # as logged: none yet, or every goal done
         yaw = scenario.operator.yaw
         self._operator_rotation = from_axis_angle(np.array([0.0, 0.0, 1.0]), yaw)
         self._operator_offset = np.array([*scenario.operator.position, 0.0])
@@ -123,15 +127,14 @@ class EpisodeRecording:
     def step(
         self,
         t: float,
-        position: np.ndarray,
-        quat: np.ndarray,
+        vehicle: VehicleReadout,
         action: list[float],
         state: str,
         goal: GoalMarker | None,
     ) -> None:
-        """One control step: the pose, the set-point, the state (logged when it changes) and
-        the goal being worked on (highlighted from when it becomes the next one)."""
-        self._steps.append((t, position, quat, action))
+        """One control step: the vehicle's pose, the set-point, the state (logged when it
+        changes) and the goal being worked on (highlighted from when it is the next one)."""
+        self._steps.append((t, np.array(vehicle.position), np.array(vehicle.quaternion), action))
         if state != self._state:
             self.recorder.states(np.array([t]), [state])
             self._state = state

@@ -15,7 +15,8 @@ from __future__ import annotations
 
 import csv
 from collections import deque
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -42,10 +43,23 @@ process, a study's workers or ``simgesture run``, the same numbers."""
 
 
 def use_mission_threads() -> None:
-    """Set torch to ``MISSION_THREADS`` for this process."""
+    """Set torch to ``MISSION_THREADS`` for this process (a study's worker)."""
     import torch
 
     torch.set_num_threads(MISSION_THREADS)
+
+
+@contextmanager
+def mission_threads() -> Iterator[None]:
+    """``MISSION_THREADS`` torch threads inside the block, the caller's again after it."""
+    import torch
+
+    before = torch.get_num_threads()
+    torch.set_num_threads(MISSION_THREADS)
+    try:
+        yield
+    finally:
+        torch.set_num_threads(before)
 
 
 if TYPE_CHECKING:

@@ -41,7 +41,7 @@ TIMELINE = "sim_time"
 _ID_NAMESPACE = uuid.UUID("6c1d3f0e-9a51-5b7e-8f0a-51b6e5a9c0de")
 _EYE_ELEVATION = math.radians(35.0)  # how far above the horizon the World view looks down
 _EYE_FIT = 2.2  # eye distance over the framed box's half diagonal: the box fills the view
-FOLLOW_OFFSET = (-3.5, 0.0, 1.5)  # m behind and above the vehicle, in its frame
+FOLLOW_OFFSET = (-3.5, 0.0, 1.5)  # m behind and above the vehicle, along its heading
 WORLD_CONTENTS = ["+ /world/**", "+ /vehicle/**", "+ /operator/**"]
 
 
@@ -139,11 +139,12 @@ def mission_blueprint(
         overrides={"/world/trajectory": trail_range},
         eye_controls=None if framing is None else framing.eye(),
     )
-    # The vehicle's own frame as the view's space: the eye rides behind the vehicle (the
-    # viewer's tracking_entity does not move the eye when a screenshot jumps in time).
+    # The vehicle's position and heading as the view's space: the eye rides behind the
+    # vehicle, level (the viewer's tracking_entity does not move the eye when a screenshot
+    # jumps in time).
     follow = rrb.Spatial3DView(
         name="Follow vehicle",
-        origin="/vehicle",
+        origin="/follow",
         contents=WORLD_CONTENTS,
         overrides={"/world/trajectory": trail_range},
         eye_controls=rrb.EyeControls3D(

@@ -19,7 +19,7 @@ Entity layout (all temporal data on ``sim_time``; *static* = timeless)::
     world/walls                     static  Boxes3D       boundary walls (north/south/east/west)
     world/obstacles/<name>          static  Boxes3D (yawed) or Cylinders3D
     world/goals/<name>              static  Ellipsoids3D  goal sphere (reach radius)
-    world/goals/current                     Ellipsoids3D  the goal worked on (gold); empty
+    world/current_goal                      Ellipsoids3D  the goal worked on (gold); empty
                                                           once every goal is done
     mission/goal                            TextLog       "next goal: <name>" as it changes
     world/pads/<name>               static  Cylinders3D   landing pad disc
@@ -30,6 +30,9 @@ Entity layout (all temporal data on ``sim_time``; *static* = timeless)::
     vehicle                                 Transform3D   vehicle pose (translation, quaternion)
     vehicle/body                    static  Boxes3D + Arrows3D  body (labelled "vehicle") and
                                                           heading (vehicle frame)
+    follow                                  Transform3D   the vehicle's position and heading,
+                                                          no roll or pitch: the Follow view's
+                                                          frame
     operator/skeleton                       LineStrips3D  arm bones, world frame
     operator/joints                         Points3D      arm joints, world frame
     sensors/<device>/<modality>/<column>    Scalars       e.g. sensors/watch_left/acc/x, line
@@ -57,8 +60,8 @@ Entity layout (all temporal data on ``sim_time``; *static* = timeless)::
     camera/photo_log                        TextLog       "photo <name>"
 
 Each scalar entity carries a static ``SeriesLines`` naming its line (``SeriesPoints`` for the
-decisions). The stream id of a sensor
-stream is ``"<device>.<modality>"`` (``"watch_left.acc"``). The blueprint (viewer layout) is in
+decisions and the decided class's LLRs). The stream id of a sensor stream is
+``"<device>.<modality>"`` (``"watch_left.acc"``). The blueprint (viewer layout) is in
 :mod:`simgesture.viz.blueprint`.
 """
 
@@ -80,6 +83,7 @@ import pyarrow as pa
 import rerun as rr
 
 from simgesture.envs.world import WALL_HALF_THICKNESS
+from simgesture.rotation import heading_only
 from simgesture.viz.blueprint import (
     TIMELINE,
     Framing,
@@ -111,7 +115,7 @@ _FENCE = (230, 80, 60, 255)
 _OPERATOR = (60, 140, 230, 255)
 _VEHICLE = (220, 60, 60, 255)
 _TRAIL = (240, 120, 60, 255)
-_CURRENT_GOAL = (255, 215, 0, 110)  # translucent gold over the goal's green wireframe
+_CURRENT_GOAL = (255, 215, 0, 110)  # translucent gold
 _SKELETON = (60, 140, 230, 255)
 
 CLASS_PALETTE: tuple[tuple[int, int, int, int], ...] = tuple(
@@ -639,6 +643,7 @@ class MissionRecorder:
                 rr.Arrows3D(vectors=[[2.5 * hx, 0, 0]], colors=[_VEHICLE]),
             )
         self._buffer("vehicle", _pose_columns, t, (pos, quat[:, [1, 2, 3, 0]]))
+        self._buffer("follow", _pose_columns, t, (pos, heading_only(quat)[:, [1, 2, 3, 0]]))
         self._trail_times.append(t)
         self._trail_points.append(pos)
         self._covered(t)
@@ -744,7 +749,7 @@ class MissionRecorder:
             self._static(
                 "recognition/streams",
                 rr.TextDocument(
-                    "Modalities (attention rows and columns, in order):\n\n"
+                    "Modalities (the LLR lines; attention rows and columns), in order:\n\n"
                     + "\n".join(f"{i}. {name}" for i, name in enumerate(streams)),
                     media_type=rr.MediaType.MARKDOWN,
                 ),
@@ -830,14 +835,16 @@ class MissionRecorder:
         self,
         t: float,
         name: str | None,
-        position: Sequence[float] = (0.0, 0.0, 0.0),
-        radius: float = 0.3,
+        position: Sequence[float] | None = None,
+        radius: float | None = None,
     ) -> None:
         """From ``t`` on, the mission works toward goal ``name`` at ``position`` (reached
-        within ``radius``): a highlighted sphere (``world/goals/current``); ``None``: every
+        within ``radius``): a highlighted sphere (``world/current_goal``); ``None``: every
         goal is done, and the highlight goes."""
         self._check_open()
         times = _times([t], "goal")
+        if name is not None and (position is None or radius is None):
+            raise ValueError(f"goal {name!r}: give its position and radius")
         if name is None:
             part = (np.zeros((0, 3)), np.zeros((0, 3)))
             line = "every goal done"
@@ -845,11 +852,11 @@ class MissionRecorder:
             centre = _rows([position], 1, f"goal {name} position", (3,))
             part = (centre, np.full((1, 3), float(radius) * 1.15))
             line = f"next goal: {name}"
-        # unlabelled: the goal's own label is already there; the command log names it
+        # unlabelled, not to write over a waypoint's own label: the command log names it
         style = rr.Ellipsoids3D.from_fields(
             colors=[_CURRENT_GOAL], fill_mode=rr.components.FillMode.Solid
         )
-        self._buffer("world/goals/current", _goal_columns, times, part, style=style)
+        self._buffer("world/current_goal", _goal_columns, times, part, style=style)
         self._buffer("mission/goal", _text_columns, times, ([line], [rr.TextLogLevel.INFO]))
         self._covered(times)
 

@@ -11,6 +11,7 @@ from simgesture.missions.recognizers import (
     make_backend,
 )
 from simgesture.paths import asset_path
+from simgesture.recognition.online import ConfusionBackend
 from simgesture.vocabulary import Gesture
 
 
@@ -52,7 +53,7 @@ def test_make_backend_takes_the_parsed_value_only():
     backend = make_backend(
         RecognizerChoice.parse("accuracy:0.5"), lambda t: None, 1.0, np.random.default_rng(0)
     )
-    assert backend is not None
+    assert isinstance(backend, ConfusionBackend)
 
 
 def test_run_options_parse_a_string_once_and_keep_a_parsed_value():

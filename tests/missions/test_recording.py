@@ -60,3 +60,25 @@ def test_a_different_seed_records_a_different_run(tmp_path):
         text=True,
     )
     assert compared.returncode != 0
+
+
+def test_a_model_run_records_each_decision_s_llrs_and_each_goal(tmp_path):
+    from collections import Counter
+
+    from rerun.chunk import RrdReader
+
+    waypoints = load_scenario(scenario_path("quadrotor_waypoints.toml"))
+    score = run_scenario(
+        waypoints, RunOptions(recognizer="model", seed=0, out=tmp_path, camera_fps=0.0)
+    )
+    rows: Counter = Counter()
+    for chunk in RrdReader(tmp_path / "recording.rrd").stream():
+        if not chunk.is_static:
+            rows[chunk.entity_path] += chunk.num_rows
+    decisions = rows["/recognition/decisions"]
+    assert decisions >= score.commands_accepted > 0
+    llr = [n for entity, n in rows.items() if entity.startswith("/recognition/llr/")]
+    assert len(llr) == 8 and set(llr) == {decisions}  # every modality, at every decision
+    assert rows["/recognition/contribution"] == decisions
+    # each goal in turn (wp1, wp2, over the pad), then "every goal done"
+    assert rows["/world/current_goal"] == rows["/mission/goal"] == 3 + score.success

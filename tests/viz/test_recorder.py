@@ -217,7 +217,7 @@ def test_recording_reads_back_with_the_expected_entities(recording):
     for stream in STREAMS:
         assert rows[f"/recognition/llr/{stream}"] == 2  # one point per decision
     assert rows["/recognition/contribution"] == 2
-    assert rows["/world/goals/current"] == rows["/mission/goal"] == 3
+    assert rows["/world/current_goal"] == rows["/mission/goal"] == 3
     assert rows["/recognition/attention"] == 50
     assert rows["/recognition/scores/Null"] == 50
     assert rows["/recognition/decisions"] == 2
@@ -260,7 +260,7 @@ def views_of(recording: Path) -> set:
 
 ALWAYS = {
     ("3D", "/"),
-    ("3D", "/vehicle"),  # the follow view
+    ("3D", "/follow"),  # the follow view
     ("TextLog", "/"),
     ("TimeSeries", "/sensors/watch_left/acc"),
     ("TimeSeries", "/sensors/ring_right/gyro"),
@@ -379,7 +379,7 @@ def test_the_goal_worked_on_is_highlighted_and_logged(recording):
     centres = [
         c.to_record_batch().column("Ellipsoids3D:centers").to_pylist()
         for c in chunks_of(recording)
-        if c.entity_path == "/world/goals/current" and not c.is_static
+        if c.entity_path == "/world/current_goal" and not c.is_static
     ]
     flat = [row for chunk in centres for row in chunk]
     assert flat == [[[3.0, 0.0, 1.5]], [[-3.0, -3.0, 1.0]], []]  # cleared at the end
