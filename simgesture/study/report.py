@@ -8,7 +8,7 @@ same scenarios and seeds, then by the safety events they caused.
 from __future__ import annotations
 
 import math
-from collections import defaultdict
+from collections import Counter, defaultdict
 from collections.abc import Iterable
 from dataclasses import dataclass
 from functools import lru_cache
@@ -65,6 +65,25 @@ def read_condition(text: str) -> Condition | None:
         return Condition.parse(text, require_files=False)
     except ValueError:
         return None
+
+
+def short_names(conditions: Iterable[str]) -> dict[str, str]:
+    """A name to show for each condition: a file named by its name alone (``model:x.onnx``)
+    where no other condition's file has that name; every other condition as it is."""
+
+    def short(text: str) -> str:
+        parsed = read_condition(text)
+        if parsed is None or parsed.recognizer.path is None:
+            return text
+        rule = f"+{parsed.rule}" if parsed.rule else ""
+        return f"{parsed.recognizer.kind}:{parsed.recognizer.path.name}{rule}"
+
+    names = {text: short(text) for text in set(conditions)}
+    counts = Counter(names.values())
+    return {
+        text: name if counts[name] == 1 and (name == text or name not in names) else text
+        for text, name in names.items()
+    }
 
 
 def nominal_accuracy(condition: str) -> float | None:
@@ -531,7 +550,11 @@ def _safety_section(rows: list[Row], scenarios: list[str]) -> list[str]:
 
 def write_report(rows: list[Row], out: Path) -> Path:
     """``out/report.md`` with its figures beside it, each as PNG and SVG: ``success``,
-    ``time`` (time to complete) and ``accuracy`` (against the measured accuracy)."""
+    ``time`` (time to complete) and ``accuracy`` (against the measured accuracy). A
+    condition naming a file is shown by the file's name where that is unambiguous."""
+    names = short_names(r["condition"] for r in rows)
+    renamed = {full: name for full, name in names.items() if name != full}
+    rows = [{**r, "condition": names[r["condition"]]} for r in rows]
     scenarios = sorted({r["scenario"] for r in rows})
     conditions = sorted(
         {r["condition"] for r in rows if not is_swap(r["condition"])},
@@ -553,6 +576,11 @@ def write_report(rows: list[Row], out: Path) -> Path:
         )
         + (f" Decision rule: {', '.join(rules)}." if rules else ""),
         "",
+        *(
+            [f"- `{name}`: `{full}`" for full, name in sorted(renamed.items())] + [""]
+            if renamed
+            else []
+        ),
     ]
     if conditions:
         _figure_success(rows, conditions, scenarios, out / "success.png")

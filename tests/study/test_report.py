@@ -3,7 +3,7 @@
 import math
 
 from simgesture.missions.scoring import SCORE_FIELDS
-from simgesture.study.report import measured_accuracy, write_report
+from simgesture.study.report import measured_accuracy, short_names, write_report
 
 
 def row(scenario, condition, seed, success, time=None, accuracy=1.0, **terms):
@@ -103,3 +103,19 @@ def test_measured_accuracy_leaves_out_runs_without_one():
     ]
     assert measured_accuracy(rows) == (0.75, 0.25, 2)
     assert math.isnan(measured_accuracy([])[0])
+
+
+def test_a_condition_naming_a_file_is_shown_by_the_file_s_name_where_unambiguous(tmp_path):
+    onnx, pt = "model:/runs/deploy/compact.onnx", "model:/runs/a/checkpoint.pt+evidence"
+    twins = "model:/runs/b/checkpoint.pt"  # shares its file name with no other: shortened
+    ambiguous = ["confusion:/x/m.csv", "confusion:/y/m.csv"]
+    names = short_names([onnx, pt, twins, *ambiguous, "oracle", "accuracy:0.7"])
+    assert names[onnx] == "model:compact.onnx"
+    assert names[pt] == "model:checkpoint.pt+evidence" and names[twins] == "model:checkpoint.pt"
+    assert [names[c] for c in ambiguous] == ambiguous  # the same short name: kept whole
+    assert names["oracle"] == "oracle" and names["accuracy:0.7"] == "accuracy:0.7"
+    rows = [row("quad", onnx, s, True, 50.0) for s in range(2)]
+    report = write_report(rows + table(), tmp_path).read_text()
+    assert f"- `model:compact.onnx`: `{onnx}`" in report  # the full spelling, once
+    assert line(report, "quad", "100 %")  # the tables carry the short name
+    assert "| model:compact.onnx |" in report and f"| {onnx} |" not in report
