@@ -342,10 +342,10 @@ class Commander:
             if quad:  # fly along the line to the operator, whatever the heading
                 forward = along * math.cos(heading_error)
                 lateral = along * math.sin(heading_error)
-            else:  # the rover turns toward (or away from) the operator while driving
+            else:  # the rover turns toward (or away from) the operator and drives forward
                 facing = heading_error if along >= 0 else wrap_angle(heading_error + math.pi)
                 turn = max(-s.turn_rate, min(s.turn_rate, 1.5 * facing))
-                forward = along * max(0.0, math.cos(facing))
+                forward = abs(along) * max(0.0, math.cos(facing))
         elif m in (Command.HAZARD_LEFT, Command.HAZARD_RIGHT):
             away = -1.0 if m is Command.HAZARD_LEFT else 1.0
             if quad:

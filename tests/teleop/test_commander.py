@@ -157,6 +157,21 @@ def test_come_close_stops_at_the_standoff_distance():
     assert all(abs(v) < 1e-9 for v in settle(c, near)[:3])
 
 
+@pytest.mark.parametrize("gesture", [Gesture.MOVE_AWAY, Gesture.FOLLOW], ids=lambda g: g.label)
+def test_the_rover_backs_off_by_turning_away_and_driving_forward(gesture):
+    # 2 m east of the operator: Move Away, and Follow (closer than its 3 m), open the gap
+    c = Commander("rover", CommanderSettings(policy=Policy.LATCHED), operator_xy=(0.0, 0.0))
+    facing_away = VehicleState((2.0, 0.0, 0.08), 0.0, DriveMode.ENABLED, False, True)
+    c.on_gesture(0.0, gesture, facing_away)
+    v, omega = settle(c, facing_away)
+    assert v > 0.1 and abs(omega) < 1e-9  # forward, east: away from the operator
+    c = Commander("rover", CommanderSettings(policy=Policy.LATCHED), operator_xy=(0.0, 0.0))
+    facing_them = VehicleState((2.0, 0.0, 0.08), math.pi, DriveMode.ENABLED, False, True)
+    c.on_gesture(0.0, gesture, facing_them)
+    v, omega = settle(c, facing_them)
+    assert abs(v) < 1e-9 and abs(omega) > 0.1  # it turns round first, never closes in
+
+
 def test_motion_is_rejected_until_the_vehicle_flies():
     c = Commander("quadrotor")
     events, _ = c.on_gesture(0.0, Gesture.STRAIGHT, LANDED)
