@@ -132,7 +132,7 @@ def _run(args: argparse.Namespace) -> int:
     from simgesture.missions.episode import run_scenario
     from simgesture.missions.options import RunOptions
     from simgesture.missions.scenario import load_scenario
-    from simgesture.recognition.online import mission_threads
+    from simgesture.recognition.threads import torch_threads
 
     scenario = load_scenario(_scenario_file(args.scenario))
     out = Path(args.out) if args.out else Path("runs") / scenario.name
@@ -148,7 +148,7 @@ def _run(args: argparse.Namespace) -> int:
         camera_fps=0.0 if args.no_camera else args.camera_fps,
     )
     try:
-        with mission_threads():  # as a study's workers run
+        with torch_threads():  # one, as a study's workers run
             score = run_scenario(scenario, options, progress)
     finally:
         progress.close()

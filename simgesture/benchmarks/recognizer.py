@@ -39,8 +39,7 @@ import math
 import statistics
 import tempfile
 import time
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -51,6 +50,7 @@ from torch.utils.flop_counter import FlopCounterMode
 from simgesture.recognition.config import BASELINE, FUSIONS, NAMED_CONFIGS, named_config
 from simgesture.recognition.encoders import StreamShape
 from simgesture.recognition.model import GestureRecognizer
+from simgesture.recognition.threads import torch_threads
 
 CLASSES = 20
 BATCH = 32  # training batch size, as TrainSettings
@@ -80,16 +80,6 @@ def random_inputs(
     return [torch.randn(batch, s.length, s.channels, generator=generator) for s in streams]
 
 
-@contextmanager
-def _threads(count: int) -> Iterator[None]:
-    previous = torch.get_num_threads()
-    torch.set_num_threads(count)
-    try:
-        yield
-    finally:
-        torch.set_num_threads(previous)
-
-
 def flops_per_window(
     model: GestureRecognizer, inputs: list[torch.Tensor], sequential: bool
 ) -> float:
@@ -114,7 +104,7 @@ def best_per_call(
     best repeat counts. The runners alternate within a repeat, so drift hits all alike."""
     calls: dict[str, int] = {}
     best = dict.fromkeys(runners, math.inf)
-    with _threads(1), torch.inference_mode():
+    with torch_threads(1), torch.inference_mode():
         for name, run in runners.items():
             times = []
             for _ in range(warmup):
@@ -195,7 +185,7 @@ def train_step_seconds(
         loss.backward()
         optimiser.step()
 
-    with _threads(threads):
+    with torch_threads(threads):
         start = time.perf_counter()
         step()
         if time.perf_counter() - start > slow_step_s:

@@ -15,8 +15,7 @@ from __future__ import annotations
 
 import csv
 from collections import deque
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -34,33 +33,6 @@ from simgesture.recognition.decision import (
 from simgesture.recognition.evidence import EvidenceRule
 from simgesture.streams.types import StreamChunk
 from simgesture.vocabulary import GESTURES, Gesture
-
-MISSION_THREADS = 1
-"""Torch threads for a process that runs missions. A mission classifies one window at a time,
-where more threads only contend, with each other and with any process beside them (a window
-took 80 ms on 2 threads with the other core busy, 6.5 ms on one); and one thread gives every
-process, a study's workers or ``simgesture run``, the same numbers."""
-
-
-def use_mission_threads() -> None:
-    """Set torch to ``MISSION_THREADS`` for this process (a study's worker)."""
-    import torch
-
-    torch.set_num_threads(MISSION_THREADS)
-
-
-@contextmanager
-def mission_threads() -> Iterator[None]:
-    """``MISSION_THREADS`` torch threads inside the block, the caller's again after it."""
-    import torch
-
-    before = torch.get_num_threads()
-    torch.set_num_threads(MISSION_THREADS)
-    try:
-        yield
-    finally:
-        torch.set_num_threads(before)
-
 
 if TYPE_CHECKING:
     from simgesture.recognition.deployed import OnnxRecognizer
