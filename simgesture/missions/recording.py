@@ -109,10 +109,6 @@ class EpisodeRecording:
         self._next_skeleton = 0.0
         self._next_score = 0.0
         self._steps: list[tuple[float, np.ndarray, np.ndarray, list[float]]] = []
-        self._chunks: list[StreamChunk] = []
-        self._verdicts: list = []
-        self._decisions: list[tuple[float, str, float, float, np.ndarray | None]] = []
-        self._events: list = []
         self._setpoint_names = (
             ["vx", "vy", "vz", "yaw_rate"]
             if scenario.vehicle == Vehicle.QUADROTOR
@@ -155,18 +151,82 @@ class EpisodeRecording:
         camera_image,
     ) -> None:
         """Everything since the last hop, sent on to the recorder."""
-        self._chunks.extend(chunks)
-        if decision.verdict is not None:
-            self._verdicts.append((t, decision.verdict))
-        if decision.gesture is not None:
-            self._decisions.append(
-                (t, decision.gesture.label, *self._confidence(decision), self._llr(decision))
-            )
-        self._events.extend(events)
         if t >= self._next_camera:
             self.recorder.camera(t, camera_image())
             self._next_camera = t + self.camera_period
-        self._send(t, source)
+        self._send_steps()
+        self._send_sensors(chunks)
+        if decision.verdict is not None:
+            self._send_verdict(t, decision.verdict)
+        if decision.gesture is not None:
+            self._send_decision(t, decision)
+        if events:
+            self._send_events(events)
+        self._send_skeleton(t, source)
+
+    def _send_steps(self) -> None:
+        """The control steps since the last hop: poses and set-points."""
+        if not self._steps:
+            return
+        times = np.array([s[0] for s in self._steps])
+        positions = np.array([s[1] for s in self._steps])
+        self.recorder.vehicle(times, positions, np.array([s[2] for s in self._steps]))
+        actions = np.array([s[3] for s in self._steps])
+        self.recorder.setpoints(times, actions, self._setpoint_names)
+        self._steps.clear()
+
+    def _send_sensors(self, chunks: list[StreamChunk]) -> None:
+        by_stream: dict[str, list[StreamChunk]] = {}
+        for chunk in chunks:
+            by_stream.setdefault(chunk.stream_id, []).append(chunk)
+        for stream_id, parts in by_stream.items():
+            times = np.concatenate([c.start + np.arange(len(c.values)) / c.rate_hz for c in parts])
+            values = np.concatenate([c.values for c in parts])
+            columns, unit = sensor_columns(modality_of(stream_id), values.shape[1])
+            self.recorder.sensors(stream_id, times, values, columns, unit)
+
+    def _send_verdict(self, t: float, verdict) -> None:
+        """One window's class scores, Null score and attention weights (where it has them)."""
+        attention = None if verdict.attention is None else np.asarray(verdict.attention)[None]
+        self.recorder.recognition(
+            np.array([t]),
+            np.asarray(verdict.scores)[None],
+            self.classes,
+            attention,
+            self.stream_ids if attention is not None else (),
+            None if verdict.null is None else np.array([verdict.null], dtype=float),
+        )
+
+    def _send_decision(self, t: float, decision) -> None:
+        """A decided gesture, its confidence and (LLR fusion) each modality's LLR for it."""
+        probability, score = self._confidence(decision)
+        llr = self._llr(decision)
+        self.recorder.decisions(
+            np.array([t]),
+            [decision.gesture.label],
+            [probability],
+            [score],
+            None if llr is None else llr[None],
+            self.stream_ids,
+        )
+
+    def _send_events(self, events: list) -> None:
+        self.recorder.events(
+            np.array([e.time for e in events]),
+            [e.kind for e in events],
+            [
+                f"{e.gesture or '-'} -> {e.command or '-'}" + (f": {e.reason}" if e.reason else "")
+                for e in events
+            ],
+        )
+
+    def _send_skeleton(self, t: float, source: SyntheticSource) -> None:
+        """The operator's arms at ``SKELETON_HZ`` up to ``t``."""
+        times = np.arange(self._next_skeleton, t + 1e-9, 1.0 / SKELETON_HZ)
+        if len(times):
+            world = rotate(self._operator_rotation, source.skeleton(times))
+            self.recorder.operator(times, world + self._operator_offset, SKELETON_BONES)
+            self._next_skeleton = times[-1] + 1.0 / SKELETON_HZ
 
     def _confidence(self, decision) -> tuple[float, float]:
         """The decided class's probability and score in the window behind the decision."""
@@ -183,71 +243,6 @@ class EpisodeRecording:
             return None
         return np.asarray(verdict.llr)[:, self.classes.index(label)]
 
-    def _send(self, t: float, source: SyntheticSource) -> None:
-        r = self.recorder
-        if self._steps:
-            times = np.array([s[0] for s in self._steps])
-            r.vehicle(
-                times, np.array([s[1] for s in self._steps]), np.array([s[2] for s in self._steps])
-            )
-            r.setpoints(times, np.array([s[3] for s in self._steps]), self._setpoint_names)
-            self._steps.clear()
-        by_stream: dict[str, list[StreamChunk]] = {}
-        for chunk in self._chunks:
-            by_stream.setdefault(chunk.stream_id, []).append(chunk)
-        for stream_id, parts in by_stream.items():
-            times = np.concatenate([c.start + np.arange(len(c.values)) / c.rate_hz for c in parts])
-            values = np.concatenate([c.values for c in parts])
-            columns, unit = sensor_columns(modality_of(stream_id), values.shape[1])
-            r.sensors(stream_id, times, values, columns, unit)
-        self._chunks.clear()
-        if self._verdicts:
-            verdicts = [v for _, v in self._verdicts]
-            attention = (
-                None if verdicts[0].attention is None else np.stack([v.attention for v in verdicts])
-            )
-            null = (
-                None
-                if verdicts[0].null is None
-                else np.array([v.null for v in verdicts], dtype=float)
-            )
-            r.recognition(
-                np.array([t for t, _ in self._verdicts]),
-                np.stack([v.scores for v in verdicts]),
-                self.classes,
-                attention,
-                self.stream_ids if attention is not None else (),
-                null,
-            )
-            self._verdicts.clear()
-        if self._decisions:
-            llr = [d[4] for d in self._decisions]
-            r.decisions(
-                np.array([d[0] for d in self._decisions]),
-                [d[1] for d in self._decisions],
-                [d[2] for d in self._decisions],
-                [d[3] for d in self._decisions],
-                None if any(x is None for x in llr) else np.stack(llr),
-                self.stream_ids,
-            )
-            self._decisions.clear()
-        if self._events:
-            r.events(
-                np.array([e.time for e in self._events]),
-                [e.kind for e in self._events],
-                [
-                    f"{e.gesture or '-'} -> {e.command or '-'}"
-                    + (f": {e.reason}" if e.reason else "")
-                    for e in self._events
-                ],
-            )
-            self._events.clear()
-        times = np.arange(self._next_skeleton, t + 1e-9, 1.0 / SKELETON_HZ)
-        if len(times):
-            world = rotate(self._operator_rotation, source.skeleton(times))
-            r.operator(times, world + self._operator_offset, SKELETON_BONES)
-            self._next_skeleton = times[-1] + 1.0 / SKELETON_HZ
-
     def scores(self, t: float, terms: dict[str, float]) -> None:
         if t >= self._next_score:
             self.recorder.scores(np.array([t]), {k: np.array([v]) for k, v in terms.items()})
@@ -257,7 +252,8 @@ class EpisodeRecording:
         self.recorder.photo(t, image, name)
 
     def close(self, t: float, source: SyntheticSource) -> None:
-        self._send(t, source)
+        self._send_steps()
+        self._send_skeleton(t, source)
         self.recorder.close()
 
 
