@@ -18,27 +18,19 @@ def record(name, out, seed=0):
     )
 
 
+def rrd(command: str, *runs) -> subprocess.CompletedProcess:
+    """``rerun rrd COMMAND`` on the recordings of the runs in these folders."""
+    files = [str(run / "recording.rrd") for run in runs]
+    return subprocess.run([RERUN, "rrd", command, *files], capture_output=True, text=True)
+
+
 def test_recordings_verify_and_the_same_seed_records_the_same_run(tmp_path):
     first = record("rover_delivery", tmp_path / "a")
     second = record("rover_delivery", tmp_path / "b")
     for run in ("a", "b"):
-        verified = subprocess.run(
-            [RERUN, "rrd", "verify", str(tmp_path / run / "recording.rrd")],
-            capture_output=True,
-            text=True,
-        )
+        verified = rrd("verify", tmp_path / run)
         assert verified.returncode == 0, verified.stderr
-    compared = subprocess.run(
-        [
-            RERUN,
-            "rrd",
-            "compare",
-            str(tmp_path / "a" / "recording.rrd"),
-            str(tmp_path / "b" / "recording.rrd"),
-        ],
-        capture_output=True,
-        text=True,
-    )
+    compared = rrd("compare", tmp_path / "a", tmp_path / "b")
     assert compared.returncode == 0, compared.stdout + compared.stderr
     assert {k: v for k, v in first.to_dict().items() if k != "wall_time_s"} == {
         k: v for k, v in second.to_dict().items() if k != "wall_time_s"
@@ -48,18 +40,7 @@ def test_recordings_verify_and_the_same_seed_records_the_same_run(tmp_path):
 def test_a_different_seed_records_a_different_run(tmp_path):
     record("rover_delivery", tmp_path / "a", seed=0)
     record("rover_delivery", tmp_path / "c", seed=1)
-    compared = subprocess.run(
-        [
-            RERUN,
-            "rrd",
-            "compare",
-            str(tmp_path / "a" / "recording.rrd"),
-            str(tmp_path / "c" / "recording.rrd"),
-        ],
-        capture_output=True,
-        text=True,
-    )
-    assert compared.returncode != 0
+    assert rrd("compare", tmp_path / "a", tmp_path / "c").returncode != 0
 
 
 def test_a_model_run_records_each_decision_s_llrs_and_each_goal(tmp_path):
