@@ -163,6 +163,7 @@ class Episode:
             self.progress.pending_goal,
             t,
             wall,
+            hop_s=self.recognizer.hop_s,
             recognizer=str(self.recognizer_choice),
             rule=self.recognizer.settings.rule,
             seed=self.seed,

@@ -69,7 +69,9 @@ class MissionSpec:
 
 @dataclass(frozen=True)
 class SuccessSpec:
-    require_all_goals: bool = True
+    """What a finished mission (every goal done, the vehicle landed and disarmed or stopped)
+    must also keep to for success; any safety event fails it too (``missions.scoring``)."""
+
     max_collisions: int = 0
     max_geofence_breaches: int = 0
     min_operator_distance: float = 1.0  # m
@@ -303,7 +305,13 @@ def _scenario(data: dict[str, Any], path: str) -> Scenario:
             )
     if mission.land_on and mission.land_on not in {p.name for p in world.landing_pads}:
         raise ValueError(f"mission.land_on: no landing pad named {mission.land_on!r}")
-    success = _dataclass_from(SuccessSpec, data.get("success", {}), "success")
+    success_table = data.get("success", {})
+    if isinstance(success_table, dict) and "require_all_goals" in success_table:
+        raise ValueError(
+            "success.require_all_goals: no longer a setting (it had no effect): a mission "
+            "succeeds only with every goal done; remove the key"
+        )
+    success = _dataclass_from(SuccessSpec, success_table, "success")
     checks.check_numbers("success", success)
     policy = _typed(data.get("policy", "momentary"), str, "policy")
     try:

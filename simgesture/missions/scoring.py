@@ -12,7 +12,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from simgesture.recognition.decision import ATTRIBUTION_S
+from simgesture.recognition.crediting import CREDIT_S, credit, hop_grid, null_minutes
+from simgesture.recognition.decision import DecisionSettings
 from simgesture.streams.types import Segment
 from simgesture.vocabulary import NULL_LABEL, Gesture
 
@@ -108,11 +109,6 @@ def unintended_commands(trace: Trace) -> int:
     return sum(1 for _, decided, intended in trace.accepted if decided != intended)
 
 
-def false_activations(trace: Trace) -> int:
-    """Accepted commands while the operator performed no gesture at all."""
-    return sum(1 for _, _, intended in trace.accepted if intended is None)
-
-
 def safety_events(trace: Trace, kind: str) -> int:
     """How many unintended commands of a dangerous ``kind`` were accepted."""
     return sum(1 for _, k in trace.safety_events if k == kind)
@@ -151,125 +147,155 @@ def photos_on_target(trace: Trace) -> int:
 # "Accepted" here means the recogniser decided the gesture (a Decision with a gesture), not
 # that the commander obeyed it: recall measures the recogniser in the loop, and a decision the
 # commander ignores (a repeat, "already started") still shows the gesture was recognised.
+# Which gesture each decision was about is ``recognition.crediting``'s rule, the one offline
+# replay uses too.
 
 
 @dataclass(frozen=True)
 class GestureOutcomes:
     """How the recogniser answered the deliberate (non-Null) gestures of one run.
 
-    Each gesture instance counts once: as accepted as intended when any decision attributed to
-    it named it, else as accepted as another command when some decision was attributed to it,
-    else as missed. A decision attributed to no instance is a false activation."""
+    Each gesture instance counts once, in one of three: *accepted as another command* when
+    some decision credited to it named another command (even if the right one followed: that
+    one is also *corrected*), else *accepted as intended* when one named it, else *missed*.
+    Every decision credited to a gesture of another class is a *misreading*; a decision
+    credited to no gesture is a *false activation*."""
 
     performed: int
-    accepted_intended: int
-    accepted_other: int
+    accepted_intended: int  # named right, never wrong
+    accepted_other: int  # named wrong at least once
+    corrected: int  # of accepted_other: named right too
     missed: int
-    false_activations: int
-    null_minutes: float  # run time inside no gesture segment
+    misreadings: int  # decisions credited to a gesture of another class
+    false_activations: int  # decisions credited to no gesture
+    null_minutes: float  # hop time outside every credit span (``crediting.null_minutes``)
     latencies_from_end: tuple[float, ...]  # gesture end -> first intended decision, s (< 0:
     # decided before the operator finished)
+    edit_distance: int  # Levenshtein distance, the decided commands against the performed
 
     @property
     def recall(self) -> float:
-        """Intended-accepted / performed: 0 when nothing was recognised, NaN when nothing was
-        performed."""
-        return self.accepted_intended / self.performed if self.performed else math.nan
+        """Gestures decided as intended (corrected ones too) / performed: 0 when nothing was
+        recognised, NaN when nothing was performed."""
+        hits = self.accepted_intended + self.corrected
+        return hits / self.performed if self.performed else math.nan
 
     @property
     def false_activations_per_null_minute(self) -> float:
         return self.false_activations / self.null_minutes if self.null_minutes > 0 else math.nan
 
     @property
+    def false_activations_per_null_hour(self) -> float:
+        return 60.0 * self.false_activations_per_null_minute
+
+    @property
     def median_latency_from_end(self) -> float:
         return float(np.median(self.latencies_from_end)) if self.latencies_from_end else math.nan
 
+    @property
+    def p95_latency_from_end(self) -> float:
+        if not self.latencies_from_end:
+            return math.nan
+        return float(np.percentile(self.latencies_from_end, 95))
+
+    @property
+    def levenshtein_accuracy(self) -> float:
+        """1 - edit distance / performed gestures (continuous gesture recognition's figure;
+        below 0 when more is decided wrongly than was performed); NaN: none performed."""
+        return 1.0 - self.edit_distance / self.performed if self.performed else math.nan
+
 
 def deliberate_gestures(labels: Sequence[Segment]) -> list[Segment]:
-    """The operator's gesture segments, Null (idle) left out; checked to be well formed."""
-    gestures = [s for s in labels if s.label != NULL_LABEL]
+    """The operator's gesture segments in order of onset, Null (idle) left out; checked to be
+    well formed."""
+    gestures = sorted((s for s in labels if s.label != NULL_LABEL), key=lambda s: s.start)
     for segment in gestures:
         if not segment.start <= segment.end:
             raise ValueError(f"gesture segment {segment} ends before it starts")
     return gestures
 
 
-def attribute(
-    t: float, label: str, gestures: Sequence[Segment], within: float = ATTRIBUTION_S
-) -> int | None:
-    """The index of the gesture instance a decision at ``t`` is about: one being performed at
-    ``t`` or that ended at most ``within`` before it. The latest such instance of the decided
-    gesture if there is one (the recogniser is late, so it may still be deciding the previous
-    gesture while the next one starts), else the latest of any; None during Null.
-
-    The span is replay's credit span (``recognition.replay.count``), but the rule is not: there
-    a decision credits every instance of its class whose span holds it, and a wrong-class
-    decision during a gesture is a false activation; here each decision is about one instance,
-    and a wrong-class one makes that gesture's outcome "other"."""
-    candidates = [i for i, s in enumerate(gestures) if s.start <= t <= s.end + within]
-    if not candidates:
-        return None
-    same = [i for i in candidates if gestures[i].label == label]
-    return (same or candidates)[-1]
+def levenshtein(a: Sequence[str], b: Sequence[str]) -> int:
+    """The least insertions, deletions and substitutions that turn ``a`` into ``b``."""
+    previous = list(range(len(b) + 1))
+    for i, x in enumerate(a, start=1):
+        current = [i]
+        for j, y in enumerate(b, start=1):
+            current.append(min(previous[j] + 1, current[j - 1] + 1, previous[j - 1] + (x != y)))
+        previous = current
+    return previous[-1]
 
 
-def null_minutes(gestures: Sequence[Segment], end_time: float) -> float:
-    """Minutes of ``[0, end_time]`` inside no gesture segment."""
-    inside, reached = 0.0, 0.0
-    for segment in sorted(gestures, key=lambda s: s.start):
-        start, end = max(segment.start, reached), min(segment.end, end_time)
-        if end > start:
-            inside += end - start
-        reached = max(reached, end)
-    return max(0.0, end_time - inside) / 60.0
+def decided_commands(labels: Sequence[str], instances: Sequence[int]) -> list[str]:
+    """The command sequence the decisions give: a decision that repeats the one before it
+    (the same command, about the same gesture instance) is the same command held, not another."""
+    sequence, last = [], None
+    for label, instance in zip(labels, instances, strict=True):
+        if instance < 0 or (label, instance) != last:
+            sequence.append(label)
+        last = (label, instance)
+    return sequence
 
 
 def gesture_outcomes(
     labels: Sequence[Segment],
     decisions: Sequence[tuple[float, str]],
     end_time: float,
-    within: float = ATTRIBUTION_S,
+    within: float = CREDIT_S,
+    hop_s: float = DecisionSettings.hop_s,
 ) -> GestureOutcomes:
-    """Score the recogniser's ``decisions`` ((time, gesture label)) against the operator's
-    ``labels`` over a run that ended at ``end_time``.
+    """Score the recogniser's ``decisions`` ((time, gesture label), in time order) against the
+    operator's ``labels`` over a run that ended at ``end_time``, decided every ``hop_s``.
 
     A gesture counts as performed once it has ended by ``end_time`` (the one cut off by a
-    time-out had no fair chance) or once a decision was attributed to it."""
+    time-out had no fair chance) or once a decision was credited to it."""
     if end_time < 0 or within < 0:
         raise ValueError(f"end_time and within must be >= 0, got {end_time} and {within}")
     gestures = deliberate_gestures(labels)
-    heard: dict[int, list[tuple[float, str]]] = {}
-    false_activations = 0
     for t, label in decisions:
         if label == NULL_LABEL:
             raise ValueError(f"a decision at {t} s names {NULL_LABEL!r}, which is no command")
-        index = attribute(t, label, gestures, within)
-        if index is None:
-            false_activations += 1
-        else:
-            heard.setdefault(index, []).append((t, label))
-    intended = other = missed = 0
+    names = sorted({s.label for s in gestures} | {label for _, label in decisions})
+    index = {name: i for i, name in enumerate(names)}
+    onsets = np.array([s.start for s in gestures], dtype=float)
+    ends = np.array([s.end for s in gestures], dtype=float)
+    times = np.array([t for t, _ in decisions], dtype=float)
+    credited = credit(
+        times,
+        np.array([index[label] for _, label in decisions], dtype=int),
+        onsets,
+        ends,
+        np.array([index[s.label] for s in gestures], dtype=int),
+        within,
+    )
+    heard = set(credited.instance.tolist())
+    performed = [g for g in range(len(gestures)) if ends[g] <= end_time or g in heard]
+    intended = other = corrected = missed = 0
     latencies = []
-    for index, segment in enumerate(gestures):
-        answers = heard.get(index, [])
-        if not answers and segment.end > end_time:
-            continue
-        right = [t for t, label in answers if label == segment.label]
-        if right:
-            intended += 1
-            latencies.append(min(right) - segment.end)
-        elif answers:
+    for g in performed:
+        mine = credited.instance == g
+        right, wrong = mine & credited.hit, mine & ~credited.hit
+        if right.any():
+            latencies.append(float(times[right].min() - ends[g]))
+        if wrong.any():
             other += 1
+            corrected += bool(right.any())
+        elif right.any():
+            intended += 1
         else:
             missed += 1
+    sequence = decided_commands([label for _, label in decisions], credited.instance.tolist())
     return GestureOutcomes(
-        intended + other + missed,
-        intended,
-        other,
-        missed,
-        false_activations,
-        null_minutes(gestures, end_time),
-        tuple(latencies),
+        performed=len(performed),
+        accepted_intended=intended,
+        accepted_other=other,
+        corrected=corrected,
+        missed=missed,
+        misreadings=int(credited.misreading.sum()),
+        false_activations=int(credited.false_activation.sum()),
+        null_minutes=null_minutes(hop_grid(end_time, hop_s), onsets, ends, hop_s, within),
+        latencies_from_end=tuple(latencies),
+        edit_distance=levenshtein([gestures[g].label for g in performed], sequence),
     )
 
 
@@ -298,17 +324,25 @@ class MissionScore:
     photos_taken: int
     photos_on_target: int
     unintended_commands: int  # accepted commands the operator did not intend
-    false_activations_during_null: int  # accepted commands while no gesture was performed
     recognition_accuracy: float  # intended share of the accepted commands; NaN: none
     mean_latency_from_onset_s: float  # gesture onset -> its first accepted command, s
     commands_accepted: int
     gestures_performed: int  # the operator's deliberate gestures (``GestureOutcomes``)
-    gestures_accepted_intended: int
-    gestures_accepted_other: int
-    gestures_missed: int
-    recall: float  # accepted as intended / performed; NaN: none performed
-    false_activations_per_null_minute: float  # decisions about no gesture, per Null minute
+    gestures_accepted_intended: int  # decided as intended, never as another command
+    gestures_accepted_other: int  # decided as another command at least once
+    gestures_corrected: int  # of those, decided as intended too
+    gestures_missed: int  # never decided
+    misreadings: int  # decisions credited to a gesture of another class
+    recall: float  # decided as intended (corrected too) / performed; NaN: none performed
+    false_activations: int  # decisions credited to no gesture (``recognition.crediting``)
+    null_time_s: float  # time outside every gesture and its credited tail
+    false_activations_per_null_minute: float  # NaN: no Null time
+    false_activations_per_null_hour: float
     median_latency_from_end_s: float  # gesture end -> first intended decision, s (< 0: early)
+    p95_latency_from_end_s: float
+    levenshtein_accuracy: float  # 1 - edit distance / performed, decided commands in order
+    command_edit_distance: int  # substitutions, insertions and deletions
+    latencies_from_end_s: tuple[float, ...]  # each decided gesture's, in order of onset
     airborne_disarm_attempts: int  # unintended engine cuts accepted in the air
     unintended_brake_releases: int
     pending_goal: str | None  # the goal worked on when it ended; None: all done
@@ -325,10 +359,24 @@ SCORE_FIELDS = tuple(f.name for f in fields(MissionScore))
 SCORE_TERMS = SCORE_FIELDS[SCORE_FIELDS.index("seed") + 1 :]  # the fields after the run's name
 
 
+def safety_violations(score: MissionScore) -> list[str]:
+    """The safety events of a run, each of which fails it: engine cuts commanded in the air,
+    brake releases the operator did not give."""
+    return [
+        text
+        for count, text in (
+            (score.airborne_disarm_attempts, "engine cuts commanded in the air"),
+            (score.unintended_brake_releases, "unintended brake releases"),
+        )
+        if count > 0
+        for text in [f"{count} {text}"]
+    ]
+
+
 def failure_reason(score: MissionScore, criteria: SuccessSpec, time_limit_s: float) -> str:
-    """Why a mission failed, in one line, from its score terms and success criteria: how it
-    ended (time-out and the goal then pending), the gestures the recogniser missed, and every
-    criterion or safety rule it broke."""
+    """Why a mission failed, in one line, from its score terms and success criteria: the
+    safety events first (each fails a mission), then how it ended (time-out and the goal then
+    pending), the gestures the recogniser missed, and every criterion it broke."""
     ended = "timed out" if score.sim_time_s >= time_limit_s - 1e-9 else "the episode ended early"
     pending = score.pending_goal
     if score.time_to_complete_s is not None:
@@ -347,6 +395,7 @@ def failure_reason(score: MissionScore, criteria: SuccessSpec, time_limit_s: flo
         f"{score.gestures_missed} of {score.gestures_performed} gestures "
         f"missed, {score.gestures_accepted_other} read as another command"
     )
+    parts = safety_violations(score) + parts
     broken = [
         (score.collisions > criteria.max_collisions, f"{score.collisions} collisions"),
         (
@@ -357,14 +406,6 @@ def failure_reason(score: MissionScore, criteria: SuccessSpec, time_limit_s: flo
             score.closest_operator_distance_m < criteria.min_operator_distance,
             f"too close to the operator ({score.closest_operator_distance_m:.2f} m < "
             f"{criteria.min_operator_distance:g} m)",
-        ),
-        (
-            score.airborne_disarm_attempts > 0,
-            f"{score.airborne_disarm_attempts} engine cuts commanded in the air",
-        ),
-        (
-            score.unintended_brake_releases > 0,
-            f"{score.unintended_brake_releases} unintended brake releases",
         ),
     ]
     parts += [text for fired, text in broken if fired]
@@ -391,25 +432,28 @@ def mission_score(
     pending_goal: str | None,
     t: float,
     wall: float,
+    hop_s: float = DecisionSettings.hop_s,
     **run: Any,
 ) -> MissionScore:
     """The mission's score at sim time ``t``: ``performed`` the operator's gesture segments,
-    ``route`` the goals' positions in order, ``run`` the run's scenario-independent fields
-    (recognizer, rule, seed)."""
+    ``route`` the goals' positions in order, ``hop_s`` the decision rule's hop, ``run`` the
+    run's scenario-independent fields (recognizer, rule, seed)."""
     goals_total = len(s.mission.waypoints) + len(s.mission.photo_targets)
     collisions, breaches = trace.collisions.count, trace.breaches.count
     closest = min(trace.operator_distances) if trace.operator_distances else math.inf
     finished = trace.finished_at is not None
+    airborne_disarms = safety_events(trace, "airborne_disarm_attempt")
+    brake_releases = safety_events(trace, "unintended_brake_release")
     success = (
-        finished
+        finished  # every goal done, the vehicle landed and disarmed / stopped
         and collisions <= s.success.max_collisions
         and breaches <= s.success.max_geofence_breaches
         and closest >= s.success.min_operator_distance
-        and (len(trace.goal_times) == goals_total or not s.success.require_all_goals)
+        and airborne_disarms == brake_releases == 0
     )
     start = trace.positions[0] if trace.positions else (0.0, 0.0, 0.0)
     shortest = shortest_path(start, route)
-    gestures = gesture_outcomes(performed, trace.decided, t)
+    gestures = gesture_outcomes(performed, trace.decided, t, hop_s=hop_s)
     score = MissionScore(
         scenario=s.name,
         **run,
@@ -425,19 +469,27 @@ def mission_score(
         photos_taken=len(trace.photos),
         photos_on_target=photos_on_target(trace),
         unintended_commands=unintended_commands(trace),
-        false_activations_during_null=false_activations(trace),
         recognition_accuracy=recognition_accuracy(trace),
         mean_latency_from_onset_s=decision_latency(trace),
         commands_accepted=len(trace.accepted),
         gestures_performed=gestures.performed,
         gestures_accepted_intended=gestures.accepted_intended,
         gestures_accepted_other=gestures.accepted_other,
+        gestures_corrected=gestures.corrected,
         gestures_missed=gestures.missed,
+        misreadings=gestures.misreadings,
         recall=gestures.recall,
+        false_activations=gestures.false_activations,
+        null_time_s=60.0 * gestures.null_minutes,
         false_activations_per_null_minute=gestures.false_activations_per_null_minute,
+        false_activations_per_null_hour=gestures.false_activations_per_null_hour,
         median_latency_from_end_s=gestures.median_latency_from_end,
-        airborne_disarm_attempts=safety_events(trace, "airborne_disarm_attempt"),
-        unintended_brake_releases=safety_events(trace, "unintended_brake_release"),
+        p95_latency_from_end_s=gestures.p95_latency_from_end,
+        levenshtein_accuracy=gestures.levenshtein_accuracy,
+        command_edit_distance=gestures.edit_distance,
+        latencies_from_end_s=gestures.latencies_from_end,
+        airborne_disarm_attempts=airborne_disarms,
+        unintended_brake_releases=brake_releases,
         pending_goal=pending_goal,
         sim_time_s=t,
         wall_time_s=wall,

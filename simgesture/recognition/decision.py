@@ -17,12 +17,6 @@ import numpy as np
 
 from simgesture.vocabulary import GESTURES, Gesture
 
-# The recogniser is late: a decision at most this long after a gesture ends is still about that
-# gesture. Offline replay credits it (``replay.count``), the mission score attributes it
-# (``missions.scoring.attribute``). Here, in a module without torch, so that the missions'
-# scoring (imported by the study's parent process) can share it.
-ATTRIBUTION_S = 2.0
-
 
 @dataclass(frozen=True)
 class WindowVerdict:

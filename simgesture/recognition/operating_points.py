@@ -1,23 +1,23 @@
 """Per-class margin thresholds chosen for the loop's objective, on replayed validation sessions.
 
 The objective (``Targets``): each class's deliberate gestures decided within ``credit_s`` of
-their end with recall >= ``recall``, at <= ``fa_per_min`` false activations (Null and
-wrong-class decisions) per Null minute summed over classes. That total is split into
-per-class budgets: every class gets the same share, except the classes of the dangerous
-pairs (the harmful side of each: ``DANGEROUS_CLASSES``), whose share is ``dangerous_share``
-of the others'.
+their end with recall >= ``recall``, at <= ``unwanted_per_min`` unwanted decisions (false
+activations and misreadings, ``recognition.crediting``) per Null minute summed over classes.
+That total is split into per-class budgets: every class gets the same share, except the
+classes of the dangerous pairs (the harmful side of each: ``DANGEROUS_CLASSES``), whose share
+is ``dangerous_share`` of the others'.
 
 The rule (``select_operating_points``), a coordinate search over the replayed decision rule:
 for each class in turn, the other margins held, every candidate threshold (cuts between the
 margins at which the class tops a window) is replayed, and
 - a dangerous class takes, among the thresholds within its budget, the fewest false
-  activations that reach the recall target; when none reaches it, the highest recall within
+  unwanted decisions that reach the recall target; when none reaches it, the highest recall within
   the budget (the budget is hard: recall gives way);
-- any other class takes the fewest false activations that reach the recall target; when
+- any other class takes the fewest unwanted decisions that reach the recall target; when
   none reaches it, the highest recall (recall comes first, its budget is soft);
 - ties go to the threshold nearest the middle of the tied range (the widest gap on both sides).
 Two passes, as classes interact through agreement and the refractory period. Then, while the
-total exceeds ``fa_per_min``, the non-dangerous class furthest over its budget falls back to
+total exceeds ``unwanted_per_min``, the non-dangerous class furthest over its budget falls back to
 its best point within it. Every class reports its status: "met", or which target it missed;
 a class without validation instances, or one no threshold lets through even once, keeps its
 fallback margin (nothing on the validation sessions says where to put it).
@@ -32,8 +32,8 @@ from typing import Any
 import numpy as np
 
 from simgesture.recognition.checkpoint import Recognizer
+from simgesture.recognition.crediting import CREDIT_S
 from simgesture.recognition.decision import (
-    ATTRIBUTION_S,
     DecisionSettings,
     leads,
     with_null_column,
@@ -71,22 +71,23 @@ MET = "met"
 @dataclass(frozen=True)
 class Targets:
     recall: float = 0.95  # of deliberate gestures, within credit_s of their end
-    fa_per_min: float = 0.5  # false activations per Null minute, summed over classes
+    unwanted_per_min: float = 0.5  # unwanted decisions per Null minute, summed over classes
     dangerous_share: float = 0.1  # a dangerous class's budget relative to another class's
-    credit_s: float = ATTRIBUTION_S
+    credit_s: float = CREDIT_S
     dangerous: frozenset[str] = field(default=DANGEROUS_CLASSES)
 
     def budgets(self, classes: Sequence[str]) -> np.ndarray:
-        """(N,) per-class false-activation budgets per Null minute; they sum to the total."""
+        """(N,) per-class budgets of unwanted decisions per Null minute; they sum to the
+        total."""
         weights = np.array([self.dangerous_share if c in self.dangerous else 1.0 for c in classes])
-        return self.fa_per_min * weights / weights.sum()
+        return self.unwanted_per_min * weights / weights.sum()
 
 
 @dataclass(frozen=True)
 class OperatingPoint:
     margin: float
     recall: float  # on the validation sessions; NaN without instances
-    fa_per_min: float
+    unwanted_per_min: float  # false activations and misreadings of the class per Null minute
     budget_per_min: float
     dangerous: bool
     status: str  # MET, or the target(s) missed
@@ -100,7 +101,8 @@ class OperatingPoints:
     settings: DecisionSettings  # the rule they were chosen for (margins aside)
     targets: Targets
     recall: float  # over all instances
-    fa_per_min: float  # summed over classes
+    fa_per_min: float  # false activations, summed over classes
+    unwanted_per_min: float  # false activations and misreadings, summed over classes
     null_minutes: float
     instances: int
 
@@ -125,7 +127,7 @@ class OperatingPoints:
             },
             "targets": {
                 "recall": t.recall,
-                "fa_per_min": t.fa_per_min,
+                "unwanted_per_min": t.unwanted_per_min,
                 "dangerous_share": t.dangerous_share,
                 "credit_s": t.credit_s,
                 "dangerous": sorted(t.dangerous),
@@ -133,6 +135,7 @@ class OperatingPoints:
             "validation": {
                 "recall": self.recall,
                 "fa_per_min": self.fa_per_min,
+                "unwanted_per_min": self.unwanted_per_min,
                 "null_minutes": self.null_minutes,
                 "instances": self.instances,
             },
@@ -237,20 +240,24 @@ def candidate_margins(
 
 
 def choose(
-    margins: np.ndarray, recall: np.ndarray, fa: np.ndarray, target: float, budget: float | None
+    margins: np.ndarray,
+    recall: np.ndarray,
+    unwanted: np.ndarray,
+    target: float,
+    budget: float | None,
 ) -> int:
     """Index of the chosen threshold on one class's curve (see the module docstring);
     ``budget`` None: a soft budget (recall first)."""
-    within = np.ones(len(margins), bool) if budget is None else fa <= budget + 1e-12
+    within = np.ones(len(margins), bool) if budget is None else unwanted <= budget + 1e-12
     meets = within & (recall >= target - 1e-12)
     if meets.any():
-        pool, keys = meets, (-recall, fa)  # fewest false activations, then most recall
+        pool, keys = meets, (-recall, unwanted)  # fewest unwanted decisions, then most recall
     else:
-        pool, keys = within, (fa, -recall)  # most recall, then fewest false activations
+        pool, keys = within, (unwanted, -recall)  # most recall, then fewest unwanted decisions
     order = np.lexsort(keys)  # last key first
     order = order[pool[order]]
     best = order[0]
-    tied = np.flatnonzero(pool & (fa == fa[best]) & (recall == recall[best]))
+    tied = np.flatnonzero(pool & (unwanted == unwanted[best]) & (recall == recall[best]))
     middle = (margins[tied].min() + margins[tied].max()) / 2
     return int(tied[np.argmin(np.abs(margins[tied] - middle))])
 
@@ -263,13 +270,13 @@ def _curve(
     candidates: np.ndarray,
     credit_s: float,
 ) -> tuple[np.ndarray, ...]:
-    recall, fa = np.empty(len(candidates)), np.empty(len(candidates))
+    recall, unwanted = np.empty(len(candidates)), np.empty(len(candidates))
     for i, value in enumerate(candidates):
         trial = margins.copy()
         trial[index] = value
         counts = loop_counts(sessions, with_margins(settings, trial), credit_s)
-        recall[i], fa[i] = counts.recall[index], counts.fa_per_min[index]
-    return recall, fa
+        recall[i], unwanted[i] = counts.recall[index], counts.unwanted_per_min[index]
+    return recall, unwanted
 
 
 def select_operating_points(
@@ -296,37 +303,41 @@ def select_operating_points(
     for _ in range(passes):
         for index in np.flatnonzero(instances > 0):
             candidates = candidate_margins(sessions, index, settings)
-            recall, fa = _curve(sessions, settings, margins, index, candidates, targets.credit_s)
+            recall, unwanted = _curve(
+                sessions, settings, margins, index, candidates, targets.credit_s
+            )
             if recall.max() == 0:
                 continue  # never decided at any threshold: no evidence to move its margin
             budget = budgets[index] if dangerous[index] else None
-            margins[index] = candidates[choose(candidates, recall, fa, targets.recall, budget)]
-            curves[index] = (candidates, recall, fa)
+            chosen = choose(candidates, recall, unwanted, targets.recall, budget)
+            margins[index] = candidates[chosen]
+            curves[index] = (candidates, recall, unwanted)
     counts = loop_counts(sessions, with_margins(settings, margins), targets.credit_s)
-    while counts.overall_fa_per_min > targets.fa_per_min + 1e-12:
+    while counts.overall_unwanted_per_min > targets.unwanted_per_min + 1e-12:
         over = [
-            (counts.fa_per_min[i] - budgets[i], i)
+            (counts.unwanted_per_min[i] - budgets[i], i)
             for i in curves
-            if not dangerous[i] and counts.fa_per_min[i] > budgets[i] + 1e-12
+            if not dangerous[i] and counts.unwanted_per_min[i] > budgets[i] + 1e-12
         ]
         if not over:
             break  # nothing left to give way: the total target is reported as missed
         index = max(over)[1]
-        candidates, recall, fa = curves[index]
-        margins[index] = candidates[choose(candidates, recall, fa, targets.recall, budgets[index])]
+        candidates, recall, unwanted = curves[index]
+        chosen = choose(candidates, recall, unwanted, targets.recall, budgets[index])
+        margins[index] = candidates[chosen]
         del curves[index]  # each class gives way once
         counts = loop_counts(sessions, with_margins(settings, margins), targets.credit_s)
     return _summarise(classes, margins, counts, budgets, dangerous, settings, targets)
 
 
-def _status(recall: float, fa: float, budget: float, target: float) -> str:
+def _status(recall: float, unwanted: float, budget: float, target: float) -> str:
     if np.isnan(recall):
         return "no validation instances"
     missed = [
         what
         for what, bad in (
             ("recall below target", recall < target - 1e-12),
-            ("over FA budget", fa > budget + 1e-12),
+            ("over budget", unwanted > budget + 1e-12),
         )
         if bad
     ]
@@ -344,14 +355,14 @@ def _summarise(
 ) -> OperatingPoints:
     points = {}
     for i, name in enumerate(classes):
-        recall, fa = float(counts.recall[i]), float(counts.fa_per_min[i])
+        recall, unwanted = float(counts.recall[i]), float(counts.unwanted_per_min[i])
         points[name] = OperatingPoint(
             float(margins[i]),
             recall,
-            fa,
+            unwanted,
             float(budgets[i]),
             bool(dangerous[i]),
-            _status(recall, fa, budgets[i], targets.recall),
+            _status(recall, unwanted, budgets[i], targets.recall),
         )
     return OperatingPoints(
         points,
@@ -359,6 +370,7 @@ def _summarise(
         targets,
         counts.overall_recall,
         counts.overall_fa_per_min,
+        counts.overall_unwanted_per_min,
         counts.null_minutes,
         int(counts.instances.sum()),
     )

@@ -2,15 +2,17 @@
 
 ``hop_scores`` classifies the window ending at every hop of a synchronised session in a few
 large batches; ``replay`` runs the decision rule over those scores for given per-class margins;
-``count`` scores the decisions against the session's labelled segments:
+``count`` scores the decisions against the session's labelled segments by the crediting rule
+the mission score uses (``recognition.crediting``):
 
-- a gesture *instance* (a segment of a class) is *hit* when a decision of its class falls
-  between its onset and ``credit_s`` after its end (``decision.ATTRIBUTION_S`` by default);
-- any other decision is a *false activation*: a *Null* one when no gesture is within its
-  credit span at all, a *wrong-class* one when another class's gesture is;
+- a gesture *instance* (a segment of a class) is *hit* when a decision of its class is
+  credited to it (between its onset and ``credit_s`` after its end);
+- a decision credited to a gesture of another class is a *misreading*; one credited to no
+  gesture is a *false activation*;
 - hops whose window touches a synchronisation segment or a label the recogniser does not
-  know are left out: their decisions count for nothing and their time is not Null time;
-- Null time is the hop time outside every gesture (and outside those hops): the time the
+  know are left out: a decision there may hit a gesture but is never a false activation or
+  a misreading, and their time is not Null time;
+- Null time is the hop time outside every credit span (and outside those hops): the time the
   operator gestures nothing, however little of it a densely gestured session holds.
 """
 
@@ -22,12 +24,9 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from simgesture.recognition.checkpoint import Recognizer
-from simgesture.recognition.decision import (
-    ATTRIBUTION_S,
-    AgreementRule,
-    DecisionSettings,
-    screen,
-)
+from simgesture.recognition.crediting import CREDIT_S, credit
+from simgesture.recognition.crediting import null_minutes as null_time
+from simgesture.recognition.decision import AgreementRule, DecisionSettings, screen
 from simgesture.recognition.evidence import evidence_decisions
 from simgesture.recognition.windows import WindowSettings, session_windows
 from simgesture.streams.types import Manifest, Session
@@ -111,20 +110,21 @@ def replay(hops: HopScores, settings: DecisionSettings) -> tuple[np.ndarray, np.
 
 @dataclass(frozen=True)
 class LoopCounts:
-    """Per class (by index): instances, hits, and the false activations of that class."""
+    """Per class (by index): instances, hits, and the decisions of that class that were
+    false activations or misreadings."""
 
     instances: np.ndarray  # (N,) int
     hits: np.ndarray  # (N,) int
-    null_fa: np.ndarray  # (N,) int: decisions of the class with no gesture going on
-    wrong_fa: np.ndarray  # (N,) int: decisions of the class during another class's gesture
+    false_activations: np.ndarray  # (N,) int: decisions of the class credited to no gesture
+    misreadings: np.ndarray  # (N,) int: decisions of the class credited to another's gesture
     null_minutes: float
 
     def __add__(self, other: LoopCounts) -> LoopCounts:
         return LoopCounts(
             self.instances + other.instances,
             self.hits + other.hits,
-            self.null_fa + other.null_fa,
-            self.wrong_fa + other.wrong_fa,
+            self.false_activations + other.false_activations,
+            self.misreadings + other.misreadings,
             self.null_minutes + other.null_minutes,
         )
 
@@ -134,10 +134,23 @@ class LoopCounts:
         with np.errstate(invalid="ignore", divide="ignore"):
             return np.where(self.instances > 0, self.hits / self.instances, np.nan)
 
+    def _per_null_minute(self, counts: np.ndarray) -> np.ndarray:
+        """Counts per Null minute; without Null time, 0 where there are none and infinite
+        where there are some (the limit: no budget admits them)."""
+        if self.null_minutes > 0:
+            return counts / self.null_minutes
+        return np.where(counts > 0, np.inf, 0.0)
+
     @property
     def fa_per_min(self) -> np.ndarray:
-        """(N,) false activations of each class (Null and wrong-class) per Null minute."""
-        return (self.null_fa + self.wrong_fa) / self.null_minutes
+        """(N,) false activations of each class per Null minute (the loop's definition)."""
+        return self._per_null_minute(self.false_activations)
+
+    @property
+    def unwanted_per_min(self) -> np.ndarray:
+        """(N,) decisions of each class that were not wanted (false activations and
+        misreadings) per Null minute: what the operating points budget."""
+        return self._per_null_minute(self.false_activations + self.misreadings)
 
     @property
     def overall_recall(self) -> float:
@@ -147,6 +160,10 @@ class LoopCounts:
     def overall_fa_per_min(self) -> float:
         return float(self.fa_per_min.sum())
 
+    @property
+    def overall_unwanted_per_min(self) -> float:
+        return float(self.unwanted_per_min.sum())
+
 
 def count(
     hops: HopScores,
@@ -154,33 +171,28 @@ def count(
     classes: np.ndarray,
     n_classes: int,
     hop_s: float = DecisionSettings.hop_s,
-    credit_s: float = ATTRIBUTION_S,
+    credit_s: float = CREDIT_S,
 ) -> LoopCounts:
-    """Hits and false activations of decisions (``times``, ``classes``) in one session."""
-    span_end = hops.ends + credit_s
-    # (G, D): decision d falls in instance g's credit span
-    inside = (times[None, :] >= hops.onsets[:, None]) & (times[None, :] <= span_end[:, None])
-    own = inside & (classes[None, :] == hops.classes[:, None])
-    hit = own.any(axis=1)
+    """Hits, false activations and misreadings of decisions (``times``, ``classes``) in one
+    session."""
+    order = np.argsort(hops.onsets, kind="stable")
+    onsets, ends, truth = hops.onsets[order], hops.ends[order], hops.classes[order]
+    credited = credit(times, classes, onsets, ends, truth, credit_s)
     decision_hop = np.searchsorted(hops.times, times)
     counted = ~hops.excluded[decision_hop] if len(times) else np.zeros(0, dtype=bool)
-    false = counted & ~own.any(axis=0)
-    during = inside.any(axis=0)
-    hop_in_gesture = (
-        (hops.times[None, :] >= hops.onsets[:, None]) & (hops.times[None, :] < hops.ends[:, None])
-    ).any(axis=0)
-    null_hops = ~hop_in_gesture & ~hops.excluded
+    hit = np.zeros(len(onsets), dtype=bool)
+    hit[credited.instance[credited.hit]] = True
     return LoopCounts(
-        np.bincount(hops.classes, minlength=n_classes),
-        np.bincount(hops.classes[hit], minlength=n_classes),
-        np.bincount(classes[false & ~during], minlength=n_classes),
-        np.bincount(classes[false & during], minlength=n_classes),
-        float(null_hops.sum()) * hop_s / 60.0,
+        np.bincount(truth, minlength=n_classes),
+        np.bincount(truth[hit], minlength=n_classes),
+        np.bincount(classes[counted & credited.false_activation], minlength=n_classes),
+        np.bincount(classes[counted & credited.misreading], minlength=n_classes),
+        null_time(hops.times, onsets, ends, hop_s, credit_s, counted=~hops.excluded),
     )
 
 
 def loop_counts(
-    sessions: Sequence[HopScores], settings: DecisionSettings, credit_s: float = ATTRIBUTION_S
+    sessions: Sequence[HopScores], settings: DecisionSettings, credit_s: float = CREDIT_S
 ) -> LoopCounts:
     """The decision rule replayed over every session, its counts summed."""
     if not sessions:
@@ -192,8 +204,6 @@ def loop_counts(
         total = counts if total is None else total + counts
     if total.instances.sum() == 0:
         raise ValueError("the sessions hold no gesture of any class the recogniser knows")
-    if total.null_minutes <= 0:
-        raise ValueError("the sessions hold no Null time to count false activations in")
     return total
 
 

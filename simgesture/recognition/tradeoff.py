@@ -4,10 +4,11 @@ points on a dataset and show the trade-off.
 The sessions chosen with ``--select`` (all by default) are replayed to choose the per-class
 margins (``operating_points.select_operating_points``); every other session is held out and
 only evaluated. Printed: per class, the margins the loop uses today and the chosen ones, with
-the recall and false activations per Null minute each achieves on the selection sessions,
-then both overall, on the selection and on the held-out sessions. Written to ``DIR``:
+the recall and unwanted decisions (false activations and misreadings) per Null minute each
+achieves on the selection sessions, then recall, false activations and unwanted decisions
+overall, on the selection and on the held-out sessions. Written to ``DIR``:
 ``operating_points.json`` (what ``info["operating_points"]`` gets, plus today's figures and
-the held-out ones) and ``tradeoff.png`` (recall against false activations per Null minute as
+the held-out ones) and ``tradeoff.png`` (recall against unwanted decisions per Null minute as
 one offset is added to every class's margin, for today's margins and the chosen ones, each
 marked at offset 0). ``--rule`` chooses them for the agreement rule (the default) or the
 evidence rule. ``--write CKPT`` saves a copy of the checkpoint with the operating points (each
@@ -55,13 +56,13 @@ def sweep(
     margins: np.ndarray,
     offsets: np.ndarray = OFFSETS,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """(recall, false activations per Null minute) with ``offset`` added to every margin."""
+    """(recall, unwanted decisions per Null minute) with each offset added to every margin."""
     counts = [
         loop_counts(sessions, with_margins(settings, np.maximum(0.0, margins + d))) for d in offsets
     ]
     return (
         np.array([c.overall_recall for c in counts]),
-        np.array([c.overall_fa_per_min for c in counts]),
+        np.array([c.overall_unwanted_per_min for c in counts]),
     )
 
 
@@ -72,7 +73,7 @@ def tradeoff_png(
     path: Path,
     title: str,
 ) -> Path:
-    """Recall against false activations per Null minute, one line per curve, each marked
+    """Recall against unwanted decisions per Null minute, one line per curve, each marked
     where its offset is 0; the targets as dashed lines."""
     import matplotlib
 
@@ -81,10 +82,10 @@ def tradeoff_png(
 
     figure, axes = plt.subplots(figsize=(7, 4.5))
     zero = int(np.argmin(np.abs(offsets)))
-    for label, (recall, fa) in curves.items():
-        (line,) = axes.plot(fa, recall, marker=".", label=f"{label} + offset")
+    for label, (recall, unwanted) in curves.items():
+        (line,) = axes.plot(unwanted, recall, marker=".", label=f"{label} + offset")
         axes.plot(
-            fa[zero],
+            unwanted[zero],
             recall[zero],
             marker="*",
             markersize=14,
@@ -93,9 +94,11 @@ def tradeoff_png(
             label=f"{label} (offset 0)",
         )
     axes.axhline(targets.recall, color="grey", linestyle="--", linewidth=1)
-    axes.axvline(targets.fa_per_min, color="grey", linestyle="--", linewidth=1)
+    axes.axvline(targets.unwanted_per_min, color="grey", linestyle="--", linewidth=1)
     axes.set_xscale("symlog", linthresh=0.1)
-    axes.set_xlabel("false activations per Null minute (all classes)")
+    axes.set_xlabel(
+        "unwanted decisions (false activations and misreadings) per Null minute (all classes)"
+    )
     axes.set_ylabel(f"recall within {targets.credit_s:g} s of the gesture's end")
     axes.set_xlim(left=0.0)
     axes.set_ylim(0, 1.02)
@@ -112,19 +115,20 @@ def tradeoff_png(
 def table(
     classes: Sequence[str], current: np.ndarray, today: LoopCounts, points: OperatingPoints
 ) -> str:
-    """Per class: today's margin, recall and FA/min, then the chosen ones and the status."""
+    """Per class: today's margin, recall and unwanted decisions per Null minute, then the
+    chosen ones and the status."""
     lines = [
-        f"{'class':20s} {'today':>6s} {'recall':>6s} {'FA/min':>7s}   {'chosen':>6s} "
-        f"{'recall':>6s} {'FA/min':>7s} {'budget':>7s}  status"
+        f"{'class':20s} {'today':>6s} {'recall':>6s} {'unw/min':>7s}   {'chosen':>6s} "
+        f"{'recall':>6s} {'unw/min':>7s} {'budget':>7s}  status"
     ]
     for i, name in enumerate(classes):
         p = points.points[name]
         lines.append(
             f"{name + (' *' if p.dangerous else ''):20s} {current[i]:6.2f} "
-            f"{today.recall[i]:6.2f} {today.fa_per_min[i]:7.2f}   {p.margin:6.2f} "
-            f"{p.recall:6.2f} {p.fa_per_min:7.2f} {p.budget_per_min:7.3f}  {p.status}"
+            f"{today.recall[i]:6.2f} {today.unwanted_per_min[i]:7.2f}   {p.margin:6.2f} "
+            f"{p.recall:6.2f} {p.unwanted_per_min:7.2f} {p.budget_per_min:7.3f}  {p.status}"
         )
-    lines.append("(* dangerous pair: the stricter budget)")
+    lines.append("(* dangerous pair: the stricter budget; unw/min: unwanted decisions / Null min)")
     return "\n".join(lines)
 
 
@@ -132,6 +136,8 @@ def _overall(counts: LoopCounts) -> dict[str, float]:
     return {
         "recall": counts.overall_recall,
         "fa_per_min": counts.overall_fa_per_min,
+        "fa_per_hour": 60.0 * counts.overall_fa_per_min,
+        "unwanted_per_min": counts.overall_unwanted_per_min,
         "null_minutes": counts.null_minutes,
         "instances": int(counts.instances.sum()),
     }
@@ -209,7 +215,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         "--write", default=None, help="save a copy of the checkpoint with these operating points"
     )
     parser.add_argument("--recall", type=float, default=Targets.recall)
-    parser.add_argument("--fa-per-min", type=float, default=Targets.fa_per_min)
+    parser.add_argument(
+        "--unwanted-per-min",
+        type=float,
+        default=Targets.unwanted_per_min,
+        help="budget of unwanted decisions (false activations and misreadings) per Null "
+        "minute, summed over classes",
+    )
     parser.add_argument("--dangerous-share", type=float, default=Targets.dangerous_share)
     args = parser.parse_args(argv)
     try:
@@ -237,7 +249,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         settings = calibration_settings(
             recognizer.info, recognizer.classes, args.rule, recognizer.has_null
         )
-        targets = Targets(args.recall, args.fa_per_min, args.dangerous_share)
+        targets = Targets(args.recall, args.unwanted_per_min, args.dangerous_share)
         hops = {}
         for i, session in enumerate(dataset.sessions, start=1):
             print(
@@ -262,6 +274,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                 print(
                     f"{name:6s} margins on {part:9s} sessions: recall {figures['recall']:.3f}"
                     f", {figures['fa_per_min']:.2f} false activations per Null minute "
+                    f"({figures['fa_per_hour']:.1f} per hour), "
+                    f"{figures['unwanted_per_min']:.2f} unwanted decisions per Null minute "
                     f"({figures['null_minutes']:.1f} Null min, {figures['instances']} "
                     "gestures)"
                 )

@@ -314,15 +314,65 @@ def _figure_time(rows: list[Row], conditions: list[str], scenarios: list[str], p
     return True
 
 
-def measured_accuracy(rows: Iterable[Row]) -> tuple[float, float, int]:
-    """The in-loop recognition accuracy (``recognition_accuracy``: the share of the accepted
-    commands that were the intended gesture) over runs: (mean, standard error, runs that
-    have one). A run that accepted no command has none; a run that broke is left out."""
-    values = _finite(r.get("recognition_accuracy") for r in rows if not r.get("error"))
-    if not values:
-        return (math.nan, math.nan, 0)
-    error = float(np.std(values, ddof=1) / math.sqrt(len(values))) if len(values) > 1 else 0.0
-    return (float(np.mean(values)), error, len(values))
+@dataclass(frozen=True)
+class Measured:
+    """A per-run figure over the runs that did not break: mean ± standard error over the runs
+    that have it, and how many do not (shown, never dropped silently)."""
+
+    mean: float
+    error: float
+    runs: int  # that have the figure
+    without: int  # that have none (NaN)
+
+    def __str__(self) -> str:
+        text = f"{_number(self.mean, 3)} ± {_number(self.error, 3)} (n={self.runs}"
+        return text + (f"; {self.without} without" if self.without else "") + ")"
+
+
+def measured(rows: Iterable[Row], term: str) -> Measured:
+    """``term`` (a per-run score term) over the runs that did not break."""
+    values = [r.get(term) for r in rows if not r.get("error")]
+    numbers = _finite(values)
+    if not numbers:
+        return Measured(math.nan, math.nan, 0, len(values))
+    error = float(np.std(numbers, ddof=1) / math.sqrt(len(numbers))) if len(numbers) > 1 else 0.0
+    return Measured(float(np.mean(numbers)), error, len(numbers), len(values) - len(numbers))
+
+
+def command_accuracy(rows: Iterable[Row]) -> tuple[float, int, int]:
+    """The share of every accepted command that was intended, pooled over the runs that did
+    not break: (share, commands, runs that accepted none). A run with no accepted command
+    adds no command and is counted as such; NaN without any command."""
+    rows = [r for r in rows if not r.get("error")]
+    commands = sum(int(r.get("commands_accepted") or 0) for r in rows)
+    unintended = sum(int(r.get("unintended_commands") or 0) for r in rows)
+    silent = sum(1 for r in rows if not r.get("commands_accepted"))
+    return (1.0 - unintended / commands if commands else math.nan, commands, silent)
+
+
+def pooled_latencies(rows: Iterable[Row]) -> list[float]:
+    """Every decided gesture's latency from its end, over the runs that did not break."""
+    return [
+        float(v) for r in rows if not r.get("error") for v in (r.get("latencies_from_end_s") or ())
+    ]
+
+
+def false_activations_per_null_hour(rows: Iterable[Row]) -> tuple[float, float]:
+    """(false activations per hour of Null time, hours of Null time), pooled over the runs
+    that did not break; NaN without Null time."""
+    rows = [r for r in rows if not r.get("error")]
+    hours = sum(float(r.get("null_time_s") or 0.0) for r in rows) / 3600.0
+    count = sum(int(r.get("false_activations") or 0) for r in rows)
+    return (count / hours if hours > 0 else math.nan, hours)
+
+
+def levenshtein_accuracy(rows: Iterable[Row]) -> float:
+    """1 - the summed edit distances / the summed performed gestures of the runs that did not
+    break (the pooled continuous-recognition accuracy); NaN when none was performed."""
+    rows = [r for r in rows if not r.get("error")]
+    performed = sum(int(r.get("gestures_performed") or 0) for r in rows)
+    distance = sum(int(r.get("command_edit_distance") or 0) for r in rows)
+    return 1.0 - distance / performed if performed else math.nan
 
 
 MARKERS = ("s", "^", "D", "v", "P", "X", "<", ">")
@@ -331,7 +381,8 @@ LINESTYLES = ("-", "--", "-.", ":")
 
 def _figure_accuracy(rows: list[Row], scenarios: list[str], path: Path) -> bool:
     """Success (Wilson 95 % CI) and time to complete (median, IQR) against the measured
-    in-loop recognition accuracy (mean ± SE over runs), one line per scenario over the
+    in-loop recall (mean ± SE over every run: a run that recognised nothing is at 0), one
+    line per scenario over the
     graded conditions (oracle, accuracy:P) in order of their set accuracy, all scenarios
     pooled behind them; any other condition but a swap (a model, a condition naming its
     rule) as a pooled star. False without a graded or model condition."""
@@ -352,7 +403,8 @@ def _figure_accuracy(rows: list[Row], scenarios: list[str], path: Path) -> bool:
         """One series: a point per group of runs."""
         xs, xerr, ys, yerr, ts, terr = [], [], [], [[], []], [], [[], []]
         for runs in points:
-            accuracy, error, _ = measured_accuracy(runs)
+            recall = measured(runs, "recall")
+            accuracy, error = recall.mean, recall.error
             rate = success_rate(runs)
             low, high = rate.interval
             times = completion_times(runs)
@@ -416,9 +468,8 @@ def _figure_accuracy(rows: list[Row], scenarios: list[str], path: Path) -> bool:
     top.legend(fontsize=7, loc="lower center", bbox_to_anchor=(0.5, 1.01), frameon=False, ncol=3)
     bottom.set_ylabel("time to complete, s\n(successful runs: median, IQR)")
     bottom.set_xlabel(
-        "measured in-loop recognition accuracy (accepted commands that were "
-        "intended;\nmean ± SE over runs); lines join oracle and accuracy:P "
-        "in order of the set P"
+        "measured in-loop recall (gestures decided as intended;\nmean ± SE over every "
+        "run); lines join oracle and accuracy:P in order of the set P"
     )
     fig.tight_layout()
     _save(fig, path)
@@ -436,6 +487,19 @@ def _number(value: float, digits: int = 1) -> str:
     return f"{value:.{digits}f}" if math.isfinite(value) else "–"
 
 
+def _rate_cell(per_hour: float, hours: float) -> str:
+    """``rate (h of Null)``."""
+    return f"{_number(per_hour, 1)} ({hours:.2f} h)"
+
+
+def _latency_cell(latencies: list[float]) -> str:
+    """``median / p95 (n)`` of gesture latencies, s."""
+    if not latencies:
+        return "– (n=0)"
+    median, p95 = np.percentile(latencies, [50, 95])
+    return f"{median:.2f} / {p95:.2f} (n={len(latencies)})"
+
+
 def _gesture_section(rows: list[Row], conditions: list[str]) -> list[str]:
     """Per condition: what became of the operator's gestures, beside mission success."""
     lines = []
@@ -445,22 +509,32 @@ def _gesture_section(rows: list[Row], conditions: list[str]) -> list[str]:
             [
                 c,
                 str(success_rate(mine)),
-                _number(_mean(r.get("recall") for r in mine), 3),
+                str(measured(mine, "recall")),
                 _number(_mean(r.get("gestures_missed") for r in mine)),
+                _number(_mean(r.get("gestures_accepted_other") for r in mine)),
+                _number(_mean(r.get("misreadings") for r in mine)),
                 _number(_mean(r.get("gestures_performed") for r in mine)),
-                _number(_mean(r.get("false_activations_per_null_minute") for r in mine), 2),
-                _number(_median(r.get("median_latency_from_end_s") for r in mine), 2),
+                _rate_cell(*false_activations_per_null_hour(mine)),
+                _latency_cell(pooled_latencies(mine)),
+                _number(levenshtein_accuracy(mine), 3),
             ]
         )
     return [
         "### The operator's gestures in the loop",
         "",
-        "Recall: the share of the operator's deliberate gestures the recogniser decided "
-        "as intended (a decision counts for the gesture being performed or that ended "
-        "at most 2 s before). Missed: gestures with no decision at all. False "
-        "activations: decisions during no gesture, per minute of Null. Latency: from "
-        "the end of a gesture to its first intended decision (median of the runs' "
-        "medians; negative when decided before the operator finished). Means per run.",
+        "A decision is credited to the gesture being performed or that ended at most 2 s "
+        "before (one rule, the offline replay's too). Recall: the share of the operator's "
+        "deliberate gestures decided as intended (mean ± SE over every run; a run that "
+        "recognised nothing counts 0). Missed: gestures with no decision. Read as other: "
+        "gestures decided as another command at least once (even when the right one "
+        "followed); misreadings: every such decision. False activations: decisions "
+        "credited to no gesture, per hour of Null time (the time outside every gesture and "
+        "its 2 s credit), pooled over the runs, the hours of Null in brackets. Latency: "
+        "from a gesture's end to its first intended decision, median / 95th percentile "
+        "over every decided gesture of the condition (negative when "
+        "decided before the operator finished). Levenshtein accuracy: 1 − (substitutions + "
+        "insertions + deletions) / performed, the decided command sequence against the "
+        "performed one, pooled over runs. Means per run.",
         "",
         _table(
             [
@@ -468,9 +542,12 @@ def _gesture_section(rows: list[Row], conditions: list[str]) -> list[str]:
                 "success",
                 "recall",
                 "missed / run",
+                "read as other / run",
+                "misreadings / run",
                 "performed / run",
-                "FA / Null min",
-                "latency from end (s)",
+                "FA / Null hour (Null h)",
+                "latency from end, median / p95 (s)",
+                "Levenshtein accuracy",
             ],
             lines,
         ),
@@ -603,20 +680,22 @@ def write_report(rows: list[Row], out: Path) -> Path:
         text += [_table(["scenario", *conditions], lines), "", "![success](success.png)", ""]
         text += [
             "Time to complete (s, successful runs): median [Q1, Q3] (n = successful "
-            "runs that completed); in-loop recognition accuracy (the share of the "
-            "accepted commands that were intended): mean ± standard error (n = runs "
-            "that accepted a command).",
+            "runs that completed); command accuracy: the share of every accepted "
+            "command that was intended, pooled over the runs (n = commands; runs that "
+            "accepted no command are counted beside it, not dropped).",
             "",
         ]
         lines = []
         for c in conditions:
             mine = [r for r in rows if r["condition"] == c]
-            accuracy, error, counted = measured_accuracy(mine)
+            accuracy, commands, silent = command_accuracy(mine)
             lines.append(
                 [
                     c,
                     _quartiles(completion_times(mine)),
-                    f"{_number(accuracy, 3)} ± {_number(error, 3)} (n={counted})",
+                    f"{_number(accuracy, 3)} (n={commands}"
+                    + (f"; {silent} runs accepted none" if silent else "")
+                    + ")",
                     _number(
                         _mean(r.get("unintended_commands") for r in mine if not r.get("error")), 2
                     ),
@@ -624,7 +703,7 @@ def write_report(rows: list[Row], out: Path) -> Path:
             )
         text += [
             _table(
-                ["condition", "time to complete", "in-loop accuracy", "unintended commands / run"],
+                ["condition", "time to complete", "command accuracy", "unintended commands / run"],
                 lines,
             ),
             "",
@@ -640,10 +719,10 @@ def write_report(rows: list[Row], out: Path) -> Path:
         text += _gesture_section(rows, conditions)
     if _figure_accuracy(rows, scenarios, out / "accuracy.png"):
         text += [
-            "## Success and time against measured recognition accuracy",
+            "## Success and time against measured recall",
             "",
-            "The x axis is the in-loop recognition accuracy the runs measured "
-            "(`recognition_accuracy`, mean ± SE over runs), not the accuracy a "
+            "The x axis is the in-loop recall the runs measured (`recall`, mean ± SE "
+            "over every run, a run that recognised nothing at 0), not the accuracy a "
             "condition sets; success carries its Wilson 95 % interval, time its "
             "median and IQR.",
             "",

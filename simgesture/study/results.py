@@ -21,6 +21,8 @@ TEXT_COLUMNS = (
     "error",
     "recording",
 )
+# Columns of numbers, each cell the run's values separated by spaces
+LIST_COLUMNS = ("latencies_from_end_s",)
 
 
 class ResultsError(ValueError):
@@ -30,6 +32,8 @@ class ResultsError(ValueError):
 def _cell(value: Any) -> str:
     if value is None or (isinstance(value, float) and not math.isfinite(value)):
         return ""
+    if isinstance(value, tuple | list):
+        return " ".join(_cell(float(v)) for v in value)
     if isinstance(value, float):
         return repr(value)
     return str(value)
@@ -41,6 +45,11 @@ def parse_cell(column: str, text: str) -> Any:
         return None
     if column in TEXT_COLUMNS:
         return text
+    if column in LIST_COLUMNS:
+        try:
+            return tuple(float(v) for v in text.split())
+        except ValueError:
+            raise ResultsError(f"column {column}: {text!r} is not numbers") from None
     if text in ("True", "False"):
         return text == "True"
     try:

@@ -2,6 +2,7 @@
 
 import subprocess
 
+from simgesture.jsonio import finite
 from simgesture.missions.episode import run_scenario
 from simgesture.missions.options import RunOptions
 from simgesture.missions.scenario import load_scenario
@@ -32,8 +33,9 @@ def test_recordings_verify_and_the_same_seed_records_the_same_run(tmp_path):
         assert verified.returncode == 0, verified.stderr
     compared = rrd("compare", tmp_path / "a", tmp_path / "b")
     assert compared.returncode == 0, compared.stdout + compared.stderr
-    assert {k: v for k, v in first.to_dict().items() if k != "wall_time_s"} == {
-        k: v for k, v in second.to_dict().items() if k != "wall_time_s"
+    # as score.json has them (NaN, a term without a value, as null: NaN != NaN)
+    assert {k: v for k, v in finite(first.to_dict()).items() if k != "wall_time_s"} == {
+        k: v for k, v in finite(second.to_dict()).items() if k != "wall_time_s"
     }
 
 

@@ -8,6 +8,7 @@ import pytest
 
 from simgesture.cli import main
 from simgesture.envs.rover import DriveMode
+from simgesture.jsonio import finite
 from simgesture.missions.episode import Episode, run_scenario
 from simgesture.missions.options import RunOptions
 from simgesture.missions.scenario import ScenarioError, load_scenario
@@ -73,9 +74,10 @@ def test_the_bundled_model_completes_the_waypoint_mission_on_the_default_seed():
     )
     assert scores.success, scores
     assert scores.goals_completed == 2 and scores.collisions == 0
-    assert scores.false_activations_during_null == 0
+    # what the recogniser made of every gesture, misses included, not only what it accepted
+    assert scores.recall >= 0.9 and scores.gestures_missed <= 2, scores
+    assert scores.false_activations == 0 and scores.unintended_commands <= 1
     assert scores.airborne_disarm_attempts == 0
-    assert scores.recognition_accuracy >= 0.9
 
 
 def test_a_scripted_operator_performs_its_timeline(tmp_path):
@@ -126,7 +128,7 @@ def test_same_seed_gives_the_same_score(tmp_path):
     path = scenario_path("rover_delivery.toml")
     first = run_scenario(load_scenario(path), RunOptions(recognizer="accuracy:0.8", seed=3))
     second = run_scenario(load_scenario(path), RunOptions(recognizer="accuracy:0.8", seed=3))
-    first, second = first.to_dict(), second.to_dict()
+    first, second = finite(first.to_dict()), finite(second.to_dict())  # NaN as null
     for key in first:
         if key != "wall_time_s":
             assert first[key] == second[key], key

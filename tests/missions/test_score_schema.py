@@ -65,17 +65,25 @@ def score(**changes) -> MissionScore:
         photos_taken=0,
         photos_on_target=0,
         unintended_commands=0,
-        false_activations_during_null=0,
         recognition_accuracy=math.nan,
         mean_latency_from_onset_s=math.nan,
         commands_accepted=0,
         gestures_performed=2,
         gestures_accepted_intended=0,
         gestures_accepted_other=1,
+        gestures_corrected=0,
         gestures_missed=1,
+        misreadings=1,
         recall=0.0,
+        false_activations=0,
+        null_time_s=10.0,
         false_activations_per_null_minute=0.0,
+        false_activations_per_null_hour=0.0,
         median_latency_from_end_s=math.nan,
+        p95_latency_from_end_s=math.nan,
+        levenshtein_accuracy=0.0,
+        command_edit_distance=2,
+        latencies_from_end_s=(),
         airborne_disarm_attempts=0,
         unintended_brake_releases=0,
         pending_goal="wp2",
@@ -103,3 +111,12 @@ def test_a_score_is_a_frozen_value_and_its_failure_reason_reads_its_terms():
         "1 of 2 gestures missed, 1 read as another command"
     )
     assert "2 collisions" in failure_reason(score(collisions=2), SuccessSpec(), 60.0)
+
+
+def test_a_safety_event_is_named_first_in_the_failure_reason():
+    reason = failure_reason(
+        score(airborne_disarm_attempts=1, unintended_brake_releases=2), SuccessSpec(), 30.0
+    )
+    assert reason.startswith(
+        "1 engine cuts commanded in the air; 2 unintended brake releases; timed out at 30 s"
+    )

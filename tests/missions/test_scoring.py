@@ -5,12 +5,19 @@ import json
 import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from simgesture.missions.episode import run_scenario
 from simgesture.missions.options import RunOptions
 from simgesture.missions.scenario import load_scenario
-from simgesture.missions.scoring import EventCounter, gesture_outcomes
+from simgesture.missions.scoring import (
+    EventCounter,
+    Trace,
+    gesture_outcomes,
+    levenshtein,
+    mission_score,
+)
 from simgesture.streams.types import Segment
 from simgesture.vocabulary import NULL_LABEL
 
@@ -73,11 +80,18 @@ def test_a_double_decision_of_one_instance_counts_once():
     assert outcomes.recall == 1 / 3 and outcomes.false_activations == 0
 
 
-def test_a_wrong_reading_is_accepted_as_another_command_and_a_right_one_wins():
+def test_a_wrong_reading_counts_even_when_the_right_one_follows():
     wrong = gesture_outcomes(LABELS, [(12.0, "Left")], 60.0)
     assert (wrong.accepted_intended, wrong.accepted_other, wrong.missed) == (0, 1, 2)
+    assert wrong.misreadings == 1 and wrong.corrected == 0 and wrong.recall == 0.0
     corrected = gesture_outcomes(LABELS, [(12.0, "Left"), (13.0, "Straight")], 60.0)
-    assert (corrected.accepted_intended, corrected.accepted_other) == (1, 0)
+    # one misreading, and the gesture still decided as intended in the end
+    assert (corrected.accepted_intended, corrected.accepted_other, corrected.missed) == (0, 1, 2)
+    assert corrected.misreadings == 1 and corrected.corrected == 1
+    assert corrected.recall == 1 / 3 and corrected.latencies_from_end == (-1.0,)
+    # right first, then wrong: a misreading too
+    reversed_ = gesture_outcomes(LABELS, [(12.0, "Straight"), (13.5, "Left")], 60.0)
+    assert (reversed_.accepted_other, reversed_.corrected, reversed_.misreadings) == (1, 1, 1)
 
 
 def test_a_late_decision_of_the_previous_gesture_is_not_charged_to_the_next():
@@ -102,12 +116,69 @@ def test_misreadings_the_commander_ignored_still_show_as_accepted_other():
     assert outcomes.recall == 0.2
 
 
-def test_false_activations_per_minute_of_null():
-    # 60 s run, 12 s inside gestures: 48 s = 0.8 min of Null; 2 decisions far from any gesture
+def test_false_activations_per_minute_and_hour_of_null():
+    # 60 s run, three gestures of 4 s each with their 2 s credit: 3 x 6.25 s on the 0.25 s
+    # hop grid (both ends held); the rest, 41.25 s, is Null. 2 decisions far from any gesture
     outcomes = gesture_outcomes(LABELS, [(2.0, "Brake"), (40.0, "Left"), (31.0, "Stop")], 60.0)
-    assert outcomes.null_minutes == pytest.approx(0.8)
+    assert outcomes.null_minutes == pytest.approx(41.25 / 60)
     assert outcomes.false_activations == 2
-    assert outcomes.false_activations_per_null_minute == pytest.approx(2 / 0.8)
+    assert outcomes.false_activations_per_null_minute == pytest.approx(2 / (41.25 / 60))
+    assert outcomes.false_activations_per_null_hour == pytest.approx(2 / (41.25 / 3600))
+
+
+def test_a_decision_in_the_credited_tail_is_not_null_time():
+    tail = gesture_outcomes(LABELS, [(15.5, "Left")], 60.0)  # 1.5 s after Straight ended
+    assert tail.false_activations == 0 and tail.misreadings == 1
+    after = gesture_outcomes(LABELS, [(16.5, "Left")], 60.0)  # beyond the tail: Null
+    assert after.false_activations == 1 and after.misreadings == 0
+    # the tails' time is not Null time either: a 10 s gesture at 20 s of a 40 s run
+    alone = gesture_outcomes(trace((20.0, 30.0, "Up")), [], 40.0)
+    assert alone.null_minutes == pytest.approx((40.0 - 12.25) / 60)
+
+
+def test_the_mission_score_and_the_offline_replay_credit_decisions_alike():
+    from simgesture.recognition.replay import HopScores, count
+
+    labels = trace((10.0, 14.0, "Straight"), (15.0, 19.0, "Straight"), (30.0, 34.0, "Stop"))
+    decisions = [(15.5, "Straight"), (16.0, "Stop"), (20.0, "Straight"), (45.0, "Stop")]
+    outcomes = gesture_outcomes(labels, decisions, 60.0)
+    classes = {"Straight": 0, "Stop": 1}
+    times = np.arange(1, 241) * 0.25
+    hops = HopScores(
+        "P/S",
+        times,
+        np.zeros((len(times), 2)),
+        np.zeros(len(times), bool),
+        np.array([10.0, 15.0, 30.0]),
+        np.array([14.0, 19.0, 34.0]),
+        np.array([0, 0, 1]),
+    )
+    counts = count(
+        hops,
+        np.array([t for t, _ in decisions]),
+        np.array([classes[label] for _, label in decisions]),
+        2,
+    )
+    # one decision credits one gesture: 15.5 s is about the second Straight, not both
+    assert counts.hits.sum() == outcomes.accepted_intended + outcomes.corrected == 1
+    assert counts.misreadings.sum() == outcomes.misreadings == 1
+    assert counts.false_activations.sum() == outcomes.false_activations == 1
+    assert counts.null_minutes == pytest.approx(outcomes.null_minutes)
+
+
+def test_latency_percentiles_and_the_levenshtein_accuracy_of_the_command_sequence():
+    decisions = [(13.0, "Straight"), (13.5, "Straight"), (35.0, "Stop"), (55.5, "Up")]
+    outcomes = gesture_outcomes(LABELS, decisions, 60.0)
+    assert outcomes.p95_latency_from_end == pytest.approx(np.percentile([-1.0, 1.0, 1.5], 95))
+    # Straight held over two decisions is one command: the sequence is as performed
+    assert outcomes.edit_distance == 0 and outcomes.levenshtein_accuracy == 1.0
+    # Stop read as Left, a false Brake, Up missed: [Straight, Left, Brake] against [Straight,
+    # Stop, Up] is two substitutions; one more false Brake adds an insertion
+    wrong = [(12.0, "Straight"), (31.0, "Left"), (40.0, "Brake")]
+    assert gesture_outcomes(LABELS, wrong, 60.0).edit_distance == 2
+    worse = gesture_outcomes(LABELS, [*wrong, (42.0, "Brake")], 60.0)
+    assert worse.edit_distance == 3 and worse.levenshtein_accuracy == 0.0
+    assert levenshtein("kitten", "sitting") == 3 and levenshtein([], ["a", "b"]) == 2
 
 
 def test_median_latency_is_from_the_end_of_each_gesture_to_its_first_decision():
@@ -120,7 +191,8 @@ def test_median_latency_is_from_the_end_of_each_gesture_to_its_first_decision():
 def test_a_gesture_cut_off_by_the_end_of_the_run_is_not_a_miss():
     outcomes = gesture_outcomes(LABELS, [], end_time=52.0)
     assert outcomes.performed == 2
-    assert outcomes.null_minutes == pytest.approx((52.0 - 10.0) / 60)
+    # hops outside [10, 16], [30, 36] and [50, 52]: 52 s less 3 x 6.25 s and 2.25 s
+    assert outcomes.null_minutes == pytest.approx((52.0 - 12.5 - 2.25) / 60)
 
 
 def test_bad_input_is_a_clear_error():
@@ -152,7 +224,9 @@ def test_a_real_episode_writes_consistent_gesture_terms(tmp_path):
     )
     # the oracle decides every gesture as intended, about 1.5 s after its onset
     assert saved["recall"] == 1.0 and saved["gestures_missed"] == 0
-    assert saved["false_activations_per_null_minute"] == 0.0
+    # a reactive operator gestures on and on: its run may hold no Null time at all
+    assert saved["false_activations"] == 0 and saved["null_time_s"] >= 0
+    assert (saved["false_activations_per_null_minute"] is None) == (saved["null_time_s"] == 0)
     assert saved["median_latency_from_end_s"] < 0 < saved["mean_latency_from_onset_s"]
     assert scores.pending_goal is None
 
@@ -167,3 +241,39 @@ def test_a_timed_out_episode_says_which_goal_was_pending_and_what_was_missed():
         f"{scores.gestures_missed} of {scores.gestures_performed} gestures missed"
         in scores.failure_reason
     )
+
+
+def finished_trace(scenario, **safety) -> Trace:
+    """A trace of a mission done by the book: every goal, no contact, far from the operator."""
+    trace = Trace(finished_at=30.0)
+    for step in range(10):
+        trace.record_step((3.0 + 0.3 * step, 0.0, 1.5), False, False, (0.0, 0.0))
+    trace.goal_times = {name: 20.0 for name in scenario.mission.waypoints}
+    trace.safety_events = [(10.0, kind) for kind, n in safety.items() for _ in range(n)]
+    return trace
+
+
+def test_an_airborne_engine_cut_or_a_brake_release_fails_a_mission_otherwise_done():
+    scenario = load_scenario(SHORT)
+
+    def scored(trace):
+        return mission_score(scenario, trace, [], [], None, 30.0, 1.0, **RUN)
+
+    assert scored(finished_trace(scenario)).success
+    for kind in ("airborne_disarm_attempt", "unintended_brake_release"):
+        score = scored(finished_trace(scenario, **{kind: 1}))
+        assert not score.success
+        assert score.failure_reason.split(";")[0] in (
+            "1 engine cuts commanded in the air",
+            "1 unintended brake releases",
+        )
+
+
+RUN = {"recognizer": "model", "rule": "agreement", "seed": 0}
+
+
+def test_a_removed_success_key_is_refused_by_name(tmp_path):
+    path = tmp_path / "s.toml"
+    path.write_text(SHORT.read_text() + "\n[success]\nrequire_all_goals = false\n")
+    with pytest.raises(ValueError, match=r"success\.require_all_goals: no longer a setting"):
+        load_scenario(path)

@@ -138,17 +138,17 @@ def test_evidence_separates_sustained_gestures_from_strong_single_windows():
     gestures = [(0, 20.0 + 30 * i, 23.0 + 30 * i, 2.0) for i in range(8)]
     impostors = [(0, 35.0 + 30 * i, 6.0) for i in range(8)]
     sessions = [session(gestures, impostors, length_s=260.0)]
-    ordinary = Targets(dangerous=frozenset(), fa_per_min=100.0)
+    ordinary = Targets(dangerous=frozenset(), unwanted_per_min=100.0)
     rule = DecisionSettings(rule="evidence", half_life_s=1.0, refractory_s=1.5)
     points = select_operating_points(sessions, CLASSES, rule, ordinary)
     a = points.points["A"]
-    assert a.recall == 1.0 and a.fa_per_min == 0.0 and a.margin > 4.0
+    assert a.recall == 1.0 and a.unwanted_per_min == 0.0 and a.margin > 4.0
     window = select_operating_points(
         sessions, CLASSES, DecisionSettings(agreement=(1, 1), refractory_s=1.5), ordinary
     )
-    assert window.points["A"].fa_per_min > 0.0  # the agreement rule cannot avoid impostors
+    assert window.points["A"].unwanted_per_min > 0.0  # the agreement rule cannot avoid impostors
     counts = loop_counts(sessions, with_margins(rule, points.margins))
-    assert counts.hits[0] == 8 and counts.null_fa[0] == 0
+    assert counts.hits[0] == 8 and counts.false_activations[0] == 0
 
 
 def test_a_checkpoint_brings_its_evidence_points_and_their_leak(tmp_path):

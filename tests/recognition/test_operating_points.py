@@ -59,16 +59,19 @@ def test_recall_credits_a_decision_up_to_two_seconds_after_the_gesture():
     hops = session([(0, 10.0, 13.0, 5.0)], [])
     late = count(hops, np.array([14.5]), np.array([0]), 3)
     too_late = count(hops, np.array([16.0]), np.array([0]), 3)
-    assert late.hits[0] == 1 and late.null_fa.sum() == 0
-    assert too_late.hits[0] == 0 and too_late.null_fa[0] == 1  # and it is a false activation
+    assert late.hits[0] == 1 and late.false_activations.sum() == 0
+    assert too_late.hits[0] == 0 and too_late.false_activations[0] == 1  # a false activation
 
 
-def test_false_activations_split_into_null_and_wrong_class():
+def test_wrong_class_decisions_are_misreadings_and_null_ones_false_activations():
     hops = session([(0, 10.0, 13.0, 5.0)], [], length_s=70.0)
     counts = count(hops, np.array([11.0, 40.0]), np.array([1, 2]), 3)
-    assert counts.wrong_fa.tolist() == [0, 1, 0] and counts.null_fa.tolist() == [0, 0, 1]
-    assert counts.null_minutes == pytest.approx((70.0 - 3.0) / 60.0)
+    assert counts.misreadings.tolist() == [0, 1, 0]
+    assert counts.false_activations.tolist() == [0, 0, 1]
+    # Null time: every hop outside [10, 13 + 2] s, the credited tail left out
+    assert counts.null_minutes == pytest.approx((70.0 - 5.25) / 60.0)
     assert counts.fa_per_min[2] == pytest.approx(1 / counts.null_minutes)
+    assert counts.fa_per_min[1] == 0 and counts.unwanted_per_min[1] == counts.fa_per_min[2]
 
 
 def test_excluded_hops_count_for_nothing():
@@ -79,8 +82,8 @@ def test_excluded_hops_count_for_nothing():
         hops.key, hops.times, hops.scores, excluded, hops.onsets, hops.ends, hops.classes
     )
     counts = count(hops, np.array([65.0]), np.array([2]), 3)
-    assert counts.null_fa.sum() == 0
-    assert counts.null_minutes == pytest.approx((60.0 - 3.0) / 60.0)
+    assert counts.false_activations.sum() == 0
+    assert counts.null_minutes == pytest.approx((60.0 - 5.25) / 60.0)
 
 
 def test_choose_prefers_fewest_false_activations_then_the_middle_of_the_tie():
@@ -119,26 +122,26 @@ def noisy_sessions():
 
 def test_selection_on_scores_with_a_known_answer():
     sessions = noisy_sessions()
-    ordinary = Targets(dangerous=frozenset(), fa_per_min=100.0)
+    ordinary = Targets(dangerous=frozenset(), unwanted_per_min=100.0)
     points = select_operating_points(sessions, CLASSES, RULE, ordinary)
     a, b, c = (points.points[k] for k in CLASSES)
-    assert 1.5 < a.margin < 5.0 and a.recall == 1.0 and a.fa_per_min == 0.0
+    assert 1.5 < a.margin < 5.0 and a.recall == 1.0 and a.unwanted_per_min == 0.0
     assert a.status == "met"
     assert 3.0 < b.margin < 4.0 and b.recall == 1.0  # the impostor at 5 stays
-    assert b.fa_per_min == pytest.approx(1 / points.null_minutes)
+    assert b.unwanted_per_min == pytest.approx(1 / points.null_minutes)
     assert c.margin < 2.0 and c.recall == 1.0  # recall first: false activations accepted
-    assert c.fa_per_min == pytest.approx(16 / points.null_minutes)
+    assert c.unwanted_per_min == pytest.approx(16 / points.null_minutes)
 
 
 def test_dangerous_classes_get_the_stricter_budget_and_give_up_recall():
     sessions = noisy_sessions()
-    targets = Targets(dangerous=frozenset({"C"}), fa_per_min=100.0, dangerous_share=0.01)
+    targets = Targets(dangerous=frozenset({"C"}), unwanted_per_min=100.0, dangerous_share=0.01)
     budgets = targets.budgets(CLASSES)
     assert budgets.sum() == pytest.approx(100.0)
     assert budgets[2] == pytest.approx(0.01 * budgets[0])
     points = select_operating_points(sessions, CLASSES, RULE, targets)
     c = points.points["C"]
-    assert c.dangerous and c.margin > 3.0 and c.recall == 0.0 and c.fa_per_min == 0.0
+    assert c.dangerous and c.margin > 3.0 and c.recall == 0.0 and c.unwanted_per_min == 0.0
     assert c.status == "recall below target"
     assert points.points["A"].status == "met"
 
@@ -146,15 +149,15 @@ def test_dangerous_classes_get_the_stricter_budget_and_give_up_recall():
 def test_the_total_budget_makes_an_ordinary_class_give_way():
     sessions = noisy_sessions()
     loose = select_operating_points(
-        sessions, CLASSES, RULE, Targets(dangerous=frozenset(), fa_per_min=100.0)
+        sessions, CLASSES, RULE, Targets(dangerous=frozenset(), unwanted_per_min=100.0)
     )
-    assert loose.fa_per_min > 1.5
+    assert loose.unwanted_per_min > 1.5
     tight = select_operating_points(
-        sessions, CLASSES, RULE, Targets(dangerous=frozenset(), fa_per_min=1.5)
+        sessions, CLASSES, RULE, Targets(dangerous=frozenset(), unwanted_per_min=1.5)
     )
-    assert tight.fa_per_min <= 1.5
+    assert tight.unwanted_per_min <= 1.5
     c = tight.points["C"]
-    assert c.fa_per_min <= c.budget_per_min and c.recall < 0.95
+    assert c.unwanted_per_min <= c.budget_per_min and c.recall < 0.95
     assert "recall below target" in c.status
 
 
@@ -218,6 +221,7 @@ def test_tradeoff_report_chooses_on_the_selection_and_evaluates_the_rest(tmp_pat
         **report["chosen"]["held_out"],
         "recall": 1.0,
         "fa_per_min": 0.0,
+        "unwanted_per_min": 0.0,
     }
     assert (tmp_path / "tradeoff.png").read_bytes()[:4] == b"\x89PNG"
     assert "c1" in report["table"] and (tmp_path / "operating_points.json").is_file()

@@ -2,8 +2,10 @@
 
 import math
 
+import numpy as np
+
 from simgesture.missions.scoring import SCORE_FIELDS
-from simgesture.study.report import measured_accuracy, short_names, write_report
+from simgesture.study.report import command_accuracy, measured, short_names, write_report
 
 
 def row(scenario, condition, seed, success, time=None, accuracy=1.0, **terms):
@@ -23,6 +25,7 @@ def row(scenario, condition, seed, success, time=None, accuracy=1.0, **terms):
             "collisions": 0,
             "geofence_breaches": 0,
             "unintended_commands": 0,
+            "commands_accepted": 10,
             "goals_completed": 1,
             "goals_total": 2,
         }
@@ -37,9 +40,18 @@ def table():
     for scenario in ("quad", "rover"):
         rows += [row(scenario, "oracle", s, True, 40.0 + s) for s in range(3)]
         rows += [
-            row(scenario, "accuracy:0.7", 0, True, 55.0, 0.75),
-            row(scenario, "accuracy:0.7", 1, False, None, 0.6, collisions=2),
-            row(scenario, "accuracy:0.7", 2, True, 61.0, 0.7, geofence_breaches=1),
+            row(scenario, "accuracy:0.7", 0, True, 55.0, 0.75, unintended_commands=1),
+            row(scenario, "accuracy:0.7", 1, False, None, 0.6, collisions=2, unintended_commands=4),
+            row(
+                scenario,
+                "accuracy:0.7",
+                2,
+                True,
+                61.0,
+                0.7,
+                geofence_breaches=1,
+                unintended_commands=3,
+            ),
         ]
         rows += [row(scenario, "model", s, s == 0, 50.0 if s == 0 else None, 0.9) for s in range(2)]
         rows.append(row(scenario, "swap:Straight>Stop@1", 0, False, None, 0.5))
@@ -90,19 +102,59 @@ def test_the_report_gives_n_and_the_spread_of_the_time_to_complete(tmp_path):
     assert "(n=3)" in line(success, "quad") and "(n=6)" in line(success, "**all**")
     times = line(report, "accuracy:0.7", "58.0").split(" | ")
     assert times[1] == "58.0 [55.0, 61.0] (n=4)"  # 55, 55, 61, 61: two per scenario
-    assert times[2] == "0.683 ± 0.028 (n=6)"  # 0.75, 0.6, 0.7 in each scenario
+    # 10 commands each, 1, 4 and 3 unintended in each scenario: 16 of 60
+    assert times[2] == f"{1 - 16 / 60:.3f} (n=60)"
     assert "| quad | 41.0 [40.5, 41.5] (n=3) | 58.0 [56.5, 59.5] (n=2) |" in report
 
 
-def test_measured_accuracy_leaves_out_runs_without_one():
+def test_a_run_with_no_accepted_command_counts_in_the_accuracy_and_is_shown():
     rows = [
-        row("a", "model", 0, True, accuracy=0.5),
-        row("a", "model", 1, True, accuracy=None),
-        row("a", "model", 2, True, accuracy=math.nan),
-        row("a", "model", 3, True, accuracy=1.0),
+        row("a", "model", 0, True, accuracy=0.5, commands_accepted=4, unintended_commands=2),
+        row("a", "model", 1, False, accuracy=None, recall=0.0, commands_accepted=0),
+        row("a", "model", 2, True, accuracy=1.0, commands_accepted=6, unintended_commands=0),
     ]
-    assert measured_accuracy(rows) == (0.75, 0.25, 2)
-    assert math.isnan(measured_accuracy([])[0])
+    assert command_accuracy(rows) == (0.8, 10, 1)  # 8 of 10 commands; 1 run accepted none
+    assert math.isnan(command_accuracy([])[0])
+    recall = measured(rows, "recall")  # the figure's axis: the silent run is at 0, not dropped
+    assert (recall.mean, recall.runs, recall.without) == (0.5, 3, 0)
+    assert measured([*rows, row("a", "model", 3, True, recall=math.nan)], "recall").without == 1
+
+
+def test_the_report_shows_a_run_that_accepted_no_command(tmp_path):
+    rows = [
+        row("a", "model", 0, True, 30.0, commands_accepted=4, unintended_commands=1),
+        row("a", "model", 1, False, accuracy=None, recall=0.0, commands_accepted=0),
+    ]
+    report = write_report(rows, tmp_path).read_text()
+    assert "| model | 30.0 [30.0, 30.0] (n=1) | 0.750 (n=4; 1 runs accepted none) |" in report
+    gestures = report.split("### The operator's gestures in the loop")[1]
+    assert line(gestures, "model").split(" | ")[2] == "0.500 ± 0.500 (n=2)"
+
+
+def test_the_report_pools_latencies_false_activations_and_the_levenshtein_accuracy(tmp_path):
+    rows = [
+        row(
+            "a",
+            "model",
+            seed,
+            True,
+            30.0,
+            latencies_from_end_s=latencies,
+            false_activations=fa,
+            null_time_s=null_s,
+            gestures_performed=performed,
+            command_edit_distance=distance,
+        )
+        for seed, (latencies, fa, null_s, performed, distance) in enumerate(
+            [((-1.0, 0.5), 1, 1800.0, 4, 1), ((2.0,), 0, 0.0, 6, 3), (None, 2, 1800.0, 10, 0)]
+        )
+    ]
+    report = write_report(rows, tmp_path).read_text()
+    cells = line(report.split("### The operator's gestures in the loop")[1], "model").split(" | ")
+    assert cells[7] == "3.0 (1.00 h)"  # 3 false activations in 1 h of Null
+    median, p95 = np.percentile([-1.0, 0.5, 2.0], [50, 95])
+    assert cells[8] == f"{median:.2f} / {p95:.2f} (n=3)"
+    assert cells[9] == f"{1 - 4 / 20:.3f} |"
 
 
 def test_a_condition_naming_a_file_is_shown_by_the_file_s_name_where_unambiguous(tmp_path):
