@@ -87,10 +87,15 @@ RUN_SUMMARY = (
     "gestures_performed",
     "gestures_accepted_intended",
     "gestures_accepted_other",
+    "gestures_corrected",
     "gestures_missed",
+    "misreadings",
     "recall",
-    "false_activations_per_null_minute",
+    "false_activations",
+    "false_activations_per_null_hour",
     "median_latency_from_end_s",
+    "p95_latency_from_end_s",
+    "levenshtein_accuracy",
     "mean_latency_from_onset_s",
     "pending_goal",
     "failure_reason",
@@ -159,6 +164,13 @@ def _run(args: argparse.Namespace) -> int:
     photos = score.photos_taken
     written = ["score.json", "recording.rrd", *([f"{photos} photos in photos/"] if photos else [])]
     print(f"written to {out}/ ({', '.join(written)})", file=sys.stderr)
+    return 0
+
+
+def _info(args: argparse.Namespace) -> int:
+    from simgesture.recognition.model_card import describe
+
+    print(describe(args.model))
     return 0
 
 
@@ -700,6 +712,13 @@ def build_parser() -> argparse.ArgumentParser:
     _add_study_arguments(curve, required=False)
     curve.set_defaults(handler=_curve)
 
+    info = commands.add_parser(
+        "info",
+        help="what a checkpoint or ONNX graph is, how and from what it was trained",
+    )
+    info.add_argument("model", help="a recogniser checkpoint (.pt) or exported graph (.onnx)")
+    info.set_defaults(handler=_info)
+
     commands.add_parser(  # parsed by simgesture.recognition.explain (see _PASS_THROUGH)
         "explain", help="per-class LLR contributions and attention maps of a checkpoint"
     )
@@ -735,7 +754,10 @@ _PASS_THROUGH = {
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    from simgesture.provenance import record_command
+
     argv = list(sys.argv[1:] if argv is None else argv)
+    record_command(argv)
     if argv and argv[0] in _PASS_THROUGH:
         import importlib
 

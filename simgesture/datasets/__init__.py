@@ -25,5 +25,19 @@ def import_dataset(name: str, out: str | Path) -> Path:
     """Convert the dataset ``name`` into the recorded format under ``out``."""
     if name not in DATASETS:
         raise ValueError(f"unknown dataset {name!r} (known: {', '.join(sorted(DATASETS))})")
+    from dataclasses import replace
+
+    from simgesture.provenance import code_version, command, describe_code
+    from simgesture.streams.recorded import read_manifest
+    from simgesture.streams.writer import write_manifest
+
     module = importlib.import_module(DATASETS[name][0])
-    return module.convert(out)
+    root = Path(module.convert(out))
+    manifest = read_manifest(root)
+    provenance = (
+        ("command", command() or f"import_dataset({name!r}, {str(out)!r})"),
+        ("source", DATASETS[name][1]),
+        ("code", describe_code(code_version())),
+    )
+    write_manifest(root, replace(manifest, provenance=provenance))
+    return root

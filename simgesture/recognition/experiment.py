@@ -18,7 +18,7 @@ import dataclasses
 import json
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -27,6 +27,7 @@ import numpy as np
 import torch
 
 from simgesture.jsonio import write_json
+from simgesture.provenance import code_version, command
 from simgesture.recognition.baseline_training import PenaltyReport, fit_baseline
 from simgesture.recognition.calibration import rejection_margins
 from simgesture.recognition.checkpoint import Recognizer
@@ -168,6 +169,35 @@ class ProgressLine:
             print(file=sys.stderr)
 
 
+def fold_provenance(dataset: Dataset, fold: Fold, spec: ExperimentSpec) -> dict[str, Any]:
+    """What a fold's checkpoint was made from: who trained, validated and tested it, the data
+    and how it was made, the command, the seed and the code."""
+
+    def people(keys: Sequence[str]) -> list[str]:
+        return sorted({key.split("/")[0] for key in keys})
+
+    return {
+        "participants": {
+            "train": people(fold.train),
+            "validation": people(fold.validation),
+            "test": people(fold.test),
+        },
+        "sessions": {
+            "train": list(fold.train),
+            "validation": list(fold.validation),
+            "test": list(fold.test),
+        },
+        "data": {
+            "path": dataset.root,
+            "name": dataset.manifest.name,
+            **dict(dataset.manifest.provenance),
+        },
+        "command": command(),
+        "seed": spec.train.seed,
+        "code": {**code_version(), "torch": str(torch.__version__)},
+    }
+
+
 def dataset_windows(
     dataset: Dataset, stream_ids: list[str], window: WindowSettings
 ) -> dict[str, Windows]:
@@ -262,6 +292,7 @@ def run_experiment(
             **outcome,
             "rejection_margins": margins,
             **{points_key(rule): info for rule, info in points.items()},
+            "provenance": fold_provenance(dataset, fold, spec),
         }
         recognizer.save(fold_dir / "checkpoint.pt")
         write_json(fold_dir / "metrics.json", metrics)

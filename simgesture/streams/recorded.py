@@ -84,6 +84,7 @@ _TOP_KEYS = (
     *_LIMIT_KEYS,
     "sync",
     "devices",
+    "provenance",
 )
 _TOP_REQUIRED = ("format", "name", "classes", "devices")
 _DEVICE_KEYS = (
@@ -180,6 +181,9 @@ def _manifest_from_dict(data: dict[str, Any]) -> Manifest:
             if not device.sync_columns:
                 raise fail(f"devices[{i}] ({device.name}): sync.method 'claps' needs sync_columns")
 
+    provenance = data.get("provenance", {})
+    if not isinstance(provenance, dict) or not all(isinstance(v, str) for v in provenance.values()):
+        raise fail(f"'provenance' must be a table of strings, got {provenance!r}")
     return Manifest(
         name=name,
         classes=classes,
@@ -190,6 +194,7 @@ def _manifest_from_dict(data: dict[str, Any]) -> Manifest:
         sync_method=method,
         format=FORMAT_VERSION,
         **_limits(data, "", fail),
+        provenance=tuple(provenance.items()),
     )
 
 

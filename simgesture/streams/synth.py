@@ -9,11 +9,12 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
+from simgesture.provenance import code_version, command, describe_code
 from simgesture.streams.devices import DECIMALS, file_columns, sample_times, standard_manifest
 from simgesture.streams.participants import (
     ParticipantStyle,
@@ -86,7 +87,18 @@ def synthesize_dataset(
     from simgesture.streams.writer import write_manifest, write_raw_session
 
     root = Path(out)
-    manifest = standard_manifest()
+    called = command() or (
+        f"synthesize_dataset({str(out)!r}, participants={participants}, "
+        f"sessions={sessions}, seed={seed})"
+    )
+    manifest = replace(
+        standard_manifest(),
+        provenance=(
+            ("command", called),
+            ("synthesis", f"{participants} participants x {sessions} sessions, seed {seed}"),
+            ("code", describe_code(code_version())),
+        ),
+    )
     plan = plan_dataset(participants, sessions, seed, manifest)
     write_manifest(root, manifest)
     started = time.perf_counter()

@@ -58,6 +58,9 @@ class Manifest:
     format: str = FORMAT_VERSION
     rate_tolerance: float = DEFAULT_RATE_TOLERANCE  # for devices that set none of their own
     max_gap_s: float = DEFAULT_MAX_GAP_S
+    # How the data came to be (``[provenance]``: the command that wrote it, its seed, the
+    # code's commit, a source dataset), key -> text; informative only
+    provenance: tuple[tuple[str, str], ...] = ()
 
     def device(self, name: str) -> DeviceSpec:
         for device in self.devices:

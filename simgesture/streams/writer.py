@@ -168,6 +168,8 @@ def manifest_to_dict(manifest: Manifest) -> dict[str, Any]:
         item["modalities"] = {m: list(cols) for m, cols in device.modalities.items()}
         devices.append(item)
     data["devices"] = devices
+    if manifest.provenance:
+        data["provenance"] = dict(manifest.provenance)
     return data
 
 

@@ -99,7 +99,9 @@ def test_the_linear_baseline_exports_too(tmp_path):
     recognizer = small_recognizer(BaselineConfig())
     model = recognizer.model
     with torch.no_grad():  # a non-trivial classifier: zeros would make every score equal
-        model.weight.normal_()
+        # scores of a trained model's size (a few units): unit weights over hundreds of
+        # features give scores near 100, where float32 rounding alone exceeds the bound
+        model.weight.normal_(std=model.weight.shape[1] ** -0.5)
         model.bias.normal_()
         model.feature_scale.uniform_(0.5, 2.0)
     assert_parity(recognizer, tmp_path, {"scores"})

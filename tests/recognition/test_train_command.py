@@ -68,3 +68,44 @@ def test_a_folder_without_a_manifest_is_named(tmp_path, capsys):
     line = refused(capsys, ["train", str(tmp_path / "nowhere"), "--out", str(out)])
     assert line == f"simgesture train: error: {tmp_path / 'nowhere'}: dataset folder not found"
     assert not out.exists()
+
+
+def test_a_trained_checkpoint_records_its_provenance_and_info_prints_it(
+    data_root, tmp_path, capsys
+):
+    out = tmp_path / "run"
+    argv = ["train", str(data_root), "--test", "P03", "--epochs", "1", "--window", "1.0"]
+    argv += ["--step", "0.5", "--seed", "4", "--out", str(out)]
+    assert main(argv) == 0
+    checkpoint = out / "folds" / "test_P03" / "checkpoint.pt"
+    capsys.readouterr()
+    assert main(["info", str(checkpoint)]) == 0
+    card = capsys.readouterr().out
+    assert "participants: train P02 (1); validation P01 (1); test P03 (1)" in card
+    assert f"data: {data_root} (small)" in card
+    assert f"training command: simgesture {' '.join(argv)}" in card
+    assert "training seed: 4" in card
+    from simgesture.provenance import code_version
+
+    commit = code_version()["commit"]
+    assert commit is None or f"at {commit[:10]}" in card  # None: installed from a wheel
+
+
+def test_synth_records_how_it_made_the_data(tmp_path):
+    from simgesture.streams.recorded import read_manifest
+
+    assert main(["synth", "--out", str(tmp_path), "--participants", "1", "--sessions", "1"]) == 0
+    provenance = dict(read_manifest(tmp_path).provenance)
+    assert provenance["command"] == (
+        f"simgesture synth --out {tmp_path} --participants 1 --sessions 1"
+    )
+    assert provenance["synthesis"] == "1 participants x 1 sessions, seed 0"
+    assert provenance["code"].startswith("0.1.0")
+
+
+def test_info_of_an_older_checkpoint_says_its_provenance_was_not_recorded(capsys):
+    from simgesture.paths import asset_path
+
+    assert main(["info", str(asset_path("recognizer", "compact_llr.pt"))]) == 0
+    card = capsys.readouterr().out
+    assert "classes (20 + Null)" in card and "operating points" in card
