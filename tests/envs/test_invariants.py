@@ -8,7 +8,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import simgesture  # noqa: F401  (registers the envs)
-from simgesture.envs.registration import ENVS
+from simgesture.envs.registration import DEFAULT_EPISODE_SECONDS, ENVS
 
 ENV_IDS = sorted(ENVS)
 START = {
@@ -77,8 +77,18 @@ def test_renders_chase_and_onboard_cameras_headless(env_id):
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
 def test_registered_time_limit_truncates(env_id):
-    spec = gymnasium.spec(env_id)
-    assert spec.max_episode_steps == 60_000
+    """A made env, left to hold still, is truncated (not terminated) once the default episode
+    length of sim time has passed, and not a step before."""
+    env = gymnasium.make(env_id)
+    env.reset(seed=0, options=START[env_id])
+    hold = np.zeros(env.action_space.shape)
+    truncated, info = False, {"time": 0.0}
+    while not truncated and info["time"] <= DEFAULT_EPISODE_SECONDS + 1.0:
+        _, _, terminated, truncated, info = env.step(hold)
+        assert not terminated, info["time"]
+    assert truncated, f"not truncated by {info['time']:.2f} s"
+    assert info["time"] == pytest.approx(DEFAULT_EPISODE_SECONDS, abs=1e-6)
+    env.close()
 
 
 @pytest.mark.parametrize("env_id", ENV_IDS)

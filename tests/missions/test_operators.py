@@ -5,14 +5,18 @@ import dataclasses
 import pytest
 
 from simgesture.envs.modes import FlightMode
+from simgesture.missions.episode import Episode
 from simgesture.missions.operators import MissionView, ReactiveOperator, ScriptedOperator
+from simgesture.missions.options import RunOptions
 from simgesture.missions.persistence import (
     AMPLITUDE_CAP,
     TEMPO_FLOOR,
     Habits,
+    Performance,
     Persistence,
     persistence_for,
 )
+from simgesture.missions.recognizers import RecognizerChoice
 from simgesture.missions.scenario import ScriptedGesture, load_scenario
 from simgesture.paths import scenario_path
 from simgesture.streams.motions import NORMAL
@@ -103,7 +107,13 @@ def test_the_answer_is_judged_from_the_view_only_also_when_it_comes_late():
     operator.next_gesture(FLYING)
     assert operator.next_gesture(at(FLYING, 5.0)) is None  # waiting for a late answer
     late = operator.next_gesture(at(FLYING, 5.25, moving_command="forward"))
-    assert late is None or late.repeat == 0  # answered after all: no emphasis
+    # Answered after all: it goes on with the next Straight, a first try at the usual size.
+    assert late == Performance(Gesture.STRAIGHT, NORMAL, repeat=0)
+    # The same moment without the answer in view: still waiting, nothing performed.
+    unanswered = ReactiveOperator(QUAD, seed=4)
+    unanswered.next_gesture(FLYING)
+    assert unanswered.next_gesture(at(FLYING, 5.0)) is None
+    assert unanswered.next_gesture(at(FLYING, 5.25)) is None
 
 
 def test_operators_are_seeded_people():
@@ -218,16 +228,88 @@ def test_an_answered_scripted_step_is_not_repeated():
     assert ask_until_performed(operator, GROUNDED, 5.0)[0] is None
 
 
-@pytest.mark.parametrize("operator_class", [ReactiveOperator, ScriptedOperator])
-def test_operators_need_no_recogniser_to_decide(operator_class):
-    """Every input is a MissionView: nothing of the recogniser reaches an operator."""
-    import inspect
+class Tap:
+    """Stands in for an episode's operator, passing every call on and noting it."""
 
-    parameters = inspect.signature(operator_class.next_gesture).parameters
-    assert list(parameters) == ["self", "view"]
-    assert {f.name for f in dataclasses.fields(MissionView)}.isdisjoint(
-        {"decision", "scores", "probabilities", "recognised"}
+    def __init__(self, operator):
+        self.operator, self.calls = operator, []
+
+    def __getattr__(self, name):
+        return getattr(self.operator, name)
+
+    def watch(self, view):
+        self.calls.append(("watch", view, None))
+        self.operator.watch(view)
+
+    def next_gesture(self, view):
+        performance = self.operator.next_gesture(view)
+        self.calls.append(("next_gesture", view, performance))
+        return performance
+
+
+def short_mission(kind, recognizer):
+    """40 s of the waypoint mission, its operator reactive or following a script, flown
+    with ``recognizer``."""
+    operator = dataclasses.replace(
+        QUAD.operator,
+        kind=kind,
+        script=tuple(
+            ScriptedGesture(t, g)
+            for t, g in (
+                (0.0, Gesture.ENGINE_START_LEFT),
+                (12.0, Gesture.STRAIGHT),
+                (24.0, Gesture.LEFT),
+                (32.0, Gesture.STOP),
+            )
+        ),
     )
+    recognizer = dataclasses.replace(QUAD.recognizer, kind=RecognizerChoice.parse(recognizer))
+    return dataclasses.replace(QUAD, operator=operator, recognizer=recognizer, time_limit_s=40.0)
+
+
+def operator_calls(scenario):
+    """Every look the episode's operator got and what it chose, in order."""
+    episode = Episode(scenario, RunOptions(seed=2, record=False))
+    tap = episode.operator = Tap(episode.operator)
+    try:
+        episode.run()
+    finally:
+        episode.env.close()
+    return tap.calls
+
+
+def replayed(operator, calls):
+    """What ``operator`` chooses shown the same views, with no episode or recogniser at all."""
+    choices = []
+    for method, view, _ in calls:
+        if method == "watch":
+            operator.watch(view)
+        else:
+            choices.append(operator.next_gesture(view))
+    return choices
+
+
+@pytest.mark.parametrize(
+    ("operator_class", "kind"), [(ReactiveOperator, "reactive"), (ScriptedOperator, "scripted")]
+)
+def test_operators_need_no_recogniser_to_decide(operator_class, kind):
+    """An operator's choices are a function of the MissionViews it is shown: an operator shown,
+    with no recogniser anywhere, the views an episode's operator saw chooses what it chose,
+    whichever recogniser flew that episode, and whichever one its own scenario names."""
+    runs = {r: operator_calls(short_mission(kind, r)) for r in ("oracle", "accuracy:0.3")}
+    chosen = {
+        r: [(v.time, p) for method, v, p in calls if method == "next_gesture" and p is not None]
+        for r, calls in runs.items()
+    }
+    # The recogniser changes what the vehicle does, and so what the operator sees and does...
+    assert chosen["oracle"] != chosen["accuracy:0.3"]
+    assert all(len(c) >= 4 for c in chosen.values())
+    # ... but only through what it sees: the other recogniser named, the same views bring
+    # the same choices, repeats and emphasis included.
+    for recognizer, calls in runs.items():
+        other = "oracle" if recognizer != "oracle" else "accuracy:0.3"
+        operator = operator_class(short_mission(kind, other), seed=2)
+        assert replayed(operator, calls) == [p for m, _, p in calls if m == "next_gesture"]
 
 
 def side_persistence(switch_after):

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
+from sklearn.metrics import f1_score
 
 from simgesture.paths import asset_path
 from simgesture.recognition.ablation import COMBINATIONS, parse_combinations, run_ablation
@@ -181,9 +182,68 @@ def experiment(dataset, tmp_path_factory):
 
 def test_the_baseline_learns_a_separable_toy_set(experiment):
     _, summary, reports = experiment
-    assert summary["macro_f1"]["mean"] > 0.9  # chance is 1/4
-    assert summary["segment_evidence_accuracy"]["mean"] > 0.9
+    # Separable (each class an offset of 3 noise deviations on its own axis): every test
+    # window and every test gesture right, by either segment rule.
+    assert summary["macro_f1"]["mean"] == 1.0
+    assert summary["segment_vote_accuracy"]["mean"] == 1.0
+    assert summary["segment_evidence_accuracy"]["mean"] == 1.0
     assert [r.penalty for r in reports] == [0.01, 1.0]  # progress: one report per C
+
+
+def macro_f1(true, predicted):
+    return f1_score(true, predicted, labels=sorted(set(true)), average="macro", zero_division=0)
+
+
+def read_rows(path):
+    with path.open() as handle:
+        return list(csv.DictReader(handle))
+
+
+@pytest.fixture(scope="module")
+def mislabelled(tmp_path_factory):
+    """The toy set with every fourth gesture of the test participant, P03, labelled as the
+    next class: a learner right about every performance is wrong about exactly those."""
+    root = tmp_path_factory.mktemp("mislabelled")
+    write_manifest(root, MANIFEST)
+    for p, seed in (("P01", 0), ("P02", 1)):
+        write_raw_session(root, MANIFEST, toy_session(p, seed))
+    performed = toy_session("P03", 2)
+    gestures = [s for s in performed.labels if s.label != "Null"]
+    wrong = {id(s) for s in gestures[::4]}
+    relabelled = tuple(
+        dataclasses.replace(s, label=CLASS_NAMES[(CLASS_NAMES.index(s.label) + 1) % PERFORMED])
+        if id(s) in wrong
+        else s
+        for s in performed.labels
+    )
+    write_raw_session(root, MANIFEST, dataclasses.replace(performed, labels=relabelled))
+    spec = ExperimentSpec(
+        test=["P03"], config=BaselineConfig(penalties=(1.0,)), config_name="baseline", window=WINDOW
+    )
+    out = root / "run"
+    run_experiment(read_dataset(root), spec, out)
+    return out, [s.label for s in gestures], [s.label for s in relabelled if s.label != "Null"]
+
+
+def test_segment_and_window_metrics_are_those_of_the_predictions_written(mislabelled):
+    out, performed, labelled = mislabelled
+    fold = json.loads((out / "metrics.json").read_text())["folds"][0]
+    rows = read_rows(out / "predictions_segments.csv")
+    true = [r["true_label"] for r in rows]
+    assert true == labelled
+    share_labelled_right = np.mean(np.equal(labelled, performed))
+    assert share_labelled_right == 15 / 20  # every fourth of the 20 gestures mislabelled
+    for rule in ("vote", "evidence"):
+        predicted = [r[f"{rule}_label"] for r in rows]
+        assert predicted == performed, rule  # right about every performance ...
+        # ... so wrong exactly where the label is
+        assert fold[f"segment_{rule}_accuracy"] == pytest.approx(share_labelled_right), rule
+        assert fold[f"segment_{rule}_macro_f1"] == pytest.approx(macro_f1(true, predicted))
+    windows = [r for r in read_rows(out / "predictions.csv") if r["true_label"] != "Null"]
+    window_true = [r["true_label"] for r in windows]
+    window_predicted = [r["predicted_label"] for r in windows]
+    assert fold["macro_f1"] == pytest.approx(macro_f1(window_true, window_predicted))
+    assert fold["accuracy"] == pytest.approx(np.mean(np.equal(window_true, window_predicted)))
 
 
 def test_an_experiment_writes_metrics_predictions_segments_and_a_checkpoint(experiment):
@@ -191,19 +251,15 @@ def test_an_experiment_writes_metrics_predictions_segments_and_a_checkpoint(expe
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["config"] == "baseline" and metrics["fusion"] == "features"
     fold = metrics["folds"][0]
-    for key in (
-        "segment_vote_accuracy",
-        "segment_vote_macro_f1",
-        "segment_evidence_accuracy",
-        "segment_evidence_macro_f1",
-    ):
-        assert 0.0 <= fold[key] <= 1.0 and set(metrics[key]) == {"mean", "std"}
+    rows = read_rows(out / "predictions_segments.csv")
+    for rule in ("vote", "evidence"):
+        right = [r[f"{rule}_label"] == r["true_label"] for r in rows]
+        assert fold[f"segment_{rule}_accuracy"] == pytest.approx(np.mean(right)), rule
+        assert set(metrics[f"segment_{rule}_accuracy"]) == {"mean", "std"}
+        assert set(metrics[f"segment_{rule}_macro_f1"]) == {"mean", "std"}
     assert fold["penalty"] in (0.01, 1.0) and fold["penalties_tried"] == 2
     assert metrics["segments"] == fold["segments"] == 20  # every gesture of P03 has windows
-    with (out / "predictions.csv").open() as handle:
-        assert list(csv.DictReader(handle))
-    with (out / "predictions_segments.csv").open() as handle:
-        rows = list(csv.DictReader(handle))
+    assert read_rows(out / "predictions.csv")
     assert list(rows[0]) == [
         "participant",
         "session",

@@ -3,7 +3,9 @@
 import csv
 import json
 
+import numpy as np
 import pytest
+from sklearn.metrics import f1_score
 
 from simgesture.recognition.checkpoint import Recognizer
 from simgesture.recognition.config import ModelConfig
@@ -33,9 +35,29 @@ def trained(tmp_path_factory):
     return root / "run", summary, dataset
 
 
+def gesture_predictions(out):
+    """(true, predicted) labels of the test windows that hold a gesture."""
+    with (out / "predictions.csv").open() as handle:
+        rows = [r for r in csv.DictReader(handle) if r["true_label"] != "Null"]
+    return np.array([r["true_label"] for r in rows]), np.array([r["predicted_label"] for r in rows])
+
+
 def test_beats_chance_by_a_wide_margin_on_an_unseen_session(trained):
-    _, summary, _ = trained
-    assert summary["macro_f1"]["mean"] > 0.25  # chance is 1/20
+    out, summary, _ = trained
+    true, predicted = gesture_predictions(out)
+    labels = sorted(set(true))
+    assert len(labels) == 20 and len(true) >= 100
+
+    def macro_f1(truth):
+        return f1_score(truth, predicted, labels=labels, average="macro", zero_division=0)
+
+    # The figure reported is the macro F1 of the predictions written (scikit-learn's count).
+    assert summary["macro_f1"]["mean"] == pytest.approx(macro_f1(true))
+    # Chance, measured: the best macro F1 these very predictions reach against the true
+    # labels shuffled, 100 times over. The model beats it three times over.
+    rng = np.random.default_rng(0)
+    chance = max(macro_f1(rng.permutation(true)) for _ in range(100))
+    assert summary["macro_f1"]["mean"] > 3 * chance, (summary["macro_f1"]["mean"], chance)
 
 
 def test_writes_metrics_confusion_predictions_and_a_runnable_checkpoint(trained):
@@ -67,7 +89,7 @@ def test_writes_metrics_confusion_predictions_and_a_runnable_checkpoint(trained)
 
 
 def test_the_checkpoint_carries_operating_points_for_both_rules_into_the_loop(trained):
-    out, _, _ = trained
+    out, _, dataset = trained
     recognizer = Recognizer.load(out / "folds" / "P01_S1" / "checkpoint.pt")
     classes = recognizer.classes
     agreement = loop_settings(recognizer.info, classes, DecisionSettings())
@@ -76,8 +98,15 @@ def test_the_checkpoint_carries_operating_points_for_both_rules_into_the_loop(tr
     assert evidence.rule == "evidence" and len(evidence.class_margins) == len(classes)
     # the evidence rule's Null hypothesis is the checkpoint's Null calibration
     assert evidence.null_margins == tuple(recognizer.info["rejection_margins"][c] for c in classes)
-    stored = recognizer.info[points_key("evidence")]["validation"]
-    assert stored["instances"] > 0 and 0.0 <= stored["recall"] <= 1.0
+    # Each rule's points were chosen on the validation session, P01/S2: on every gesture in
+    # it, and its recall is a share of them, some let through.
+    validation = next(s for s in dataset.sessions if s.key == "P01/S2")
+    gestures = sum(s.label not in ("Null", dataset.manifest.sync_label) for s in validation.labels)
+    for rule in ("agreement", "evidence"):
+        stored = recognizer.info[points_key(rule)]["validation"]
+        assert stored["instances"] == gestures, rule
+        decided = stored["recall"] * gestures
+        assert decided == pytest.approx(round(decided), abs=1e-6) and decided >= 1, rule
 
 
 def test_operating_points_command_adds_evidence_points_to_a_checkpoint(trained, tmp_path):

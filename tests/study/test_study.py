@@ -76,18 +76,23 @@ def test_a_resumed_study_runs_only_what_is_missing(tmp_path, monkeypatch):
 
 def test_success_falls_with_recognition_accuracy(tmp_path):
     levels = ("oracle", "accuracy:0.9", "accuracy:0.7", "accuracy:0.4")
-    table = run_study(tiny_spec(levels, seeds=tuple(range(4))), tmp_path, workers=2, progress=False)
-    rates = {c: success_rate(r for r in table.rows.values() if r["condition"] == c) for c in levels}
-    assert rates["oracle"].value == 1.0  # so at least that of accuracy:0.7
-    for better, worse in itertools.pairwise(levels):
-        # never significantly better at a lower accuracy
-        assert rates[worse].interval[0] <= rates[better].interval[1], (better, worse)
-    assert rates["accuracy:0.4"].value < 1.0
+    seeds = (0, 1, 2)
+    table = run_study(tiny_spec(levels, seeds=seeds), tmp_path, workers=2, progress=False)
+    rows = list(table.rows.values())
+    assert len(rows) == len(levels) * len(SHORT) * len(seeds)
+    assert not any(r["error"] for r in rows)  # a broken run is no failed mission
+    # Seeded, so reproducible: how many of the runs at each level succeed.
+    successes = [sum(r["success"] is True for r in rows if r["condition"] == c) for c in levels]
+    assert successes[0] == len(SHORT) * len(seeds), successes  # the oracle never fails
+    for better, worse in itertools.pairwise(successes):
+        assert worse <= better, successes  # never more successes at a lower accuracy
+    assert successes[-1] < successes[0], successes  # and fewer at the lowest than the highest
+    assert success_rate(r for r in rows if r["condition"] == "oracle").value == 1.0
     report = (tmp_path / "report.md").read_text()
     assert "accuracy:0.4" in report and (tmp_path / "accuracy.png").stat().st_size > 1000
     gestures = report.split("### The operator's gestures in the loop")[1]
     oracle_line = next(line for line in gestures.splitlines() if line.startswith("| oracle"))
-    assert oracle_line.split(" | ")[2] == "1.000"  # the oracle's recall
+    assert oracle_line.split(" | ")[2].split()[0] == "1.000"  # the oracle's recall (± SE)
 
 
 def test_a_worker_loads_the_model_once_for_all_its_runs(tmp_path, monkeypatch):
