@@ -36,7 +36,8 @@ bench: setup
 # what docs/results.md reports: a shorter one-cycle schedule, four of the 24 LOSO folds (two for
 # attention) and three of the ablation's rows.
 # `make -j2 results RESULTS_EPOCHS=40 LOSO_FOLDS= LOSO_ATTENTION_FOLDS= ABLATION=all`
-# runs the whole set at the default schedule (about 12 h on 2 cores).
+# runs the whole set at the default schedule: never run; estimated from the per-fold times of
+# docs/results.md at about 35 core-hours, about 18 h on 2 cores.
 RESULTS_DATA ?= data/synth-6x4
 RESULTS ?= runs/results
 RESULTS_EPOCHS ?= 12

@@ -87,9 +87,10 @@ def synthesize_dataset(
     from simgesture.streams.writer import write_manifest, write_raw_session
 
     root = Path(out)
+    # called as a library, no command line: the arguments that decide the data (not the
+    # folder, so that the same arguments give the same bytes anywhere)
     called = command() or (
-        f"synthesize_dataset({str(out)!r}, participants={participants}, "
-        f"sessions={sessions}, seed={seed})"
+        f"synthesize_dataset(participants={participants}, sessions={sessions}, seed={seed})"
     )
     manifest = replace(
         standard_manifest(),

@@ -77,14 +77,36 @@ def test_reading_back_gives_the_same_samples_and_labels(dataset):
 def test_clap_alignment_recovers_each_device_clock_within_one_sample(dataset):
     manifest = standard_manifest()
     sessions = read_dataset(dataset).sessions
+    true_ppm, fitted_ppm, tolerance_ppm = [], [], []
     for session, (_, conditions) in zip(sessions, plan_dataset(1, 2, SEED, manifest), strict=True):
+        claps = [s for s in session.labels if s.label == "Clap"]
+        span = claps[-1].end - claps[0].start  # s of reference time between the clap anchors
         for device in manifest.devices:
             truth = conditions.clocks[device.name]
             fitted = session.clock_maps[device.name]
             device_times = truth.origin + np.linspace(0.0, 500.0, 101)
             error = fitted.to_reference(device_times) - truth.to_reference(device_times)
             assert np.abs(error).max() < 1.0 / device.rate_hz, (session.key, device.name)
-            assert abs(fitted.scale - 1.0) > 0 or truth.drift_ppm == 0  # drift was estimated
+            # The drift itself is estimated: a device clock that runs drift_ppm fast maps back
+            # with scale 1 / (1 + drift_ppm 1e-6). Tolerance: the drift error that accumulates
+            # to half a sample over the span the claps cover.
+            estimate = 1e6 * (1.0 / fitted.scale - 1.0)
+            tolerance = 1e6 * 0.5 / device.rate_hz / span
+            assert abs(estimate - truth.drift_ppm) < tolerance, (
+                session.key,
+                device.name,
+                estimate,
+                truth.drift_ppm,
+            )
+            true_ppm.append(truth.drift_ppm)
+            fitted_ppm.append(estimate)
+            tolerance_ppm.append(tolerance)
+    true_ppm, fitted_ppm = np.array(true_ppm), np.array(fitted_ppm)
+    # The clocks exercise drift of both signs beyond the tolerance, where a fit that ignored
+    # the drift (scale 1) or got its sign wrong would miss; there the sign is right.
+    clear = np.abs(true_ppm) > np.array(tolerance_ppm)
+    assert (true_ppm[clear] > 0).any() and (true_ppm[clear] < 0).any()
+    assert np.array_equal(np.sign(fitted_ppm[clear]), np.sign(true_ppm[clear]))
 
 
 def test_synchronised_streams_line_up_with_the_labels(dataset):
@@ -121,7 +143,13 @@ def test_same_seed_gives_byte_identical_files(dataset, tmp_path):
         )
         == 0
     )
-    assert digest(again) == digest(dataset)
+    # every byte the same, but the manifest's record of the command, which names its folder
+    manifest = "dataset.toml"
+    assert {k: v for k, v in digest(again).items() if k != manifest} == {
+        k: v for k, v in digest(dataset).items() if k != manifest
+    }
+    recorded = [(dataset / manifest).read_text(), (again / manifest).read_text()]
+    assert recorded[1] == recorded[0].replace(f"--out {dataset} ", f"--out {again} ")
     other = tmp_path / "other"
     assert (
         main(
