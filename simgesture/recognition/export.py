@@ -15,11 +15,13 @@ calibrated operating points. ``simgesture.recognition.deployed`` runs the pair.
 from __future__ import annotations
 
 import argparse
+import itertools
 import sys
 import warnings
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import torch
 from torch import nn
 
@@ -137,6 +139,43 @@ def sidecar_document(
     }
 
 
+def every_mask(streams: int) -> np.ndarray:
+    """(2**streams - 1, streams): each non-empty subset of present streams, a row each."""
+    rows = [m for m in itertools.product((0.0, 1.0), repeat=streams) if any(m)]
+    return np.array(rows, np.float32)
+
+
+def parity(recognizer: Recognizer, path: str | Path, seed: int = 0) -> dict[str, float]:
+    """Largest absolute difference, per output, between the exported graph at ``path`` and
+    the checkpoint's model, over one window per non-empty mask of present streams. The windows
+    are on the sensors' own scale (standard normal, times 3, plus 2), so the graph's
+    normalisation is exercised."""
+    from simgesture.recognition.deployed import OnnxRecognizer
+
+    deployed = OnnxRecognizer.load(path)
+    masks = every_mask(len(recognizer.stream_ids))
+    rng = np.random.default_rng(seed)
+    windows = {
+        s.stream_id: (rng.normal(size=(len(masks), s.length, s.channels)) * 3 + 2).astype(
+            np.float32
+        )
+        for s in recognizer.shapes
+    }
+    feeds = deployed.feeds(windows)
+    feeds[deployed.present_input] = masks
+    got = deployed.run(feeds)
+    tensors, _ = recognizer.tensors(windows)
+    present = torch.from_numpy(masks)
+    tensors = [t * present[:, i, None, None] for i, t in enumerate(tensors)]
+    recognizer.model.eval()
+    with torch.inference_mode():
+        want = recognizer.model(tensors, present)
+    return {
+        name: float(np.abs(got[name] - getattr(want, name).numpy()).max())
+        for name in deployed.outputs
+    }
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="simgesture export",
@@ -156,4 +195,10 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     sidecar = export_onnx(recognizer, out, source=Path(args.checkpoint).name)
     print(f"wrote {out} ({out.stat().st_size / 1e6:.2f} MB) and {sidecar}")
+    differences = parity(recognizer, out)
+    print(
+        f"parity with the checkpoint, {2 ** len(recognizer.stream_ids) - 1} masks of present "
+        "streams, largest absolute difference: "
+        + ", ".join(f"{name} {value:.1e}" for name, value in differences.items())
+    )
     return 0

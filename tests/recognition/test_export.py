@@ -1,7 +1,6 @@
 """``simgesture export`` and the ONNX runtime: the graph computes what the checkpoint computes,
 for every subset of present streams, and a mission decides the same with either."""
 
-import itertools
 import json
 
 import numpy as np
@@ -17,20 +16,13 @@ from simgesture.paths import asset_path, scenario_path
 from simgesture.recognition.checkpoint import CheckpointError, Recognizer
 from simgesture.recognition.config import BaselineConfig, ModelConfig
 from simgesture.recognition.deployed import OnnxRecognizer
-from simgesture.recognition.export import export_onnx, sidecar_path
+from simgesture.recognition.export import export_onnx, parity, sidecar_path
 from simgesture.recognition.normalisation import Standardiser
 from simgesture.recognition.windows import WindowSettings
 from tests.recognition.test_model import MIXED
 
 PARITY = 1e-4  # the issue's bound on the fused scores, max absolute difference
 BUNDLED = asset_path(*BUNDLED_CHECKPOINT)
-
-
-def every_mask(streams: int) -> np.ndarray:
-    """Each non-empty subset of present streams, one row per subset."""
-    return np.array(
-        [m for m in itertools.product((0.0, 1.0), repeat=streams) if any(m)], np.float32
-    )
 
 
 def raw_windows(recognizer, count: int, seed: int = 0) -> dict[str, np.ndarray]:
@@ -42,26 +34,11 @@ def raw_windows(recognizer, count: int, seed: int = 0) -> dict[str, np.ndarray]:
     }
 
 
-def torch_outputs(recognizer: Recognizer, windows, masks: np.ndarray):
-    tensors, _ = recognizer.tensors(windows)
-    present = torch.from_numpy(masks)
-    tensors = [t * present[:, i, None, None] for i, t in enumerate(tensors)]
-    with torch.inference_mode():
-        return recognizer.model(tensors, present)
-
-
 def assert_parity(recognizer: Recognizer, tmp_path, outputs: set[str]) -> None:
     export_onnx(recognizer, tmp_path / "m.onnx")
-    deployed = OnnxRecognizer.load(tmp_path / "m.onnx")
-    assert set(deployed.outputs) == outputs
-    masks = every_mask(len(recognizer.stream_ids))
-    windows = raw_windows(recognizer, len(masks))
-    feeds = deployed.feeds(windows)
-    feeds[deployed.present_input] = masks
-    got = deployed.run(feeds)
-    want = torch_outputs(recognizer, windows, masks)
-    for name in outputs:
-        difference = np.abs(got[name] - getattr(want, name).numpy()).max()
+    differences = parity(recognizer, tmp_path / "m.onnx")
+    assert set(differences) == outputs
+    for name, difference in differences.items():
         assert difference <= PARITY, (name, difference)
 
 
