@@ -131,5 +131,7 @@ def describe(path: str | Path) -> str:
             f"code: {describe_code(provenance.get('code', {}))}, torch "
             f"{provenance.get('code', {}).get('torch', '?')}",
         ]
+        if provenance.get("recorded"):
+            lines.append(f"provenance recorded {provenance['recorded']}")
     lines += ["operating points (chosen on the validation participants):", *_points(info)]
     return "\n".join(lines)

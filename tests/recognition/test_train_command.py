@@ -103,9 +103,21 @@ def test_synth_records_how_it_made_the_data(tmp_path):
     assert provenance["code"].startswith("0.1.0")
 
 
-def test_info_of_an_older_checkpoint_says_its_provenance_was_not_recorded(capsys):
+def test_info_of_the_bundled_checkpoint_prints_its_provenance(capsys):
     from simgesture.paths import asset_path
 
     assert main(["info", str(asset_path("recognizer", "compact_llr.pt"))]) == 0
     card = capsys.readouterr().out
     assert "classes (20 + Null)" in card and "operating points" in card
+    assert "participants: train P05-P44 (40); validation P01-P04 (4); test P45-P48 (4)" in card
+    assert "command: simgesture synth --out data/synth-48x2 --participants 48" in card
+    assert "training command: simgesture train data/synth-48x2 --test P45,P46,P47,P48" in card
+    assert "code: 0.1.0 at b6423dcb85" in card and "provenance recorded afterwards" in card
+
+
+def test_info_of_a_checkpoint_without_provenance_says_so(tmp_path, capsys):
+    from tests.recognition.test_model import make_recognizer
+
+    path = make_recognizer().save(tmp_path / "old.pt")
+    assert main(["info", str(path)]) == 0
+    assert "provenance: not recorded" in capsys.readouterr().out
