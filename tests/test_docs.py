@@ -4,6 +4,7 @@ names every class and the command each one maps to."""
 from __future__ import annotations
 
 import re
+import subprocess
 from pathlib import Path
 
 from simgesture.streams.recorded import read_dataset, read_manifest
@@ -83,3 +84,35 @@ def test_the_command_table_is_the_code_s() -> None:
                 not_for_rover.add(Gesture.from_label(name))
     assert quadrotor == {g: c.value for g, c in COMMAND_TABLE["quadrotor"].items()}
     assert not_for_rover == set(COMMAND_TABLE["quadrotor"]) - set(COMMAND_TABLE["rover"])
+
+
+FIGURE_DOCS = ("closed-loop.md", "evidence-and-baseline.md", "results.md")
+# "Measured at `1a2b3c4` ..." or "History: ... `1a2b3c4` ...": the commit a figure was measured at
+PROVENANCE = re.compile(r"(?:Measured|History)\b[^\n]*?`([0-9a-f]{7,40})`")
+
+
+def sections(text: str) -> list[str]:
+    """The text under each heading, up to the next heading."""
+    return re.split(r"\n(?=#+ )", text)
+
+
+def has_figures(section: str) -> bool:
+    """A section holding a table with a number in some cell (a measured figure)."""
+    body = [row for row in _rows(section) if not set("".join(row)) <= set("-: ")]
+    return any(re.search(r"\d", cell) for row in body[1:] for cell in row)
+
+
+def test_every_table_of_figures_names_the_commit_it_was_measured_at() -> None:
+    named = set()
+    for doc in FIGURE_DOCS:
+        for section in sections((DOCS / doc).read_text()):
+            if has_figures(section):
+                found = PROVENANCE.findall(section)
+                assert found, f"{doc}: {section.splitlines()[0]!r} names no commit"
+                named.update(found)
+    root = Path(__file__).resolve().parents[1]  # a clone: every commit named is in its history
+    for commit in sorted(named):
+        known = subprocess.run(
+            ["git", "cat-file", "-e", f"{commit}^{{commit}}"], cwd=root, capture_output=True
+        )
+        assert known.returncode == 0, f"commit {commit} is not in this repository"
