@@ -96,10 +96,16 @@ def sections(text: str) -> list[str]:
     return re.split(r"\n(?=#+ )", text)
 
 
+# a cell that is a figure: it starts with a number once code spans are dropped ("0.950 ± 0.036",
+# "**53/60, 88 %**", "≤ 2.5"), unlike a table of commands ("data: 6 participants", "`--epochs 12`")
+FIGURE_CELL = re.compile(r"[*~≈<>≤≥+−-]*\s*\d")
+
+
 def has_figures(section: str) -> bool:
-    """A section holding a table with a number in some cell (a measured figure)."""
+    """A section holding a table with a measured figure in some cell."""
     body = [row for row in _rows(section) if not set("".join(row)) <= set("-: ")]
-    return any(re.search(r"\d", cell) for row in body[1:] for cell in row)
+    cells = (re.sub(r"`[^`]*`", "", cell).strip() for row in body[1:] for cell in row)
+    return any(FIGURE_CELL.match(cell) for cell in cells)
 
 
 def test_every_table_of_figures_names_the_commit_it_was_measured_at() -> None:
