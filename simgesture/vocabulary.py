@@ -61,6 +61,17 @@ CLASS_NAMES: tuple[str, ...] = tuple(g.label for g in GESTURES)
 NULL_LABEL = Gesture.NULL.label
 SYNC_LABEL = "Clap"
 
+
+def vocabulary_order(classes: list[str]) -> list[int]:
+    """For each gesture of the vocabulary in order, the index of its class in ``classes`` (a
+    recogniser's outputs, matched by name, never by position); ``ValueError`` naming the
+    gestures ``classes`` lacks."""
+    missing = [name for name in CLASS_NAMES if name not in classes]
+    if missing:
+        raise ValueError(f"the classes lack the gestures {', '.join(missing)}")
+    return [classes.index(name) for name in CLASS_NAMES]
+
+
 _PAIRS = (
     (Gesture.BRAKE_FIRE_LEFT, Gesture.BRAKE_FIRE_RIGHT),
     (Gesture.CUT_ENGINE_LEFT, Gesture.CUT_ENGINE_RIGHT),

@@ -12,7 +12,7 @@ spells it one way. ``decision_settings`` gives the decision rule the recogniser 
 from __future__ import annotations
 
 import enum
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import lru_cache
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from simgesture.paths import asset_path
-from simgesture.vocabulary import GESTURES, Gesture
+from simgesture.vocabulary import GESTURES, Gesture, vocabulary_order
 
 if TYPE_CHECKING:
     from simgesture.missions.scenario import RecognizerSpec
@@ -138,15 +138,82 @@ BUNDLED_MODEL = RecognizerChoice(RecognizerKind.MODEL)  # plain ``model``
 
 @lru_cache(maxsize=8)
 def load_recognizer(path: Path):
-    """A checkpoint (or an exported ``.onnx`` model), loaded once per process: a worker
-    running many missions shares it."""
+    """A checkpoint (or an exported ``.onnx`` model), loaded once per process (a worker
+    running many missions shares it), and checked to fit the missions (``check_fits``)."""
     if path.suffix == ".onnx":
         from simgesture.recognition.deployed import OnnxRecognizer
 
-        return OnnxRecognizer.load(path)
-    from simgesture.recognition.checkpoint import Recognizer
+        recognizer = OnnxRecognizer.load(path)
+    else:
+        from simgesture.recognition.checkpoint import Recognizer
 
-    return Recognizer.load(path)
+        recognizer = Recognizer.load(path)
+    check_fits(recognizer, path)
+    return recognizer
+
+
+def mission_streams() -> dict[str, tuple[int, float]]:
+    """The streams a mission's wearables deliver: stream id -> (channels, rate in Hz)."""
+    from simgesture.streams.devices import standard_devices
+
+    return {
+        device.stream_id(modality): (len(columns), device.rate_hz)
+        for device in standard_devices()
+        for modality, columns in device.modalities.items()
+    }
+
+
+def fit_problems(recognizer) -> list[str]:
+    """What keeps a recogniser from deciding a mission: classes other than the vocabulary's
+    gestures (matched by name, in any order), streams the mission's devices do not deliver or
+    deliver at another rate or width, windows whose length does not match their rate."""
+    problems = []
+    vocabulary = [g.label for g in GESTURES]
+    unknown = [c for c in recognizer.classes if c not in vocabulary]
+    missing = [c for c in vocabulary if c not in recognizer.classes]
+    twice = sorted({c for c in recognizer.classes if recognizer.classes.count(c) > 1})
+    if unknown or missing or twice:
+        parts = [
+            f"{what} {', '.join(names)}"
+            for what, names in (("unknown", unknown), ("lacking", missing), ("twice", twice))
+            if names
+        ]
+        problems.append(
+            f"classes are not the vocabulary's {len(vocabulary)} gestures ({'; '.join(parts)})"
+        )
+    delivered = mission_streams()
+    for shape, rate in zip(recognizer.shapes, recognizer.rates_hz, strict=True):
+        if shape.stream_id not in delivered:
+            problems.append(
+                f"stream {shape.stream_id} is not one the mission's devices deliver "
+                f"({', '.join(delivered)})"
+            )
+            continue
+        channels, mission_rate = delivered[shape.stream_id]
+        if shape.channels != channels:
+            problems.append(
+                f"stream {shape.stream_id} has {shape.channels} channels, the mission's {channels}"
+            )
+        if rate != mission_rate:
+            problems.append(
+                f"stream {shape.stream_id} at {rate:g} Hz, the mission's at {mission_rate:g} Hz"
+            )
+        expected = recognizer.window.samples(rate)
+        if shape.length != expected:
+            problems.append(
+                f"stream {shape.stream_id}: a {recognizer.window.length_s:g} s window at "
+                f"{rate:g} Hz is {expected} samples, the model's is {shape.length}"
+            )
+    return problems
+
+
+def check_fits(recognizer, path: Path) -> None:
+    """Refuse, in one line naming what differs, a recogniser that cannot decide a mission."""
+    from simgesture.recognition.checkpoint import CheckpointError
+
+    problems = fit_problems(recognizer)
+    if problems:
+        raise CheckpointError(f"{path}: does not fit the missions: {'; '.join(problems)}")
 
 
 def swap_matrix(source: Gesture, target: Gesture, probability: float) -> np.ndarray:
@@ -203,7 +270,19 @@ def decision_settings(spec: RecognizerSpec, backend, rule: str | None = None) ->
     )
     if not own or not isinstance(backend, ModelBackend):
         return settings
-    return loop_settings(backend.recognizer.info, backend.recognizer.classes, settings)
+    classes = backend.recognizer.classes
+    chosen = loop_settings(backend.recognizer.info, classes, settings)
+    # per class in the recogniser's order; the backend's verdicts come in the vocabulary's
+    order = vocabulary_order(classes)
+    return replace(
+        chosen,
+        class_margins=_reordered(chosen.class_margins, order),
+        null_margins=_reordered(chosen.null_margins, order),
+    )
+
+
+def _reordered(values: tuple[float, ...] | None, order: list[int]) -> tuple[float, ...] | None:
+    return None if values is None else tuple(values[i] for i in order)
 
 
 class Intended:

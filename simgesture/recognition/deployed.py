@@ -18,7 +18,13 @@ import torch
 
 from simgesture.recognition.checkpoint import CheckpointError, present_streams
 from simgesture.recognition.encoders import StreamShape
-from simgesture.recognition.export import SIDECAR_FORMAT, sidecar_path
+from simgesture.recognition.export import (
+    GRAPH_META_KEY,
+    SIDECAR_FORMAT,
+    graph_digest,
+    graph_meaning,
+    sidecar_path,
+)
 from simgesture.recognition.model import RecognizerOutput
 from simgesture.recognition.windows import WindowSettings
 
@@ -54,6 +60,35 @@ def _read_sidecar(path: Path) -> dict[str, Any]:
     if not isinstance(document, dict) or document.get("format") != SIDECAR_FORMAT:
         raise CheckpointError(f"{sidecar}: not a {SIDECAR_FORMAT} sidecar")
     return document
+
+
+def _check_pairing(path: Path, document: dict[str, Any], session: Any) -> None:
+    """Refuse a sidecar that is not its graph's: another graph's hash, other output widths, or
+    a meaning (classes, streams, rates, window) other than the one the graph carries."""
+    sidecar = sidecar_path(path)
+    digest = document.get("graph_sha256")
+    if digest is not None and digest != graph_digest(path):
+        raise CheckpointError(
+            f"{sidecar}: written for another graph than {path.name} (graph_sha256 differs); "
+            "export the checkpoint again"
+        )
+    widths = {o.name: o.shape for o in session.get_outputs()}
+    scores = widths.get("scores")
+    if scores is None or scores[-1] != len(document["classes"]):
+        raise CheckpointError(
+            f"{sidecar}: {len(document['classes'])} classes, but the graph's scores are "
+            f"{scores} wide; export the checkpoint again"
+        )
+    carried = session.get_modelmeta().custom_metadata_map.get(GRAPH_META_KEY)
+    if carried is None:
+        return  # exported before graphs carried their meaning: the checks above stand
+    meaning = json.loads(carried)
+    edited = [k for k, v in graph_meaning(document).items() if meaning.get(k) != v]
+    if edited:
+        raise CheckpointError(
+            f"{sidecar}: its {', '.join(edited)} differ from what the graph {path.name} was "
+            "exported with (an edited sidecar?); export the checkpoint again"
+        )
 
 
 @dataclass
@@ -103,6 +138,7 @@ class OnnxRecognizer:
             raise CheckpointError(
                 f"{path}: the graph's inputs {graph_inputs} are not the sidecar's {expected}"
             )
+        _check_pairing(path, document, session)
         return recognizer
 
     @property

@@ -32,7 +32,7 @@ from simgesture.recognition.decision import (
 )
 from simgesture.recognition.evidence import EvidenceRule
 from simgesture.streams.types import StreamChunk
-from simgesture.vocabulary import GESTURES, Gesture
+from simgesture.vocabulary import GESTURES, Gesture, vocabulary_order
 
 if TYPE_CHECKING:
     from simgesture.recognition.deployed import OnnxRecognizer
@@ -141,7 +141,12 @@ class ConfusionBackend:
                 for i, r in enumerate(rows[1:])
             ]
         )
-        counts[counts.sum(axis=1) == 0] = np.eye(len(names))[counts.sum(axis=1) == 0]
+        empty = [names[i] for i in np.flatnonzero(counts.sum(axis=1) == 0)]
+        if empty:
+            raise ValueError(
+                f"{path}: the rows of {', '.join(empty)} hold no counts: the matrix says nothing "
+                "of how those gestures are read (a matrix of zeros is not the identity)"
+            )
         return cls(intended, counts, rng, delay_s)
 
     def ingest(self, chunks: list[StreamChunk]) -> None:
@@ -174,6 +179,8 @@ class ModelBackend:
 
     def __init__(self, recognizer: Recognizer | OnnxRecognizer) -> None:
         self.recognizer = recognizer
+        # the verdicts' classes in the vocabulary's order, whatever order the model's are in
+        self._order = np.array(vocabulary_order(list(recognizer.classes)))
         self._lengths = {s.stream_id: s.length for s in recognizer.shapes}
         self._buffers: dict[str, deque[np.ndarray]] = {s: deque() for s in self._lengths}
         self._counts = dict.fromkeys(self._lengths, 0)
@@ -198,8 +205,8 @@ class ModelBackend:
         out = self.recognizer.classify(windows)
         return _verdict(
             t,
-            out.scores[0].numpy().astype(float),
-            None if out.llr is None else out.llr[0].numpy(),
+            out.scores[0].numpy().astype(float)[self._order],
+            None if out.llr is None else out.llr[0].numpy()[:, self._order],
             None if out.attention is None else out.attention[0].numpy(),
             None if out.null is None else float(out.null[0]),
         )

@@ -6,6 +6,7 @@ broken run cannot sink a sweep of hundreds.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import shutil
 import traceback
@@ -35,6 +36,17 @@ def warm_up(conditions: tuple[Condition, ...]) -> None:
     from simgesture.recognition.threads import use_mission_threads
 
     use_mission_threads()
+    for condition in conditions:
+        if condition.recognizer.kind == RecognizerKind.MODEL:
+            # a worker must come up whatever a model's trouble: each run then reports it
+            with contextlib.suppress(Exception):
+                load_recognizer(condition.recognizer.file)
+
+
+def check_models(conditions: tuple[Condition, ...]) -> None:
+    """Load every model a study's conditions name, as a worker will, and check it fits the
+    missions: a checkpoint that cannot be read or cannot decide a mission is refused before
+    the first run, in one line naming it and what differs."""
     for condition in conditions:
         if condition.recognizer.kind == RecognizerKind.MODEL:
             load_recognizer(condition.recognizer.file)

@@ -18,7 +18,7 @@ from simgesture.recognition.operating_points import (
     select_operating_points,
 )
 from simgesture.recognition.replay import loop_counts, with_margins
-from simgesture.vocabulary import GESTURES
+from simgesture.vocabulary import CLASS_NAMES, GESTURES
 from tests.recognition.test_model import make_recognizer
 from tests.recognition.test_operating_points import CLASSES, HOP, session
 
@@ -152,7 +152,7 @@ def test_evidence_separates_sustained_gestures_from_strong_single_windows():
 
 
 def test_a_checkpoint_brings_its_evidence_points_and_their_leak(tmp_path):
-    recognizer = make_recognizer()
+    recognizer = make_recognizer(CLASS_NAMES)  # the loop decides the vocabulary's gestures
     classes = recognizer.classes
     chosen = DecisionSettings(rule="evidence", half_life_s=2.5, evidence_cap=6.0)
     info = {

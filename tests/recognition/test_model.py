@@ -78,7 +78,7 @@ def test_named_configs_have_the_expected_sizes():
     assert abs(paper.parameter_count() - 14.35e6) / 14.35e6 < 0.02  # as released
 
 
-def make_recognizer():
+def make_recognizer(classes=tuple(f"c{i}" for i in range(20))):
     ids = [s.stream_id for s in MIXED]
     std = Standardiser(
         {s.stream_id: np.zeros(s.channels, np.float32) for s in MIXED},
@@ -88,7 +88,7 @@ def make_recognizer():
         ids,
         [s.channels for s in MIXED],
         [100.0 if s.length == 300 else 50.0 for s in MIXED],
-        [f"c{i}" for i in range(20)],
+        list(classes),
         ModelConfig(width=16),
         std,
         WindowSettings(),

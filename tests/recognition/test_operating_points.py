@@ -15,6 +15,7 @@ from simgesture.recognition.operating_points import (
 )
 from simgesture.recognition.replay import HopScores, count, loop_counts, replay, with_margins
 from simgesture.recognition.tradeoff import run as run_tradeoff
+from simgesture.vocabulary import CLASS_NAMES
 from tests.recognition.test_model import make_recognizer
 
 HOP = 0.25
@@ -167,7 +168,7 @@ def test_sessions_without_gestures_are_refused():
 
 
 def test_operating_points_round_trip_through_a_checkpoint_into_the_loop(tmp_path):
-    recognizer = make_recognizer()
+    recognizer = make_recognizer(CLASS_NAMES)  # the loop decides the vocabulary's gestures
     classes = recognizer.classes
     hops = [padded(session([(0, 10.0, 13.0, 5.0)], [], length_s=60.0), len(classes))]
     points = select_operating_points(hops, classes, RULE, fallback=[7.0] * len(classes))
