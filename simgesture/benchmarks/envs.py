@@ -16,6 +16,7 @@ from collections.abc import Callable
 import mujoco
 import numpy as np
 
+from simgesture.benchmarks import positive_int
 from simgesture.envs.base import VehicleEnv
 from simgesture.envs.quadrotor import QuadrotorEnv
 from simgesture.envs.rover import RoverEnv
@@ -84,8 +85,8 @@ def bench_env(
 
 def main(argv: list[str] | None = None) -> list[dict[str, float]]:
     parser = argparse.ArgumentParser(prog="simgesture bench envs", description=__doc__)
-    parser.add_argument("--steps", type=int, default=20_000, help="env steps per repeat")
-    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--steps", type=positive_int, default=20_000, help="env steps per repeat")
+    parser.add_argument("--repeats", type=positive_int, default=5)
     args = parser.parse_args(argv)
     cases = [
         ("simgesture/Quadrotor-v0", QuadrotorEnv(), {"start_mode": "hover"}),

@@ -13,6 +13,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from simgesture.benchmarks import positive_number
 from simgesture.missions.episode import Episode
 from simgesture.missions.options import RunOptions
 from simgesture.missions.scenario import load_scenario
@@ -37,7 +38,7 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(prog="simgesture bench mission", description=__doc__)
     parser.add_argument("--scenario", default="quadrotor_corridor")
     parser.add_argument("--recognizer", default="model")
-    parser.add_argument("--seconds", type=float, default=120.0)
+    parser.add_argument("--seconds", type=positive_number, default=120.0)
     args = parser.parse_args(argv)
     use_mission_threads()  # one core, as the target says
     print(

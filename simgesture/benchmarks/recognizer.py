@@ -47,6 +47,7 @@ import torch
 import torch.nn.functional as F
 from torch.utils.flop_counter import FlopCounterMode
 
+from simgesture.benchmarks import positive_int, positive_number
 from simgesture.recognition.config import BASELINE, FUSIONS, NAMED_CONFIGS, named_config
 from simgesture.recognition.encoders import StreamShape
 from simgesture.recognition.model import GestureRecognizer
@@ -293,13 +294,13 @@ def main(argv: list[str] | None = None) -> None:
     )
     parser.add_argument(
         "--repeats",
-        type=int,
+        type=positive_int,
         default=5,
         help="repeats per latency and training figure (best counts)",
     )
     parser.add_argument(
         "--epoch-windows",
-        type=int,
+        type=positive_int,
         default=320,
         help="training windows per epoch for the epoch time (320: 10 batches)",
     )
@@ -318,12 +319,19 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument(
         "--warmup", type=int, default=20, help="warm-up calls per latency mode (at least 20)"
     )
-    parser.add_argument("--batches", type=int, default=5, help="batches of calls per repeat")
     parser.add_argument(
-        "--batch-seconds", type=float, default=0.1, help="target length of a batch of latency calls"
+        "--batches", type=positive_int, default=5, help="batches of calls per repeat"
+    )
+    parser.add_argument(
+        "--batch-seconds",
+        type=positive_number,
+        default=0.1,
+        help="target length of a batch of latency calls",
     )
     parser.add_argument("--train-warmup", type=int, default=2, help="warm-up training steps")
-    parser.add_argument("--train-steps", type=int, default=5, help="training steps per repeat")
+    parser.add_argument(
+        "--train-steps", type=positive_int, default=5, help="training steps per repeat"
+    )
     parser.add_argument(
         "--slow-step",
         type=float,
@@ -342,7 +350,7 @@ def main(argv: list[str] | None = None) -> None:
     )
     parser.add_argument(
         "--paper-epochs",
-        type=int,
+        type=positive_int,
         default=None,
         help="cap the paper schedule's epochs (default: its own, 150)",
     )

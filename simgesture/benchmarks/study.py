@@ -12,6 +12,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from simgesture.benchmarks import positive_int
 from simgesture.paths import scenario_path
 from simgesture.study.plan import StudySpec, parse_conditions, scenario_files
 from simgesture.study.runner import run_study
@@ -21,8 +22,8 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(prog="simgesture bench study", description=__doc__)
     parser.add_argument("--scenarios", nargs="+", default=["quadrotor_waypoints", "rover_delivery"])
     parser.add_argument("--conditions", default="oracle,accuracy:0.9")
-    parser.add_argument("--seeds", type=int, default=12)
-    parser.add_argument("--workers", type=int, nargs="+", default=[1, 2])
+    parser.add_argument("--seeds", type=positive_int, default=12)
+    parser.add_argument("--workers", type=positive_int, nargs="+", default=[1, 2])
     parser.add_argument("--backend", choices=["local", "ray"], default="local")
     args = parser.parse_args(argv)
     spec = StudySpec(

@@ -10,13 +10,14 @@ import argparse
 import tempfile
 import time
 
+from simgesture.benchmarks import positive_int
 from simgesture.streams.devices import DECIMALS, standard_manifest
 from simgesture.streams.synth import plan_dataset, synthesize_session
 
 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(prog="simgesture bench synth", description=__doc__)
-    parser.add_argument("--sessions", type=int, default=3, help="sessions to time")
+    parser.add_argument("--sessions", type=positive_int, default=3, help="sessions to time")
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args(argv)
     from simgesture.streams.writer import write_raw_session

@@ -164,6 +164,26 @@ class World:
                 f"{_show(fence.lower[:n])}–{_show(fence.upper[:n])}"
             )
 
+    def obstacle_at(self, point: tuple[float, ...], clearance: float = 0.0) -> str | None:
+        """The name of an obstacle within ``clearance`` of ``point`` (x, y[, z]; without z,
+        anywhere in its height), or None."""
+        x, y = point[0], point[1]
+        z = point[2] if len(point) > 2 else None
+        for box in self.boxes:
+            c, s = math.cos(box.yaw), math.sin(box.yaw)
+            dx, dy = x - box.center[0], y - box.center[1]
+            local = (c * dx + s * dy, -s * dx + c * dy)
+            inside = all(
+                abs(v) <= h + clearance for v, h in zip(local, box.half_size, strict=False)
+            )
+            if inside and (z is None or abs(z - box.center[2]) <= box.half_size[2] + clearance):
+                return box.name
+        for cylinder in self.cylinders:
+            near = math.hypot(x - cylinder.xy[0], y - cylinder.xy[1]) <= cylinder.radius + clearance
+            if near and (z is None or z <= cylinder.height + clearance):
+                return cylinder.name
+        return None
+
     @classmethod
     def from_dict(cls, data: dict[str, Any], where: str = "world") -> World:
         """Build a world from a plain mapping (as read from TOML), naming any bad field."""

@@ -324,10 +324,14 @@ def _scenario(data: dict[str, Any], path: str) -> Scenario:
     commander = dataclasses.replace(commander, policy=policy_value)
     checks.check_commander(commander)
     start = StartPose.from_dict(data.get("start", {}), "start")
-    checks.check_places(world, start, operator)
+    checks.check_places(
+        world,
+        start,
+        operator,
+        {"vehicle": vehicle, "mission": mission, "success": success, "commander": commander},
+    )
     time_limit = float(_typed(data["time_limit_s"], (int, float), "time_limit_s"))
-    if time_limit <= 0:
-        raise ValueError("time_limit_s: must be positive")
+    checks.check_time_limit(time_limit)
     seed = _typed(data.get("seed", 0), int, "seed")
     if seed < 0:
         raise ValueError(f"seed: must be at least 0, got {seed}")

@@ -13,6 +13,9 @@ from simgesture.envs.registration import CONTROL_RATE_HZ
 from simgesture.missions.recognizers import RecognizerChoice
 
 CONTROL_STEP_S = 1.0 / CONTROL_RATE_HZ
+MAX_TIME_LIMIT_S = 3600.0  # s: the longest mission
+VEHICLE_CLEARANCE_M = 0.2  # m: the start must be this far from an obstacle
+OPERATOR_RADIUS_M = 0.3  # m: where the operator stands, nothing may stand
 
 # Keys that may be zero; every other number of these sections must be positive.
 _MAY_BE_ZERO = {
@@ -83,16 +86,63 @@ def check_commander(settings: Any) -> None:
 
 
 def check_operator(operator: Any) -> None:
-    """The operator's times and seed."""
+    """The operator's times and seed; a script's steps in time order (a step out of order
+    would hold up every later one)."""
     check_numbers("operator", operator)
     for i, step in enumerate(operator.script):
         if step.at < 0:
             raise ValueError(f"operator.script[{i}].at: must be at least 0, got {step.at!r}")
+        if i and step.at < operator.script[i - 1].at:
+            raise ValueError(
+                f"operator.script[{i}].at: {step.at:g} s comes before the step above it "
+                f"({operator.script[i - 1].at:g} s); list the steps in time order"
+            )
 
 
-def check_places(world: Any, start: Any, operator: Any) -> None:
+def check_time_limit(time_limit_s: float) -> None:
+    """A mission always ends: its time limit is finite, positive and at most an hour."""
+    if not (math.isfinite(time_limit_s) and 0 < time_limit_s <= MAX_TIME_LIMIT_S):
+        raise ValueError(
+            f"time_limit_s: must be positive and at most {MAX_TIME_LIMIT_S:g} s (a mission "
+            f"always ends; its recording stays bounded), got {time_limit_s!r}"
+        )
+
+
+def check_places(world: Any, start: Any, operator: Any, scenario: dict[str, Any]) -> None:
     """The start and the operator inside the arena and, the start, inside the geofence (the
-    world itself checks its goals and pads)."""
+    world itself checks its goals and pads); nothing where an obstacle stands; the operator
+    off the start; the heights the quadrotor flies at inside the fence (``scenario``: the
+    vehicle, the mission, the success criteria and the commander's settings)."""
     xyz = (start.x, start.y) if start.z is None else (start.x, start.y, start.z)
     world.check_inside(xyz, "start")
     world.check_in_arena(operator.position, "operator.position")
+    for what, point, clearance in (
+        ("start", xyz, VEHICLE_CLEARANCE_M),
+        ("operator.position", operator.position, OPERATOR_RADIUS_M),
+        *((f"world: goal {g.name!r}", g.position, 0.0) for g in world.goals),
+    ):
+        inside = world.obstacle_at(point, clearance)
+        if inside is not None:
+            raise ValueError(f"{what} at {_show(point)} is inside the obstacle {inside!r}")
+    apart = math.dist(operator.position, xyz[:2])
+    needed = scenario["success"].min_operator_distance
+    if apart <= needed:
+        raise ValueError(
+            f"operator.position: {apart:.2f} m from the start, within "
+            f"success.min_operator_distance ({needed:g} m): the mission would fail at once"
+        )
+    fence = world.geofence
+    if scenario["vehicle"] == "quadrotor" and fence is not None:
+        for what, height in (
+            ("mission.cruise_altitude", scenario["mission"].cruise_altitude),
+            ("commander.takeoff_height", scenario["commander"].takeoff_height),
+        ):
+            if not fence.lower[2] < height < fence.upper[2]:
+                raise ValueError(
+                    f"{what}: {height:g} m is outside the geofence's heights "
+                    f"({fence.lower[2]:g}–{fence.upper[2]:g} m)"
+                )
+
+
+def _show(point: tuple[float, ...]) -> str:
+    return "(" + ", ".join(f"{v:g}" for v in point) + ")"

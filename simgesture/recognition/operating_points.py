@@ -25,6 +25,7 @@ fallback margin (nothing on the validation sessions says where to put it).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field, replace
 from typing import Any
@@ -75,6 +76,19 @@ class Targets:
     dangerous_share: float = 0.1  # a dangerous class's budget relative to another class's
     credit_s: float = CREDIT_S
     dangerous: frozenset[str] = field(default=DANGEROUS_CLASSES)
+
+    def __post_init__(self) -> None:
+        for name, value, low, high in (
+            ("recall", self.recall, 0.0, 1.0),
+            ("unwanted_per_min", self.unwanted_per_min, 0.0, math.inf),
+            ("dangerous_share", self.dangerous_share, 0.0, 1.0),
+            ("credit_s", self.credit_s, 0.0, 60.0),
+        ):
+            if not (math.isfinite(value) and low <= value <= high) or (
+                name == "dangerous_share" and value == 0
+            ):
+                bound = "(0, 1]" if name == "dangerous_share" else f"[{low:g}, {high:g}]"
+                raise ValueError(f"--{name.replace('_', '-')}: must be in {bound}, got {value!r}")
 
     def budgets(self, classes: Sequence[str]) -> np.ndarray:
         """(N,) per-class budgets of unwanted decisions per Null minute; they sum to the

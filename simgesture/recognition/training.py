@@ -10,6 +10,7 @@ in a fraction of the epochs (``simgesture bench recognizer`` measures both)."""
 from __future__ import annotations
 
 import copy
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -53,10 +54,11 @@ class TrainSettings:
             raise ValueError(f"schedule must be one of {SCHEDULES}, got {self.schedule!r}")
         if self.max_epochs < 1 or self.batch_size < 1 or self.patience < 1:
             raise ValueError("max_epochs, batch_size and patience must be at least 1")
-        if not self.learning_rate > 0:
+        if not (math.isfinite(self.learning_rate) and self.learning_rate > 0):
             raise ValueError(f"learning_rate must be positive, got {self.learning_rate}")
         if not self.null_ratio >= 0:
             raise ValueError(f"null_ratio must be non-negative, got {self.null_ratio}")
+        self.torch_device()  # a device this torch cannot use is refused before any work
 
     @classmethod
     def for_schedule(cls, schedule: str, **overrides) -> TrainSettings:
@@ -71,7 +73,18 @@ class TrainSettings:
     def torch_device(self) -> torch.device:
         if self.device == "auto":
             return torch.device("cuda" if torch.cuda.is_available() else "cpu")
-        return torch.device(self.device)
+        try:
+            device = torch.device(self.device)
+        except RuntimeError:
+            raise ValueError(
+                f"--device: unknown device {self.device!r} (auto, cpu, cuda)"
+            ) from None
+        if device.type == "cuda" and not torch.cuda.is_available():
+            raise ValueError(
+                "--device cuda: this torch has no usable CUDA device (a CPU build, or no GPU); "
+                "use --device cpu, or auto"
+            )
+        return device
 
 
 @dataclass(frozen=True)

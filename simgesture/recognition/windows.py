@@ -8,6 +8,7 @@ fixed number of samples per window (length × its nominal rate), so no encoder r
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass, fields
 
 import numpy as np
@@ -15,6 +16,7 @@ import numpy as np
 from simgesture.streams.types import Manifest, Segment, Session
 
 GESTURE, NULL, SYNC = 0, 1, 2  # window kinds
+MAX_WINDOW_S = 60.0  # s: a gesture window is seconds long; a minute is far past any
 
 
 @dataclass(frozen=True)
@@ -24,9 +26,14 @@ class WindowSettings:
     threshold: float = 0.75  # fraction of the window a class must cover
 
     def __post_init__(self) -> None:
-        if not (self.length_s > 0 and self.step_s > 0 and 0.5 < self.threshold <= 1.0):
+        if not (
+            0 < self.length_s <= MAX_WINDOW_S
+            and 0 < self.step_s <= MAX_WINDOW_S
+            and 0.5 < self.threshold <= 1.0
+        ):
             raise ValueError(
-                f"window length and step must be positive and the threshold in (0.5, 1], got {self}"
+                f"window length and step must be positive and at most {MAX_WINDOW_S:g} s, and "
+                f"the threshold in (0.5, 1], got {self}"
             )
 
     def samples(self, rate_hz: float) -> int:
@@ -106,6 +113,35 @@ def vote(
         if covered >= threshold * length - 1e-9:
             return manifest.classes.index(label), GESTURE
     return len(manifest.classes), (SYNC if touches_sync else NULL)
+
+
+def window_bytes(sessions: list[Session], stream_ids: list[str], settings: WindowSettings) -> int:
+    """How many bytes the windows of ``sessions`` take (float32), reckoned before any is cut."""
+    total = 0
+    for session in sessions:
+        streams = [session.streams[s] for s in stream_ids if s in session.streams]
+        if not streams:
+            continue
+        span = min(s.start + len(s.values) / s.rate_hz for s in streams) - max(
+            s.start for s in streams
+        )
+        count = max(0, math.floor((span - settings.length_s) / settings.step_s) + 1)
+        per_window = sum(settings.samples(s.rate_hz) * s.values.shape[1] for s in streams)
+        total += count * per_window * 4
+    return total
+
+
+def check_memory(needed: int, what: str) -> None:
+    """Refuse work whose arrays would not fit in the memory this machine has free."""
+    try:
+        free = os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError):  # not Linux: nothing to measure against
+        return
+    if needed > 0.8 * free:
+        raise ValueError(
+            f"{what} would take {needed / 2**30:.1f} GiB, more than the "
+            f"{free / 2**30:.1f} GiB of memory free"
+        )
 
 
 def session_windows(

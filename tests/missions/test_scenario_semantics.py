@@ -129,6 +129,55 @@ def test_places_outside_the_arena_or_the_geofence_are_errors(tmp_path, key, valu
         load_scenario(path)
 
 
+CRATE = {"name": "crate", "center": [6.0, 4.0, 0.75], "half_size": [0.6, 0.6, 0.75]}
+POLE = {"name": "pole", "xy": [-1.0, 3.0], "radius": 0.3, "height": 3.0}
+
+# (changes, the message after the path): places a vehicle or a person cannot be, heights the
+# quadrotor cannot fly at inside its fence, a time limit that never ends
+UNFLYABLE = [
+    (
+        {"world.boxes": [{**CRATE, "center": [3.0, 0.0, 0.75]}]},
+        r"start at \(3, 0\) is inside the obstacle 'crate'",
+    ),
+    (
+        {"world.boxes": [CRATE], "world.goals.0.position": [6.0, 4.0, 1.0]},
+        r"world: goal 'wp1' at \(6, 4, 1\) is inside the obstacle 'crate'",
+    ),
+    (
+        {"world.cylinders": [{**POLE, "xy": [0.1, 0.0]}]},
+        r"operator.position at \(0, 0\) is inside the obstacle 'pole'",
+    ),
+    (
+        {"operator.position": [3.5, 0.0]},
+        r"operator.position: 0.50 m from the start, within success.min_operator_distance",
+    ),
+    (
+        {"mission.cruise_altitude": 6.0},
+        r"mission.cruise_altitude: 6 m is outside the geofence's heights \(0–4 m\)",
+    ),
+    (
+        {"commander.takeoff_height": 4.5},
+        r"commander.takeoff_height: 4.5 m is outside the geofence's heights",
+    ),
+    ({"time_limit_s": 1e9}, r"time_limit_s: must be positive and at most 3600 s"),
+    (
+        {
+            "operator.kind": "scripted",
+            "operator.script": [{"at": 5.0, "gesture": "Up"}, {"at": 2.0, "gesture": "Down"}],
+        },
+        r"operator.script\[1\].at: 2 s comes before the step above it \(5 s\)",
+    ),
+]
+
+
+@pytest.mark.parametrize("changes, message", UNFLYABLE)
+def test_places_and_times_that_cannot_be_flown_are_errors(tmp_path, changes, message):
+    path = variant(tmp_path, changes)
+    with pytest.raises(ScenarioError, match=f"^{re.escape(f'{path}: ')}{message}"):
+        load_scenario(path)
+    assert load_scenario(variant(tmp_path, {"world.boxes": [CRATE], "world.cylinders": [POLE]}))
+
+
 def test_every_shipped_scenario_passes_the_checks():
     for path in scenario_path().glob("*.toml"):
         load_scenario(path)

@@ -52,7 +52,7 @@ vehicle = "rover"
 time_limit_s = 40
 [operator]
 kind = "scripted"
-position = [0.0, 0.0]
+position = [-3.0, 0.0]
 script = [
   { at = 0.5, gesture = "Engine Start Right" },
   { at = 6.0, gesture = "Straight" },
