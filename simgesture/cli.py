@@ -9,6 +9,10 @@ from collections.abc import Callable, Sequence
 
 from simgesture.study.interrupt import StudyInterrupted
 
+MAX_SEEDS = 100_000  # per scenario and condition
+MAX_WORKERS = 256
+MAX_CAMERA_FPS = 30.0  # the onboard camera's frames per second in a recording
+
 
 def _bench(args: argparse.Namespace) -> int:
     from simgesture.benchmarks import envs, mission, recognizer, study, synth
@@ -24,10 +28,41 @@ def _bench(args: argparse.Namespace) -> int:
     return 0
 
 
+# Arguments that never change what a command writes into its --out folder.
+_NOT_SETTINGS = ("out", "force", "handler", "command", "workers", "backend", "ray_address")
+_PATH_SETTINGS = ("data", "scenario", "scenarios")
+
+
+def _owned(
+    args: argparse.Namespace,
+    command: str,
+    out,
+    ignore: tuple[str, ...] = (),
+    resumes: bool = False,
+    **extra: object,
+):
+    """Claim ``out`` for ``command`` with the settings its arguments give
+    (``simgesture.outputs.claim``); files the arguments name are given as absolute paths."""
+    from pathlib import Path
+
+    from simgesture.outputs import claim
+
+    settings = {
+        k: v for k, v in vars(args).items() if k not in (*_NOT_SETTINGS, *ignore) and v is not None
+    }
+    for key in _PATH_SETTINGS:
+        if isinstance(settings.get(key), str):
+            settings[key] = str(Path(settings[key]).resolve())
+        elif isinstance(settings.get(key), list):
+            settings[key] = [str(Path(p).resolve()) for p in settings[key]]
+    return claim(out, command, {**settings, **extra}, force=args.force, resumes=resumes)
+
+
 def _synth(args: argparse.Namespace) -> int:
     from simgesture.streams.synth import synthesize_dataset
 
-    synthesize_dataset(args.out, args.participants, args.sessions, args.seed)
+    with _owned(args, "synth", args.out):
+        synthesize_dataset(args.out, args.participants, args.sessions, args.seed)
     print(
         f"dataset written to {args.out}/ "
         f"({args.participants} participants x {args.sessions} sessions)"
@@ -39,7 +74,8 @@ def _import_dataset(args: argparse.Namespace) -> int:
     from simgesture.datasets import import_dataset
     from simgesture.streams.recorded import discover_sessions, read_manifest
 
-    root = import_dataset(args.name, args.out)
+    with _owned(args, "import-dataset", args.out):
+        root = import_dataset(args.name, args.out)
     manifest = read_manifest(root)
     keys = discover_sessions(root, manifest)
     people = sorted({p for p, _ in keys})
@@ -131,6 +167,7 @@ class RunProgress:
 
 
 def _run(args: argparse.Namespace) -> int:
+    import hashlib
     from pathlib import Path
 
     from simgesture.jsonio import dumps
@@ -139,7 +176,8 @@ def _run(args: argparse.Namespace) -> int:
     from simgesture.missions.scenario import load_scenario
     from simgesture.recognition.threads import torch_threads
 
-    scenario = load_scenario(_scenario_file(args.scenario))
+    scenario_file = _scenario_file(args.scenario)
+    scenario = load_scenario(scenario_file)
     out = Path(args.out) if args.out else Path("runs") / scenario.name
     mission = scenario.mission
     progress = RunProgress(
@@ -152,9 +190,10 @@ def _run(args: argparse.Namespace) -> int:
         rule=args.rule,
         camera_fps=0.0 if args.no_camera else args.camera_fps,
     )
+    digest = hashlib.sha256(scenario_file.read_bytes()).hexdigest()
     try:
-        with torch_threads():  # one, as a study's workers run
-            score = run_scenario(scenario, options, progress)
+        with _owned(args, "run", out, scenario_sha256=digest), torch_threads():
+            score = run_scenario(scenario, options, progress)  # one thread, as in a study
     finally:
         progress.close()
     terms = score.to_dict()
@@ -179,6 +218,7 @@ def _study_spec(args: argparse.Namespace, conditions: str | None):
     fill in (the curve flies each of its own checkpoints)."""
     import glob
 
+    from simgesture.missions.scenario_checks import check_time_limit
     from simgesture.study.plan import StudySpec, parse_conditions, scenario_files
 
     paths = [
@@ -186,18 +226,23 @@ def _study_spec(args: argparse.Namespace, conditions: str | None):
         for pattern in args.scenarios
         for p in (sorted(glob.glob(pattern)) or [str(_scenario_file(pattern))])
     ]
-    for option, value, least in (
-        ("--seeds", args.seeds, 1),
-        ("--workers", args.workers, 0),
-        ("--camera-fps", args.camera_fps, 0),
+    for option, value, least, most in (
+        ("--seeds", args.seeds, 1, MAX_SEEDS),
+        ("--workers", args.workers, 0, MAX_WORKERS),
+        ("--camera-fps", args.camera_fps, 0, MAX_CAMERA_FPS),
     ):
-        if value < least:
-            raise ValueError(f"{option} must be at least {least}, got {value}")
-    if args.time_limit is not None and args.time_limit <= 0:
-        raise ValueError(f"--time-limit must be positive, got {args.time_limit}")
+        if not least <= value <= most:
+            raise ValueError(f"{option} must be within {least}..{most}, got {value}")
+    if args.time_limit is not None:
+        try:
+            check_time_limit(args.time_limit)
+        except ValueError as error:
+            raise ValueError(f"--time-limit: {str(error).partition(': ')[2]}") from None
+    if conditions is not None and not conditions.strip():
+        raise ValueError("--conditions: no condition given (e.g. --conditions model,oracle)")
     return StudySpec(
         scenario_files(paths),
-        parse_conditions(conditions) if conditions else (),
+        parse_conditions(conditions) if conditions is not None else (),
         tuple(range(args.seed_offset, args.seed_offset + args.seeds)),
         args.record,
         args.camera_fps,
@@ -210,12 +255,18 @@ def _study(args: argparse.Namespace) -> int:
     import os
     from pathlib import Path
 
+    from simgesture.outputs import folder_lock
     from simgesture.study.runner import run_study
 
     spec = _study_spec(args, args.conditions)
     workers = args.workers or os.cpu_count() or 1
     out = Path(args.out)
-    table = run_study(spec, out, workers, args.backend, args.ray_address)
+    # a study resumes, and its study.json checks the settings that must not change
+    with (
+        folder_lock(out, "`simgesture study`"),
+        _owned(args, "study", out, resumes=True, ignore=tuple(vars(args))),
+    ):
+        table = run_study(spec, out, workers, args.backend, args.ray_address)
     print(f"{len(table.rows)} runs in {out}/results.csv; report: {out}/report.md")
     return 0
 
@@ -293,14 +344,18 @@ def _experiment_spec(args: argparse.Namespace, modalities: str | None = None):
     try:
         config = named_config(args.config, args.fusion, args.null_class)
     except ValueError as error:
-        raise SystemExit(f"simgesture: --config {args.config}: {error}") from None
+        raise ValueError(f"--config {args.config}: {error}") from None
+    try:
+        window = WindowSettings(args.window, args.step, args.threshold)
+    except ValueError as error:
+        raise ValueError(f"--window, --step, --threshold: {error}") from None
     return ExperimentSpec(
         split=args.split,
         test=[p for p in args.test.split(",") if p] if args.test else None,
         config=config,
         config_name=args.config,
         modalities=modalities if modalities is not None else args.modalities,
-        window=WindowSettings(args.window, args.step, args.threshold),
+        window=window,
         train=TrainSettings.for_schedule(
             args.schedule,
             max_epochs=args.epochs,
@@ -319,9 +374,9 @@ def _experiment_spec(args: argparse.Namespace, modalities: str | None = None):
 def _train(args: argparse.Namespace) -> int:
     from simgesture.recognition.experiment import ProgressLine, run_experiment
 
-    summary = run_experiment(
-        _read_experiment_data(args), _experiment_spec(args), args.out, progress=ProgressLine
-    )
+    spec = _experiment_spec(args)  # every option checked before the data are read
+    with _owned(args, "train", args.out):
+        summary = run_experiment(_read_experiment_data(args), spec, args.out, ProgressLine)
     f1 = summary["macro_f1"]
     print(
         f"{summary['split']} {summary['config']} {summary['fusion']}: macro F1 "
@@ -349,15 +404,17 @@ def _curve(args: argparse.Namespace) -> int:
 
     counts = [int(c) for c in args.counts.split(",") if c.strip()]
     study = _study_spec(args, None) if args.scenarios else None
-    points = population_curve(
-        _read_experiment_data(args),
-        _experiment_spec(args),
-        counts,
-        study,
-        Path(args.out),
-        args.workers or os.cpu_count() or 1,
-        progress=ProgressLine,
-    )
+    spec = _experiment_spec(args)
+    with _owned(args, "curve", args.out, ignore=("counts",), resumes=True):  # counts add up
+        points = population_curve(
+            _read_experiment_data(args),
+            spec,
+            counts,
+            study,
+            Path(args.out),
+            args.workers or os.cpu_count() or 1,
+            progress=ProgressLine,
+        )
     for p in points:
         print(
             f"{p.participants:3d} participants: macro F1 {p.macro_f1:.3f}, missions "
@@ -402,6 +459,15 @@ def _add_study_arguments(parser: argparse.ArgumentParser, required: bool = True)
     _add_rule_argument(parser)
 
 
+def _add_force_argument(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--force",
+        action="store_true",
+        help="write into --out even when it holds another command's output or this "
+        "command's under other settings: clears it first",
+    )
+
+
 def _add_rule_argument(parser: argparse.ArgumentParser) -> None:
     from simgesture.recognition.decision import RULES
 
@@ -419,14 +485,18 @@ def _ablate(args: argparse.Namespace) -> int:
     from simgesture.recognition.config import BaselineConfig
     from simgesture.recognition.experiment import ProgressLine
 
-    rows = run_ablation(
-        _read_experiment_data(args),
-        _experiment_spec(args, modalities=""),
-        args.out,
-        progress=ProgressLine,
-        combinations=parse_combinations(args.combinations),
-        baseline=None if args.no_baseline else BaselineConfig(),
-    )
+    combinations = parse_combinations(args.combinations)
+    # rows of other combinations add up in one folder, each read back when it is there
+    spec = _experiment_spec(args, modalities="")
+    with _owned(args, "ablate", args.out, ignore=("combinations", "no_baseline"), resumes=True):
+        rows = run_ablation(
+            _read_experiment_data(args),
+            spec,
+            args.out,
+            progress=ProgressLine,
+            combinations=combinations,
+            baseline=None if args.no_baseline else BaselineConfig(),
+        )
     for row in rows:
         print(
             f"{row['modalities']:22s} {row['recognizer']:9s} macro F1 "
@@ -564,12 +634,15 @@ class _HelpWithDefaults(argparse.HelpFormatter):
 
 
 def _check_numbers(args: argparse.Namespace) -> None:
-    """Seeds and frame rates must be finite and at least 0, whichever command takes them."""
+    """Seeds and frame rates must be finite and at least 0, whichever command takes them, and
+    a frame rate at most ``MAX_CAMERA_FPS``."""
     for name in ("seed", "seed_offset", "camera_fps"):
         value = getattr(args, name, None)
+        flag = "--" + name.replace("_", "-")
         if value is not None and not (value >= 0 and math.isfinite(value)):
-            flag = "--" + name.replace("_", "-")
             raise ValueError(f"{flag} must be a finite number at least 0, got {value}")
+        if name == "camera_fps" and value is not None and value > MAX_CAMERA_FPS:
+            raise ValueError(f"{flag} must be at most {MAX_CAMERA_FPS:g}, got {value}")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -608,6 +681,7 @@ def build_parser() -> argparse.ArgumentParser:
     camera.add_argument(
         "--no-camera", action="store_true", help="no onboard camera frames in the recording"
     )
+    _add_force_argument(run)
     run.set_defaults(handler=_run)
 
     study = commands.add_parser(
@@ -635,6 +709,7 @@ def build_parser() -> argparse.ArgumentParser:
     study.add_argument(
         "--ray-address", default=None, help="an existing Ray cluster (default: start a local one)"
     )
+    _add_force_argument(study)
     study.set_defaults(handler=_study)
 
     synth = commands.add_parser(
@@ -644,6 +719,7 @@ def build_parser() -> argparse.ArgumentParser:
     synth.add_argument("--participants", type=int, default=6)
     synth.add_argument("--sessions", type=int, default=5)
     synth.add_argument("--seed", type=int, default=0)
+    _add_force_argument(synth)
     synth.set_defaults(handler=_synth)
 
     from simgesture.datasets import DATASETS
@@ -655,6 +731,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     imported.add_argument("name", choices=sorted(DATASETS))
     imported.add_argument("--out", required=True, help="dataset folder to write")
+    _add_force_argument(imported)
     imported.set_defaults(handler=_import_dataset)
 
     train = commands.add_parser(
@@ -669,6 +746,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="stream ids (watch_left.acc) or sensor kinds (acc), "
         "comma-separated (default: every stream of the dataset)",
     )
+    _add_force_argument(train)
     train.set_defaults(handler=_train)
 
     ablate = commands.add_parser(
@@ -689,6 +767,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="leave out the table's last row: the linear baseline on every "
         "sensor, under the same folds",
     )
+    _add_force_argument(ablate)
     ablate.set_defaults(handler=_ablate)
 
     curve = commands.add_parser(
@@ -710,6 +789,7 @@ def build_parser() -> argparse.ArgumentParser:
         "the test and validation participants out)",
     )
     _add_study_arguments(curve, required=False)
+    _add_force_argument(curve)
     curve.set_defaults(handler=_curve)
 
     info = commands.add_parser(
@@ -761,19 +841,38 @@ def main(argv: Sequence[str] | None = None) -> int:
     if argv and argv[0] in _PASS_THROUGH:
         import importlib
 
-        return importlib.import_module(_PASS_THROUGH[argv[0]]).main(argv[1:])
-    args = build_parser().parse_args(argv)
+        command = argv[0]
+        module = importlib.import_module(_PASS_THROUGH[command])
+
+        def run() -> int:
+            return module.main(argv[1:])
+
+    else:
+        args = build_parser().parse_args(argv)
+        command = args.command
+
+        def run() -> int:
+            _check_numbers(args)
+            return args.handler(args)
+
     try:
-        _check_numbers(args)
-        return args.handler(args)
-    # scenario, checkpoint and results-file errors; a missing optional extra; a worker pool
-    # that broke (a crashed worker process)
-    except (ValueError, OSError, ImportError, RuntimeError) as error:
-        print(f"simgesture {args.command}: error: {error}", file=sys.stderr)
+        return run()
+    # bad input (scenarios, checkpoints, datasets, options, results files), outputs that
+    # cannot be written, a missing optional extra, a study worker that died; anything else
+    # is a bug and shows its traceback
+    except (ValueError, OSError, ImportError) as error:
+        print(f"simgesture {command}: error: {error}", file=sys.stderr)
         return 2
     except StudyInterrupted as stop:  # SIGINT or SIGTERM: workers ended, finished rows kept
-        print(f"simgesture {args.command}: {stop}", file=sys.stderr)
+        print(f"simgesture {command}: {stop}", file=sys.stderr)
         return stop.exit_status
+    except KeyboardInterrupt:  # Ctrl-C: an output folder it owned is marked partial
+        print(
+            f"simgesture {command}: interrupted; the output it was writing is marked partial "
+            "(simgesture-output.json), or the output it was replacing is back as it was",
+            file=sys.stderr,
+        )
+        return 130
 
 
 if __name__ == "__main__":

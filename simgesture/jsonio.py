@@ -12,6 +12,8 @@ import numbers
 from pathlib import Path
 from typing import Any
 
+from simgesture.atomic import write_text
+
 
 def finite(value: Any) -> Any:
     """``value`` with every non-finite number, however deeply nested, as None (and numpy
@@ -34,6 +36,6 @@ def dumps(value: Any) -> str:
 
 
 def write_json(path: Path, value: Any) -> None:
-    """``dumps(value)`` and a newline into ``path``, its folder made if need be."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(dumps(value) + "\n")
+    """``dumps(value)`` and a newline into ``path`` (atomically: a failed write keeps the file
+    as it was), its folder made if need be."""
+    write_text(path, dumps(value) + "\n")

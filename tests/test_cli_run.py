@@ -60,14 +60,15 @@ def test_json_is_strict_however_deeply_the_nan_sits(tmp_path):
 def test_a_reused_out_folder_keeps_no_stale_photos(tmp_path, capsys, monkeypatch):
     import torch
 
-    asked: list[int] = []
-    monkeypatch.setattr(torch, "set_num_threads", asked.append)
     out = tmp_path / "run"
+    argv = ["run", str(SHORT), "--recognizer", "oracle", "--no-camera", "--out", str(out)]
+    assert main(argv) == 0  # an earlier run of the same command, and a photo it left
     (out / "photos").mkdir(parents=True)
     (out / "photos" / "photo_00_0012.50s.png").write_bytes(b"an earlier run's")
-    assert (
-        main(["run", str(SHORT), "--recognizer", "oracle", "--no-camera", "--out", str(out)]) == 0
-    )
+    capsys.readouterr()
+    asked: list[int] = []
+    monkeypatch.setattr(torch, "set_num_threads", asked.append)
+    assert main(argv) == 0
     captured = capsys.readouterr()
     summary = strict_json(captured.out)
     assert summary["success"] and summary["recognizer"] == "oracle"

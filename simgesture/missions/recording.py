@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from simgesture.atomic import write_bytes
 from simgesture.envs.world import GoalMarker
 from simgesture.missions.scenario import Scenario
 from simgesture.rotation import from_axis_angle, rotate
@@ -269,7 +270,7 @@ def write_photos(folder: Path, photos: list[tuple[float, np.ndarray]]) -> list[P
         folder.mkdir(parents=True, exist_ok=True)
         for i, (t, image) in enumerate(photos):
             written.append(folder / f"photo_{i:02d}_{t:07.2f}s.png")
-            iio.imwrite(written[-1], image)
+            write_bytes(written[-1], bytes(iio.imwrite("<bytes>", image, extension=".png")))
     elif folder.is_dir() and not any(folder.iterdir()):
         folder.rmdir()
     return written

@@ -15,6 +15,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from simgesture.atomic import write_text
 from simgesture.recognition.config import BASELINE, BaselineConfig
 from simgesture.recognition.experiment import ExperimentSpec, finished_run, run_experiment
 from simgesture.recognition.training import EpochReport
@@ -43,11 +44,16 @@ def combination_name(kinds: tuple[str, ...]) -> str:
 
 def parse_combinations(spec: str | None) -> tuple[tuple[str, ...], ...]:
     """Combinations by name (``CAP+ACC+GYRO+QUAT,ACC``, any case), in the study's order; all
-    of them for None or an empty spec."""
-    if not spec or not spec.strip():
+    of them for None."""
+    if spec is None:
         return COMBINATIONS
     by_name = {combination_name(kinds): kinds for kinds in COMBINATIONS}
     names = [part.strip().upper() for part in spec.split(",") if part.strip()]
+    if not names:
+        raise ValueError(
+            f"--combinations: {spec!r} names no combination; the study's are "
+            f"{', '.join(by_name)} (leave the option out for all of them)"
+        )
     unknown = [n for n in names if n not in by_name]
     if unknown:
         raise ValueError(
@@ -108,7 +114,7 @@ def _write_tables(out: Path, rows: list[dict[str, Any]], spec: ExperimentSpec) -
         f"{r['macro_f1_std']:.4f},{r['folds']}"
         for r in rows
     ]
-    (out / "ablation.csv").write_text("\n".join(lines) + "\n")
+    write_text(out / "ablation.csv", "\n".join(lines) + "\n")
     split = spec.split if not spec.test else "explicit " + ",".join(spec.test)
     md = [
         f"# Modality ablation ({split}, {spec.config_name}, {spec.config.fusion} fusion)",
@@ -121,4 +127,4 @@ def _write_tables(out: Path, rows: list[dict[str, Any]], spec: ExperimentSpec) -
         f"{r['macro_f1_mean']:.3f} ± {r['macro_f1_std']:.3f} | {r['folds']} |"
         for r in rows
     ]
-    (out / "ablation.md").write_text("\n".join(md) + "\n")
+    write_text(out / "ablation.md", "\n".join(md) + "\n")

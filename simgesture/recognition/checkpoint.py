@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 import torch
 
+from simgesture.atomic import atomic_path
 from simgesture.recognition.baseline import BaselineClassifier
 from simgesture.recognition.config import AnyConfig, BaselineConfig, ModelConfig
 from simgesture.recognition.encoders import StreamShape
@@ -28,6 +29,18 @@ KINDS: dict[str, type[ModelConfig] | type[BaselineConfig]] = {
 
 class CheckpointError(ValueError):
     """A checkpoint that is missing, unreadable or not a simgesture recogniser."""
+
+
+def _what_file(path: Path) -> str:
+    """A few words on what a file that is not a checkpoint holds."""
+    sample = path.read_bytes()[:512]
+    if not sample:
+        return "an empty file"
+    try:
+        sample.decode("utf-8")
+    except UnicodeDecodeError:
+        return f"a {path.stat().st_size}-byte file that is not a torch archive"
+    return "a text file"
 
 
 def present_streams(
@@ -147,29 +160,28 @@ class Recognizer:
         )
 
     def save(self, path: str | Path) -> Path:
+        """Write the checkpoint atomically: a failed write keeps the file ``path`` held."""
         path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        torch.save(
-            {
-                "format": CHECKPOINT_FORMAT,
-                "kind": self.kind,
-                "config": self.config.to_dict(),
-                "streams": [
-                    {"id": s.stream_id, "channels": s.channels, "rate_hz": r}
-                    for s, r in zip(self.model.streams, self.rates_hz, strict=True)
-                ],
-                "classes": self.classes,
-                "normalisation": self.standardiser.to_dict(),
-                "window": {
-                    "length_s": self.window.length_s,
-                    "step_s": self.window.step_s,
-                    "threshold": self.window.threshold,
-                },
-                "info": self.info,
-                "state_dict": self.model.state_dict(),
+        document = {
+            "format": CHECKPOINT_FORMAT,
+            "kind": self.kind,
+            "config": self.config.to_dict(),
+            "streams": [
+                {"id": s.stream_id, "channels": s.channels, "rate_hz": r}
+                for s, r in zip(self.model.streams, self.rates_hz, strict=True)
+            ],
+            "classes": self.classes,
+            "normalisation": self.standardiser.to_dict(),
+            "window": {
+                "length_s": self.window.length_s,
+                "step_s": self.window.step_s,
+                "threshold": self.window.threshold,
             },
-            path,
-        )
+            "info": self.info,
+            "state_dict": self.model.state_dict(),
+        }
+        with atomic_path(path) as temporary:
+            torch.save(document, temporary)
         return path
 
     @classmethod
@@ -177,10 +189,20 @@ class Recognizer:
         path = Path(path)
         if not path.is_file():
             raise CheckpointError(f"checkpoint not found: {path}")
+        with path.open("rb") as handle:
+            head = handle.read(4)
+        if not head.startswith((b"PK\x03\x04", b"\x80")):  # torch's zip archive, or a pickle
+            raise CheckpointError(
+                f"{path}: not a checkpoint ({_what_file(path)}); a checkpoint is the "
+                "checkpoint.pt that simgesture train writes"
+            )
         try:
             data = torch.load(path, map_location="cpu", weights_only=True)
         except Exception as error:  # torch raises many kinds for a bad file
-            raise CheckpointError(f"{path}: not a readable checkpoint ({error})") from None
+            first = str(error).strip().splitlines()[0] if str(error).strip() else type(error)
+            raise CheckpointError(
+                f"{path}: a damaged or truncated checkpoint ({first}); train or copy it again"
+            ) from None
         if not isinstance(data, dict) or data.get("format") != CHECKPOINT_FORMAT:
             raise CheckpointError(f"{path}: not a {CHECKPOINT_FORMAT} checkpoint")
         kind = data.get("kind", DEEP)

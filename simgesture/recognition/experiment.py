@@ -13,7 +13,6 @@ outputs are the same.
 
 from __future__ import annotations
 
-import csv
 import dataclasses
 import json
 import sys
@@ -26,6 +25,7 @@ from typing import Any
 import numpy as np
 import torch
 
+from simgesture.atomic import write_csv
 from simgesture.jsonio import write_json
 from simgesture.provenance import code_version, command
 from simgesture.recognition.baseline_training import PenaltyReport, fit_baseline
@@ -51,7 +51,14 @@ from simgesture.recognition.segments import (
 )
 from simgesture.recognition.splits import Fold, explicit_fold, lopo_folds, loso_folds
 from simgesture.recognition.training import EpochReport, TrainSettings, fit
-from simgesture.recognition.windows import GESTURE, Windows, WindowSettings, session_windows
+from simgesture.recognition.windows import (
+    GESTURE,
+    Windows,
+    WindowSettings,
+    check_memory,
+    session_windows,
+    window_bytes,
+)
 from simgesture.streams.types import Dataset, Manifest, modality_of
 
 
@@ -127,6 +134,17 @@ def select_participants(dataset: Dataset, participants: list[str] | None) -> Dat
         )
     chosen = tuple(s for s in dataset.sessions if s.participant in participants)
     return dataclasses.replace(dataset, sessions=chosen)
+
+
+def with_skipped(problem: str, dataset: Dataset) -> str:
+    """``problem``, and the sessions the reader left out, which may be its cause."""
+    if not dataset.skipped:
+        return problem
+    shown = "; ".join(dataset.skipped[:3]) + ("; ..." if len(dataset.skipped) > 3 else "")
+    return (
+        f"{problem} ({len(dataset.skipped)} session(s) were left out by --skip-bad-sessions: "
+        f"{shown})"
+    )
 
 
 class ProgressLine:
@@ -214,13 +232,20 @@ def run_experiment(
 ) -> dict[str, Any]:
     """Train and test every fold; write the outputs under ``out``; return the summary."""
     out = Path(out)
-    dataset = select_participants(dataset, spec.participants)
+    try:
+        dataset = select_participants(dataset, spec.participants)
+        sessions = {s.key: s for s in dataset.sessions}
+        folds = select_folds(
+            make_folds(sorted(sessions), spec.split, spec.test, spec.validation_participants),
+            spec.folds,
+        )
+    except ValueError as error:
+        raise ValueError(with_skipped(str(error), dataset)) from None
     manifest = dataset.manifest
     stream_ids = resolve_modalities(manifest, spec.modalities)
-    sessions = {s.key: s for s in dataset.sessions}
-    folds = select_folds(
-        make_folds(sorted(sessions), spec.split, spec.test, spec.validation_participants),
-        spec.folds,
+    check_memory(
+        window_bytes(list(dataset.sessions), stream_ids, spec.window),
+        f"windows of {spec.window.length_s:g} s every {spec.window.step_s:g} s (--window, --step)",
     )
     windows = dataset_windows(dataset, stream_ids, spec.window)
     classes = list(manifest.classes)
@@ -313,12 +338,12 @@ def run_experiment(
         segment_rows.extend(_segment_rows(table, decisions, classes))
     summary = _summary(results, spec, stream_ids)
     write_json(out / "metrics.json", summary)
-    _write_csv(
+    write_csv(
         out / "confusion.csv",
         [["true \\ predicted", *classes]]
         + [[c, *map(str, row)] for c, row in zip(classes, confusion, strict=True)],
     )
-    _write_csv(
+    write_csv(
         out / "predictions.csv",
         [
             [
@@ -333,7 +358,7 @@ def run_experiment(
             *rows,
         ],
     )
-    _write_csv(out / "predictions_segments.csv", [list(SEGMENT_COLUMNS), *segment_rows])
+    write_csv(out / "predictions_segments.csv", [list(SEGMENT_COLUMNS), *segment_rows])
     return summary
 
 
@@ -454,9 +479,3 @@ def run_settings(spec: ExperimentSpec) -> dict[str, Any]:
 def _nan_stat(stat: Callable[[np.ndarray], float], values: np.ndarray) -> float:
     """``stat`` over the finite values; NaN (without numpy's warning) when there are none."""
     return float(stat(values)) if np.isfinite(values).any() else float("nan")
-
-
-def _write_csv(path: Path, rows: list[list[str]]) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with path.open("w", newline="") as handle:
-        csv.writer(handle).writerows(rows)

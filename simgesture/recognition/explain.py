@@ -25,7 +25,6 @@ a class without windows has ``nan`` cells. Figures: a heatmap per matrix, as PNG
 from __future__ import annotations
 
 import argparse
-import csv
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -33,7 +32,9 @@ from typing import Any
 
 import numpy as np
 
+from simgesture.atomic import write_csv
 from simgesture.jsonio import write_json
+from simgesture.outputs import claim
 from simgesture.recognition.checkpoint import BASELINE, CheckpointError, Recognizer
 from simgesture.recognition.heatmap import heatmap_png
 from simgesture.recognition.windows import GESTURE, Windows, session_windows
@@ -348,12 +349,7 @@ def _rows(
 
 
 def _write_csv(path: Path, header: list[str], rows: list[list[Any]]) -> Path:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with path.open("w", newline="") as handle:
-        writer = csv.writer(handle)
-        writer.writerow(header)
-        writer.writerows(rows)
-    return path
+    return write_csv(path, [header, *rows])
 
 
 def _matrix_csv(
@@ -411,6 +407,11 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--sessions", default=None, help="only these sessions, comma-separated (P01/S1,P02/S1)"
     )
+    parser.add_argument(
+        "--force",
+        action="store_true",
+        help="write into --out even when it holds other output: replaces it",
+    )
     return parser
 
 
@@ -424,8 +425,12 @@ def main(argv: list[str] | None = None) -> int:
     )
     try:
         recognizer = Recognizer.load(args.checkpoint)
-        dataset = _read_dataset(args.data, recognizer, sessions)
-        summary = explain(recognizer, dataset, out, sessions)
+        settings = {"checkpoint": str(Path(args.checkpoint).resolve()), "sessions": sessions}
+        with claim(
+            out, "explain", {**settings, "data": str(Path(args.data).resolve())}, args.force
+        ):
+            dataset = _read_dataset(args.data, recognizer, sessions)
+            summary = explain(recognizer, dataset, out, sessions)
     except (CheckpointError, ValueError, OSError) as error:
         print(f"simgesture explain: error: {error}", file=sys.stderr)
         return 2

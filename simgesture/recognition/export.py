@@ -15,7 +15,9 @@ calibrated operating points. ``simgesture.recognition.deployed`` runs the pair.
 from __future__ import annotations
 
 import argparse
+import hashlib
 import itertools
+import json
 import sys
 import warnings
 from pathlib import Path
@@ -25,6 +27,7 @@ import numpy as np
 import torch
 from torch import nn
 
+from simgesture.atomic import OutputError, atomic_path, check_writable
 from simgesture.jsonio import write_json
 from simgesture.recognition.checkpoint import CheckpointError, Recognizer
 
@@ -86,7 +89,7 @@ def export_onnx(recognizer: Recognizer, path: str | Path, source: str = "") -> P
     graph = _Graph(recognizer).eval()
     inputs = [*recognizer.stream_ids, PRESENT_INPUT]
     batch = {0: "batch"}
-    with warnings.catch_warnings(), torch.no_grad():
+    with warnings.catch_warnings(), torch.no_grad(), atomic_path(path) as written:
         # The tracer warns that Python loops and shape reads are baked into the graph: they
         # are, on purpose (window lengths and stream counts are fixed per recogniser).
         warnings.simplefilter("ignore", torch.jit.TracerWarning)
@@ -99,16 +102,44 @@ def export_onnx(recognizer: Recognizer, path: str | Path, source: str = "") -> P
         torch.onnx.export(
             graph,
             _Graph.example(recognizer, batch=2),
-            str(path),
+            str(written),
             dynamo=False,
             input_names=inputs,
             output_names=list(graph.outputs),
             dynamic_axes={name: batch for name in (*inputs, *graph.outputs)},
             opset_version=OPSET,
         )
+        document = sidecar_document(recognizer, graph.outputs, path.name, source)
+        _stamp(written, graph_meaning(document))
     sidecar = sidecar_path(path)
-    write_json(sidecar, sidecar_document(recognizer, graph.outputs, path.name, source))
+    write_json(sidecar, {**document, "graph_sha256": graph_digest(path)})
     return sidecar
+
+
+GRAPH_META_KEY = "simgesture"  # the graph's own copy of what its outputs mean
+
+
+def graph_meaning(document: dict[str, Any]) -> dict[str, Any]:
+    """The part of a sidecar that says what the graph's inputs and outputs mean; the graph
+    carries it too, so an edited sidecar cannot pass for its graph's."""
+    keys = ("classes", "null_class", "streams", "present_input", "outputs", "window", "kind")
+    return {key: document[key] for key in keys}
+
+
+def _stamp(path: Path, meaning: dict[str, Any]) -> None:
+    """Write ``meaning`` into the ONNX graph at ``path`` as metadata."""
+    import onnx
+
+    model = onnx.load(str(path))
+    entry = model.metadata_props.add()
+    entry.key, entry.value = GRAPH_META_KEY, json.dumps(meaning, sort_keys=True)
+    onnx.save(model, str(path))
+
+
+def graph_digest(path: str | Path) -> str:
+    """The SHA-256 of an ONNX graph's file: its sidecar holds it, so a sidecar cannot be paired
+    with another graph unnoticed."""
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
 def sidecar_document(
@@ -189,8 +220,10 @@ def main(argv: list[str] | None = None) -> int:
     if out.suffix != ".onnx":
         parser.error(f"--out: {out} should end in .onnx (missions pick the runtime by it)")
     try:
+        check_writable(out, "--out")
+        check_writable(sidecar_path(out), "--out's sidecar")
         recognizer = Recognizer.load(args.checkpoint)
-    except CheckpointError as error:
+    except (CheckpointError, OutputError) as error:
         print(f"simgesture export: {error}", file=sys.stderr)
         return 2
     sidecar = export_onnx(recognizer, out, source=Path(args.checkpoint).name)

@@ -17,6 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
+from simgesture.atomic import save_figure
+
 # matplotlib colour maps (ColorBrewer RdBu reversed, and YlGnBu).
 DIVERGING = "RdBu_r"
 SEQUENTIAL = "YlGnBu"
@@ -190,12 +192,15 @@ def heatmap_png(
         colour_bar.set_label(value_label, fontsize=9)
 
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    figure.savefig(path, dpi=DPI, bbox_inches="tight", pad_inches=0.15, facecolor="white")
+    save_figure(figure, path, dpi=DPI, bbox_inches="tight", pad_inches=0.15, facecolor="white")
     if svg:
         with matplotlib.rc_context({"svg.fonttype": "none"}):  # text stays text
-            figure.savefig(
-                path.with_suffix(".svg"), bbox_inches="tight", pad_inches=0.15, facecolor="white"
+            save_figure(
+                figure,
+                path.with_suffix(".svg"),
+                bbox_inches="tight",
+                pad_inches=0.15,
+                facecolor="white",
             )
     plt.close(figure)
     return path

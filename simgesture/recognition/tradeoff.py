@@ -25,7 +25,9 @@ from typing import Any
 
 import numpy as np
 
+from simgesture.atomic import check_writable, save_figure
 from simgesture.jsonio import write_json
+from simgesture.outputs import claim
 from simgesture.recognition.checkpoint import CheckpointError, Recognizer
 from simgesture.recognition.decision import RULES, DecisionSettings
 from simgesture.recognition.explain import check_sessions, check_streams
@@ -106,8 +108,7 @@ def tradeoff_png(
     axes.grid(alpha=0.3)
     axes.legend(loc="lower right", fontsize=8)
     figure.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    figure.savefig(path, dpi=120)
+    save_figure(figure, path, dpi=120)
     plt.close(figure)
     return path
 
@@ -223,47 +224,62 @@ def main(argv: Sequence[str] | None = None) -> int:
         "minute, summed over classes",
     )
     parser.add_argument("--dangerous-share", type=float, default=Targets.dangerous_share)
+    parser.add_argument(
+        "--force",
+        action="store_true",
+        help="write into --out even when it holds other output: clears it first",
+    )
     args = parser.parse_args(argv)
     try:
         from simgesture.cli import _read_dataset
 
-        recognizer = Recognizer.load(args.checkpoint)
-        dataset = _read_dataset(args.data)
-        check_streams(recognizer, dataset.manifest)
-        keys = [s.key for s in dataset.sessions]
-        wanted = (
-            None
-            if args.select is None
-            else [
-                k
-                for item in args.select.split(",")
-                if item
-                for k in (
-                    [item]
-                    if "/" in item
-                    else [k for k in keys if k.startswith(item + "/")] or [item]
-                )
-            ]
-        )
-        select = check_sessions(keys, wanted)
-        settings = calibration_settings(
-            recognizer.info, recognizer.classes, args.rule, recognizer.has_null
-        )
         targets = Targets(args.recall, args.unwanted_per_min, args.dangerous_share)
-        hops = {}
-        for i, session in enumerate(dataset.sessions, start=1):
-            print(
-                f"\rclassifying every hop: session {i}/{len(keys)} ({session.key})",
-                end="",
-                file=sys.stderr,
-                flush=True,
-            )
-            hops[session.key] = hop_scores(recognizer, session, dataset.manifest, settings.hop_s)
-        print(file=sys.stderr)
-        report = run(recognizer, hops, select, Path(args.out), settings, targets)
         if args.write:
-            recognizer.info = {**recognizer.info, points_key(args.rule): report["operating_points"]}
-            recognizer.save(args.write)
+            check_writable(args.write, "--write")
+        settings_given = {k: v for k, v in vars(args).items() if k not in ("out", "force", "write")}
+        owned = claim(args.out, "operating-points", settings_given, force=args.force)
+        with owned:
+            recognizer = Recognizer.load(args.checkpoint)
+            dataset = _read_dataset(args.data)
+            check_streams(recognizer, dataset.manifest)
+            keys = [s.key for s in dataset.sessions]
+            wanted = (
+                None
+                if args.select is None
+                else [
+                    k
+                    for item in args.select.split(",")
+                    if item
+                    for k in (
+                        [item]
+                        if "/" in item
+                        else [k for k in keys if k.startswith(item + "/")] or [item]
+                    )
+                ]
+            )
+            select = check_sessions(keys, wanted)
+            settings = calibration_settings(
+                recognizer.info, recognizer.classes, args.rule, recognizer.has_null
+            )
+            hops = {}
+            for i, session in enumerate(dataset.sessions, start=1):
+                print(
+                    f"\rclassifying every hop: session {i}/{len(keys)} ({session.key})",
+                    end="",
+                    file=sys.stderr,
+                    flush=True,
+                )
+                hops[session.key] = hop_scores(
+                    recognizer, session, dataset.manifest, settings.hop_s
+                )
+            print(file=sys.stderr)
+            report = run(recognizer, hops, select, Path(args.out), settings, targets)
+            if args.write:
+                recognizer.info = {
+                    **recognizer.info,
+                    points_key(args.rule): report["operating_points"],
+                }
+                recognizer.save(args.write)
     except (CheckpointError, ValueError, OSError) as error:
         print(f"simgesture operating-points: error: {error}", file=sys.stderr)
         return 2

@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from simgesture.atomic import write_text
 from simgesture.streams.recorded import MANIFEST_FILE, PathLike
 from simgesture.streams.types import (
     DEFAULT_MAX_GAP_S,
@@ -254,5 +255,4 @@ def _csv_line(fields: Iterable[str]) -> str:
 
 
 def _write(path: Path, text: str) -> None:
-    with open(path, "w", encoding="utf-8", newline="\n") as file:
-        file.write(text)
+    write_text(path, text)

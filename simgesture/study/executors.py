@@ -10,6 +10,7 @@ from __future__ import annotations
 import signal
 from collections.abc import Callable
 from concurrent.futures import Future, ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
 from multiprocessing import get_context
 from typing import Any
 
@@ -18,6 +19,10 @@ from simgesture.study.plan import Condition
 from simgesture.study.worker import RunTask, execute, warm_up
 
 OnRow = Callable[[dict[str, Any]], None]
+
+
+class WorkerDied(OSError):
+    """A study's worker process ended without a word (killed, out of memory)."""
 
 
 def run_local(
@@ -48,6 +53,13 @@ def run_local(
             if future.done() and not future.cancelled() and future.exception() is None:
                 on_row(future.result())
         raise
+    except BrokenProcessPool:
+        _stop(pool)  # a run never raises (worker.execute): the process itself died
+        raise WorkerDied(
+            "a worker process died (killed, or out of memory: "
+            f"{len(pending)} runs were not finished); the finished runs are kept, and the same "
+            "command resumes"
+        ) from None
     except BaseException:
         _stop(pool)
         raise

@@ -10,13 +10,13 @@ the training runs and study rows already there.
 
 from __future__ import annotations
 
-import csv
 import dataclasses
 import json
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+from simgesture.atomic import save_figure, write_csv, write_text
 from simgesture.missions.recognizers import RecognizerChoice, RecognizerKind
 from simgesture.recognition.experiment import ExperimentSpec, run_experiment
 from simgesture.streams.types import Dataset
@@ -134,11 +134,11 @@ def _write(points: list[CurvePoint], out: Path) -> None:
         "success",
         "recall",
     ]
-    with (out / "curve.csv").open("w", newline="") as handle:
-        writer = csv.writer(handle)
-        writer.writerow(header)
-        for p in points:
-            writer.writerow(
+    write_csv(
+        out / "curve.csv",
+        [
+            header,
+            *(
                 [
                     p.participants,
                     f"{p.macro_f1:.4f}",
@@ -148,7 +148,10 @@ def _write(points: list[CurvePoint], out: Path) -> None:
                     f"{p.success:.3f}",
                     "" if p.recall is None else f"{p.recall:.3f}",
                 ]
-            )
+                for p in points
+            ),
+        ],
+    )
     lines = [
         "| training participants | held-out macro F1 | Null AUROC | missions succeeded "
         "| in-loop recall |",
@@ -160,7 +163,7 @@ def _write(points: list[CurvePoint], out: Path) -> None:
             f"| {p.participants} | {p.macro_f1:.3f} | {p.null_rejection_auroc:.3f} | "
             f"{p.successes}/{p.missions} ({100 * p.success:.0f} %) | {recall} |"
         )
-    (out / "curve.md").write_text("\n".join(lines) + "\n")
+    write_text(out / "curve.md", "\n".join(lines) + "\n")
     _figure(points, out / "curve.png")
 
 
@@ -197,5 +200,5 @@ def _figure(points: list[CurvePoint], path: Path) -> None:
     ax.set_ylabel("fraction")
     ax.grid(alpha=0.3)
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.18), ncol=1, frameon=False)
-    fig.savefig(path, dpi=120)
+    save_figure(fig, path, dpi=120)
     plt.close(fig)

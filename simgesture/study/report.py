@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from simgesture.atomic import save_figure, write_text
 from simgesture.missions.recognizers import RecognizerKind
 from simgesture.study.plan import Condition
 
@@ -179,9 +180,10 @@ def _pyplot():
 
 
 def _save(fig: Any, path: Path) -> None:
-    """The figure as ``path`` (PNG) and as the same name with ``.svg`` beside it."""
-    fig.savefig(path, dpi=110, bbox_inches="tight")
-    fig.savefig(path.with_suffix(".svg"), bbox_inches="tight", metadata={"Date": None})
+    """The figure as ``path`` (PNG) and as the same name with ``.svg`` beside it, each
+    written atomically."""
+    save_figure(fig, path, dpi=110, bbox_inches="tight")
+    save_figure(fig, path.with_suffix(".svg"), bbox_inches="tight", metadata={"Date": None})
 
 
 def _offsets(count: int, width: float) -> np.ndarray:
@@ -790,9 +792,7 @@ def write_report(rows: list[Row], out: Path) -> Path:
             link = f" — [recording]({r['recording']})" if r.get("recording") else ""
             text.append(f"- {r['scenario']} / {r['condition']} / seed {r['seed']}: {what}{link}")
         text.append("")
-    path = out / "report.md"
-    path.write_text("\n".join(text))
-    return path
+    return write_text(out / "report.md", "\n".join(text))
 
 
 def _legend_above(ax, conditions: int) -> None:

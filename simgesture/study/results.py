@@ -5,10 +5,10 @@ from __future__ import annotations
 
 import csv
 import math
-import os
 from pathlib import Path
 from typing import Any
 
+from simgesture.atomic import write_csv
 from simgesture.study.plan import RunKey
 
 KEY_COLUMNS = ("scenario", "condition", "seed")
@@ -78,34 +78,54 @@ class ResultsTable:
         self.rows: dict[RunKey, dict[str, Any]] = {}
         self.columns = list(columns)
         if path.exists() and path.stat().st_size > 0:
+            self._check_header()  # before anything is changed: a foreign file stays as it is
             _cut_to_last_line(path)
             self._read()
         else:
             path.parent.mkdir(parents=True, exist_ok=True)
             with path.open("w", newline="") as handle:
-                csv.writer(handle).writerow(self.columns)
+                csv.writer(handle, lineterminator="\n").writerow(self.columns)
+
+    def _check_header(self) -> None:
+        with self.path.open("rb") as handle:
+            first = handle.readline()
+        try:
+            header = next(csv.reader([first.decode("utf-8")]), [])
+        except UnicodeDecodeError:
+            raise ResultsError(
+                f"{self.path}: not a results table (not UTF-8 text); it was left as it is: "
+                "use another --out"
+            ) from None
+        if header != self.columns:
+            raise ResultsError(
+                f"{self.path}: its columns are not this study's (results of another "
+                "version, or another file?); it was left as it is: use another --out"
+            )
 
     def _read(self) -> None:
-        with self.path.open(newline="") as handle:
-            reader = csv.DictReader(handle)
-            if list(reader.fieldnames or []) != self.columns:
+        try:
+            with self.path.open(newline="", encoding="utf-8") as handle:
+                self._parse(csv.DictReader(handle))
+        except UnicodeDecodeError as error:
+            raise ResultsError(
+                f"{self.path}: not UTF-8 text after its header (byte {error.start}): a "
+                "damaged results file; use another --out"
+            ) from None
+
+    def _parse(self, reader: csv.DictReader) -> None:
+        for line, raw in enumerate(reader, start=2):
+            if None in raw or any(v is None for v in raw.values()):
                 raise ResultsError(
-                    f"{self.path}: its columns are not this study's (results "
-                    "of another version?); use another --out"
+                    f"{self.path}:{line}: a row with "
+                    f"{len([v for v in raw.values() if v is not None])} "
+                    f"cells, expected {len(self.columns)}"
                 )
-            for line, raw in enumerate(reader, start=2):
-                if None in raw or any(v is None for v in raw.values()):
-                    raise ResultsError(
-                        f"{self.path}:{line}: a row with "
-                        f"{len([v for v in raw.values() if v is not None])} "
-                        f"cells, expected {len(self.columns)}"
-                    )
-                row = {c: parse_cell(c, raw[c]) for c in self.columns}
-                try:
-                    key = RunKey(row["scenario"], row["condition"], int(row["seed"]))
-                except (TypeError, ValueError):
-                    raise ResultsError(f"{self.path}:{line}: bad seed {raw['seed']!r}") from None
-                self.rows[key] = row
+            row = {c: parse_cell(c, raw[c]) for c in self.columns}
+            try:
+                key = RunKey(row["scenario"], row["condition"], int(row["seed"]))
+            except (TypeError, ValueError):
+                raise ResultsError(f"{self.path}:{line}: bad seed {raw['seed']!r}") from None
+            self.rows[key] = row
 
     def __contains__(self, key: RunKey) -> bool:
         return key in self.rows
@@ -120,17 +140,15 @@ class ResultsTable:
             )
         cells = [_cell(row.get(c)) for c in self.columns]
         with self.path.open("a", newline="") as handle:
-            csv.writer(handle).writerow(cells)
+            csv.writer(handle, lineterminator="\n").writerow(cells)
         # kept as it reads back (NaN as None, floats as written): resumed or not, the same
         self.rows[key] = {c: parse_cell(c, v) for c, v in zip(self.columns, cells, strict=True)}
 
     def finish(self) -> None:
         """Rewrite the file sorted by run key (atomically), so the same study gives the same
         file whatever order its runs finished in."""
-        temporary = self.path.with_suffix(".csv.tmp")
-        with temporary.open("w", newline="") as handle:
-            writer = csv.writer(handle)
-            writer.writerow(self.columns)
-            for key in sorted(self.rows):
-                writer.writerow([_cell(self.rows[key].get(c)) for c in self.columns])
-        os.replace(temporary, self.path)
+        write_csv(
+            self.path,
+            [self.columns]
+            + [[_cell(self.rows[key].get(c)) for c in self.columns] for key in sorted(self.rows)],
+        )

@@ -13,11 +13,12 @@ from typing import Any
 
 from simgesture.jsonio import write_json
 from simgesture.missions.scoring import SCORE_TERMS
+from simgesture.outputs import folder_lock
 from simgesture.study.executors import run_local, run_ray
 from simgesture.study.interrupt import SignalGuard, StudyInterrupted
 from simgesture.study.plan import RECORD_MODES, StudySpec
 from simgesture.study.results import KEY_COLUMNS, ResultsTable
-from simgesture.study.worker import RunTask, discard
+from simgesture.study.worker import RunTask, check_models, discard
 
 COLUMNS = [*KEY_COLUMNS, "rule", *SCORE_TERMS, "error", "recording"]
 
@@ -104,10 +105,23 @@ def run_study(
     progress: bool = True,
 ) -> ResultsTable:
     """Every run of ``spec`` not yet in ``out/results.csv``; then ``out/report.md``."""
+    with folder_lock(out, "a study"):  # one writer at a time
+        return _run_study(spec, out, workers, backend, ray_address, progress)
+
+
+def _run_study(
+    spec: StudySpec,
+    out: Path,
+    workers: int,
+    backend: str,
+    ray_address: str | None,
+    progress: bool,
+) -> ResultsTable:
     if spec.record not in RECORD_MODES:
         raise ValueError(f"--record must be one of {', '.join(RECORD_MODES)}, got {spec.record!r}")
     if backend not in ("local", "ray"):
         raise ValueError(f"--backend must be local or ray, got {backend!r}")
+    check_models(spec.conditions)
     out.mkdir(parents=True, exist_ok=True)
     check_settings(spec, out / "study.json")
     table = ResultsTable(out / "results.csv", COLUMNS)

@@ -82,6 +82,7 @@ import numpy as np
 import pyarrow as pa
 import rerun as rr
 
+from simgesture.atomic import disk_full, partial_path
 from simgesture.envs.world import WALL_HALF_THICKNESS
 from simgesture.rotation import heading_only
 from simgesture.viz.blueprint import (
@@ -386,7 +387,9 @@ class MissionRecorder:
         )
         self._rec.set_log_time_enabled(False)
         self._rec.set_log_tick_enabled(False)
-        self._rec.save(self.path)
+        # written under a partial name, renamed into place once finished (``close``)
+        self._writing = partial_path(self.path)
+        self._rec.save(self._writing)
         self._rec.send_recording_name(self.recording_id)
         self._classes = _names(classes, len(classes), "classes")
         send_blueprint(
@@ -973,17 +976,31 @@ class MissionRecorder:
         if self._covered_from is not None:
             self._covered_from = self._latest
 
+    @property
+    def writing(self) -> Path:
+        """The file being written: the recording's partial name until ``close`` renames it."""
+        return self._writing
+
     def close(self) -> None:
-        """Flush everything and finish the file (footer); closing twice is harmless."""
+        """Flush everything, finish the file (footer) and rename it into place; closing twice
+        is harmless."""
         if self._closed:
             return
         try:
-            self.flush(final=True)
-        finally:
-            self._closed = True
-            self._rec.flush()
-            self._rec.disconnect()
-            optimize_recording(self.path)
+            try:
+                self.flush(final=True)
+            finally:
+                self._closed = True
+                self._rec.flush()
+                self._rec.disconnect()
+            optimize_recording(self._writing)
+            os.replace(self._writing, self.path)
+        except Exception as error:  # rerun reports a full disk as its writer thread dying
+            self._writing.unlink(missing_ok=True)
+            full = disk_full(error, self.path)
+            if full is not None:
+                raise full from None
+            raise
 
     def __enter__(self) -> MissionRecorder:
         return self

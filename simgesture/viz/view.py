@@ -64,6 +64,26 @@ def check_recording(path: Path) -> str | None:
     return None
 
 
+def verify_recording(executable: Path, path: Path, timeout_s: float = 120.0) -> str | None:
+    """Why ``path``'s content is not a whole recording (``rerun rrd verify``: a file cut
+    short by a crash or a full disk, a damaged one), or ``None`` when it is."""
+    try:
+        done = subprocess.run(
+            [str(executable), "rrd", "verify", str(path)],
+            capture_output=True,
+            text=True,
+            timeout=timeout_s,
+        )
+    except (OSError, subprocess.SubprocessError) as e:
+        return f"{path}: could not be checked ({e})"
+    if done.returncode == 0:
+        return None
+    last = (done.stderr.strip() or done.stdout.strip() or "no output").splitlines()[-1]
+    return (
+        f"{path}: a truncated or damaged recording (rerun rrd verify: {last}); record the run again"
+    )
+
+
 def has_display(env: Mapping[str, str] | None = None, platform: str | None = None) -> bool:
     """Whether a native window can open: always on macOS/Windows, on Linux with X or Wayland."""
     env = os.environ if env is None else env
@@ -269,6 +289,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     if not args.bind.strip():
         print("simgesture view: --bind needs an address (e.g. 127.0.0.1)", file=sys.stderr)
+        return 2
+    problem = verify_recording(executable, args.recording)
+    if problem is not None:
+        print(f"simgesture view: {problem}", file=sys.stderr)
         return 2
     if args.screenshot is not None:
         if args.web:

@@ -121,3 +121,34 @@ def test_info_of_a_checkpoint_without_provenance_says_so(tmp_path, capsys):
     path = make_recognizer().save(tmp_path / "old.pt")
     assert main(["info", str(path)]) == 0
     assert "provenance: not recorded" in capsys.readouterr().out
+
+
+def test_a_train_whose_write_fails_half_way_keeps_the_earlier_checkpoint(
+    data_root, tmp_path, capsys, monkeypatch
+):
+    import errno
+
+    import torch
+
+    from simgesture.recognition.checkpoint import Recognizer
+
+    out = tmp_path / "run"
+    argv = ["train", str(data_root), "--test", "P03", "--epochs", "1", "--window", "1.0"]
+    argv += ["--step", "0.5", "--out", str(out)]
+    assert main(argv) == 0
+    checkpoint = out / "folds" / "test_P03" / "checkpoint.pt"
+    before = checkpoint.read_bytes()
+    real_save = torch.save
+
+    def full_disk(document, target):
+        real_save(document, target)
+        with open(target, "r+b") as handle:
+            handle.truncate(len(before) // 2)
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(torch, "save", full_disk)
+    line = refused(capsys, argv)  # the same run again, on a full disk
+    assert "the disk is full" in line and "checkpoint.pt" in line
+    assert checkpoint.read_bytes() == before
+    Recognizer.load(checkpoint)
+    assert not list(out.rglob("*.partial*")) and not list(out.glob(".replaced-*"))

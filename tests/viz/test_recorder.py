@@ -413,8 +413,10 @@ def test_how_calls_are_batched_does_not_change_the_recording(tmp_path):
 
 
 def test_file_holds_data_before_close(tmp_path):
-    path = tmp_path / "live.rrd"
-    rec = MissionRecorder(path, "live", flush_every_s=2.0)
+    final = tmp_path / "live.rrd"
+    rec = MissionRecorder(final, "live", flush_every_s=2.0)
+    path = rec.writing  # the file grows under a partial name, renamed into place at close
+    assert path.parent == tmp_path and path.name.endswith(".partial.rrd")
     try:
         rec.world(WORLD, (0.0, 0.0), 0.0)
         assert "/world/geofence" in {c.entity_path for c in chunks_of(path)}
@@ -430,9 +432,10 @@ def test_file_holds_data_before_close(tmp_path):
         assert rows_reach(path, "/sensors/watch_left/acc/x", 300) == 300  # 0.99 s to 2.99 s
         rec.camera(3.5, np.zeros((8, 8, 3), np.uint8))  # frames are written at once
         assert rows_reach(path, "/camera/onboard", 1) == 1
+        assert not final.exists()  # no half recording passes for a whole one
     finally:
         rec.close()
-    assert rerun_cli("rrd", "verify", str(path)).returncode == 0
+    assert rerun_cli("rrd", "verify", str(final)).returncode == 0 and not path.exists()
     with pytest.raises(RuntimeError, match="closed"):
         rec.sensors("watch_left.acc", t, np.ones((100, 3)), ["x", "y", "z"])
 
@@ -449,12 +452,17 @@ os._exit(3)  # no close(), no atexit handlers: as a crash
 """
 
 
-def test_a_crash_keeps_what_was_flushed(tmp_path):
-    path = tmp_path / "crash.rrd"
+def test_a_crash_keeps_what_was_flushed_under_its_partial_name(tmp_path):
+    final = tmp_path / "crash.rrd"
     run = subprocess.run(
-        [sys.executable, "-c", CRASHING_RUN, str(path)], capture_output=True, text=True, timeout=120
+        [sys.executable, "-c", CRASHING_RUN, str(final)],
+        capture_output=True,
+        text=True,
+        timeout=120,
     )
     assert run.returncode == 3, run.stderr
+    assert not final.exists()
+    (path,) = tmp_path.glob(".crash.*.partial.rrd")
     assert temporal_rows(path)["/sensors/watch_left/acc/x"] == 300
     result = rerun_cli("rrd", "verify", "--check-footers", "false", str(path))
     assert result.returncode == 0, result.stderr
