@@ -189,6 +189,7 @@ def _run(args: argparse.Namespace) -> int:
         out=out,
         rule=args.rule,
         camera_fps=0.0 if args.no_camera else args.camera_fps,
+        enrol=args.enrol,
     )
     digest = hashlib.sha256(scenario_file.read_bytes()).hexdigest()
     try:
@@ -198,6 +199,12 @@ def _run(args: argparse.Namespace) -> int:
         progress.close()
     terms = score.to_dict()
     print(dumps({k: terms[k] for k in RUN_SUMMARY}))
+    if args.enrol:
+        kept = "adapted to the operator" if score.enrolment_adapted else "kept as it was"
+        print(
+            f"enrolment: {score.enrolment_s:.0f} s of the operator's time; the model {kept}",
+            file=sys.stderr,
+        )
     if not score.success:
         print(f"mission failed: {score.failure_reason}", file=sys.stderr)
     photos = score.photos_taken
@@ -368,6 +375,7 @@ def _experiment_spec(args: argparse.Namespace, modalities: str | None = None):
         folds=[f for f in args.folds.split(",") if f] if args.folds else None,
         participants=[p for p in args.participants.split(",") if p] if args.participants else None,
         validation_participants=args.validation_participants,
+        enrol_trials=getattr(args, "enrol", 0),
     )
 
 
@@ -391,6 +399,37 @@ def _train(args: argparse.Namespace) -> int:
     print(
         f"segments ({summary['segments']}): {'; '.join(figures)} "
         f"-> {args.out}/predictions_segments.csv"
+    )
+    return 0
+
+
+def _enrol(args: argparse.Namespace) -> int:
+    from simgesture.recognition.checkpoint import Recognizer
+    from simgesture.recognition.enrolment_eval import evaluate_enrolment, write_enrolment
+
+    recognizer = Recognizer.load(args.checkpoint)
+    with _owned(args, "enrol", args.out):
+        dataset = _read_dataset(args.data)
+        people = (
+            [p for p in args.participants.split(",") if p]
+            if args.participants
+            else sorted({s.participant for s in dataset.sessions})
+        )
+        rows = evaluate_enrolment(
+            recognizer,
+            dataset,
+            people,
+            args.trials,
+            progress=lambda line: print(line, file=sys.stderr),
+        )
+        summary = write_enrolment(args.out, rows, args.trials)
+    print(
+        f"{summary['participants']} people, {args.trials} trials per class: macro F1 mean "
+        f"{summary['macro_f1_without_mean']:.3f} -> {summary['macro_f1_with_mean']:.3f}, worst "
+        f"{summary['macro_f1_without_worst']:.3f} -> {summary['macro_f1_with_worst']:.3f}; "
+        f"evidence accuracy mean {summary['evidence_accuracy_without_mean']:.3f} -> "
+        f"{summary['evidence_accuracy_with_mean']:.3f}; adapted {summary['accepted']} of "
+        f"{summary['participants']} -> {args.out}/enrolment.csv"
     )
     return 0
 
@@ -681,6 +720,12 @@ def build_parser() -> argparse.ArgumentParser:
     camera.add_argument(
         "--no-camera", action="store_true", help="no onboard camera frames in the recording"
     )
+    run.add_argument(
+        "--enrol",
+        action="store_true",
+        help="the operator first performs the enrolment protocol (each gesture of the "
+        "vehicle's vocabulary twice, about 2 min) and the model adapts to them",
+    )
     _add_force_argument(run)
     run.set_defaults(handler=_run)
 
@@ -696,8 +741,9 @@ def build_parser() -> argparse.ArgumentParser:
         help="comma-separated: oracle, model[:CKPT], accuracy:P, "
         "confusion:FILE, swap:A>B[@P], each optionally +agreement or "
         "+evidence (the decision rule it flies under, e.g. "
-        "model,model+evidence); 'dangerous' adds a swap probe of every "
-        "dangerous pair",
+        "model,model+evidence); a model +enrol (before the rule) enrols each "
+        "operator first (model+enrol, model+enrol+evidence); 'dangerous' adds a "
+        "swap probe of every dangerous pair",
     )
     study.add_argument("--out", required=True, help="study folder (resumed when it exists)")
     study.add_argument(
@@ -746,8 +792,33 @@ def build_parser() -> argparse.ArgumentParser:
         help="stream ids (watch_left.acc) or sensor kinds (acc), "
         "comma-separated (default: every stream of the dataset)",
     )
+    train.add_argument(
+        "--enrol",
+        type=int,
+        default=0,
+        metavar="K",
+        help="also score each test person with and without enrolment: their first K trials "
+        "of each class adapt the recogniser, the rest are scored (enrolment.csv, .png)",
+    )
     _add_force_argument(train)
     train.set_defaults(handler=_train)
+
+    enrol = commands.add_parser(
+        "enrol",
+        help="per person of a dataset, a checkpoint's macro F1 with and without enrolment",
+        formatter_class=_HelpWithDefaults,
+    )
+    enrol.add_argument("checkpoint")
+    enrol.add_argument("data", help="dataset folder (dataset.toml + sessions)")
+    enrol.add_argument("--out", required=True, help="folder for enrolment.csv, .json and .png")
+    enrol.add_argument(
+        "--participants", default=None, help="comma-separated (default: every participant)"
+    )
+    enrol.add_argument(
+        "--trials", type=int, default=2, help="trials of each class that adapt (at least 2)"
+    )
+    _add_force_argument(enrol)
+    enrol.set_defaults(handler=_enrol)
 
     ablate = commands.add_parser(
         "ablate",

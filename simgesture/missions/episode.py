@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -18,6 +19,7 @@ import numpy as np
 from simgesture.envs.quadrotor import QuadrotorEnv
 from simgesture.envs.rover import RoverEnv
 from simgesture.jsonio import write_json
+from simgesture.missions.enrolment import enrol_operator
 from simgesture.missions.operators import MissionView, ReactiveOperator, ScriptedOperator
 from simgesture.missions.options import DEFAULT_OPTIONS, RunOptions
 from simgesture.missions.progress import MissionProgress, route_of
@@ -36,7 +38,9 @@ from simgesture.missions.scoring import (
     mission_score,
     running_scores,
 )
-from simgesture.recognition.online import OnlineRecognizer
+from simgesture.recognition.checkpoint import Recognizer
+from simgesture.recognition.enrolment import Enrolment
+from simgesture.recognition.online import ModelBackend, OnlineRecognizer
 from simgesture.streams.devices import standard_devices
 from simgesture.streams.live import SyntheticSource
 from simgesture.streams.participants import make_participant, make_session
@@ -69,6 +73,9 @@ class Episode:
         r = scenario.recognizer
         self.recognizer_choice: RecognizerChoice = options.recognizer or r.kind
         backend = make_backend(self.recognizer_choice, self.intended, r.delay_s, self.rng)
+        self.enrolment: Enrolment | None = None
+        if options.enrol:
+            backend = self._enrolled(backend, style, conditions)
         self.recognizer = OnlineRecognizer(backend, decision_settings(r, backend, options.rule))
         self.commander = Commander(
             scenario.vehicle,
@@ -102,6 +109,23 @@ class Episode:
                 [s for d in devices for s in d.stream_ids],
                 options.camera_fps,
             )
+
+    def _enrolled(self, backend, style, conditions):
+        """The model backend adapted to this operator by the enrolment protocol, performed
+        in this session (the devices as worn) by a source of its own, so that the mission's
+        streams are the same with enrolment as without."""
+        recognizer = getattr(backend, "recognizer", None)
+        if not isinstance(recognizer, Recognizer):
+            raise ValueError(
+                f"enrolment adapts a model checkpoint (model[:CKPT], a .pt file); "
+                f"{self.recognizer_choice} has nothing to adapt"
+            )
+        source = SyntheticSource(style, replace(conditions, seed=(*conditions.seed, 101)))
+        self.enrolment, session = enrol_operator(
+            recognizer, source, self.scenario.vehicle, self.seed
+        )
+        self.enrolment_s = session.labels[-1].end if session.labels else 0.0
+        return ModelBackend(self.enrolment.recognizer)
 
     # -- readouts ---------------------------------------------------------------------------
 
@@ -155,7 +179,7 @@ class Episode:
         return self.score(t, time.perf_counter() - started)
 
     def score(self, t: float, wall: float) -> MissionScore:
-        return mission_score(
+        score = mission_score(
             self.scenario,
             self.trace,
             self.source.labels,
@@ -167,6 +191,11 @@ class Episode:
             recognizer=str(self.recognizer_choice),
             rule=self.recognizer.settings.rule,
             seed=self.seed,
+        )
+        if self.enrolment is None:
+            return score
+        return replace(
+            score, enrolment_s=self.enrolment_s, enrolment_adapted=self.enrolment.accepted
         )
 
     def _recognise(self, t: float) -> None:

@@ -21,6 +21,7 @@ class RunOptions:
     out: Path | None = None  # where score.json, photos/ and recording.rrd go
     camera_fps: float = 2.0  # onboard frames into the recording; 0 = no camera
     record: bool = True
+    enrol: bool = False  # the operator enrols first and the model adapts (``missions.enrolment``)
 
     def __post_init__(self) -> None:
         if isinstance(self.recognizer, str):

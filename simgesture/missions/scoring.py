@@ -349,6 +349,8 @@ class MissionScore:
     sim_time_s: float  # s of simulation when it ended
     wall_time_s: float  # s of wall clock the run took
     failure_reason: str | None = None  # one line (``failure_reason``); None on success
+    enrolment_s: float = 0.0  # the person's time in the enrolment protocol before it; 0: none
+    enrolment_adapted: bool | None = None  # the guard kept the adaptation; None: no enrolment
 
     def to_dict(self) -> dict[str, Any]:
         """Field -> value in field order, as ``score.json`` and a results row have them."""

@@ -75,7 +75,17 @@ class BaselineClassifier(nn.Module):
         sequential: bool = False,
     ) -> RecognizerOutput:
         """``sequential`` is accepted for the deep model's interface; it changes nothing."""
-        logits = self.features(inputs, present) @ self.weight.T + self.bias
+        return self.decide(self.encode(inputs, present), present)
+
+    def encode(
+        self, inputs: list[torch.Tensor], present: torch.Tensor | None, sequential: bool = False
+    ) -> torch.Tensor:
+        """(B, F): the standardised features, what the linear map decides from."""
+        return self.features(inputs, present)
+
+    def decide(self, features: torch.Tensor, present: torch.Tensor | None) -> RecognizerOutput:
+        """The linear map and its log-softmax (``weight``, ``bias``: what enrolment adapts)."""
+        logits = features @ self.weight.T + self.bias
         scores = torch.log_softmax(logits, dim=1)
         return RecognizerOutput(scores, scores.new_zeros(0), None, None)
 

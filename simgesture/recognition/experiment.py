@@ -33,6 +33,7 @@ from simgesture.recognition.calibration import rejection_margins
 from simgesture.recognition.checkpoint import Recognizer
 from simgesture.recognition.config import AnyConfig, BaselineConfig, ModelConfig
 from simgesture.recognition.decision import RULES, gesture_evidence
+from simgesture.recognition.enrolment_eval import evaluate_enrolment, write_enrolment
 from simgesture.recognition.metrics import confusion_matrix, macro_scores, rejection_auroc
 from simgesture.recognition.normalisation import Standardiser
 from simgesture.recognition.operating_points import (
@@ -120,6 +121,7 @@ class ExperimentSpec:
     folds: list[str] | None = None  # run only these folds (by name)
     participants: list[str] | None = None  # use only these participants' sessions
     validation_participants: int = 1  # with ``test``: how many others validate
+    enrol_trials: int = 0  # > 0: per test person, with and without enrolment on K trials
 
 
 def select_participants(dataset: Dataset, participants: list[str] | None) -> Dataset:
@@ -254,6 +256,7 @@ def run_experiment(
     rates = [first.streams[s].rate_hz for s in stream_ids]
     results, confusion, rows = [], np.zeros((len(classes),) * 2, np.int64), []
     segment_rows: list[list[str]] = []
+    enrolment_rows: list[dict[str, Any]] = []
     for index, fold in enumerate(folds, start=1):
         torch.manual_seed(spec.train.seed)
         standardiser = Standardiser.fit([sessions[k] for k in fold.train], stream_ids)
@@ -320,6 +323,11 @@ def run_experiment(
             "provenance": fold_provenance(dataset, fold, spec),
         }
         recognizer.save(fold_dir / "checkpoint.pt")
+        if spec.enrol_trials:
+            people = sorted({sessions[k].participant for k in fold.test})
+            mine = evaluate_enrolment(recognizer, dataset, people, spec.enrol_trials)
+            metrics["enrolment"] = write_enrolment(fold_dir, mine, spec.enrol_trials)
+            enrolment_rows.extend(mine)
         write_json(fold_dir / "metrics.json", metrics)
         results.append(metrics)
         labels = [*classes, manifest.null_label or "Null"]
@@ -337,6 +345,8 @@ def run_experiment(
             )
         segment_rows.extend(_segment_rows(table, decisions, classes))
     summary = _summary(results, spec, stream_ids)
+    if enrolment_rows:
+        summary["enrolment"] = write_enrolment(out, enrolment_rows, spec.enrol_trials)
     write_json(out / "metrics.json", summary)
     write_csv(
         out / "confusion.csv",

@@ -62,10 +62,19 @@ class GestureRecognizer(nn.Module):
         present: torch.Tensor | None = None,
         sequential: bool = False,
     ) -> RecognizerOutput:
-        batch = inputs[0].shape[0]
         if present is None:
-            present = torch.ones(batch, len(self.streams), device=inputs[0].device)
-        tokens = self.encoders(inputs, sequential=sequential)  # (B, M, D)
+            present = torch.ones(inputs[0].shape[0], len(self.streams), device=inputs[0].device)
+        return self.decide(self.encode(inputs, present, sequential), present)
+
+    def encode(
+        self, inputs: list[torch.Tensor], present: torch.Tensor, sequential: bool = False
+    ) -> torch.Tensor:
+        """(B, M, D): one token per modality stream, what the head decides from."""
+        return self.encoders(inputs, sequential=sequential)
+
+    def decide(self, tokens: torch.Tensor, present: torch.Tensor) -> RecognizerOutput:
+        """The head: per-modality logits fused by LLR, or attention across the tokens. Its
+        parameters are the ones not under ``encoders.`` (what enrolment adapts)."""
         if self.fusion is None:
             logits = torch.einsum("bmd,mdn->bmn", tokens, self.head_weight) + self.head_bias
             scores, llr = llr_fusion(logits, present)

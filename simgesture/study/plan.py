@@ -35,6 +35,7 @@ DANGEROUS_SWAPS = (
     (Gesture.FOLLOW, Gesture.STOP),
 )
 DANGEROUS_SWAP_PROBABILITY = 0.5
+ENROL = "enrol"  # the condition modifier: model+enrol
 
 
 @dataclass(frozen=True)
@@ -46,18 +47,32 @@ class Condition:
 
     recognizer: RecognizerChoice
     rule: str | None = None  # agreement | evidence; None: the study's or the scenario's
+    enrol: bool = False  # the operator enrols first and the model adapts to them
+
+    def __post_init__(self) -> None:
+        if self.enrol and self.recognizer.kind != RecognizerKind.MODEL:
+            raise ValueError(
+                f"+{ENROL}: enrolment adapts a model recogniser (model[:CKPT]); "
+                f"{self.recognizer} has nothing to adapt"
+            )
 
     @classmethod
     def parse(cls, text: str, require_files: bool = True) -> Condition:
         """The condition a string names (errors as ``RecognizerChoice.parse`` raises them;
-        ``require_files=False`` for a condition read back from a study's results)."""
-        recognizer, plus, rule = text.rpartition("+")
-        if not (plus and rule in RULES):
-            recognizer, rule = text, None
-        return cls(RecognizerChoice.parse(recognizer, require_files), rule)
+        ``require_files=False`` for a condition read back from a study's results):
+        ``RECOGNIZER[+enrol][+RULE]``."""
+        recognizer, rule, enrol = text, None, False
+        head, plus, last = recognizer.rpartition("+")
+        if plus and last in RULES:
+            recognizer, rule = head, last
+        head, plus, last = recognizer.rpartition("+")
+        if plus and last == ENROL:
+            recognizer, enrol = head, True
+        return cls(RecognizerChoice.parse(recognizer, require_files), rule, enrol)
 
     def __str__(self) -> str:
-        return f"{self.recognizer}+{self.rule}" if self.rule else str(self.recognizer)
+        modifiers = [ENROL] * self.enrol + [self.rule] * (self.rule is not None)
+        return "+".join([str(self.recognizer), *modifiers])
 
 
 @dataclass(frozen=True, order=True)

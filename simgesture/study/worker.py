@@ -96,6 +96,7 @@ def execute(task: RunTask) -> dict[str, Any]:
                 camera_fps=task.camera_fps,
                 record=out is not None,
                 rule=task.condition.rule or task.rule,
+                enrol=task.condition.enrol,
             ),
         )
     except Exception as error:  # reported in the row: the sweep goes on

@@ -1,0 +1,61 @@
+"""Enrolment before a mission: the operator performs a short prompted protocol, and the model
+recogniser adapts to them from it (``recognition.enrolment``).
+
+The protocol: 2 s of rest, then every gesture of the mission's vocabulary ``TRIALS`` times, in
+a shuffled order each round, with ``GAP_S`` of rest before each, and 1 s of rest at the end. For
+the quadrotor's 20 gestures that is about 130 s of the person's time; for the rover's 16 about
+105 s (their tempo changes it by about ±20 %). The synthetic operator performs it in the
+mission's session (the devices as they are worn for the mission), in motions of its own.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from simgesture.recognition.checkpoint import Recognizer
+from simgesture.recognition.enrolment import Enrolment, enrol, enrolment_labels
+from simgesture.recognition.segments import session_segments
+from simgesture.recognition.windows import session_windows
+from simgesture.streams.devices import standard_manifest
+from simgesture.streams.live import SyntheticSource
+from simgesture.streams.types import Session, Stream
+from simgesture.vocabulary import COMMAND_TABLE, Gesture, Vehicle
+
+TRIALS = 2  # of each gesture: the guard cross-fits on two halves
+GAP_S = 1.0  # rest before each prompted gesture
+REST_S = 2.0  # at the start
+
+
+def prompted_session(source: SyntheticSource, gestures: list[Gesture], seed: int) -> Session:
+    """``source`` performs the protocol for ``gestures``; its streams and labels as a session."""
+    rng = np.random.default_rng((seed, 11))
+    at = source.time + REST_S
+    for _ in range(TRIALS):
+        for index in rng.permutation(len(gestures)):
+            source.perform(gestures[index], at=at)
+            at = source.busy_until + GAP_S
+    chunks = source.read(source.busy_until + 1.0)
+    streams = {
+        c.stream_id: Stream(
+            c.stream_id,
+            c.start,
+            c.rate_hz,
+            c.values,
+            tuple(str(i) for i in range(c.values.shape[1])),
+        )
+        for c in chunks
+    }
+    return Session("operator", "enrolment", streams, source.labels)
+
+
+def enrol_operator(
+    recognizer: Recognizer, source: SyntheticSource, vehicle: Vehicle, seed: int
+) -> tuple[Enrolment, Session]:
+    """Run the protocol of ``vehicle``'s vocabulary with ``source`` and adapt ``recognizer``."""
+    gestures = [g for g in COMMAND_TABLE[vehicle] if g.label in recognizer.classes]
+    session = prompted_session(source, gestures, seed)
+    manifest = standard_manifest()
+    windows = session_windows(session, manifest, recognizer.stream_ids, recognizer.window)
+    labelled = enrolment_labels(recognizer, windows, list(manifest.classes))
+    table = session_segments([session], recognizer.classes)
+    return enrol(recognizer, labelled, table), session
