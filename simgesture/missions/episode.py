@@ -38,6 +38,7 @@ from simgesture.missions.scoring import (
     mission_score,
     running_scores,
 )
+from simgesture.missions.understanding import UnderstandingMonitor
 from simgesture.recognition.checkpoint import Recognizer
 from simgesture.recognition.enrolment import Enrolment
 from simgesture.recognition.online import ModelBackend, OnlineRecognizer
@@ -77,6 +78,8 @@ class Episode:
         if options.enrol:
             backend = self._enrolled(backend, style, conditions)
         self.recognizer = OnlineRecognizer(backend, decision_settings(r, backend, options.rule))
+        streams = getattr(getattr(backend, "recognizer", None), "stream_ids", ())
+        self.understanding = UnderstandingMonitor(tuple(streams))
         self.commander = Commander(
             scenario.vehicle,
             scenario.commander,
@@ -192,6 +195,12 @@ class Episode:
             rule=self.recognizer.settings.rule,
             seed=self.seed,
         )
+        alerts = self.understanding.suspicions
+        score = replace(
+            score,
+            not_understood_alerts=len(alerts),
+            suspected_cause=alerts[0].suspect if alerts else None,
+        )
         if self.enrolment is None:
             return score
         return replace(
@@ -209,6 +218,7 @@ class Episode:
         self.timings["recognition"] += time.perf_counter() - clock
         self._last_decision = t
         self.decisions.append(decision)
+        self.understanding.update(t, decision, self.source.labels)
         if decision.gesture is not None:
             self._command(t, decision)
         if self.recording is not None:

@@ -557,6 +557,54 @@ def _gesture_section(rows: list[Row], conditions: list[str]) -> list[str]:
     ]
 
 
+def _operator_section(rows: list[Row], conditions: list[str]) -> list[str]:
+    """Per condition, every operator (seed) by success, worst first, with what the loop said
+    when it did not understand them."""
+    lines = []
+    for c in conditions:
+        mine = [r for r in rows if r["condition"] == c and not r.get("error")]
+        people = _by(mine, "seed")
+        ranked = sorted(people.items(), key=lambda kv: (success_rate(kv[1]).value, kv[0]))
+        for (seed,), theirs in ranked:
+            alerts = sum(int(r.get("not_understood_alerts") or 0) for r in theirs)
+            causes = sorted({r["suspected_cause"] for r in theirs if r.get("suspected_cause")})
+            failed = sorted(r["scenario"] for r in theirs if not r.get("success"))
+            lines.append(
+                [
+                    c,
+                    str(seed),
+                    f"{sum(bool(r.get('success')) for r in theirs)}/{len(theirs)}",
+                    str(measured(theirs, "recall")),
+                    _number(_mean(r.get("unintended_commands") for r in theirs)),
+                    str(alerts),
+                    ", ".join(causes) or "—",
+                    ", ".join(failed) or "—",
+                ]
+            )
+    return [
+        "## Operators by success",
+        "",
+        "Each seed is one operator. Worst first within each condition. Alerts: the times the "
+        "loop said it did not understand the operator (3 gestures in a row not decided as "
+        "performed), and what it suspected.",
+        "",
+        _table(
+            [
+                "condition",
+                "operator",
+                "missions",
+                "recall",
+                "unintended / run",
+                "not-understood alerts",
+                "suspected",
+                "failed missions",
+            ],
+            lines,
+        ),
+        "",
+    ]
+
+
 def _median(values: Iterable[Any]) -> float:
     numbers = [
         v
@@ -777,6 +825,7 @@ def write_report(rows: list[Row], out: Path) -> Path:
             ),
             "",
         ]
+    text += _operator_section(rows, conditions)
     failed = [r for r in rows if not r.get("success")]
     if failed:
         text += ["## Failed runs", ""]

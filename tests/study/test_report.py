@@ -171,3 +171,20 @@ def test_a_condition_naming_a_file_is_shown_by_the_file_s_name_where_unambiguous
     assert f"- `model:compact.onnx`: `{onnx}`" in report  # the full spelling, once
     assert line(report, "quad", "100 %")  # the tables carry the short name
     assert "| model:compact.onnx |" in report and f"| {onnx} |" not in report
+
+
+def test_the_report_lists_operators_worst_first_with_what_the_loop_suspected(tmp_path):
+    rows = [
+        row("a", "model", 1, True),
+        row("b", "model", 1, True),
+        row("a", "model", 2, False, not_understood_alerts=2, suspected_cause="side convention"),
+        row("b", "model", 2, True),
+        row("a", "model", 3, False, not_understood_alerts=1, suspected_cause="sensor"),
+        row("b", "model", 3, False),
+    ]
+    report = write_report(rows, tmp_path).read_text()
+    section = report[report.index("## Operators by success") :]
+    order = [ln.split(" | ")[1] for ln in section.splitlines() if ln.startswith("| model |")]
+    assert order == ["3", "2", "1"]  # 0/2, 1/2, 2/2
+    assert line(section, "model", "2").endswith("| 2 | side convention | a |")
+    assert line(section, "model", "3").endswith("| sensor | a, b |")
