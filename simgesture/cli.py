@@ -724,7 +724,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--enrol",
         action="store_true",
         help="the operator first performs the enrolment protocol (each gesture of the "
-        "vehicle's vocabulary twice, about 2 min) and the model adapts to them",
+        "vehicle's vocabulary twice, 3 to 4 min for the quadrotor) and the model adapts",
     )
     _add_force_argument(run)
     run.set_defaults(handler=_run)

@@ -3,9 +3,9 @@ recogniser adapts to them from it (``recognition.enrolment``).
 
 The protocol: 2 s of rest, then every gesture of the mission's vocabulary ``TRIALS`` times, in
 a shuffled order each round, with ``GAP_S`` of rest before each, and 1 s of rest at the end. For
-the quadrotor's 20 gestures that is about 130 s of the person's time; for the rover's 16 about
-105 s (their tempo changes it by about ±20 %). The synthetic operator performs it in the
-mission's session (the devices as they are worn for the mission), in motions of its own.
+the quadrotor's 20 gestures that took 178 to 231 s of the person's time for five operators
+(their tempo sets it); the rover's vocabulary is smaller. The synthetic operator performs it in
+the mission's session (the devices as they are worn for the mission), in motions of its own.
 """
 
 from __future__ import annotations

@@ -348,13 +348,11 @@ class MissionScore:
     pending_goal: str | None  # the goal worked on when it ended; None: all done
     sim_time_s: float  # s of simulation when it ended
     wall_time_s: float  # s of wall clock the run took
-    failure_reason: str | None = None  # one line (``failure_reason``); None on success
     enrolment_s: float = 0.0  # the person's time in the enrolment protocol before it; 0: none
     enrolment_adapted: bool | None = None  # the guard kept the adaptation; None: no enrolment
     not_understood_alerts: int = 0  # times the loop said it does not understand its operator
-    suspected_cause: str | None = (
-        None  # what the first alert suspected (``missions.understanding``)
-    )
+    suspected_cause: str | None = None  # the first alert's suspect (missions.understanding)
+    failure_reason: str | None = None  # one line (``failure_reason``); None on success
 
     def to_dict(self) -> dict[str, Any]:
         """Field -> value in field order, as ``score.json`` and a results row have them."""
