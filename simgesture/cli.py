@@ -344,6 +344,7 @@ def _timing_limit(key: str) -> Callable[[str], float]:
 
 def _experiment_spec(args: argparse.Namespace, modalities: str | None = None):
     from simgesture.recognition.config import named_config
+    from simgesture.recognition.enrolment import MIN_TRIALS
     from simgesture.recognition.experiment import ExperimentSpec
     from simgesture.recognition.training import TrainSettings
     from simgesture.recognition.windows import WindowSettings
@@ -352,6 +353,11 @@ def _experiment_spec(args: argparse.Namespace, modalities: str | None = None):
         config = named_config(args.config, args.fusion, args.null_class)
     except ValueError as error:
         raise ValueError(f"--config {args.config}: {error}") from None
+    enrol = getattr(args, "enrol", 0)
+    if enrol and enrol < MIN_TRIALS:
+        raise ValueError(
+            f"--enrol: 0 (none) or at least {MIN_TRIALS} trials per class, got {enrol}"
+        )
     try:
         window = WindowSettings(args.window, args.step, args.threshold)
     except ValueError as error:
@@ -375,7 +381,8 @@ def _experiment_spec(args: argparse.Namespace, modalities: str | None = None):
         folds=[f for f in args.folds.split(",") if f] if args.folds else None,
         participants=[p for p in args.participants.split(",") if p] if args.participants else None,
         validation_participants=args.validation_participants,
-        enrol_trials=getattr(args, "enrol", 0),
+        enrol_trials=enrol,
+        floor=getattr(args, "floor", "off"),
     )
 
 
@@ -405,8 +412,13 @@ def _train(args: argparse.Namespace) -> int:
 
 def _enrol(args: argparse.Namespace) -> int:
     from simgesture.recognition.checkpoint import Recognizer
+    from simgesture.recognition.enrolment import MIN_TRIALS
     from simgesture.recognition.enrolment_eval import evaluate_enrolment, write_enrolment
 
+    if args.trials < MIN_TRIALS:
+        raise ValueError(
+            f"--trials: at least {MIN_TRIALS} (the guard cross-fits), got {args.trials}"
+        )
     recognizer = Recognizer.load(args.checkpoint)
     with _owned(args, "enrol", args.out):
         dataset = _read_dataset(args.data)
@@ -791,6 +803,14 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="stream ids (watch_left.acc) or sensor kinds (acc), "
         "comma-separated (default: every stream of the dataset)",
+    )
+    train.add_argument(
+        "--floor",
+        choices=("auto", "choose", "off"),
+        default="auto",
+        help="also fit the baseline in each fold and keep whichever decides the validation "
+        "trials better (per-trial accuracy of accumulated evidence): choose, always; auto, "
+        "when 5 or fewer people train (small data); off, never",
     )
     train.add_argument(
         "--enrol",

@@ -81,7 +81,8 @@ def split_person(
     cut_key, cut_time = table.keys[cut - 1], table.ends[cut - 1]
     taken = np.zeros(len(table), bool)
     for label in np.unique(table.labels[:cut]):
-        taken[np.flatnonzero(table.labels[:cut] == label)[:trials]] = True
+        first = np.flatnonzero(table.labels[:cut] == label)[:trials]
+        taken[first] = len(first) == trials  # a class with fewer before the cut is not enrolled
     cut_session = [s.key for s in sessions].index(cut_key)
     everything = Windows.concatenate(windows)
     session_index = np.concatenate([np.full(len(w), i) for i, w in enumerate(windows)])
@@ -175,7 +176,10 @@ def evaluate_enrolment(
 ) -> list[dict[str, Any]]:
     """A row of ``COLUMNS`` per person of ``participants``."""
     if trials < MIN_TRIALS:
-        raise ValueError(f"--enrol: at least {MIN_TRIALS} trials per class, got {trials}")
+        raise ValueError(
+            f"enrolment needs at least {MIN_TRIALS} trials per class (the guard cross-fits "
+            f"on two halves), got {trials}"
+        )
     rows = []
     for i, person in enumerate(participants, start=1):
         sessions = [s for s in dataset.sessions if s.participant == person]
@@ -216,7 +220,7 @@ def write_enrolment(out: str | Path, rows: list[dict[str, Any]], trials: int) ->
     from matplotlib import pyplot as plt
 
     out = Path(out)
-    write_csv(out / "enrolment.csv", list(COLUMNS), [[r[c] for c in COLUMNS] for r in rows])
+    write_csv(out / "enrolment.csv", [list(COLUMNS), *([r[c] for c in COLUMNS] for r in rows)])
     summary = {"trials_per_class": trials, **summarise(rows)}
     write_json(out / "enrolment.json", summary)
     ordered = sorted(rows, key=lambda r: r["macro_f1_without"])

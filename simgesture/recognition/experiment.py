@@ -60,7 +60,7 @@ from simgesture.recognition.windows import (
     session_windows,
     window_bytes,
 )
-from simgesture.streams.types import Dataset, Manifest, modality_of
+from simgesture.streams.types import Dataset, Manifest, Session, modality_of
 
 
 def resolve_modalities(manifest: Manifest, spec: str | None) -> list[str]:
@@ -122,6 +122,7 @@ class ExperimentSpec:
     participants: list[str] | None = None  # use only these participants' sessions
     validation_participants: int = 1  # with ``test``: how many others validate
     enrol_trials: int = 0  # > 0: per test person, with and without enrolment on K trials
+    floor: str = "off"  # "choose", "auto" (choose on small data) or "off": see chooses_floor
 
 
 def select_participants(dataset: Dataset, participants: list[str] | None) -> Dataset:
@@ -258,29 +259,29 @@ def run_experiment(
     segment_rows: list[list[str]] = []
     enrolment_rows: list[dict[str, Any]] = []
     for index, fold in enumerate(folds, start=1):
-        torch.manual_seed(spec.train.seed)
         standardiser = Standardiser.fit([sessions[k] for k in fold.train], stream_ids)
-        recognizer = Recognizer.create(
-            stream_ids, channels, rates, classes, spec.config, standardiser, spec.window
-        )
-        baseline = isinstance(spec.config, BaselineConfig)
-        steps = len(spec.config.penalties) if baseline else spec.train.max_epochs
-        reporter = progress(fold.name, index, len(folds), steps) if progress else None
         train_on = Windows.concatenate([windows[k] for k in fold.train])
         validation = Windows.concatenate([windows[k] for k in fold.validation])
-        if baseline:
-            tried = fit_baseline(recognizer, train_on, validation, spec.train, reporter)
-            outcome = {"penalty": tried[-1].best_penalty, "validation_f1": tried[-1].best_f1}
-            trained = {"penalty": outcome["penalty"], "penalties_tried": len(tried)}
-        else:
-            history = fit(recognizer, train_on, validation, spec.train, reporter)
-            outcome = {"best_epoch": history[-1].best_epoch, "validation_f1": history[-1].best_f1}
-            trained = {"best_epoch": history[-1].best_epoch, "epochs_run": len(history)}
-        if reporter is not None and hasattr(reporter, "close"):
-            reporter.close()
+        validation_sessions = [sessions[k] for k in fold.validation]
+        made = (stream_ids, channels, rates, classes, standardiser, spec.window)
+        recognizer, outcome, trained = _fit_one(
+            spec.config, made, train_on, validation, spec, progress, (fold.name, index, len(folds))
+        )
+        candidates: dict[str, Recognizer] = {}
+        if chooses_floor(spec, len({sessions[k].participant for k in fold.train})):
+            floor = _fit_one(BaselineConfig(), made, train_on, validation, spec, None, None)
+            candidates = {"deep": recognizer, "baseline": floor[0]}
+            figures = {
+                kind: validation_evidence_accuracy(r, validation, validation_sessions, classes)
+                for kind, r in candidates.items()
+            }
+            kept = "baseline" if figures["baseline"] > figures["deep"] else "deep"
+            if kept == "baseline":
+                recognizer, outcome, trained = floor
+            trained = {**trained, "chosen": kept, "validation_evidence_accuracy": figures}
+            outcome = {**outcome, "chosen": kept, "validation_evidence_accuracy": figures}
         margins = rejection_margins(recognizer, validation)
         recognizer.info = {"rejection_margins": margins}  # where the search starts
-        validation_sessions = [sessions[k] for k in fold.validation]
         points = {
             rule: recalibrate(
                 recognizer,
@@ -301,6 +302,10 @@ def run_experiment(
         table = session_segments([sessions[k] for k in fold.test], classes)
         decisions = decide(scores, window_segments(test, table))
         metrics.update(segment_metrics(table, decisions, len(classes)))
+        if candidates:  # both, on the test trials: what choosing on validation gained
+            metrics["floor"] = {
+                kind: test_figures(r, test, table, len(classes)) for kind, r in candidates.items()
+            }
         metrics.update(
             fold=fold.name,
             **trained,
@@ -316,7 +321,7 @@ def run_experiment(
         recognizer.info = {
             "split": split,
             "fold": fold.name,
-            "config": spec.config_name,
+            "config": spec.config_name if recognizer.kind != "baseline" else "baseline",
             **outcome,
             "rejection_margins": margins,
             **{points_key(rule): info for rule, info in points.items()},
@@ -405,6 +410,71 @@ def _segment_rows(
             ]
         )
     return rows
+
+
+SMALL_DATA_PEOPLE = 5  # training participants at or below which ``floor="auto"`` chooses
+
+
+def chooses_floor(spec: ExperimentSpec, training_people: int) -> bool:
+    """Whether a fold also fits the baseline and keeps whichever decides the validation
+    trials better: ``floor`` "choose", or "auto" on small data (at most
+    ``SMALL_DATA_PEOPLE`` training participants); never when the baseline is what is trained."""
+    if isinstance(spec.config, BaselineConfig) or spec.floor == "off":
+        return False
+    return spec.floor == "choose" or training_people <= SMALL_DATA_PEOPLE
+
+
+def validation_evidence_accuracy(
+    recognizer: Recognizer, validation: Windows, sessions: list[Session], classes: list[str]
+) -> float:
+    """Per-trial accuracy of accumulated evidence over the validation sessions' gestures."""
+    table = session_segments(sessions, classes)
+    decisions = decide(
+        recognizer.classify(validation.inputs).scores.numpy(), window_segments(validation, table)
+    )
+    true = table.labels[decisions.segments]
+    return float((decisions.evidence == true).mean()) if len(true) else 0.0
+
+
+def test_figures(
+    recognizer: Recognizer, test: Windows, table: SegmentTable, classes: int
+) -> dict[str, float]:
+    """Window macro F1 over the gesture windows and per-trial accuracy of accumulated
+    evidence: the two figures the choice of ``floor`` is judged by."""
+    scores = recognizer.classify(test.inputs).scores.numpy()
+    gesture = test.kinds == GESTURE
+    f1 = macro_scores(test.labels[gesture], scores[gesture].argmax(axis=1), classes)
+    decisions = decide(scores, window_segments(test, table))
+    return {
+        "macro_f1": f1["macro_f1"],
+        "segment_evidence_accuracy": segment_metrics(table, decisions, classes)[
+            "segment_evidence_accuracy"
+        ],
+    }
+
+
+def _fit_one(config, made, train_on, validation, spec, progress, where):
+    """A recogniser of ``config`` fitted on the fold: (recognizer, outcome, trained), the
+    latter two the figures its checkpoint and metrics record."""
+    stream_ids, channels, rates, classes, standardiser, window = made
+    torch.manual_seed(spec.train.seed)
+    recognizer = Recognizer.create(
+        stream_ids, channels, rates, classes, config, standardiser, window
+    )
+    baseline = isinstance(config, BaselineConfig)
+    steps = len(config.penalties) if baseline else spec.train.max_epochs
+    reporter = progress(*where, steps) if progress and where else None
+    if baseline:
+        tried = fit_baseline(recognizer, train_on, validation, spec.train, reporter)
+        outcome = {"penalty": tried[-1].best_penalty, "validation_f1": tried[-1].best_f1}
+        trained = {"penalty": outcome["penalty"], "penalties_tried": len(tried)}
+    else:
+        history = fit(recognizer, train_on, validation, spec.train, reporter)
+        outcome = {"best_epoch": history[-1].best_epoch, "validation_f1": history[-1].best_f1}
+        trained = {"best_epoch": history[-1].best_epoch, "epochs_run": len(history)}
+    if reporter is not None and hasattr(reporter, "close"):
+        reporter.close()
+    return recognizer, outcome, trained
 
 
 def summary_header(spec: ExperimentSpec, stream_ids: list[str]) -> dict[str, Any]:

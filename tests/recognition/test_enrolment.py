@@ -1,12 +1,15 @@
 """Enrolment: a person's prompted trials adapt the bundled recogniser to them, a bad enrolment
 changes nothing, and the population's recogniser is never touched."""
 
+import csv
+import json
 from dataclasses import replace
 
 import numpy as np
 import pytest
 import torch
 
+from simgesture.cli import main
 from simgesture.missions.enrolment import prompted_session
 from simgesture.missions.recognizers import BUNDLED_CHECKPOINT
 from simgesture.paths import asset_path
@@ -114,3 +117,23 @@ def test_enrol_is_a_condition_modifier_of_a_model_only():
     assert not Condition.parse("model+evidence").enrol
     with pytest.raises(ValueError, match="nothing to adapt"):
         Condition.parse("oracle+enrol")
+
+
+def test_the_enrol_command_scores_each_person_with_and_without(tmp_path, capsys):
+    data, out = tmp_path / "data", tmp_path / "enrol"
+    assert main(["synth", "--out", str(data), "--participants", "2", "--sessions", "1"]) == 0
+    bundled = str(asset_path(*BUNDLED_CHECKPOINT))
+    assert main(["enrol", bundled, str(data), "--trials", "2", "--out", str(out)]) == 0
+    with open(out / "enrolment.csv") as handle:
+        rows = list(csv.DictReader(handle))
+    assert [r["participant"] for r in rows] == ["P01", "P02"]
+    for r in rows:
+        assert int(r["scored_trials"]) > 0 and int(r["enrolment_trials"]) >= 2 * 10
+        assert all(0.0 <= float(r[k]) <= 1.0 for k in ("macro_f1_without", "macro_f1_with"))
+    summary = json.loads((out / "enrolment.json").read_text())
+    assert summary["participants"] == 2 and summary["trials_per_class"] == 2
+    assert (out / "enrolment.png").stat().st_size > 10_000
+    capsys.readouterr()
+    assert main(["enrol", bundled, str(data), "--trials", "1", "--out", str(tmp_path / "e1")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == "simgesture enrol: error: --trials: at least 2 (the guard cross-fits), got 1"

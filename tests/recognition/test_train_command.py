@@ -1,9 +1,12 @@
 """``simgesture train`` refuses what it cannot train on with one clear line, writing nothing."""
 
+import json
+
 import numpy as np
 import pytest
 
 from simgesture.cli import main
+from simgesture.recognition.checkpoint import Recognizer
 from simgesture.streams.types import DeviceRecording, DeviceSpec, Manifest, RawSession, Segment
 from simgesture.streams.writer import write_manifest, write_raw_session
 
@@ -152,3 +155,25 @@ def test_a_train_whose_write_fails_half_way_keeps_the_earlier_checkpoint(
     assert checkpoint.read_bytes() == before
     Recognizer.load(checkpoint)
     assert not list(out.rglob("*.partial*")) and not list(out.glob(".replaced-*"))
+
+
+def test_on_small_data_train_keeps_whichever_of_deep_and_baseline_decides_validation_better(
+    data_root, tmp_path
+):
+    argv = ["train", str(data_root), "--test", "P03", "--epochs", "1", "--window", "1.0"]
+    argv += ["--step", "0.5"]
+    assert main([*argv, "--out", str(tmp_path / "auto")]) == 0  # 1 training person: small
+    fold = tmp_path / "auto" / "folds" / "test_P03"
+    metrics = json.loads((fold / "metrics.json").read_text())
+    figures, kept = metrics["validation_evidence_accuracy"], metrics["chosen"]
+    assert set(figures) == {"deep", "baseline"}
+    assert figures[kept] == max(figures.values())
+    assert kept != "baseline" or figures["baseline"] > figures["deep"]  # a tie keeps the deep
+    assert Recognizer.load(fold / "checkpoint.pt").kind == kept
+    tested = metrics["floor"]  # both, on the test trials
+    assert set(tested) == {"deep", "baseline"}
+    assert tested[kept]["macro_f1"] == pytest.approx(metrics["macro_f1"])
+    assert main([*argv, "--floor", "off", "--out", str(tmp_path / "off")]) == 0
+    off = json.loads((tmp_path / "off" / "folds" / "test_P03" / "metrics.json").read_text())
+    assert "chosen" not in off
+    assert Recognizer.load(tmp_path / "off" / "folds" / "test_P03" / "checkpoint.pt").kind == "deep"
