@@ -809,7 +809,8 @@ def build_parser() -> argparse.ArgumentParser:
         choices=("auto", "choose", "off"),
         default="auto",
         help="also fit the baseline in each fold and keep whichever decides the validation "
-        "trials better (per-trial accuracy of accumulated evidence): choose, always; auto, "
+        "trials better (per-trial accuracy of accumulated evidence; the baseline on a tie): "
+        "choose, always; auto, "
         "when 5 or fewer people train (small data); off, never",
     )
     train.add_argument(

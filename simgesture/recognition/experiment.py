@@ -275,7 +275,9 @@ def run_experiment(
                 kind: validation_evidence_accuracy(r, validation, validation_sessions, classes)
                 for kind, r in candidates.items()
             }
-            kept = "baseline" if figures["baseline"] > figures["deep"] else "deep"
+            # a tie goes to the floor: when validation cannot tell them apart, the simpler
+            # model is the safer choice (on HAPT, 5 people: a tie kept the deep, 4 points worse)
+            kept = "baseline" if figures["baseline"] >= figures["deep"] else "deep"
             if kept == "baseline":
                 recognizer, outcome, trained = floor
             trained = {**trained, "chosen": kept, "validation_evidence_accuracy": figures}
@@ -417,7 +419,7 @@ SMALL_DATA_PEOPLE = 5  # training participants at or below which ``floor="auto"`
 
 def chooses_floor(spec: ExperimentSpec, training_people: int) -> bool:
     """Whether a fold also fits the baseline and keeps whichever decides the validation
-    trials better: ``floor`` "choose", or "auto" on small data (at most
+    trials better (the baseline on a tie): ``floor`` "choose", or "auto" on small data (at most
     ``SMALL_DATA_PEOPLE`` training participants); never when the baseline is what is trained."""
     if isinstance(spec.config, BaselineConfig) or spec.floor == "off":
         return False

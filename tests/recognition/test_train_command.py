@@ -168,7 +168,7 @@ def test_on_small_data_train_keeps_whichever_of_deep_and_baseline_decides_valida
     figures, kept = metrics["validation_evidence_accuracy"], metrics["chosen"]
     assert set(figures) == {"deep", "baseline"}
     assert figures[kept] == max(figures.values())
-    assert kept != "baseline" or figures["baseline"] > figures["deep"]  # a tie keeps the deep
+    assert kept != "deep" or figures["deep"] > figures["baseline"]  # a tie keeps the floor
     assert Recognizer.load(fold / "checkpoint.pt").kind == kept
     tested = metrics["floor"]  # both, on the test trials
     assert set(tested) == {"deep", "baseline"}
