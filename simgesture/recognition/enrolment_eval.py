@@ -25,12 +25,11 @@ from simgesture.recognition.enrolment import (
     enrol,
     enrolment_labels,
 )
-from simgesture.recognition.metrics import macro_scores
 from simgesture.recognition.segments import (
     NO_SEGMENT,
     SegmentTable,
-    decide,
     session_segments,
+    window_and_trial_figures,
     window_segments,
 )
 from simgesture.recognition.windows import GESTURE, Windows, session_windows
@@ -116,12 +115,8 @@ def _figures(recognizer: Recognizer, windows: Windows, table: SegmentTable, clas
     to_dataset = np.array([classes.index(c) for c in recognizer.classes])
     scores = np.full((len(windows), len(classes)), -np.inf)
     scores[:, to_dataset] = output.scores.numpy()
-    gesture = windows.kinds == GESTURE
-    f1 = macro_scores(windows.labels[gesture], scores[gesture].argmax(axis=1), len(classes))
-    decisions = decide(np.where(np.isfinite(scores), scores, -1e9), window_segments(windows, table))
-    true = table.labels[decisions.segments]
-    accuracy = float((decisions.evidence == true).mean()) if len(true) else float("nan")
-    return f1["macro_f1"], accuracy, len(true)
+    scores = np.where(np.isfinite(scores), scores, -1e9)  # classes the recogniser lacks
+    return window_and_trial_figures(scores, windows, table, len(classes))
 
 
 def evaluate_person(

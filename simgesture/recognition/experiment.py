@@ -48,6 +48,7 @@ from simgesture.recognition.segments import (
     decide,
     segment_metrics,
     session_segments,
+    window_and_trial_figures,
     window_segments,
 )
 from simgesture.recognition.splits import Fold, explicit_fold, lopo_folds, loso_folds
@@ -305,9 +306,12 @@ def run_experiment(
         decisions = decide(scores, window_segments(test, table))
         metrics.update(segment_metrics(table, decisions, len(classes)))
         if candidates:  # both, on the test trials: what choosing on validation gained
-            metrics["floor"] = {
-                kind: test_figures(r, test, table, len(classes)) for kind, r in candidates.items()
-            }
+            metrics["floor"] = {}
+            for kind, candidate in candidates.items():
+                mine = scores if candidate is recognizer else None
+                mine = candidate.classify(test.inputs).scores.numpy() if mine is None else mine
+                f1, accuracy, _ = window_and_trial_figures(mine, test, table, len(classes))
+                metrics["floor"][kind] = {"macro_f1": f1, "segment_evidence_accuracy": accuracy}
         metrics.update(
             fold=fold.name,
             **trained,
@@ -429,30 +433,12 @@ def chooses_floor(spec: ExperimentSpec, training_people: int) -> bool:
 def validation_evidence_accuracy(
     recognizer: Recognizer, validation: Windows, sessions: list[Session], classes: list[str]
 ) -> float:
-    """Per-trial accuracy of accumulated evidence over the validation sessions' gestures."""
+    """Per-trial accuracy of accumulated evidence over the validation sessions' gestures (0
+    when none is decided)."""
     table = session_segments(sessions, classes)
-    decisions = decide(
-        recognizer.classify(validation.inputs).scores.numpy(), window_segments(validation, table)
-    )
-    true = table.labels[decisions.segments]
-    return float((decisions.evidence == true).mean()) if len(true) else 0.0
-
-
-def test_figures(
-    recognizer: Recognizer, test: Windows, table: SegmentTable, classes: int
-) -> dict[str, float]:
-    """Window macro F1 over the gesture windows and per-trial accuracy of accumulated
-    evidence: the two figures the choice of ``floor`` is judged by."""
-    scores = recognizer.classify(test.inputs).scores.numpy()
-    gesture = test.kinds == GESTURE
-    f1 = macro_scores(test.labels[gesture], scores[gesture].argmax(axis=1), classes)
-    decisions = decide(scores, window_segments(test, table))
-    return {
-        "macro_f1": f1["macro_f1"],
-        "segment_evidence_accuracy": segment_metrics(table, decisions, classes)[
-            "segment_evidence_accuracy"
-        ],
-    }
+    scores = recognizer.classify(validation.inputs).scores.numpy()
+    _, accuracy, decided = window_and_trial_figures(scores, validation, table, len(classes))
+    return accuracy if decided else 0.0
 
 
 def _fit_one(config, made, train_on, validation, spec, progress, where):

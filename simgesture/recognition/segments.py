@@ -159,3 +159,17 @@ def segment_metrics(
         out[f"segment_{rule}_accuracy"] = scores.get("accuracy", float("nan"))
         out[f"segment_{rule}_macro_f1"] = scores.get("macro_f1", float("nan"))
     return out
+
+
+def window_and_trial_figures(
+    scores: np.ndarray, windows: Windows, table: SegmentTable, classes: int
+) -> tuple[float, float, int]:
+    """From the fused ``scores`` of ``windows``: macro F1 over the gesture windows, per-trial
+    accuracy of accumulated evidence over ``table``'s segments (NaN when none is decided),
+    and how many segments were decided."""
+    gesture = windows.kinds == GESTURE
+    f1 = macro_scores(windows.labels[gesture], scores[gesture].argmax(axis=1), classes)
+    decisions = decide(scores, window_segments(windows, table))
+    true = table.labels[decisions.segments]
+    accuracy = float((decisions.evidence == true).mean()) if len(true) else float("nan")
+    return f1["macro_f1"], accuracy, len(true)
