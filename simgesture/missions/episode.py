@@ -75,6 +75,7 @@ class Episode:
         self.recognizer_choice: RecognizerChoice = options.recognizer or r.kind
         backend = make_backend(self.recognizer_choice, self.intended, r.delay_s, self.rng)
         self.enrolment: Enrolment | None = None
+        self.enrolment_s = 0.0  # the operator's time in the protocol
         if options.enrol:
             backend = self._enrolled(backend, style, conditions)
         self.recognizer = OnlineRecognizer(backend, decision_settings(r, backend, options.rule))
