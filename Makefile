@@ -30,6 +30,7 @@ bench: setup
 	$(BIN)/simgesture bench recognizer
 	$(BIN)/simgesture bench mission
 	$(BIN)/simgesture bench study
+	$(BIN)/simgesture bench enrolment
 
 # The study's tables on a synthetic dataset shaped like the study's (docs/results.md). Each run
 # is its own target, on one thread, so `make -j2 results` runs two at a time. The defaults are

@@ -15,10 +15,11 @@ MAX_CAMERA_FPS = 30.0  # the onboard camera's frames per second in a recording
 
 
 def _bench(args: argparse.Namespace) -> int:
-    from simgesture.benchmarks import envs, mission, recognizer, study, synth
+    from simgesture.benchmarks import enrolment, envs, mission, recognizer, study, synth
 
     benches: dict[str, Callable[[list[str]], object]] = {
         "envs": envs.main,
+        "enrolment": enrolment.main,
         "synth": synth.main,
         "recognizer": recognizer.main,
         "mission": mission.main,
@@ -909,7 +910,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
 
     bench = commands.add_parser("bench", help="run a benchmark and print its figures")
-    bench.add_argument("target", choices=["envs", "synth", "recognizer", "mission", "study"])
+    bench.add_argument("target", choices=["envs", "synth", "recognizer", "mission", "study", "enrolment"])
     bench.add_argument("rest", nargs=argparse.REMAINDER, help="options of that benchmark")
     bench.set_defaults(handler=_bench)
     return parser
