@@ -910,7 +910,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
 
     bench = commands.add_parser("bench", help="run a benchmark and print its figures")
-    bench.add_argument("target", choices=["envs", "synth", "recognizer", "mission", "study", "enrolment"])
+    bench.add_argument(
+        "target", choices=["envs", "synth", "recognizer", "mission", "study", "enrolment"]
+    )
     bench.add_argument("rest", nargs=argparse.REMAINDER, help="options of that benchmark")
     bench.set_defaults(handler=_bench)
     return parser
