@@ -28,6 +28,7 @@ class WindowVerdict:
     llr: np.ndarray | None = None  # (M, N) per-modality LLRs (LLR fusion)
     attention: np.ndarray | None = None  # (M, M) attention weights (attention fusion)
     null: float | None = None  # the fused score of Null, from a recogniser with a Null class
+    streams: tuple[str, ...] = ()  # the streams it was decided from (a model's; else none)
 
     @property
     def top(self) -> int:

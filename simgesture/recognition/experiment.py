@@ -33,6 +33,8 @@ from simgesture.recognition.calibration import rejection_margins
 from simgesture.recognition.checkpoint import Recognizer
 from simgesture.recognition.config import AnyConfig, BaselineConfig, ModelConfig
 from simgesture.recognition.decision import RULES, gesture_evidence
+from simgesture.recognition.device_subsets import INFO_KEY as SUBSETS_KEY
+from simgesture.recognition.device_subsets import subset_info
 from simgesture.recognition.enrolment_eval import evaluate_enrolment, write_enrolment
 from simgesture.recognition.metrics import confusion_matrix, macro_scores, rejection_auroc
 from simgesture.recognition.normalisation import Standardiser
@@ -332,6 +334,12 @@ def run_experiment(
             "rejection_margins": margins,
             **{points_key(rule): info for rule, info in points.items()},
             "provenance": fold_provenance(dataset, fold, spec),
+            SUBSETS_KEY: subset_info(
+                recognizer,
+                validation,
+                classes,
+                "validation: " + ",".join(sorted({s.participant for s in validation_sessions})),
+            ),
         }
         recognizer.save(fold_dir / "checkpoint.pt")
         if spec.enrol_trials:

@@ -14,6 +14,8 @@ from pathlib import Path
 from typing import Any
 
 from simgesture.provenance import describe_code
+from simgesture.recognition.device_subsets import INFO_KEY as SUBSETS_KEY
+from simgesture.recognition.device_subsets import MIN_SUBSET_ACCURACY
 
 
 def _document(path: Path) -> dict[str, Any]:
@@ -134,4 +136,26 @@ def describe(path: str | Path) -> str:
         if provenance.get("recorded"):
             lines.append(f"provenance recorded {provenance['recorded']}")
     lines += ["operating points (chosen on the validation participants):", *_points(info)]
+    lines.append(_sensors(info))
     return "\n".join(lines)
+
+
+def _size(subset: str) -> int:
+    return subset.count("+")
+
+
+def _sensors(info: dict) -> str:
+    """Which subsets of its devices the checkpoint can decide from (``device_subsets``)."""
+    subsets = info.get(SUBSETS_KEY)
+    if not subsets:
+        return "device subsets: not measured (`simgesture sensors`): any live device is used"
+    weak = [
+        f"{name} ({accuracy:.2f})"
+        for name, accuracy in sorted(subsets["accuracy"].items(), key=lambda kv: kv[1])
+        if accuracy < MIN_SUBSET_ACCURACY
+    ]
+    return (
+        f"device subsets (gesture-window accuracy, {subsets['measured_on']}): too weak to "
+        f"decide from, below {MIN_SUBSET_ACCURACY:g}: {', '.join(weak) or 'none'}; "
+        f"all devices {subsets['accuracy'][max(subsets['accuracy'], key=_size)]:.3f}"
+    )

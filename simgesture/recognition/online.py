@@ -14,7 +14,6 @@ consecutive windows).
 from __future__ import annotations
 
 import csv
-from collections import deque
 from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -30,7 +29,15 @@ from simgesture.recognition.decision import (
     softmax,
     with_null_column,
 )
+from simgesture.recognition.device_subsets import devices_of, is_usable
 from simgesture.recognition.evidence import EvidenceRule
+from simgesture.recognition.liveness import (
+    STALE_AFTER_S,
+    Liveness,
+    Sensing,
+    StreamChange,
+    StreamLiveness,
+)
 from simgesture.streams.types import StreamChunk
 from simgesture.vocabulary import GESTURES, Gesture, vocabulary_order
 
@@ -48,27 +55,49 @@ def _one_hot(index: int | None, classes: int, confidence: float = 8.0) -> np.nda
 
 
 def _verdict(
-    t: float, scores: np.ndarray, llr=None, attention=None, null: float | None = None
+    t: float,
+    scores: np.ndarray,
+    llr=None,
+    attention=None,
+    null: float | None = None,
+    streams: tuple[str, ...] = (),
 ) -> WindowVerdict:
-    return WindowVerdict(t, scores, softmax(with_null_column(scores, null)), llr, attention, null)
+    probabilities = softmax(with_null_column(scores, null))
+    return WindowVerdict(t, scores, probabilities, llr, attention, null, streams)
 
 
-class OracleBackend:
+class SensorlessBackend:
+    """A backend that reads the operator's intent, not the streams: it decides whenever any
+    stream is live (so losing every sensor still stops it), from no window of its own."""
+
+    window_s = 0.0
+
+    def ingest(self, chunks: list[StreamChunk]) -> None:
+        """It needs no sensor data."""
+
+    def forget(self, stream_id: str) -> None:
+        """It holds no window."""
+
+    def ready(self, live: tuple[str, ...]) -> tuple[str, ...]:
+        return live
+
+    def usable(self, devices: tuple[str, ...]) -> tuple[bool, str]:
+        return bool(devices), "" if devices else "no sensor stream is live"
+
+
+class OracleBackend(SensorlessBackend):
     """The intended gesture, recognised ``delay_s`` after its onset, for as long as it lasts."""
 
     def __init__(self, intended: IntendedGesture, delay_s: float = 1.0) -> None:
         self.intended, self.delay_s = intended, delay_s
 
-    def ingest(self, chunks: list[StreamChunk]) -> None:
-        """The oracle needs no sensor data."""
-
-    def verdict(self, t: float) -> WindowVerdict:
+    def verdict(self, t: float, streams: tuple[str, ...] | None = None) -> WindowVerdict:
         now = self.intended(t - self.delay_s)
         index = None if now is None or now[0] is Gesture.NULL else int(now[0])
         return _verdict(t, _one_hot(index, len(GESTURES)))
 
 
-class ConfusionBackend:
+class ConfusionBackend(SensorlessBackend):
     """The intended gesture read through a confusion model: row i of ``matrix`` gives the
     probabilities of reading gesture i as each class. One draw per gesture instance, so an
     error lasts as long as the gesture does."""
@@ -149,10 +178,7 @@ class ConfusionBackend:
             )
         return cls(intended, counts, rng, delay_s)
 
-    def ingest(self, chunks: list[StreamChunk]) -> None:
-        """The confusion model needs no sensor data."""
-
-    def verdict(self, t: float) -> WindowVerdict:
+    def verdict(self, t: float, streams: tuple[str, ...] | None = None) -> WindowVerdict:
         now = self.intended(t - self.delay_s)
         if now is None or now[0] is Gesture.NULL:
             return _verdict(t, _one_hot(None, len(GESTURES)))
@@ -173,35 +199,84 @@ def _count(cell: str, where: str) -> float:
     return value
 
 
+class StreamBuffer:
+    """The latest window of one stream on its own sample grid. A short gap in its samples
+    (packets lost) is filled by linear interpolation, as the recorded-format reader fills
+    one; a gap longer than ``STALE_AFTER_S`` starts the window afresh, as does ``clear``.
+    Samples stamped earlier than expected (a clock stepped back) are taken as following on."""
+
+    def __init__(self, length: int, rate_hz: float) -> None:
+        self.length, self.rate_hz = length, rate_hz
+        self.values: np.ndarray | None = None
+        self._next: float | None = None  # the stamp the next sample should have
+
+    def clear(self) -> None:
+        self.values, self._next = None, None
+
+    @property
+    def full(self) -> bool:
+        return self.values is not None and len(self.values) >= self.length
+
+    def add(self, chunk: StreamChunk) -> None:
+        values = np.asarray(chunk.values, dtype=float)
+        if not len(values):
+            return
+        missing = 0 if self._next is None else round((chunk.start - self._next) * self.rate_hz)
+        if missing * (1.0 / self.rate_hz) > STALE_AFTER_S:
+            self.clear()
+        elif missing > 0 and self.values is not None:
+            # the samples in between, on the line from the last one held to the first new one
+            steps = np.arange(1, missing + 1)[:, None] / (missing + 1)
+            values = np.concatenate(
+                [self.values[-1] + steps * (values[0] - self.values[-1]), values]
+            )
+        joined = values if self.values is None else np.concatenate([self.values, values])
+        self.values = joined[-self.length :]
+        self._next = chunk.end if missing >= 0 else self._next + len(chunk.values) / self.rate_hz
+
+
 class ModelBackend:
-    """A trained recogniser on the latest window of every stream: a checkpoint, or a graph
-    exported from one and run by onnxruntime."""
+    """A trained recogniser on the latest window of each live stream: a checkpoint, or a
+    graph exported from one and run by onnxruntime. A stream that is not given (not live,
+    or without a full window since it came back) is absent to the model (its ``present``
+    slot 0), never a frozen window."""
 
     def __init__(self, recognizer: Recognizer | OnnxRecognizer) -> None:
         self.recognizer = recognizer
         # the verdicts' classes in the vocabulary's order, whatever order the model's are in
         self._order = np.array(vocabulary_order(list(recognizer.classes)))
-        self._lengths = {s.stream_id: s.length for s in recognizer.shapes}
-        self._buffers: dict[str, deque[np.ndarray]] = {s: deque() for s in self._lengths}
-        self._counts = dict.fromkeys(self._lengths, 0)
+        self._buffers = {
+            s.stream_id: StreamBuffer(s.length, rate)
+            for s, rate in zip(recognizer.shapes, recognizer.rates_hz, strict=True)
+        }
+        self.stream_ids = tuple(self._buffers)
+        self.window_s = recognizer.window.length_s
 
     def ingest(self, chunks: list[StreamChunk]) -> None:
         for chunk in chunks:
-            if chunk.stream_id not in self._buffers:
-                continue
-            buffer = self._buffers[chunk.stream_id]
-            buffer.append(chunk.values)
-            self._counts[chunk.stream_id] += len(chunk.values)
-            need = self._lengths[chunk.stream_id]
-            while self._counts[chunk.stream_id] - len(buffer[0]) >= need:
-                self._counts[chunk.stream_id] -= len(buffer.popleft())
+            if chunk.stream_id in self._buffers:
+                self._buffers[chunk.stream_id].add(chunk)
 
-    def verdict(self, t: float) -> WindowVerdict | None:
-        windows = {}
-        for stream_id, need in self._lengths.items():
-            if self._counts[stream_id] < need:
-                return None  # not a full window yet
-            windows[stream_id] = np.concatenate(self._buffers[stream_id])[-need:][None]
+    def forget(self, stream_id: str) -> None:
+        """``stream_id`` stopped delivering: its window is gone until it has a full one again."""
+        if stream_id in self._buffers:
+            self._buffers[stream_id].clear()
+
+    def ready(self, live: tuple[str, ...]) -> tuple[str, ...]:
+        """Those of the ``live`` streams with a full window."""
+        return tuple(s for s in live if s in self._buffers and self._buffers[s].full)
+
+    def usable(self, devices: tuple[str, ...]) -> tuple[bool, str]:
+        """Whether the checkpoint can decide from ``devices`` alone (``device_subsets``)."""
+        return is_usable(self.recognizer.info, devices)
+
+    def verdict(self, t: float, streams: tuple[str, ...] | None = None) -> WindowVerdict | None:
+        """The verdict on the windows of ``streams`` (every stream with a full window when
+        None); None when none of them has one."""
+        streams = self.ready(self.stream_ids if streams is None else streams)
+        if not streams:
+            return None
+        windows = {s: self._buffers[s].values[None] for s in streams}
         out = self.recognizer.classify(windows)
         return _verdict(
             t,
@@ -209,6 +284,7 @@ class ModelBackend:
             None if out.llr is None else out.llr[0].numpy()[:, self._order],
             None if out.attention is None else out.attention[0].numpy(),
             None if out.null is None else float(out.null[0]),
+            streams,
         )
 
 
@@ -218,18 +294,47 @@ def decision_rule(settings: DecisionSettings) -> AgreementRule | EvidenceRule:
 
 
 class OnlineRecognizer:
-    """A backend and a decision rule, run every hop."""
+    """A backend and a decision rule, run every hop, on the streams that are live.
+
+    Each hop it updates every stream's liveness (``recognition.liveness``), drops the window of
+    a stream gone stale, and decides from the live streams with a full window, when the
+    backend says they are enough (``sensing``). While they are not, nothing is decided, and
+    the rule starts afresh when sensing returns: evidence from before a loss is not carried
+    over it. ``changes`` are the streams' changes of state at the last hop."""
 
     def __init__(
         self,
-        backend: OracleBackend | ConfusionBackend | ModelBackend,
+        backend: SensorlessBackend | ModelBackend,
         settings: DecisionSettings = DecisionSettings(),
+        stream_ids: tuple[str, ...] = (),
     ) -> None:
         self.backend = backend
         self.settings = settings
         self.rule = decision_rule(settings)
         self.hop_s = settings.hop_s
+        streams = getattr(backend, "stream_ids", stream_ids)
+        self.liveness = StreamLiveness(streams, max(backend.window_s, 2 * STALE_AFTER_S))
+        self.sensing = Sensing(False, (), "no stream has delivered yet")
+        self.ever_usable = False
+        self.changes: list[StreamChange] = []
+
+    @property
+    def sensing_lost(self) -> str | None:
+        """Why sensing is lost, once it had been usable; None while it is (or never was)."""
+        return None if self.sensing.usable or not self.ever_usable else self.sensing.reason
 
     def update(self, t: float, chunks: list[StreamChunk]) -> Decision:
+        self.changes = self.liveness.update(t, chunks)
+        for change in self.changes:
+            if change.state is not Liveness.LIVE:
+                self.backend.forget(change.stream_id)
         self.backend.ingest(chunks)
-        return self.rule.decide(self.backend.verdict(t), t)
+        used = self.backend.ready(self.liveness.live())
+        usable, reason = self.backend.usable(devices_of(used))
+        if self.sensing.usable and not usable:
+            self.rule = decision_rule(self.settings)
+        self.sensing = Sensing(usable, used, reason)
+        self.ever_usable |= usable
+        if not usable:
+            return Decision(t, None, f"no decision: {reason}", None)
+        return self.rule.decide(self.backend.verdict(t, used), t)
