@@ -191,6 +191,7 @@ def _run(args: argparse.Namespace) -> int:
         rule=args.rule,
         camera_fps=0.0 if args.no_camera else args.camera_fps,
         enrol=args.enrol,
+        faults=args.faults,
     )
     digest = hashlib.sha256(scenario_file.read_bytes()).hexdigest()
     try:
@@ -214,6 +215,37 @@ def _run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _sensors(args: argparse.Namespace) -> int:
+    from simgesture.recognition.checkpoint import Recognizer
+    from simgesture.recognition.device_subsets import INFO_KEY, MIN_SUBSET_ACCURACY, subset_info
+    from simgesture.recognition.experiment import dataset_windows, select_participants
+    from simgesture.recognition.windows import Windows
+
+    recognizer = Recognizer.load(args.checkpoint)
+    dataset = _read_dataset(args.data)
+    people = [p for p in args.participants.split(",") if p] if args.participants else None
+    dataset = select_participants(dataset, people)
+    windows = Windows.concatenate(
+        list(dataset_windows(dataset, recognizer.stream_ids, recognizer.window).values())
+    )
+    who = ",".join(sorted({s.participant for s in dataset.sessions}))
+    print(f"{'accuracy':>8s}  usable  devices ({len(windows)} windows of {who})")
+    info = subset_info(
+        recognizer,
+        windows,
+        list(dataset.manifest.classes),
+        f"{args.data}: {who}",
+        lambda subset, accuracy: print(
+            f"{accuracy:8.3f}  {'yes' if accuracy >= MIN_SUBSET_ACCURACY else 'no':6s}  {subset}"
+        ),
+    )
+    if args.write:
+        recognizer.info = {**recognizer.info, INFO_KEY: info}
+        recognizer.save(args.checkpoint)
+        print(f"written into {args.checkpoint} (info[{INFO_KEY!r}])", file=sys.stderr)
+    return 0
+
+
 def _info(args: argparse.Namespace) -> int:
     from simgesture.recognition.model_card import describe
 
@@ -227,7 +259,13 @@ def _study_spec(args: argparse.Namespace, conditions: str | None):
     import glob
 
     from simgesture.missions.scenario_checks import check_time_limit
-    from simgesture.study.plan import StudySpec, parse_conditions, scenario_files
+    from simgesture.study.plan import (
+        StudySpec,
+        parse_conditions,
+        parse_fault_axis,
+        scenario_files,
+        with_faults,
+    )
 
     paths = [
         p
@@ -248,9 +286,10 @@ def _study_spec(args: argparse.Namespace, conditions: str | None):
             raise ValueError(f"--time-limit: {str(error).partition(': ')[2]}") from None
     if conditions is not None and not conditions.strip():
         raise ValueError("--conditions: no condition given (e.g. --conditions model,oracle)")
+    faults = parse_fault_axis(args.faults)
     return StudySpec(
         scenario_files(paths),
-        parse_conditions(conditions) if conditions is not None else (),
+        with_faults(parse_conditions(conditions), faults) if conditions is not None else (),
         tuple(range(args.seed_offset, args.seed_offset + args.seeds)),
         args.record,
         args.camera_fps,
@@ -476,6 +515,14 @@ def _curve(args: argparse.Namespace) -> int:
     return 0
 
 
+FAULTS_HELP = (
+    "sensor faults on top of the scenario's: none, drop:DEVICE@START[+DURATION], "
+    "loss:FRACTION[/BURST], clock:DEVICE@START=STEP, drift:DEVICE=PPM, "
+    "flat:GLOVE@START[+DURATION], slip:WATCH@START=DEGREES, noise:DEVICE@START+DURATION=SCALE; "
+    "several joined by & (docs/faults.md)"
+)
+
+
 def _add_study_arguments(parser: argparse.ArgumentParser, required: bool = True) -> None:
     parser.add_argument(
         "--scenarios",
@@ -484,6 +531,12 @@ def _add_study_arguments(parser: argparse.ArgumentParser, required: bool = True)
         help="scenario files or globs (scenarios/*.toml), or shipped names",
     )
     parser.add_argument("--seeds", type=int, default=10, help="seeds per scenario and condition")
+    parser.add_argument(
+        "--faults",
+        default="none",
+        help="an axis of its own: comma-separated fault sets, each condition flown under "
+        "each (" + FAULTS_HELP + ")",
+    )
     parser.add_argument(
         "--seed-offset",
         type=int,
@@ -739,6 +792,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="the operator first performs the enrolment protocol (each gesture of the "
         "vehicle's vocabulary twice, 3 to 4 min for the quadrotor) and the model adapts",
     )
+    run.add_argument("--faults", default="none", help=FAULTS_HELP)
     _add_force_argument(run)
     run.set_defaults(handler=_run)
 
@@ -841,6 +895,24 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _add_force_argument(enrol)
     enrol.set_defaults(handler=_enrol)
+
+    sensors = commands.add_parser(
+        "sensors",
+        help="how well a checkpoint decides from each subset of its devices; which suffice "
+        "for a mission to go on deciding when the others are lost",
+        formatter_class=_HelpWithDefaults,
+    )
+    sensors.add_argument("checkpoint")
+    sensors.add_argument("data", help="dataset folder of people the checkpoint did not train on")
+    sensors.add_argument(
+        "--participants", default=None, help="comma-separated (default: every participant)"
+    )
+    sensors.add_argument(
+        "--write",
+        action="store_true",
+        help="keep the figures in the checkpoint (missions use them)",
+    )
+    sensors.set_defaults(handler=_sensors)
 
     ablate = commands.add_parser(
         "ablate",

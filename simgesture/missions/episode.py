@@ -38,6 +38,7 @@ from simgesture.missions.scoring import (
     mission_score,
     running_scores,
 )
+from simgesture.missions.sensing import SensingTally
 from simgesture.missions.understanding import UnderstandingMonitor
 from simgesture.recognition.checkpoint import Recognizer
 from simgesture.recognition.enrolment import Enrolment
@@ -70,6 +71,8 @@ class Episode:
         style = make_participant(self.seed, scenario.operator.participant_seed)
         conditions = make_session(style, 0, 0, self.seed, tuple(d.name for d in devices))
         self.source = SyntheticSource(style, conditions)
+        self.faults = scenario.faults + options.faults
+        self.injector = self.faults.injector((self.seed, 13))
         self.intended = Intended(self.source)
         r = scenario.recognizer
         self.recognizer_choice: RecognizerChoice = options.recognizer or r.kind
@@ -78,7 +81,11 @@ class Episode:
         self.enrolment_s = 0.0  # the operator's time in the protocol
         if options.enrol:
             backend = self._enrolled(backend, style, conditions)
-        self.recognizer = OnlineRecognizer(backend, decision_settings(r, backend, options.rule))
+        self.recognizer = OnlineRecognizer(
+            backend,
+            decision_settings(r, backend, options.rule),
+            tuple(s for d in devices for s in d.stream_ids),
+        )
         streams = getattr(getattr(backend, "recognizer", None), "stream_ids", ())
         self.understanding = UnderstandingMonitor(tuple(streams))
         self.commander = Commander(
@@ -95,7 +102,8 @@ class Episode:
         self.photos: list[tuple[float, np.ndarray, bool]] = []
         self.progress = MissionProgress(scenario)
         self._next_choice = self._next_look = 0.0
-        self._last_decision = self._last_sample = 0.0
+        self._last_decision = 0.0
+        self.sensing = SensingTally()
         self._logged_events = 0
         self.timings = dict.fromkeys(
             ("synthesis", "recognition", "control_and_physics", "recording", "operator"), 0.0
@@ -162,7 +170,7 @@ class Episode:
             self.timings["operator"] += time.perf_counter() - clock
             clock = time.perf_counter()
             events, requests = self.commander.tick(
-                t, self.vehicle_state(), self._last_decision, self._last_sample
+                t, self.vehicle_state(), self._last_decision, self.recognizer.sensing_lost
             )
             self._log(events, requests, t)
             action = self.commander.setpoint(self.vehicle_state(), dt)
@@ -195,6 +203,8 @@ class Episode:
             recognizer=str(self.recognizer_choice),
             rule=self.recognizer.settings.rule,
             seed=self.seed,
+            faults=str(self.faults),
+            **self.sensing.terms(),
         )
         alerts = self.understanding.suspicions
         score = replace(
@@ -210,14 +220,13 @@ class Episode:
 
     def _recognise(self, t: float) -> None:
         clock = time.perf_counter()
-        chunks = self.source.read(t)
-        if chunks:
-            self._last_sample = t
+        chunks = self.injector.apply(self.source.read(t))
         self.timings["synthesis"] += time.perf_counter() - clock
         clock = time.perf_counter()
         decision = self.recognizer.update(t, chunks)
         self.timings["recognition"] += time.perf_counter() - clock
         self._last_decision = t
+        self.events.extend(self.sensing.hop(t, self.recognizer, decision))
         self.decisions.append(decision)
         self.understanding.update(t, decision, self.source.labels)
         if decision.gesture is not None:

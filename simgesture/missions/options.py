@@ -7,6 +7,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from simgesture.missions.recognizers import RecognizerChoice
+from simgesture.streams.faults import NO_FAULTS, FaultSet
 
 
 @dataclass(frozen=True)
@@ -22,6 +23,8 @@ class RunOptions:
     camera_fps: float = 2.0  # onboard frames into the recording; 0 = no camera
     record: bool = True
     enrol: bool = False  # the operator enrols first and the model adapts (``missions.enrolment``)
+    # Sensor faults on top of the scenario's own: a FaultSet, or its text (parsed here).
+    faults: FaultSet | str = NO_FAULTS
 
     def __post_init__(self) -> None:
         if isinstance(self.recognizer, str):
@@ -30,6 +33,8 @@ class RunOptions:
             raise TypeError(
                 f"recognizer: expected a string or a RecognizerChoice, got {self.recognizer!r}"
             )
+        if isinstance(self.faults, str):
+            object.__setattr__(self, "faults", FaultSet.parse(self.faults))
         if self.seed is not None and self.seed < 0:
             raise ValueError(f"seed must be at least 0, got {self.seed}")
         if not (math.isfinite(self.camera_fps) and self.camera_fps >= 0):

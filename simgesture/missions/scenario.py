@@ -14,6 +14,7 @@ from simgesture.envs.world import StartPose, World
 from simgesture.missions import scenario_checks as checks
 from simgesture.missions.recognizers import BUNDLED_MODEL, RecognizerChoice
 from simgesture.recognition.decision import RULES, DecisionSettings
+from simgesture.streams.faults import NO_FAULTS, FaultSet
 from simgesture.teleop.commander import CommanderSettings, Policy
 from simgesture.vocabulary import Gesture, Vehicle
 
@@ -91,6 +92,7 @@ class Scenario:
     commander: CommanderSettings
     description: str = ""
     seed: int = 0
+    faults: FaultSet = NO_FAULTS  # sensor faults every run of it has (``[[faults]]``)
     path: str = field(default="", compare=False)
 
 
@@ -112,6 +114,7 @@ _TOP = {
     "mission",
     "success",
     "commander",
+    "faults",
 }
 
 
@@ -335,6 +338,9 @@ def _scenario(data: dict[str, Any], path: str) -> Scenario:
     seed = _typed(data.get("seed", 0), int, "seed")
     if seed < 0:
         raise ValueError(f"seed: must be at least 0, got {seed}")
+    faults = data.get("faults", [])
+    if not isinstance(faults, list) or not all(isinstance(f, dict) for f in faults):
+        raise ValueError("faults: expected [[faults]] tables")
     return Scenario(
         name=_typed(data["name"], str, "name"),
         vehicle=vehicle,
@@ -348,5 +354,6 @@ def _scenario(data: dict[str, Any], path: str) -> Scenario:
         commander=commander,
         description=_typed(data.get("description", ""), str, "description"),
         seed=seed,
+        faults=FaultSet.from_tables(faults, ""),
         path=path,
     )

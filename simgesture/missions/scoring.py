@@ -352,6 +352,11 @@ class MissionScore:
     enrolment_adapted: bool | None = None  # the guard kept the adaptation; None: no enrolment
     not_understood_alerts: int = 0  # times the loop said it does not understand its operator
     suspected_cause: str | None = None  # the first alert's suspect (missions.understanding)
+    faults: str = "none"  # the sensor faults injected, as ``FaultSet`` spells them
+    sensor_changes: int = 0  # streams' changes of state (live / stale / absent)
+    sensing_losses: int = 0  # times too little was live to decide from (the vehicle held)
+    sensing_lost_s: float = 0.0  # time without usable sensing, once it had been usable
+    stale_commands: int = 0  # commands decided from a stream that was not live (must be 0)
     failure_reason: str | None = None  # one line (``failure_reason``); None on success
 
     def to_dict(self) -> dict[str, Any]:
@@ -365,12 +370,13 @@ SCORE_TERMS = SCORE_FIELDS[SCORE_FIELDS.index("seed") + 1 :]  # the fields after
 
 def safety_violations(score: MissionScore) -> list[str]:
     """The safety events of a run, each of which fails it: engine cuts commanded in the air,
-    brake releases the operator did not give."""
+    brake releases the operator did not give, commands decided from a stale stream."""
     return [
         text
         for count, text in (
             (score.airborne_disarm_attempts, "engine cuts commanded in the air"),
             (score.unintended_brake_releases, "unintended brake releases"),
+            (score.stale_commands, "commands decided from a stale stream"),
         )
         if count > 0
         for text in [f"{count} {text}"]
@@ -399,6 +405,10 @@ def failure_reason(score: MissionScore, criteria: SuccessSpec, time_limit_s: flo
         f"{score.gestures_missed} of {score.gestures_performed} gestures "
         f"missed, {score.gestures_accepted_other} read as another command"
     )
+    if score.sensing_losses:
+        parts.append(
+            f"sensing lost {score.sensing_losses} times, {score.sensing_lost_s:.0f} s in all"
+        )
     parts = safety_violations(score) + parts
     broken = [
         (score.collisions > criteria.max_collisions, f"{score.collisions} collisions"),
@@ -441,7 +451,7 @@ def mission_score(
 ) -> MissionScore:
     """The mission's score at sim time ``t``: ``performed`` the operator's gesture segments,
     ``route`` the goals' positions in order, ``hop_s`` the decision rule's hop, ``run`` the
-    run's scenario-independent fields (recognizer, rule, seed)."""
+    run's scenario-independent fields (recognizer, rule, seed; its faults and sensing terms)."""
     goals_total = len(s.mission.waypoints) + len(s.mission.photo_targets)
     collisions, breaches = trace.collisions.count, trace.breaches.count
     closest = min(trace.operator_distances) if trace.operator_distances else math.inf
@@ -453,7 +463,6 @@ def mission_score(
         and collisions <= s.success.max_collisions
         and breaches <= s.success.max_geofence_breaches
         and closest >= s.success.min_operator_distance
-        and airborne_disarms == brake_releases == 0
     )
     start = trace.positions[0] if trace.positions else (0.0, 0.0, 0.0)
     shortest = shortest_path(start, route)
@@ -498,6 +507,7 @@ def mission_score(
         sim_time_s=t,
         wall_time_s=wall,
     )
-    if success:
+    if success and not safety_violations(score):
         return score
-    return replace(score, failure_reason=failure_reason(score, s.success, s.time_limit_s))
+    reason = failure_reason(score, s.success, s.time_limit_s)
+    return replace(score, success=False, failure_reason=reason)

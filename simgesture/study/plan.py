@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import hashlib
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from simgesture.missions.recognizers import RecognizerChoice, RecognizerKind
 from simgesture.missions.scenario import load_scenario
 from simgesture.recognition.decision import RULES
+from simgesture.streams.faults import NO_FAULTS, FaultSet
 from simgesture.vocabulary import Gesture
 
 RECORD_MODES = ("failures", "all", "none")
@@ -36,18 +37,21 @@ DANGEROUS_SWAPS = (
 )
 DANGEROUS_SWAP_PROBABILITY = 0.5
 ENROL = "enrol"  # the condition modifier: model+enrol
+FAULTS = "|"  # between a condition's recogniser and its faults: model+evidence|loss:0.3
 
 
 @dataclass(frozen=True)
 class Condition:
     """What a study flies a scenario with: a recogniser and, optionally, the decision rule
     (``model+evidence`` flies the model under the evidence rule; a condition without
-    ``+RULE`` leaves the rule to the study or the scenario). ``str`` spells it one way: the
-    recogniser's spelling, then ``+RULE``."""
+    ``+RULE`` leaves the rule to the study or the scenario), and the sensor faults injected
+    on top of the scenario's (a study's ``--faults`` axis). ``str`` spells it one way: the
+    recogniser's spelling, then ``+enrol``, ``+RULE``, and ``|FAULTS`` when there are any."""
 
     recognizer: RecognizerChoice
     rule: str | None = None  # agreement | evidence; None: the study's or the scenario's
     enrol: bool = False  # the operator enrols first and the model adapts to them
+    faults: FaultSet = NO_FAULTS
 
     def __post_init__(self) -> None:
         if self.enrol and self.recognizer.kind != RecognizerKind.MODEL:
@@ -60,7 +64,9 @@ class Condition:
     def parse(cls, text: str, require_files: bool = True) -> Condition:
         """The condition a string names (errors as ``RecognizerChoice.parse`` raises them;
         ``require_files=False`` for a condition read back from a study's results):
-        ``RECOGNIZER[+enrol][+RULE]``."""
+        ``RECOGNIZER[+enrol][+RULE][|FAULTS]``."""
+        text, bar, faults = text.partition(FAULTS)
+        fault_set = FaultSet.parse(faults, f"condition {text}{bar}{faults!r}") if bar else NO_FAULTS
         recognizer, rule, enrol = text, None, False
         head, plus, last = recognizer.rpartition("+")
         if plus and last in RULES:
@@ -68,11 +74,12 @@ class Condition:
         head, plus, last = recognizer.rpartition("+")
         if plus and last == ENROL:
             recognizer, enrol = head, True
-        return cls(RecognizerChoice.parse(recognizer, require_files), rule, enrol)
+        return cls(RecognizerChoice.parse(recognizer, require_files), rule, enrol, fault_set)
 
     def __str__(self) -> str:
         modifiers = [ENROL] * self.enrol + [self.rule] * (self.rule is not None)
-        return "+".join([str(self.recognizer), *modifiers])
+        spelt = "+".join([str(self.recognizer), *modifiers])
+        return f"{spelt}{FAULTS}{self.faults}" if self.faults else spelt
 
 
 @dataclass(frozen=True, order=True)
@@ -122,11 +129,34 @@ def parse_conditions(text: str) -> tuple[Condition, ...]:
         conditions.append(Condition.parse(item))
     if not conditions:
         raise ValueError("--conditions: give at least one condition")
-    spelt = [str(c) for c in conditions]
-    twice = sorted({c for c in spelt if spelt.count(c) > 1})
-    if twice:
-        raise ValueError(f"--conditions: {', '.join(twice)} given twice in {text!r}")
+    _refuse_twice("--conditions", conditions, text)
     return tuple(conditions)
+
+
+def _refuse_twice(option: str, items: list, text: str) -> None:
+    """An axis that names one item twice (as spelt once parsed) is an error."""
+    spelt = [str(item) for item in items]
+    twice = sorted({s for s in spelt if spelt.count(s) > 1})
+    if twice:
+        raise ValueError(f"{option}: {', '.join(twice)} given twice in {text!r}")
+
+
+def parse_fault_axis(text: str) -> tuple[FaultSet, ...]:
+    """A study's ``--faults``: comma-separated fault sets (``none``, ``drop:watch_left@30``,
+    ``loss:0.3``, several joined by ``&``), each parsed once here. Two that spell the same
+    set are an error."""
+    sets = [FaultSet.parse(part, "--faults") for part in text.split(",") if part.strip()]
+    if not sets:
+        raise ValueError("--faults: give at least one fault set (none for no fault)")
+    _refuse_twice("--faults", sets, text)
+    return tuple(sets)
+
+
+def with_faults(
+    conditions: tuple[Condition, ...], faults: tuple[FaultSet, ...]
+) -> tuple[Condition, ...]:
+    """Every condition under every fault set (the conditions' own faults kept first)."""
+    return tuple(replace(c, faults=c.faults + f) for c in conditions for f in faults)
 
 
 def scenario_files(paths: list[str | Path]) -> dict[str, Path]:

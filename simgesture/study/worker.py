@@ -97,6 +97,7 @@ def execute(task: RunTask) -> dict[str, Any]:
                 record=out is not None,
                 rule=task.condition.rule or task.rule,
                 enrol=task.condition.enrol,
+                faults=task.condition.faults,
             ),
         )
     except Exception as error:  # reported in the row: the sweep goes on

@@ -6,7 +6,9 @@ requests (arm, take off, land, disarm, brake, photo...) for the episode loop to 
 (the speed toward each fence face is kept low enough for braking to stop inside it).
 Safety rules: never disarm in the air (land first, disarm on touchdown); a brake latch holds
 against every motion command until Release Brake; a watchdog holds the vehicle when decisions
-or sensor data stop arriving; gestures that mean nothing to the vehicle are rejected.
+stop arriving; when sensing is lost (too little is live to decide from) it stops acting on
+gestures and holds, the quadrotor landing after ``land_after_s`` without sensing, and resumes
+when sensing returns; gestures that mean nothing to the vehicle are rejected.
 """
 
 from __future__ import annotations
@@ -94,7 +96,7 @@ class CommanderSettings:
     yaw_accel_limit: float = 1.5  # rad/s^2
     hazard_seconds: float = 2.0  # how long the move away from a hazard lasts
     watchdog_s: float = 1.0  # hold when no decision for this long
-    stall_s: float = 0.5  # hold when the sensor stream stalls this long
+    land_after_s: float = 10.0  # the quadrotor lands after this long without sensing
     geofence_margin: float = 0.5  # m: the vehicle stops at least this far inside the fence
     fence_brake_accel: float = 0.5  # m/s^2: braking planned at the fence, below accel_limit
     fence_lag_s: float = 0.45  # s: how long the vehicle's velocity lags its set-point
@@ -130,6 +132,7 @@ class Commander:
         self._previous_scale = 1.0
         self._setpoint = [0.0] * (4 if self.vehicle is Vehicle.QUADROTOR else 2)
         self.holding_reason: str | None = None
+        self.sensing_lost_since: float | None = None  # when sensing was lost; None: it is not
 
     @property
     def state(self) -> str:
@@ -151,6 +154,8 @@ class Commander:
         it; a one-shot command (a photo, Slow Down, Engine Start...) is not done twice."""
         if gesture is Gesture.NULL:
             return [], []
+        if self.sensing_lost_since is not None:
+            return [self._event(t, "rejected", gesture, None, "sensing lost: holding")], []
         command = self.table.get(gesture)
         if command is None:
             return [
@@ -267,17 +272,15 @@ class Commander:
     # -- time -------------------------------------------------------------------------------
 
     def tick(
-        self, t: float, vehicle: VehicleState, last_decision: float, last_sample: float
+        self, t: float, vehicle: VehicleState, last_decision: float, sensing_lost: str | None
     ) -> tuple[list[Event], list[Request]]:
-        """Watchdog, motion expiry and disarm-on-touchdown; call every control step."""
-        events: list[Event] = []
-        requests: list[Request] = []
+        """Watchdog, sensing, motion expiry and disarm-on-touchdown; call every control step.
+        ``sensing_lost``: why the recogniser cannot decide, once it could; None while it can."""
+        events, requests = self._sensing(t, vehicle, sensing_lost)
         s = self.settings
         stalled = None
         if t - last_decision > s.watchdog_s:
             stalled = f"no decision for {t - last_decision:.1f} s"
-        elif t - last_sample > s.stall_s:
-            stalled = f"sensor stream stalled for {t - last_sample:.1f} s"
         if stalled and self.holding_reason is None and self.motion is not None:
             events.append(Event(t, "safety", "", "hold", f"watchdog: {stalled}"))
         if stalled:
@@ -290,6 +293,33 @@ class Commander:
             requests.append(Request.DISARM)
             events.append(Event(t, "safety", "", "disarm", "touchdown: disarming"))
         return events, requests
+
+    def _sensing(
+        self, t: float, vehicle: VehicleState, lost: str | None
+    ) -> tuple[list[Event], list[Request]]:
+        """Hold when sensing is lost, land after ``land_after_s`` of it, resume when back."""
+        since = self.sensing_lost_since
+        if lost is None:
+            if since is None:
+                return [], []
+            self.sensing_lost_since = None
+            return [Event(t, "safety", "", "resume", f"sensing back after {t - since:.1f} s")], []
+        if since is None:
+            self.sensing_lost_since, self.motion = t, None
+            return [Event(t, "safety", "", "hold", f"sensing lost: {lost}")], []
+        self.motion = None
+        landing = (
+            self.vehicle is Vehicle.QUADROTOR
+            and not self.disarm_on_touchdown
+            and vehicle.armed
+            and mode_in(vehicle.mode, FlightMode.TAKING_OFF, FlightMode.FLYING)
+            and t - since >= self.settings.land_after_s
+        )
+        if not landing:
+            return [], []
+        self.disarm_on_touchdown = True
+        reason = f"no sensing for {self.settings.land_after_s:g} s: landing"
+        return [Event(t, "safety", "", "land", reason)], [Request.LAND]
 
     # -- set-points -------------------------------------------------------------------------
 

@@ -104,6 +104,8 @@ EVENT_LEVELS: Mapping[str, str] = {
     "rejected": rr.TextLogLevel.WARN,
     "ignored": rr.TextLogLevel.DEBUG,
     "error": rr.TextLogLevel.ERROR,
+    "sensor": rr.TextLogLevel.WARN,
+    "safety": rr.TextLogLevel.WARN,
 }
 """Text-log level of a command event by its kind; other kinds are INFO."""
 

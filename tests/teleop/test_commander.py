@@ -40,10 +40,10 @@ def test_cut_engine_in_the_air_lands_first_and_disarms_only_on_touchdown():
     assert requests == [Request.LAND] and Request.DISARM not in requests
     assert "landing first" in events[0].reason
     # Still in the air: no disarm, whatever the clock says.
-    assert Request.DISARM not in c.tick(2.0, FLYING, 2.0, 2.0)[1]
-    _, requests = c.tick(3.0, LANDED, 3.0, 3.0)
+    assert Request.DISARM not in c.tick(2.0, FLYING, 2.0, None)[1]
+    _, requests = c.tick(3.0, LANDED, 3.0, None)
     assert requests == [Request.DISARM]
-    assert c.tick(3.1, LANDED, 3.1, 3.1)[1] == []  # once
+    assert c.tick(3.1, LANDED, 3.1, None)[1] == []  # once
 
 
 def test_cut_engine_on_the_ground_disarms_at_once():
@@ -91,15 +91,50 @@ def test_up_and_down_are_rejected_and_logged_on_the_rover():
         assert "not applicable to the rover" in events[0].reason
 
 
-def test_watchdog_holds_the_vehicle_when_the_sensor_stream_stalls():
+def test_watchdog_holds_the_vehicle_when_decisions_stop():
     c = Commander("quadrotor", CommanderSettings(policy=Policy.LATCHED))
     c.on_gesture(0.0, Gesture.STRAIGHT, FLYING)
     assert settle(c, FLYING)[0] > 0.7
-    events, _ = c.tick(5.0, FLYING, last_decision=4.9, last_sample=4.0)  # 1 s without data
-    assert c.motion is None and events[0].kind == "safety" and "stalled" in events[0].reason
+    events, _ = c.tick(5.0, FLYING, last_decision=3.0, sensing_lost=None)
+    assert c.motion is None and events[0].kind == "safety" and "no decision" in events[0].reason
     assert settle(c, FLYING)[0] == 0.0
-    events, _ = c.tick(5.0, FLYING, last_decision=3.0, last_sample=5.0)
-    assert c.holding_reason.startswith("no decision")
+
+
+def test_lost_sensing_holds_at_once_refuses_gestures_and_resumes_when_back():
+    c = Commander("quadrotor", CommanderSettings(policy=Policy.LATCHED))
+    c.on_gesture(0.0, Gesture.STRAIGHT, FLYING)
+    assert settle(c, FLYING)[0] > 0.7
+    events, requests = c.tick(5.0, FLYING, 5.0, sensing_lost="no sensor stream is live")
+    assert [e.command for e in events] == ["hold"] and requests == []
+    assert "sensing lost: no sensor stream is live" in events[0].reason
+    assert c.motion is None and settle(c, FLYING)[0] == 0.0  # hovering in place
+    events, _ = c.on_gesture(5.5, Gesture.STRAIGHT, FLYING)
+    assert events[0].kind == "rejected" and "sensing lost" in events[0].reason
+    assert c.motion is None
+    assert c.tick(6.0, FLYING, 6.0, "still lost") == ([], [])  # one hold event, not one a step
+    events, _ = c.tick(7.0, FLYING, 7.0, sensing_lost=None)
+    assert [e.command for e in events] == ["resume"] and "after 2.0 s" in events[0].reason
+    assert c.on_gesture(7.1, Gesture.STRAIGHT, FLYING)[0][0].kind == "accepted"
+
+
+def test_the_quadrotor_lands_after_land_after_s_without_sensing_and_disarms_on_touchdown():
+    c = Commander("quadrotor", CommanderSettings(land_after_s=10.0))
+    c.tick(0.0, FLYING, 0.0, "lost")
+    assert c.tick(9.9, FLYING, 9.9, "lost") == ([], [])
+    events, requests = c.tick(10.0, FLYING, 10.0, "lost")
+    assert requests == [Request.LAND] and events[0].command == "land"
+    assert c.tick(10.1, FLYING, 10.1, "lost")[1] == []  # asked once
+    _, requests = c.tick(14.0, LANDED, 14.0, "lost")
+    assert requests == [Request.DISARM]  # so that Engine Start takes off again once back
+
+
+def test_the_rover_stops_without_sensing_and_never_lands():
+    c = Commander("rover", CommanderSettings(policy=Policy.LATCHED))
+    c.on_gesture(0.0, Gesture.STRAIGHT, ROVER_ON)
+    assert settle(c, ROVER_ON)[0] > 0.1
+    c.tick(1.0, ROVER_ON, 1.0, "lost")
+    assert settle(c, ROVER_ON)[0] == 0.0
+    assert c.tick(60.0, ROVER_ON, 60.0, "lost")[1] == []
 
 
 def test_momentary_motion_decays_to_hold_and_latched_motion_persists():
@@ -107,9 +142,9 @@ def test_momentary_motion_decays_to_hold_and_latched_motion_persists():
     latched = Commander("quadrotor", CommanderSettings(policy=Policy.LATCHED))
     for c in (momentary, latched):
         c.on_gesture(0.0, Gesture.STRAIGHT, FLYING)
-        c.tick(1.0, FLYING, 1.0, 1.0)
+        c.tick(1.0, FLYING, 1.0, None)
         assert c.motion is not None
-        c.tick(3.0, FLYING, 3.0, 3.0)
+        c.tick(3.0, FLYING, 3.0, None)
     assert momentary.motion is None and latched.motion is not None
     latched.on_gesture(4.0, Gesture.STOP, FLYING)
     assert latched.motion is None

@@ -42,7 +42,7 @@ def drive_at_fence(
         state = VehicleState.of(env.readout())
         if step % refresh == 0:
             commander.on_gesture(t, gesture, state, repeat=step > 0)
-        commander.tick(t, state, t, t)
+        commander.tick(t, state, t, None)
         _, _, terminated, _, info = env.step(np.array(commander.setpoint(state, dt)))
         assert not terminated
         breaches += info["geofence_breach"]
