@@ -19,7 +19,8 @@ import numpy as np
 
 from simgesture.atomic import save_figure, write_text
 from simgesture.missions.recognizers import RecognizerKind
-from simgesture.study.plan import Condition
+from simgesture.streams.faults import NONE
+from simgesture.study.plan import FAULTS, Condition
 
 Row = dict[str, Any]
 
@@ -77,7 +78,8 @@ def short_names(conditions: Iterable[str]) -> dict[str, str]:
         if parsed is None or parsed.recognizer.path is None:
             return text
         rule = f"+{parsed.rule}" if parsed.rule else ""
-        return f"{parsed.recognizer.kind}:{parsed.recognizer.path.name}{rule}"
+        faults = f"{FAULTS}{parsed.faults}" if parsed.faults else ""
+        return f"{parsed.recognizer.kind}:{parsed.recognizer.path.name}{rule}{faults}"
 
     names = {text: short(text) for text in set(conditions)}
     counts = Counter(names.values())
@@ -677,7 +679,8 @@ def _safety_section(rows: list[Row], scenarios: list[str]) -> list[str]:
 
 def write_report(rows: list[Row], out: Path) -> Path:
     """``out/report.md`` with its figures beside it, each as PNG and SVG: ``success``,
-    ``time`` (time to complete) and ``accuracy`` (against the measured accuracy). A
+    ``time`` (time to complete), ``accuracy`` (against the measured accuracy) and, in a study
+    with a faults axis, ``faults`` (success against sensor faults). A
     condition naming a file is shown by the file's name where that is unambiguous."""
     names = short_names(r["condition"] for r in rows)
     renamed = {full: name for full, name in names.items() if name != full}
@@ -779,6 +782,7 @@ def write_report(rows: list[Row], out: Path) -> Path:
             "![accuracy](accuracy.png)",
             "",
         ]
+    text += _fault_section(rows, out)
     text += _safety_section(rows, scenarios)
     ranked = criticality(rows)
     if ranked and not any(r["condition"] == "oracle" for r in rows):
@@ -842,6 +846,106 @@ def write_report(rows: list[Row], out: Path) -> Path:
             text.append(f"- {r['scenario']} / {r['condition']} / seed {r['seed']}: {what}{link}")
         text.append("")
     return write_text(out / "report.md", "\n".join(text))
+
+
+def fault_axis(condition: str) -> tuple[str, str]:
+    """(the recogniser and rule, the fault set) a condition's name stands for: the study
+    spells each condition one way, so its name splits where the faults begin."""
+    recognizer, _, faults = condition.partition(FAULTS)
+    return recognizer, faults or NONE
+
+
+def _fault_groups(rows: list[Row]) -> tuple[list[str], list[str], dict[tuple, list[Row]]]:
+    """The recognisers, the fault sets (none first, then as the rows have them) and the rows
+    of each (recogniser, fault set) pair."""
+    groups: dict[tuple, list[Row]] = defaultdict(list)
+    for row in rows:
+        if not is_swap(row["condition"]):
+            groups[fault_axis(row["condition"])].append(row)
+    recognizers = list(dict.fromkeys(r for r, _ in groups))
+    faults = sorted(dict.fromkeys(f for _, f in groups), key=lambda f: f != NONE)
+    return recognizers, faults, groups
+
+
+def _figure_faults(
+    recognizers: list[str], faults: list[str], groups: dict[tuple, list[Row]], path: Path
+) -> None:
+    """Success against fault set, one line per recogniser, Wilson 95 % intervals."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(max(6.0, 0.9 * len(faults) + 2), 4.2))
+    xs = np.arange(len(faults))
+    for shift, recognizer in zip(_offsets(len(recognizers), 0.08), recognizers, strict=True):
+        rates = [success_rate(groups.get((recognizer, f), [])) for f in faults]
+        values = np.array([r.value for r in rates])
+        low = np.array([r.interval[0] for r in rates])
+        high = np.array([r.interval[1] for r in rates])
+        ax.errorbar(
+            xs + shift,
+            values,
+            yerr=np.clip(np.nan_to_num([values - low, high - values]), 0.0, None),
+            marker="o",
+            capsize=3,
+            label=recognizer,
+        )
+    ax.set_xticks(xs, faults, rotation=25, ha="right", fontsize=7)
+    ax.set_xlabel("sensor faults")
+    ax.set_ylabel("mission success (Wilson 95 % CI)")
+    ax.set_ylim(0, 1.12)
+    _legend_above(ax, len(recognizers))
+    fig.tight_layout()
+    _save(fig, path)
+    plt.close(fig)
+
+
+def _fault_section(rows: list[Row], out: Path) -> list[str]:
+    """Per recogniser, success and what sensing did under each fault set; a figure."""
+    recognizers, faults, groups = _fault_groups(rows)
+    if faults == [NONE]:
+        return []
+    _figure_faults(recognizers, faults, groups, out / "faults.png")
+    lines = []
+    for recognizer in recognizers:
+        for fault in faults:
+            mine = [r for r in groups.get((recognizer, fault), []) if not r.get("error")]
+            if not mine:
+                continue
+            lines.append(
+                [
+                    recognizer,
+                    fault,
+                    str(success_rate(mine)),
+                    _number(_mean(r.get("recall") for r in mine), 3),
+                    _number(_mean(r.get("unintended_commands") for r in mine), 2),
+                    str(sum(int(r.get("stale_commands") or 0) for r in mine)),
+                    _number(_mean(r.get("sensing_losses") for r in mine), 2),
+                    _number(_mean(r.get("sensing_lost_s") for r in mine), 1),
+                    str(sum(int(r.get(t) or 0) for r in mine for t in SAFETY_TERMS)),
+                ]
+            )
+    header = [
+        "recogniser",
+        "faults",
+        "success",
+        "recall",
+        "unintended / run",
+        "stale commands",
+        "sensing losses / run",
+        "sensing lost (s / run)",
+        "safety events",
+    ]
+    return [
+        "## Sensor faults",
+        "",
+        "Every recogniser under every fault set, on the same operators. Recall and "
+        "unintended commands are means per run; stale commands (decided from a stream "
+        "that was not live) and safety events (airborne disarm attempts, brake releases, "
+        "geofence breaches, collisions) are totals.",
+        "",
+        _table(header, lines),
+        "",
+        "![success against sensor faults](faults.png)",
+        "",
+    ]
 
 
 def _legend_above(ax, conditions: int) -> None:

@@ -188,3 +188,29 @@ def test_the_report_lists_operators_worst_first_with_what_the_loop_suspected(tmp
     assert order == ["3", "2", "1"]  # 0/2, 1/2, 2/2
     assert line(section, "model", "2").endswith("| 2 | side convention | a |")
     assert line(section, "model", "3").endswith("| sensor | a, b |")
+
+
+def test_a_faults_axis_gets_success_per_recogniser_and_fault_set_and_its_figure(tmp_path):
+    attention = "model:/runs/att/checkpoint.pt"
+    rows = []
+    for recognizer, lost in (("model", (True, False)), (attention, (False, False))):
+        rows += [row("quad", recognizer, s, True, 50.0) for s in range(2)]
+        rows += [
+            row("quad", f"{recognizer}|drop:watch_left@0", s, ok, 60.0 if ok else None, 0.4)
+            for s, ok in enumerate(lost)
+        ]
+    rows[-1]["geofence_breaches"] = 1
+    report = write_report(rows, tmp_path).read_text()
+    assert (tmp_path / "faults.png").is_file() and (tmp_path / "faults.svg").is_file()
+    section = report.split("## Sensor faults", 1)[1]
+    assert line(section, "model", "none", "100 % [34, 100] (n=2)", "1.000")
+    assert line(section, "model", "drop:watch_left@0", "50 % [9, 91] (n=2)", "0.400")
+    # the file's short name keeps its faults, so the two conditions stay apart
+    assert line(section, "model:checkpoint.pt", "drop:watch_left@0", "0 % [0, 66] (n=2)")
+    assert line(section, "model:checkpoint.pt", "drop:watch_left@0").endswith("| 1 |")
+    assert "| model:checkpoint.pt|drop:watch_left@0 |" in report  # the success table's column
+
+
+def test_a_study_without_faults_has_no_fault_section(tmp_path):
+    report = write_report(table(), tmp_path).read_text()
+    assert "## Sensor faults" not in report and not (tmp_path / "faults.png").exists()
