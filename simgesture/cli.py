@@ -383,6 +383,8 @@ def _timing_limit(key: str) -> Callable[[str], float]:
 
 
 def _experiment_spec(args: argparse.Namespace, modalities: str | None = None):
+    import dataclasses
+
     from simgesture.recognition.config import named_config
     from simgesture.recognition.enrolment import MIN_TRIALS
     from simgesture.recognition.experiment import ExperimentSpec
@@ -393,6 +395,13 @@ def _experiment_spec(args: argparse.Namespace, modalities: str | None = None):
         config = named_config(args.config, args.fusion, args.null_class)
     except ValueError as error:
         raise ValueError(f"--config {args.config}: {error}") from None
+    if args.device_dropout is not None:
+        if args.config == "baseline":
+            raise ValueError("--device-dropout: the baseline has no training mask to drop from")
+        try:
+            config = dataclasses.replace(config, device_dropout=args.device_dropout)
+        except ValueError as error:
+            raise ValueError(f"--device-dropout: {error}") from None
     enrol = getattr(args, "enrol", 0)
     if enrol and enrol < MIN_TRIALS:
         raise ValueError(
@@ -666,6 +675,15 @@ def _add_experiment_arguments(parser: argparse.ArgumentParser) -> None:
         default=None,
         help="deep configs: one more output, Null, trained on the windows of "
         "no gesture (default: on for compact, off for paper, the study's)",
+    )
+    parser.add_argument(
+        "--device-dropout",
+        type=float,
+        default=None,
+        metavar="P",
+        help="deep configs: in training, hide each device (a watch's streams, a glove) "
+        "with chance P per window, so the model learns to decide without it "
+        "(default: the config's, 0)",
     )
     parser.add_argument("--window", type=float, default=3.0, help="window length, s")
     parser.add_argument("--step", type=float, default=1.0, help="window step, s")

@@ -35,6 +35,10 @@ class ModelConfig:
     fusion: str = "llr"  # "llr": summed log-likelihood ratios; "attention": across modalities
     attention_width: int = 0  # query/key size of attention fusion; 0 means width
     modality_dropout: float = 0.15  # training only: chance each modality is hidden per window
+    # Training only: chance each device (a watch's three streams, a glove) is hidden per
+    # window, so that a model also learns to decide when a whole device is lost; hiding
+    # slots one by one rarely hides all of a watch's.
+    device_dropout: float = 0.0
     # One more output beside the gestures, trained on the windows of no gesture: the model's
     # own Null hypothesis, so rejection need not be read from the gestures' margins alone.
     null_class: bool = False
@@ -48,6 +52,8 @@ class ModelConfig:
             raise ValueError("width must be positive and kernel odd")
         if not 0.0 <= self.modality_dropout < 1.0:
             raise ValueError("modality_dropout must be in [0, 1)")
+        if not 0.0 <= self.device_dropout < 1.0:
+            raise ValueError("device_dropout must be in [0, 1)")
 
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)

@@ -117,6 +117,11 @@ def describe(path: str | Path) -> str:
         f"{info.get('fold', '?')}, best epoch {info.get('best_epoch', '?')}, validation macro "
         f"F1 {info.get('validation_f1', float('nan')):.3f}",
     ]
+    if "modality_dropout" in config:
+        lines.append(
+            f"training masks: each stream hidden {config['modality_dropout']:g}, each device "
+            f"{config.get('device_dropout', 0.0):g} of windows"
+        )
     provenance = info.get("provenance")
     if not provenance:
         lines.append("provenance: not recorded (a checkpoint trained before they recorded it)")

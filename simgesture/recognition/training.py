@@ -23,7 +23,7 @@ from simgesture.recognition.checkpoint import Recognizer
 from simgesture.recognition.metrics import macro_scores
 from simgesture.recognition.model import GestureRecognizer
 from simgesture.recognition.windows import GESTURE, NULL, Windows
-from simgesture.streams.types import modality_of
+from simgesture.streams.types import device_of, modality_of
 
 SCHEDULES = ("fast", "paper")
 
@@ -176,6 +176,31 @@ def _scheduler(
     )
 
 
+def training_mask(
+    rows: int,
+    devices: list[str],
+    modality_dropout: float,
+    device_dropout: float,
+    generator: torch.Generator,
+) -> torch.Tensor:
+    """Which streams each training window shows (rows x streams, bool): each stream hidden
+    with chance ``modality_dropout``, each device (all of its streams) with chance
+    ``device_dropout``, and never every stream of a window."""
+    present = torch.rand(rows, len(devices), generator=generator) >= modality_dropout
+    forced = torch.randint(len(devices), (rows,), generator=generator)
+    if device_dropout == 0.0:
+        # As every model before device dropout was trained: one random stream always shown.
+        present[torch.arange(rows), forced] = True
+        return present
+    names = sorted(set(devices))
+    kept = torch.rand(rows, len(names), generator=generator) >= device_dropout
+    present &= kept[:, torch.tensor([names.index(d) for d in devices])]
+    # Forced only where nothing is left, so a hidden device stays hidden at its chance.
+    empty = ~present.any(dim=1)
+    present[torch.arange(rows)[empty], forced[empty]] = True
+    return present
+
+
 def fit(
     recognizer: Recognizer,
     train: Windows,
@@ -215,6 +240,8 @@ def fit(
     )
     generator = torch.Generator().manual_seed(settings.seed)
     dropout = recognizer.config.modality_dropout
+    device_dropout = recognizer.config.device_dropout
+    devices = [device_of(sid) for sid in recognizer.stream_ids]
     gloves = [
         i for i, sid in enumerate(recognizer.stream_ids) if modality_of(sid) == CAPACITANCE_MODALITY
     ]
@@ -226,13 +253,7 @@ def fit(
         total = 0.0
         for start in range(0, len(order), settings.batch_size):
             index = order[start : start + settings.batch_size]
-            present = torch.rand(len(index), len(x_train), generator=generator) >= dropout
-            present[
-                torch.arange(len(index)),
-                torch.randint(  # never hide every modality
-                    len(x_train), (len(index),), generator=generator
-                ),
-            ] = True
+            present = training_mask(len(index), devices, dropout, device_dropout, generator)
             present = present.float().to(device)
             batch = glove_fit_jitter(
                 [x[index] for x in x_train], gloves, settings.glove_fit_jitter, generator

@@ -94,6 +94,26 @@ def test_a_trained_checkpoint_records_its_provenance_and_info_prints_it(
     assert commit is None or f"at {commit[:10]}" in card  # None: installed from a wheel
 
 
+def test_device_dropout_is_kept_in_the_checkpoint_and_refused_where_it_cannot_apply(
+    data_root, tmp_path, capsys
+):
+    out = tmp_path / "run"
+    argv = ["train", str(data_root), "--test", "P03", "--epochs", "1", "--window", "1.0"]
+    argv += ["--step", "0.5", "--floor", "off", "--device-dropout", "0.3", "--out", str(out)]
+    assert main(argv) == 0
+    checkpoint = out / "folds" / "test_P03" / "checkpoint.pt"
+    assert Recognizer.load(checkpoint).config.device_dropout == 0.3
+    capsys.readouterr()
+    assert main(["info", str(checkpoint)]) == 0
+    assert "each device 0.3 of windows" in capsys.readouterr().out
+    elsewhere = tmp_path / "refused"
+    line = refused(capsys, [*argv[:-4], "--device-dropout", "1.0", "--out", str(elsewhere)])
+    assert line.endswith("--device-dropout: device_dropout must be in [0, 1)")
+    line = refused(capsys, [*argv[:-1], str(elsewhere), "--config", "baseline"])
+    assert "--device-dropout: the baseline has no training mask" in line
+    assert not elsewhere.exists()
+
+
 def test_synth_records_how_it_made_the_data(tmp_path):
     from simgesture.streams.recorded import read_manifest
 
