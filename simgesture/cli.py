@@ -217,13 +217,7 @@ def _run(args: argparse.Namespace) -> int:
 
 def _sensors(args: argparse.Namespace) -> int:
     from simgesture.recognition.checkpoint import Recognizer
-    from simgesture.recognition.device_subsets import (
-        INFO_KEY,
-        MIN_SUBSET_ACCURACY,
-        POINTS_KEY,
-        subset_info,
-        subset_operating_points,
-    )
+    from simgesture.recognition.device_subsets import INFO_KEY, MIN_SUBSET_ACCURACY, subset_info
     from simgesture.recognition.experiment import dataset_windows, select_participants
     from simgesture.recognition.windows import Windows
 
@@ -244,14 +238,6 @@ def _sensors(args: argparse.Namespace) -> int:
         lambda subset, accuracy: print(
             f"{accuracy:8.3f}  {'yes' if accuracy >= MIN_SUBSET_ACCURACY else 'no':6s}  {subset}"
         ),
-    )
-    print(f"operating points of each subset that lacks one device, on {who}:")
-    info[POINTS_KEY] = subset_operating_points(
-        recognizer,
-        dataset.sessions,
-        dataset.manifest,
-        info["accuracy"],
-        lambda subset, recall: print(f"  {subset}: validation recall {recall:.3f}"),
     )
     if args.write:
         recognizer.info = {**recognizer.info, INFO_KEY: info}

@@ -28,7 +28,6 @@ from simgesture.missions.recognizers import (
     RecognizerChoice,
     decision_settings,
     make_backend,
-    subset_decision_settings,
 )
 from simgesture.missions.scenario import Scenario
 from simgesture.missions.scenario_checks import control_steps
@@ -86,7 +85,6 @@ class Episode:
             backend,
             decision_settings(r, backend, options.rule),
             tuple(s for d in devices for s in d.stream_ids),
-            subset_decision_settings(r, backend, options.rule),
         )
         streams = getattr(getattr(backend, "recognizer", None), "stream_ids", ())
         self.understanding = UnderstandingMonitor(tuple(streams))

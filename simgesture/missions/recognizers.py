@@ -271,35 +271,13 @@ def decision_settings(spec: RecognizerSpec, backend, rule: str | None = None) ->
     if not own or not isinstance(backend, ModelBackend):
         return settings
     classes = backend.recognizer.classes
-    return _in_vocabulary_order(loop_settings(backend.recognizer.info, classes, settings), classes)
-
-
-def subset_decision_settings(
-    spec: RecognizerSpec, backend, rule: str | None = None
-) -> dict[str, DecisionSettings]:
-    """Device subset name -> the thresholds to decide by while only that subset is left: the
-    checkpoint's own operating points for it (``operating_points.subset_loop_settings``),
-    where the scenario asks for the model's own margins and the checkpoint has them."""
-    from simgesture.recognition.online import ModelBackend
-    from simgesture.recognition.operating_points import subset_loop_settings
-
-    if spec.min_margin >= 0 or not isinstance(backend, ModelBackend):
-        return {}
-    classes = backend.recognizer.classes
-    chosen = subset_loop_settings(
-        backend.recognizer.info, classes, decision_settings(spec, None, rule)
-    )
-    return {name: _in_vocabulary_order(s, classes) for name, s in chosen.items()}
-
-
-def _in_vocabulary_order(settings: DecisionSettings, classes) -> DecisionSettings:
-    """``settings`` with per-class margins in the recogniser's order (``classes``) put in the
-    vocabulary's, the order the backend's verdicts come in."""
+    chosen = loop_settings(backend.recognizer.info, classes, settings)
+    # per class in the recogniser's order; the backend's verdicts come in the vocabulary's
     order = vocabulary_order(classes)
     return replace(
-        settings,
-        class_margins=_reordered(settings.class_margins, order),
-        null_margins=_reordered(settings.null_margins, order),
+        chosen,
+        class_margins=_reordered(chosen.class_margins, order),
+        null_margins=_reordered(chosen.null_margins, order),
     )
 
 

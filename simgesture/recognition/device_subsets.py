@@ -6,24 +6,21 @@ gesture windows with only that subset present is measured on held-out people (``
 it on the validation participants; ``simgesture sensors`` on any people) and kept in the
 checkpoint's ``info["device_subsets"]`` with what it was measured on.
 A subset is *usable* when that accuracy reaches ``MIN_SUBSET_ACCURACY``: below it, decisions
-would be mostly wrong, and the vehicle is better held (``teleop.commander``). A usable subset
-that lacks one device also gets operating points of its own (``POINTS_KEY``), which a
-mission decides by while it is what is left.
+would be mostly wrong, and the vehicle is better held (``teleop.commander``).
 """
 
 from __future__ import annotations
 
 import itertools
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable
 from typing import Any
 
 import numpy as np
 
 from simgesture.recognition.windows import GESTURE, Windows
-from simgesture.streams.types import Manifest, Session, device_of
+from simgesture.streams.types import device_of
 
 INFO_KEY = "device_subsets"
-POINTS_KEY = "operating_points"  # under INFO_KEY: subset name -> its own operating points
 MIN_SUBSET_ACCURACY = 0.5  # gesture-window accuracy a subset needs to be decided from
 
 
@@ -63,60 +60,17 @@ def measure_subsets(
     return figures
 
 
-def one_device_lost(devices: Sequence[str]) -> list[tuple[str, ...]]:
-    """Every subset of ``devices`` that lacks exactly one of them."""
-    return [tuple(d for d in devices if d != lost) for lost in devices] if len(devices) > 1 else []
-
-
-def subset_operating_points(
-    recognizer,
-    sessions: Sequence[Session],
-    manifest: Manifest,
-    accuracy: dict[str, float],
-    progress: Callable[[str, float], None] | None = None,
-) -> dict[str, dict[str, Any]]:
-    """Subset name -> agreement-rule operating points (as a checkpoint's ``info`` keeps them)
-    chosen on ``sessions`` for deciding from that subset alone, for each usable subset that
-    lacks one device. Its windows are scored from fewer streams, so the margins chosen with
-    every device reject most of its gestures; ``progress(subset, recall)`` after each."""
-    from simgesture.recognition.operating_points import (
-        calibration_settings,
-        points_key,
-        recalibrate,
-    )
-
-    settings = calibration_settings(
-        recognizer.info, recognizer.classes, "agreement", recognizer.has_null
-    )
-    chosen = {}
-    for subset in one_device_lost(devices_of(recognizer.stream_ids)):
-        name = subset_name(subset)
-        if accuracy.get(name, 0.0) < MIN_SUBSET_ACCURACY:
-            continue
-        streams = [s for s in recognizer.stream_ids if device_of(s) in subset]
-        points = recalibrate(recognizer, sessions, manifest, settings, streams=streams)
-        chosen[name] = {points_key("agreement"): points.to_info()}
-        if progress is not None:
-            progress(name, points.recall)
-    return chosen
-
-
 def subset_info(
     recognizer,
     windows: Windows,
     classes: list[str],
     measured_on: str,
     progress: Callable[[str, float], None] | None = None,
-    sessions: tuple[Sequence[Session], Manifest] | None = None,
 ) -> dict[str, Any]:
-    """What a checkpoint keeps under ``INFO_KEY``: the accuracies, what they were measured
-    on and, given the ``sessions`` of those windows (with their manifest), the operating
-    points of each subset that lacks one device."""
+    """What a checkpoint keeps under ``INFO_KEY``: the accuracies and what they were
+    measured on."""
     accuracy = measure_subsets(recognizer, windows, classes, progress)
-    info: dict[str, Any] = {"measured_on": measured_on, "accuracy": accuracy}
-    if sessions is not None:
-        info[POINTS_KEY] = subset_operating_points(recognizer, *sessions, accuracy)
-    return info
+    return {"measured_on": measured_on, "accuracy": accuracy}
 
 
 def is_usable(info: dict, devices: Iterable[str]) -> tuple[bool, str]:

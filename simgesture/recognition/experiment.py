@@ -339,7 +339,6 @@ def run_experiment(
                 validation,
                 classes,
                 "validation: " + ",".join(sorted({s.participant for s in validation_sessions})),
-                sessions=(validation_sessions, manifest),
             ),
         }
         recognizer.save(fold_dir / "checkpoint.pt")

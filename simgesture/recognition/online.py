@@ -14,7 +14,7 @@ consecutive windows).
 from __future__ import annotations
 
 import csv
-from collections.abc import Callable, Mapping
+from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -29,7 +29,7 @@ from simgesture.recognition.decision import (
     softmax,
     with_null_column,
 )
-from simgesture.recognition.device_subsets import devices_of, is_usable, subset_name
+from simgesture.recognition.device_subsets import devices_of, is_usable
 from simgesture.recognition.evidence import EvidenceRule
 from simgesture.recognition.liveness import (
     STALE_AFTER_S,
@@ -300,23 +300,16 @@ class OnlineRecognizer:
     a stream gone stale, and decides from the live streams with a full window, when the
     backend says they are enough (``sensing``). While they are not, nothing is decided, and
     the rule starts afresh when sensing returns: evidence from before a loss is not carried
-    over it. ``changes`` are the streams' changes of state at the last hop.
-
-    ``subset_settings`` (device subset name -> settings) are the thresholds to decide by while
-    only that subset is left; ``settings`` otherwise. The rule starts afresh whenever the
-    thresholds it decides by change with the subset."""
+    over it. ``changes`` are the streams' changes of state at the last hop."""
 
     def __init__(
         self,
         backend: SensorlessBackend | ModelBackend,
         settings: DecisionSettings = DecisionSettings(),
         stream_ids: tuple[str, ...] = (),
-        subset_settings: Mapping[str, DecisionSettings] | None = None,
     ) -> None:
         self.backend = backend
         self.settings = settings
-        self.subset_settings = dict(subset_settings or {})
-        self.active_settings = settings  # what the rule decides by now
         self.rule = decision_rule(settings)
         self.hop_s = settings.hop_s
         streams = getattr(backend, "stream_ids", stream_ids)
@@ -337,16 +330,12 @@ class OnlineRecognizer:
                 self.backend.forget(change.stream_id)
         self.backend.ingest(chunks)
         used = self.backend.ready(self.liveness.live())
-        devices = devices_of(used)
         # watching no stream (a sensorless backend given none), there is nothing to lose
-        usable, reason = self.backend.usable(devices) if self.liveness.states else (True, "")
-        settings = (
-            self.subset_settings.get(subset_name(devices), self.settings)
-            if usable
-            else self.active_settings
+        usable, reason = (
+            self.backend.usable(devices_of(used)) if self.liveness.states else (True, "")
         )
-        if (self.sensing.usable and not usable) or settings is not self.active_settings:
-            self.rule, self.active_settings = decision_rule(settings), settings
+        if self.sensing.usable and not usable:
+            self.rule = decision_rule(self.settings)
         self.sensing = Sensing(usable, used, reason)
         self.ever_usable |= usable
         if not usable:

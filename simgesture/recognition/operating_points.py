@@ -39,8 +39,6 @@ from simgesture.recognition.decision import (
     leads,
     with_null_column,
 )
-from simgesture.recognition.device_subsets import INFO_KEY as SUBSETS_KEY
-from simgesture.recognition.device_subsets import POINTS_KEY as SUBSET_POINTS_KEY
 from simgesture.recognition.evidence import unreset
 from simgesture.recognition.replay import (
     HopScores,
@@ -224,19 +222,6 @@ def loop_settings(
         )
     class_margins, floor = null_margins(info, classes, settings.min_margin)
     return replace(settings, min_margin=floor, class_margins=class_margins)
-
-
-def subset_loop_settings(
-    info: dict[str, Any], classes: Sequence[str], settings: DecisionSettings
-) -> dict[str, DecisionSettings]:
-    """Device subset name -> ``loop_settings`` from that subset's own operating points for
-    ``settings.rule``, for each subset a checkpoint has them for (``device_subsets``)."""
-    chosen = (info.get(SUBSETS_KEY) or {}).get(SUBSET_POINTS_KEY) or {}
-    return {
-        name: loop_settings(points, classes, settings)
-        for name, points in chosen.items()
-        if points.get(points_key(settings.rule))
-    }
 
 
 def _leads(hops: HopScores, settings: DecisionSettings) -> tuple[np.ndarray, np.ndarray]:
@@ -437,15 +422,13 @@ def recalibrate(
     manifest: Manifest,
     settings: DecisionSettings | None = None,
     targets: Targets | None = None,
-    streams: Sequence[str] | None = None,
 ) -> OperatingPoints:
     """Operating points of ``recognizer`` chosen on ``sessions``, starting from (and falling
-    back to) the margins the loop uses today; for deciding from ``streams`` alone when
-    given."""
+    back to) the margins the loop uses today."""
     settings = settings or DecisionSettings()
     if not sessions:
         raise ValueError("operating points need at least one validation session")
-    hops = [hop_scores(recognizer, s, manifest, settings.hop_s, streams) for s in sessions]
+    hops = [hop_scores(recognizer, s, manifest, settings.hop_s) for s in sessions]
     return select_operating_points(
         hops, recognizer.classes, settings, targets, current_margins(recognizer, settings)
     )

@@ -52,11 +52,9 @@ def hop_scores(
     session: Session,
     manifest: Manifest,
     hop_s: float = DecisionSettings.hop_s,
-    streams: Sequence[str] | None = None,
 ) -> HopScores:
     """The recogniser's scores for the window ending at every multiple of ``hop_s`` at which
-    every stream has a full window, classified in batches; from ``streams`` alone when given
-    (the others absent, as when their devices are lost)."""
+    every stream has a full window, classified in batches."""
     missing = [s for s in recognizer.stream_ids if s not in session.streams]
     if missing:
         raise ValueError(
@@ -69,8 +67,7 @@ def hop_scores(
         recognizer.stream_ids,
         WindowSettings(length, hop_s, recognizer.window.threshold),
     )
-    given = windows.inputs if streams is None else {s: windows.inputs[s] for s in streams}
-    output = recognizer.classify(given)
+    output = recognizer.classify(windows.inputs)
     scores = output.scores.numpy().astype(float)
     null = None if output.null is None else output.null.numpy().astype(float)
     times = windows.starts + length

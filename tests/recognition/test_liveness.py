@@ -4,17 +4,9 @@ import numpy as np
 import pytest
 
 from simgesture.missions.recognizers import BUNDLED_MODEL, load_recognizer
-from simgesture.recognition.decision import DecisionSettings
-from simgesture.recognition.device_subsets import (
-    INFO_KEY,
-    is_usable,
-    one_device_lost,
-    subset_name,
-    subset_operating_points,
-)
+from simgesture.recognition.device_subsets import INFO_KEY, is_usable, subset_name
 from simgesture.recognition.liveness import STALE_AFTER_S, Liveness, StreamLiveness
 from simgesture.recognition.online import ModelBackend, OnlineRecognizer, StreamBuffer
-from simgesture.recognition.operating_points import subset_loop_settings
 from simgesture.streams.devices import standard_devices
 from simgesture.streams.faults import FaultSet
 from simgesture.streams.live import SyntheticSource
@@ -69,22 +61,20 @@ def bundled():
     return load_recognizer(BUNDLED_MODEL.file)
 
 
-def drive(recognizer, faults, until, seed=5, subset_settings=None):
+def drive(recognizer, faults, until, seed=5):
     """An online recogniser fed by a synthetic operator through ``faults``; per hop (t,
-    decision, the streams used, whether they are usable, the thresholds decided by)."""
+    decision, the streams used)."""
     style = make_participant(seed, 1001)
     source = SyntheticSource(style, make_session(style, 0, 0, seed, DEVICES))
     for i, gesture in enumerate([Gesture.STRAIGHT, Gesture.LEFT, Gesture.STOP] * 4):
         source.perform(gesture, at=1.0 + 5.0 * i)
-    online = OnlineRecognizer(ModelBackend(recognizer), subset_settings=subset_settings)
+    online = OnlineRecognizer(ModelBackend(recognizer))
     injector = FaultSet.parse(faults).injector(0)
-    hops, thresholds = [], []
+    hops = []
     for step in range(1, round(until / HOP) + 1):
         t = step * HOP
         decision = online.update(t, injector.apply(source.read(t)))
         hops.append((t, decision, online.sensing.used, online.sensing.usable))
-        thresholds.append(online.active_settings)
-    online.thresholds = dict(zip((h[0] for h in hops), thresholds, strict=True))
     return hops, online
 
 
@@ -134,35 +124,3 @@ def test_usable_subsets_follow_the_checkpoint_s_measured_figures():
     assert is_usable(info, ("b", "a"))[0] and subset_name(("b", "a")) == "a+b"
     assert is_usable(info, ()) == (False, "no sensor stream is live")
     assert is_usable({}, ("b",)) == (True, "")  # never measured: any device will do
-
-
-def test_a_device_lost_switches_to_the_thresholds_chosen_for_what_is_left(bundled):
-    without_left = subset_name(("watch_right", "glove_left", "glove_right"))
-    strict = DecisionSettings(min_probability=1.01)  # a threshold nothing passes
-    hops, online = drive(
-        bundled, "drop:watch_left@8+4", 20.0, subset_settings={without_left: strict}
-    )
-    assert online.thresholds[7.75] is online.settings
-    assert online.thresholds[8.0 + STALE_AFTER_S] is strict  # from the hop it is noticed stale
-    back = 12.0 + bundled.window.length_s + HOP  # back, with a full window
-    assert online.thresholds[back] is online.settings
-    under_strict = [d for t, d, _, _ in hops if online.thresholds[t] is strict]
-    assert under_strict and all(d.gesture is None for d in under_strict)
-    assert any(d.gesture is not None for t, d, _, _ in hops if t >= back)
-
-
-def test_subset_thresholds_come_from_the_checkpoint_s_own_operating_points():
-    classes = ("Up", "Down")
-    points = {"classes": {c: {"margin": m} for c, m in zip(classes, (1.5, 4.0), strict=True)}}
-    info = {INFO_KEY: {"operating_points": {"a": {"operating_points": points}}}}
-    chosen = subset_loop_settings(info, classes, DecisionSettings())
-    assert set(chosen) == {"a"} and chosen["a"].class_margins == (1.5, 4.0)
-    assert subset_loop_settings(info, classes, DecisionSettings(rule="evidence")) == {}
-    assert subset_loop_settings({}, classes, DecisionSettings()) == {}
-
-
-def test_only_usable_subsets_that_lack_one_device_get_operating_points(bundled):
-    assert one_device_lost(("a", "b", "c")) == [("b", "c"), ("a", "c"), ("a", "b")]
-    assert one_device_lost(("a",)) == []  # losing the one device leaves nothing to decide from
-    # every subset too weak: nothing is chosen (and no session is read)
-    assert subset_operating_points(bundled, [], None, {}) == {}

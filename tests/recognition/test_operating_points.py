@@ -3,11 +3,9 @@
 import numpy as np
 import pytest
 
-from simgesture.missions.recognizers import decision_settings, subset_decision_settings
+from simgesture.missions.recognizers import decision_settings
 from simgesture.missions.scenario import RecognizerSpec
 from simgesture.recognition.checkpoint import Recognizer
-from simgesture.recognition.device_subsets import INFO_KEY as SUBSETS_KEY
-from simgesture.recognition.device_subsets import POINTS_KEY
 from simgesture.recognition.online import DecisionSettings, ModelBackend
 from simgesture.recognition.operating_points import (
     Targets,
@@ -187,29 +185,6 @@ def test_operating_points_round_trip_through_a_checkpoint_into_the_loop(tmp_path
     del loaded.info["operating_points"]  # an older checkpoint: the Null calibration
     older = decision_settings(RecognizerSpec(), ModelBackend(loaded))
     assert older.class_margins == (9.0,) * len(classes) and older.min_margin == 2.0
-
-
-def test_a_subset_s_own_operating_points_reach_the_loop_beside_the_full_set_s(tmp_path):
-    recognizer = make_recognizer(CLASS_NAMES)
-    classes = recognizer.classes
-    hops = [padded(session([(0, 10.0, 13.0, 5.0)], [], length_s=60.0), len(classes))]
-    points = select_operating_points(hops, classes, RULE, fallback=[7.0] * len(classes))
-    recognizer.info = {
-        "rejection_margins": dict.fromkeys(classes, 9.0),
-        SUBSETS_KEY: {
-            "measured_on": "x",
-            "accuracy": {},
-            POINTS_KEY: {"watch_right": {"operating_points": points.to_info()}},
-        },
-    }
-    loaded = Recognizer.load(recognizer.save(tmp_path / "checkpoint.pt"))
-    backend = ModelBackend(loaded)
-    chosen = subset_decision_settings(RecognizerSpec(), backend)
-    assert set(chosen) == {"watch_right"}
-    assert chosen["watch_right"].class_margins == points.margins
-    assert decision_settings(RecognizerSpec(), backend).class_margins == (9.0,) * len(classes)
-    # a scenario that fixes its own margin uses it whatever is left
-    assert subset_decision_settings(RecognizerSpec(min_margin=3.0), backend) == {}
 
 
 def padded(hops, classes):
