@@ -7,8 +7,9 @@ import re
 import numpy as np
 import pytest
 
-from simgesture.cli import build_parser, main
-from simgesture.recognition.online import ConfusionBackend
+from simgesture.cli import main
+from simgesture.cli.main import build_parser
+from simgesture.recognition.decisions.online import ConfusionBackend
 from simgesture.vocabulary import GESTURES
 
 

@@ -30,8 +30,8 @@ def _stop(dataset, *args, **kwargs):
 
 @pytest.fixture(autouse=True)
 def stub_experiments(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr("simgesture.recognition.experiment.run_experiment", _stop)
-    monkeypatch.setattr("simgesture.recognition.ablation.run_ablation", _stop)
+    monkeypatch.setattr("simgesture.recognition.training.experiment.run_experiment", _stop)
+    monkeypatch.setattr("simgesture.recognition.training.ablation.run_ablation", _stop)
 
 
 def read_by(command: str, root: Path, *flags: str) -> list[str]:
@@ -129,4 +129,8 @@ def test_bad_flag_values_are_usage_errors(
     with pytest.raises(SystemExit) as exit_:
         main(["ablate", str(tmp_path), "--out", str(tmp_path / "out"), flag, value])
     assert exit_.value.code == 2
-    assert capsys.readouterr().err.splitlines()[-1].endswith(f"error: argument {flag}: {problem}")
+    (line,) = capsys.readouterr().err.splitlines()  # a usage error is one line
+    assert (
+        line
+        == f"simgesture ablate: error: argument {flag}: {problem} (see simgesture ablate --help)"
+    )

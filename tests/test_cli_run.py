@@ -8,7 +8,8 @@ from pathlib import Path
 
 import numpy as np
 
-from simgesture.cli import RunProgress, main
+from simgesture.cli import main
+from simgesture.cli.missions import RunProgress
 from simgesture.jsonio import dumps, finite, write_json
 
 SHORT = Path(__file__).parent / "study" / "short_quadrotor.toml"

@@ -15,7 +15,7 @@ import torch
 from simgesture.atomic import OutputError, atomic_path, write_text
 from simgesture.cli import main
 from simgesture.outputs import OWNER_FILE, claim, folder_lock
-from simgesture.recognition.checkpoint import Recognizer
+from simgesture.recognition.model.checkpoint import Recognizer
 from tests.recognition.test_model import make_recognizer
 
 SHORT = Path(__file__).parent / "study" / "short_quadrotor.toml"

@@ -16,7 +16,7 @@ import time
 from simgesture.benchmarks import positive_int
 from simgesture.missions.enrolment import enrol_operator
 from simgesture.missions.recognizers import BUNDLED_MODEL, load_recognizer
-from simgesture.recognition.threads import use_mission_threads
+from simgesture.recognition.deploy.threads import use_mission_threads
 from simgesture.streams.devices import standard_devices
 from simgesture.streams.live import SyntheticSource
 from simgesture.streams.participants import make_participant, make_session

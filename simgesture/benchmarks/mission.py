@@ -18,7 +18,7 @@ from simgesture.missions.episode import Episode
 from simgesture.missions.options import RunOptions
 from simgesture.missions.scenario import load_scenario
 from simgesture.paths import scenario_path
-from simgesture.recognition.threads import use_mission_threads
+from simgesture.recognition.deploy.threads import use_mission_threads
 
 
 def run_case(

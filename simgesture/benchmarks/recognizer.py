@@ -48,10 +48,10 @@ import torch.nn.functional as F
 from torch.utils.flop_counter import FlopCounterMode
 
 from simgesture.benchmarks import positive_int, positive_number
-from simgesture.recognition.config import BASELINE, FUSIONS, NAMED_CONFIGS, named_config
-from simgesture.recognition.encoders import StreamShape
-from simgesture.recognition.model import GestureRecognizer
-from simgesture.recognition.threads import torch_threads
+from simgesture.recognition.deploy.threads import torch_threads
+from simgesture.recognition.model.config import BASELINE, FUSIONS, NAMED_CONFIGS, named_config
+from simgesture.recognition.model.encoders import StreamShape
+from simgesture.recognition.model.network import GestureRecognizer
 
 CLASSES = 20
 BATCH = 32  # training batch size, as TrainSettings
@@ -135,11 +135,11 @@ def onnx_runner(
         import onnxruntime  # noqa: F401  (only its presence is checked here)
     except ImportError:
         return None
-    from simgesture.recognition.checkpoint import Recognizer
-    from simgesture.recognition.deployed import OnnxRecognizer
-    from simgesture.recognition.export import export_onnx
-    from simgesture.recognition.normalisation import Standardiser
-    from simgesture.recognition.windows import WindowSettings
+    from simgesture.recognition.data.normalisation import Standardiser
+    from simgesture.recognition.data.windows import WindowSettings
+    from simgesture.recognition.deploy.export import export_onnx
+    from simgesture.recognition.deploy.runtime import OnnxRecognizer
+    from simgesture.recognition.model.checkpoint import Recognizer
 
     ids = [s.stream_id for s in model.streams]
     identity = Standardiser(

@@ -14,12 +14,12 @@ from dataclasses import dataclass
 
 import torch
 
-from simgesture.recognition.checkpoint import Recognizer
-from simgesture.recognition.config import named_config
-from simgesture.recognition.normalisation import Standardiser
-from simgesture.recognition.splits import lopo_folds
-from simgesture.recognition.training import SCHEDULES, EpochReport, TrainSettings, fit
-from simgesture.recognition.windows import GESTURE, Windows, WindowSettings, session_windows
+from simgesture.recognition.data.normalisation import Standardiser
+from simgesture.recognition.data.splits import lopo_folds
+from simgesture.recognition.data.windows import GESTURE, Windows, WindowSettings, session_windows
+from simgesture.recognition.model.checkpoint import Recognizer
+from simgesture.recognition.model.config import named_config
+from simgesture.recognition.training.fit import SCHEDULES, EpochReport, TrainSettings, fit
 from simgesture.streams.devices import standard_manifest
 from simgesture.streams.participants import make_participant, make_session
 from simgesture.streams.synchronise import synchronise

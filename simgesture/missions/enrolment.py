@@ -12,10 +12,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from simgesture.recognition.checkpoint import Recognizer
-from simgesture.recognition.enrolment import Enrolment, enrol, enrolment_labels
-from simgesture.recognition.segments import session_segments
-from simgesture.recognition.windows import session_windows
+from simgesture.recognition.data.segments import session_segments
+from simgesture.recognition.data.windows import session_windows
+from simgesture.recognition.model.checkpoint import Recognizer
+from simgesture.recognition.training.enrolment import Enrolment, enrol, enrolment_labels
 from simgesture.streams.devices import standard_manifest
 from simgesture.streams.live import SyntheticSource
 from simgesture.streams.types import Session, Stream

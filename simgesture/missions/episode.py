@@ -20,7 +20,8 @@ from simgesture.envs.quadrotor import QuadrotorEnv
 from simgesture.envs.rover import RoverEnv
 from simgesture.jsonio import write_json
 from simgesture.missions.enrolment import enrol_operator
-from simgesture.missions.operators import MissionView, ReactiveOperator, ScriptedOperator
+from simgesture.missions.mission_view import MissionView
+from simgesture.missions.operators import ReactiveOperator, ScriptedOperator
 from simgesture.missions.options import DEFAULT_OPTIONS, RunOptions
 from simgesture.missions.progress import MissionProgress, route_of
 from simgesture.missions.recognizers import (
@@ -40,9 +41,9 @@ from simgesture.missions.scoring import (
 )
 from simgesture.missions.sensing import SensingTally
 from simgesture.missions.understanding import UnderstandingMonitor
-from simgesture.recognition.checkpoint import Recognizer
-from simgesture.recognition.enrolment import Enrolment
-from simgesture.recognition.online import ModelBackend, OnlineRecognizer
+from simgesture.recognition.decisions.online import ModelBackend, OnlineRecognizer
+from simgesture.recognition.model.checkpoint import Recognizer
+from simgesture.recognition.training.enrolment import Enrolment
 from simgesture.streams.devices import standard_devices
 from simgesture.streams.live import SyntheticSource
 from simgesture.streams.participants import make_participant, make_session

@@ -16,18 +16,17 @@ from ``MissionView``, never from the recogniser.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-from simgesture.envs.modes import FlightMode, VehicleMode, mode_in
+from simgesture.envs.modes import FlightMode, mode_in
+from simgesture.missions.mission_view import MissionView
 from simgesture.missions.persistence import HAZARDS, Performance, persistence_for
 from simgesture.missions.scenario import Scenario
 from simgesture.rotation import wrap_angle
 from simgesture.vocabulary import COMMAND_TABLE, MOTIONS, Command, Gesture, Vehicle
 
 if TYPE_CHECKING:
-    from simgesture.envs.base import VehicleReadout
-    from simgesture.missions.progress import Target
+    pass
 
 ROVER_HALF_WIDTH = 0.2  # m, chassis half-length (the wider of its half-extents)
 ROVER_STOP_LATENCY_S = 2.0  # s from starting a Stop until it is decided and obeyed
@@ -35,54 +34,6 @@ ROVER_SETTLED_YAW_RATE = 0.05  # rad/s
 ROVER_FINE_HEADING = 0.25  # rad: the finest heading correction worth a turn gesture
 ROVER_CLEARANCE = 0.55  # m between an obstacle's edge and the rover's path: half its
 # length plus a margin for the turn-in-place steering
-
-
-@dataclass(frozen=True)
-class MissionView:
-    """What the operator sees."""
-
-    time: float
-    position: tuple[float, float, float]
-    yaw: float
-    speed: float  # horizontal, m/s
-    yaw_rate: float
-    mode: VehicleMode
-    armed: bool
-    target: tuple[float, float, float] | None  # next waypoint or photo target
-    target_radius: float
-    photo_pending: bool  # the target is a photo target not yet photographed
-    finished: bool  # every goal done
-    moving_command: str  # what the commander is doing ("hold", "forward", ...)
-    precise: bool = False  # the target must be stopped on (a landing pad), not passed through
-    speed_scale: float = 1.0
-
-    @classmethod
-    def of(
-        cls,
-        t: float,
-        vehicle: VehicleReadout,
-        target: Target | None,
-        moving_command: str,
-        speed_scale: float,
-    ) -> MissionView:
-        """What the operator sees at ``t``: the vehicle, where it should go next (None once
-        every goal is done) and what the commander is doing."""
-        return cls(
-            t,
-            vehicle.position,
-            vehicle.yaw,
-            vehicle.ground_speed,
-            vehicle.yaw_rate,
-            vehicle.mode,
-            vehicle.armed,
-            None if target is None else target.position,
-            0.0 if target is None else target.radius,
-            target is not None and target.photo,
-            target is None,
-            moving_command,
-            target is not None and target.precise,
-            speed_scale,
-        )
 
 
 class ScriptedOperator:

@@ -26,7 +26,7 @@ from simgesture.streams.motions import NORMAL, SIDE_CONVENTION_GESTURES, Emphasi
 from simgesture.vocabulary import COMMAND_TABLE, MOTIONS, Command, Gesture, Vehicle
 
 if TYPE_CHECKING:
-    from simgesture.missions.operators import MissionView
+    from simgesture.missions.mission_view import MissionView
 
 AMPLITUDE_CAP = 1.5  # the most an emphasised performance enlarges the usual one
 TEMPO_FLOOR = 0.7  # the slowest, as a fraction of the usual tempo

@@ -20,11 +20,10 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from simgesture.paths import asset_path
+from simgesture.recognition.decisions.rules import DecisionSettings
 from simgesture.vocabulary import GESTURES, Gesture, vocabulary_order
 
 if TYPE_CHECKING:
-    from simgesture.missions.scenario import RecognizerSpec
-    from simgesture.recognition.decision import DecisionSettings
     from simgesture.streams.live import SyntheticSource
 
 BUNDLED_CHECKPOINT = ("recognizer", "compact_llr.pt")
@@ -141,11 +140,11 @@ def load_recognizer(path: Path):
     """A checkpoint (or an exported ``.onnx`` model), loaded once per process (a worker
     running many missions shares it), and checked to fit the missions (``check_fits``)."""
     if path.suffix == ".onnx":
-        from simgesture.recognition.deployed import OnnxRecognizer
+        from simgesture.recognition.deploy.runtime import OnnxRecognizer
 
         recognizer = OnnxRecognizer.load(path)
     else:
-        from simgesture.recognition.checkpoint import Recognizer
+        from simgesture.recognition.model.checkpoint import Recognizer
 
         recognizer = Recognizer.load(path)
     check_fits(recognizer, path)
@@ -209,7 +208,7 @@ def fit_problems(recognizer) -> list[str]:
 
 def check_fits(recognizer, path: Path) -> None:
     """Refuse, in one line naming what differs, a recogniser that cannot decide a mission."""
-    from simgesture.recognition.checkpoint import CheckpointError
+    from simgesture.recognition.model.checkpoint import CheckpointError
 
     problems = fit_problems(recognizer)
     if problems:
@@ -228,7 +227,11 @@ def make_backend(choice: RecognizerChoice, intended, delay_s: float, rng: np.ran
     """The recogniser backend ``choice`` names (see the module docstring); a string must be
     parsed first (``RecognizerChoice.parse``)."""
     # Here, not at the top: checking a string (a scenario being loaded) needs no torch.
-    from simgesture.recognition.online import ConfusionBackend, ModelBackend, OracleBackend
+    from simgesture.recognition.decisions.online import (
+        ConfusionBackend,
+        ModelBackend,
+        OracleBackend,
+    )
 
     if not isinstance(choice, RecognizerChoice):
         raise TypeError(
@@ -252,9 +255,9 @@ def decision_settings(spec: RecognizerSpec, backend, rule: str | None = None) ->
     the loop, used as they are); for the agreement rule without them, its margins calibrated
     against Null, per class or one for all, with the rule's default margin as the floor (and
     the margin for every class without calibration)."""
-    from simgesture.recognition.decision import DecisionSettings
-    from simgesture.recognition.online import ModelBackend
-    from simgesture.recognition.operating_points import loop_settings
+    from simgesture.recognition.decisions.online import ModelBackend
+    from simgesture.recognition.decisions.operating_points import loop_settings
+    from simgesture.recognition.decisions.rules import DecisionSettings
 
     own = spec.min_margin < 0
     settings = DecisionSettings(
@@ -301,3 +304,23 @@ class Intended:
             if segment.end <= t:
                 return None
         return None
+
+
+@dataclass(frozen=True)
+class RecognizerSpec:
+    """The recogniser and its decision rule. The rule's defaults are ``DecisionSettings``' own,
+    except ``min_margin``'s: by default, the checkpoint's own margins."""
+
+    # model[:CKPT] | oracle | accuracy:P | confusion:FILE | swap:A>B[@P], as the file spells
+    # it; parsed (and its files checked) when the scenario is loaded
+    kind: RecognizerChoice = BUNDLED_MODEL
+    delay_s: float = 1.0  # oracle and confusion backends
+    hop_s: float = DecisionSettings.hop_s
+    min_probability: float = DecisionSettings.min_probability
+    min_margin: float = -1.0  # < 0: the checkpoint's own margins for the rule
+    agreement: tuple[int, int] = DecisionSettings.agreement  # agreement rule
+    refractory_s: float = DecisionSettings.refractory_s
+    rule: str = DecisionSettings.rule  # "agreement" (k of n windows) | "evidence" (accumulated)
+    # Evidence rule (a calibrated checkpoint brings its own):
+    half_life_s: float = DecisionSettings.half_life_s
+    evidence_cap: float = DecisionSettings.evidence_cap

@@ -60,7 +60,7 @@ def sensor_columns(modality: str, count: int) -> tuple[list[str], str | None]:
 def fusion_of(backend) -> str | None:
     """``"llr"``, ``"attention"``, another fusion, ``"none"`` (no model), or ``None`` where the
     model does not say (an exported graph: it may give either)."""
-    from simgesture.recognition.online import ModelBackend
+    from simgesture.recognition.decisions.online import ModelBackend
 
     if not isinstance(backend, ModelBackend):
         return "none"
@@ -83,7 +83,7 @@ class EpisodeRecording:
         """``backend``: the recogniser's backend: a model's streams are the ones recorded (the
         devices' otherwise), and its fusion says whether per-modality LLRs or attention
         weights come (neither from the oracle or a confusion model)."""
-        from simgesture.recognition.online import ModelBackend
+        from simgesture.recognition.decisions.online import ModelBackend
         from simgesture.viz.blueprint import Framing
         from simgesture.viz.recorder import MissionRecorder
 

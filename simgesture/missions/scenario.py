@@ -12,8 +12,8 @@ from typing import Any
 
 from simgesture.envs.world import StartPose, World
 from simgesture.missions import scenario_checks as checks
-from simgesture.missions.recognizers import BUNDLED_MODEL, RecognizerChoice
-from simgesture.recognition.decision import RULES, DecisionSettings
+from simgesture.missions.recognizers import RecognizerSpec
+from simgesture.recognition.decisions.rules import RULES
 from simgesture.streams.faults import NO_FAULTS, FaultSet
 from simgesture.teleop.commander import CommanderSettings, Policy
 from simgesture.vocabulary import Gesture, Vehicle
@@ -37,26 +37,6 @@ class OperatorSpec:
     participant_seed: int = 1000  # a style the bundled recogniser was not trained on
     reaction_time_s: float = 0.8
     script: tuple[ScriptedGesture, ...] = ()
-
-
-@dataclass(frozen=True)
-class RecognizerSpec:
-    """The recogniser and its decision rule. The rule's defaults are ``DecisionSettings``' own,
-    except ``min_margin``'s: by default, the checkpoint's own margins."""
-
-    # model[:CKPT] | oracle | accuracy:P | confusion:FILE | swap:A>B[@P], as the file spells
-    # it; parsed (and its files checked) when the scenario is loaded
-    kind: RecognizerChoice = BUNDLED_MODEL
-    delay_s: float = 1.0  # oracle and confusion backends
-    hop_s: float = DecisionSettings.hop_s
-    min_probability: float = DecisionSettings.min_probability
-    min_margin: float = -1.0  # < 0: the checkpoint's own margins for the rule
-    agreement: tuple[int, int] = DecisionSettings.agreement  # agreement rule
-    refractory_s: float = DecisionSettings.refractory_s
-    rule: str = DecisionSettings.rule  # "agreement" (k of n windows) | "evidence" (accumulated)
-    # Evidence rule (a calibrated checkpoint brings its own):
-    half_life_s: float = DecisionSettings.half_life_s
-    evidence_cap: float = DecisionSettings.evidence_cap
 
 
 @dataclass(frozen=True)

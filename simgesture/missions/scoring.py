@@ -12,8 +12,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from simgesture.recognition.crediting import CREDIT_S, credit, hop_grid, null_minutes
-from simgesture.recognition.decision import DecisionSettings
+from simgesture.recognition.decisions.crediting import CREDIT_S, credit, hop_grid, null_minutes
+from simgesture.recognition.decisions.rules import DecisionSettings
 from simgesture.streams.types import Segment
 from simgesture.vocabulary import NULL_LABEL, Gesture
 

@@ -6,9 +6,9 @@ from __future__ import annotations
 
 from typing import Any
 
-from simgesture.recognition.decision import Decision
-from simgesture.recognition.liveness import Liveness
-from simgesture.recognition.online import OnlineRecognizer
+from simgesture.recognition.decisions.liveness import Liveness
+from simgesture.recognition.decisions.online import OnlineRecognizer
+from simgesture.recognition.decisions.rules import Decision
 from simgesture.teleop.commander import Event
 
 SENSOR = "sensor"  # the log events' kind

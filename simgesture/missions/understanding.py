@@ -19,8 +19,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from simgesture.recognition.crediting import CREDIT_S
-from simgesture.recognition.decision import Decision
+from simgesture.recognition.decisions.crediting import CREDIT_S
+from simgesture.recognition.decisions.rules import Decision
 from simgesture.streams.types import Segment
 from simgesture.vocabulary import GESTURES, Gesture
 

@@ -1,1 +1,3 @@
-"""Recognition: windows and normalisation, the fused classifier, training, evaluation."""
+"""Recognition, in layers that import only downwards: ``data`` (windows, folds, metrics),
+``model`` (the fused classifier and its checkpoint), ``deploy`` (ONNX export and runtime),
+``decisions`` (online decision rules and the online recogniser) and ``training``."""

@@ -657,18 +657,25 @@ def read_dataset(
     *,
     rate_tolerance: float | None = None,
     skip_bad_sessions: bool = False,
+    sessions: Sequence[str] | None = None,
 ) -> Dataset:
-    """Read the manifest and every discovered session; ``progress(done, total, key)`` after each.
+    """Read the manifest and every discovered session (or only ``sessions``, keys such as
+    ``P01/S1``, in dataset order); ``progress(done, total, key)`` after each.
 
     ``max_gap_s`` and ``rate_tolerance`` override the manifest's timing limits. With
     ``skip_bad_sessions`` a session the reader rejects is left out and its error message kept in
     ``Dataset.skipped``; when that leaves none, the dataset is rejected."""
     manifest = read_manifest(root)
     keys = discover_sessions(root, manifest)
-    sessions, skipped = [], []
+    if sessions is not None:
+        unknown = sorted(set(sessions) - {f"{p}/{s}" for p, s in keys})
+        if unknown:
+            raise _fail(str(root), f"no session(s) {', '.join(unknown)} in the dataset")
+        keys = [(p, s) for p, s in keys if f"{p}/{s}" in sessions]
+    read, skipped = [], []
     for done, (participant, session) in enumerate(keys, start=1):
         try:
-            sessions.append(
+            read.append(
                 read_session(
                     root, manifest, participant, session, max_gap_s, rate_tolerance=rate_tolerance
                 )
@@ -679,11 +686,9 @@ def read_dataset(
             skipped.append(str(error))
         if progress is not None:
             progress(done, len(keys), f"{participant}/{session}")
-    if keys and not sessions:
+    if keys and not read:
         raise _fail(
             str(root),
             f"every session ({len(keys)}) was rejected and skipped; the first: {skipped[0]}",
         )
-    return Dataset(
-        manifest=manifest, sessions=tuple(sessions), root=str(root), skipped=tuple(skipped)
-    )
+    return Dataset(manifest=manifest, sessions=tuple(read), root=str(root), skipped=tuple(skipped))

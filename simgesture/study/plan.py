@@ -9,7 +9,7 @@ from pathlib import Path
 
 from simgesture.missions.recognizers import RecognizerChoice, RecognizerKind
 from simgesture.missions.scenario import load_scenario
-from simgesture.recognition.decision import RULES
+from simgesture.recognition.decisions.rules import RULES
 from simgesture.streams.faults import NO_FAULTS, FaultSet
 from simgesture.vocabulary import Gesture
 

@@ -18,7 +18,8 @@ from pathlib import Path
 
 from simgesture.atomic import save_figure, write_csv, write_text
 from simgesture.missions.recognizers import RecognizerChoice, RecognizerKind
-from simgesture.recognition.experiment import ExperimentSpec, run_experiment
+from simgesture.recognition.training.experiment import run_experiment
+from simgesture.recognition.training.spec import ExperimentSpec
 from simgesture.streams.types import Dataset
 from simgesture.study.plan import Condition, StudySpec
 from simgesture.study.report import success_rate

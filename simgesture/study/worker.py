@@ -33,7 +33,7 @@ class RunTask:
 def warm_up(conditions: tuple[Condition, ...]) -> None:
     """Pin torch to one thread (workers run side by side, and every backend must compute the
     same numbers) and load each model checkpoint once for all the runs of this process."""
-    from simgesture.recognition.threads import use_mission_threads
+    from simgesture.recognition.deploy.threads import use_mission_threads
 
     use_mission_threads()
     for condition in conditions:

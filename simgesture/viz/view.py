@@ -1,4 +1,4 @@
-"""``simgesture view FILE.rrd``: open a mission recording in the Rerun viewer.
+"""Opening a mission recording in the Rerun viewer (``simgesture view FILE.rrd``).
 
 Runs the ``rerun`` executable that ships with rerun-sdk (the viewer's version matches the SDK
 that wrote the file). ``--web`` serves the web viewer instead (works on a headless machine;
@@ -12,17 +12,15 @@ Exit status: 0 (or the viewer's own), 1 when no display is available for the nat
 
 from __future__ import annotations
 
-import argparse
 import importlib.util
 import os
-import shlex
 import shutil
 import socket
 import subprocess
 import sys
 import tempfile
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from pathlib import Path
 
 DEFAULT_BIND = "127.0.0.1"
@@ -233,100 +231,3 @@ def take_screenshot(
     if not out.is_file():
         raise ScreenshotError(f"the viewer did not write {out}")
     return shown
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(
-        prog="simgesture view", description="Open a mission recording in the Rerun viewer."
-    )
-    parser.add_argument("recording", type=Path, help="a .rrd file written by a mission")
-    parser.add_argument(
-        "--web", action="store_true", help="serve the web viewer (for a machine without a display)"
-    )
-    parser.add_argument(
-        "--bind",
-        metavar="HOST",
-        default=DEFAULT_BIND,
-        help="the address --web listens on (default: %(default)s, this machine "
-        "only; 0.0.0.0 or :: for every interface)",
-    )
-    parser.add_argument(
-        "--dry-run", action="store_true", help="print the viewer command instead of running it"
-    )
-    parser.add_argument(
-        "--screenshot",
-        metavar="OUT.png",
-        type=Path,
-        help="save a picture of the layout (headless viewer, no display needed) and exit",
-    )
-    parser.add_argument(
-        "--time",
-        metavar="T",
-        type=float,
-        help="with --screenshot: the sim time to show, in seconds (default: the end)",
-    )
-    parser.add_argument(
-        "--window-size",
-        metavar="WxH",
-        default=DEFAULT_WINDOW_SIZE,
-        help="with --screenshot: the viewer's size (default: %(default)s)",
-    )
-    args = parser.parse_args(argv)
-    if args.time is not None and args.screenshot is None:
-        parser.error("--time needs --screenshot")
-
-    problem = check_recording(args.recording)
-    if problem is not None:
-        print(f"simgesture view: {problem}", file=sys.stderr)
-        return 2
-    executable = find_rerun_executable()
-    if executable is None:
-        print(
-            "simgesture view: the 'rerun' executable of rerun-sdk was not found; "
-            "install rerun-sdk in this environment",
-            file=sys.stderr,
-        )
-        return 2
-    if not args.bind.strip():
-        print("simgesture view: --bind needs an address (e.g. 127.0.0.1)", file=sys.stderr)
-        return 2
-    problem = verify_recording(executable, args.recording)
-    if problem is not None:
-        print(f"simgesture view: {problem}", file=sys.stderr)
-        return 2
-    if args.screenshot is not None:
-        if args.web:
-            parser.error("--screenshot and --web exclude each other")
-        try:
-            shown = take_screenshot(
-                executable,
-                args.recording,
-                args.screenshot,
-                time_s=args.time,
-                window_size=args.window_size,
-            )
-        except ScreenshotError as e:
-            print(f"simgesture view: screenshot failed: {e}", file=sys.stderr)
-            return 1
-        print(f"{args.screenshot}: the layout at sim time {shown:.2f} s")
-        return 0
-    command = viewer_command(executable, args.recording, web=args.web, bind=args.bind.strip())
-    if args.dry_run:
-        print(shlex.join(command))
-        return 0
-    if not args.web and not has_display():
-        print(
-            "simgesture view: no display available (neither DISPLAY nor WAYLAND_DISPLAY is "
-            "set). Use --web to serve the web viewer and open it in a browser, or copy the "
-            "file to a machine with a display.",
-            file=sys.stderr,
-        )
-        return 1
-    try:
-        return subprocess.call(command)
-    except KeyboardInterrupt:
-        return 130
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -6,7 +6,8 @@ import pytest
 
 from simgesture.envs.modes import FlightMode
 from simgesture.missions.episode import Episode
-from simgesture.missions.operators import MissionView, ReactiveOperator, ScriptedOperator
+from simgesture.missions.mission_view import MissionView
+from simgesture.missions.operators import ReactiveOperator, ScriptedOperator
 from simgesture.missions.options import RunOptions
 from simgesture.missions.persistence import (
     AMPLITUDE_CAP,

@@ -11,7 +11,7 @@ from simgesture.missions.recognizers import (
     make_backend,
 )
 from simgesture.paths import asset_path
-from simgesture.recognition.online import ConfusionBackend
+from simgesture.recognition.decisions.online import ConfusionBackend
 from simgesture.vocabulary import Gesture
 
 

@@ -6,7 +6,8 @@ from pathlib import Path
 import pytest
 
 from simgesture.envs.modes import DriveMode
-from simgesture.missions.operators import MissionView, ReactiveOperator
+from simgesture.missions.mission_view import MissionView
+from simgesture.missions.operators import ReactiveOperator
 from simgesture.missions.scenario import load_scenario
 from simgesture.vocabulary import Gesture
 

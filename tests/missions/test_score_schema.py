@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from simgesture.cli import RUN_SUMMARY
+from simgesture.cli.missions import RUN_SUMMARY
 from simgesture.missions.scenario import SuccessSpec
 from simgesture.missions.scoring import SCORE_FIELDS, SCORE_TERMS, MissionScore, failure_reason
 from simgesture.study.runner import COLUMNS

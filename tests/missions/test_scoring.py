@@ -137,7 +137,7 @@ def test_a_decision_in_the_credited_tail_is_not_null_time():
 
 
 def test_the_mission_score_and_the_offline_replay_credit_decisions_alike():
-    from simgesture.recognition.replay import HopScores, count
+    from simgesture.recognition.decisions.replay import HopScores, count
 
     labels = trace((10.0, 14.0, "Straight"), (15.0, 19.0, "Straight"), (30.0, 34.0, "Stop"))
     decisions = [(15.5, "Straight"), (16.0, "Stop"), (20.0, "Straight"), (45.0, "Stop")]

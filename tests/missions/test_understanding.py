@@ -3,8 +3,8 @@
 import numpy as np
 
 from simgesture.missions.understanding import NOT_UNDERSTOOD_AFTER, UnderstandingMonitor
-from simgesture.recognition.crediting import CREDIT_S
-from simgesture.recognition.decision import Decision, WindowVerdict
+from simgesture.recognition.decisions.crediting import CREDIT_S
+from simgesture.recognition.decisions.rules import Decision, WindowVerdict
 from simgesture.streams.types import Segment
 from simgesture.vocabulary import GESTURES, Gesture
 

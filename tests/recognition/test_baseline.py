@@ -11,14 +11,15 @@ import torch
 from sklearn.metrics import f1_score
 
 from simgesture.paths import asset_path
-from simgesture.recognition.ablation import COMBINATIONS, parse_combinations, run_ablation
-from simgesture.recognition.baseline import window_features
-from simgesture.recognition.checkpoint import CheckpointError, Recognizer
-from simgesture.recognition.config import BaselineConfig, ModelConfig, named_config
-from simgesture.recognition.experiment import ExperimentSpec, run_experiment
-from simgesture.recognition.normalisation import Standardiser
-from simgesture.recognition.training import TrainSettings
-from simgesture.recognition.windows import WindowSettings
+from simgesture.recognition.data.normalisation import Standardiser
+from simgesture.recognition.data.windows import WindowSettings
+from simgesture.recognition.model.baseline import window_features
+from simgesture.recognition.model.checkpoint import CheckpointError, Recognizer
+from simgesture.recognition.model.config import BaselineConfig, ModelConfig, named_config
+from simgesture.recognition.training.ablation import COMBINATIONS, parse_combinations, run_ablation
+from simgesture.recognition.training.experiment import run_experiment
+from simgesture.recognition.training.fit import TrainSettings
+from simgesture.recognition.training.spec import ExperimentSpec
 from simgesture.streams.recorded import read_dataset
 from simgesture.streams.types import DeviceRecording, DeviceSpec, Manifest, RawSession, Segment
 from simgesture.streams.writer import write_manifest, write_raw_session
@@ -316,7 +317,7 @@ def test_an_ablation_reads_back_the_runs_it_finished_and_reruns_changed_ones(
         trained.append(Path(out).name)
         return run_experiment(dataset, spec, out, progress)
 
-    monkeypatch.setattr("simgesture.recognition.ablation.run_experiment", counting)
+    monkeypatch.setattr("simgesture.recognition.training.ablation.run_experiment", counting)
     again = run_ablation(dataset, spec, tmp_path, combinations=(("acc",), ("gyro",)))
     assert trained == [] and again == first  # both read back
     shorter = dataclasses.replace(spec, window=WindowSettings(length_s=1.0, step_s=0.25))

@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 import torch
 
-from simgesture.recognition.calibration import fused_margins, rejection_margins
-from simgesture.recognition.decision import DecisionSettings
-from simgesture.recognition.windows import NULL, Windows
+from simgesture.recognition.data.windows import NULL, Windows
+from simgesture.recognition.decisions.rules import DecisionSettings
+from simgesture.recognition.training.calibration import fused_margins, rejection_margins
 from tests.recognition.test_model import MIXED, make_recognizer
 
 

@@ -14,11 +14,11 @@ from simgesture.missions.options import RunOptions
 from simgesture.missions.recognizers import BUNDLED_CHECKPOINT, fit_problems, load_recognizer
 from simgesture.missions.scenario import load_scenario
 from simgesture.paths import asset_path
-from simgesture.recognition.checkpoint import CheckpointError, Recognizer
-from simgesture.recognition.config import ModelConfig
-from simgesture.recognition.export import export_onnx, sidecar_path
-from simgesture.recognition.normalisation import Standardiser
-from simgesture.recognition.windows import WindowSettings
+from simgesture.recognition.data.normalisation import Standardiser
+from simgesture.recognition.data.windows import WindowSettings
+from simgesture.recognition.deploy.export import export_onnx, sidecar_path
+from simgesture.recognition.model.checkpoint import CheckpointError, Recognizer
+from simgesture.recognition.model.config import ModelConfig
 from simgesture.vocabulary import CLASS_NAMES
 from tests.missions.test_scoring import SHORT
 from tests.recognition.test_model import make_recognizer

@@ -7,13 +7,14 @@ import numpy as np
 import pytest
 from sklearn.metrics import f1_score
 
-from simgesture.recognition.checkpoint import Recognizer
-from simgesture.recognition.config import ModelConfig
-from simgesture.recognition.decision import DecisionSettings
-from simgesture.recognition.experiment import ExperimentSpec, run_experiment
-from simgesture.recognition.operating_points import loop_settings, points_key
-from simgesture.recognition.tradeoff import main as tradeoff_main
-from simgesture.recognition.training import TrainSettings
+from simgesture.cli import main
+from simgesture.recognition.decisions.operating_points import loop_settings, points_key
+from simgesture.recognition.decisions.rules import DecisionSettings
+from simgesture.recognition.model.checkpoint import Recognizer
+from simgesture.recognition.model.config import ModelConfig
+from simgesture.recognition.training.experiment import run_experiment
+from simgesture.recognition.training.fit import TrainSettings
+from simgesture.recognition.training.spec import ExperimentSpec
 from simgesture.streams.recorded import read_dataset
 from simgesture.streams.synth import synthesize_dataset
 
@@ -116,8 +117,9 @@ def test_operating_points_command_adds_evidence_points_to_a_checkpoint(trained, 
     del source.info[points_key("evidence")]  # a checkpoint from before the evidence rule
     older = source.save(tmp_path / "older.pt")
     written = tmp_path / "with-evidence.pt"
-    code = tradeoff_main(
+    code = main(
         [
+            "operating-points",
             str(older),
             str(out.parent / "data"),
             "--out",

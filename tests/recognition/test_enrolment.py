@@ -13,11 +13,11 @@ from simgesture.cli import main
 from simgesture.missions.enrolment import prompted_session
 from simgesture.missions.recognizers import BUNDLED_CHECKPOINT
 from simgesture.paths import asset_path
-from simgesture.recognition.checkpoint import Recognizer
-from simgesture.recognition.enrolment import enrol, enrolment_labels
-from simgesture.recognition.enrolment_eval import enrolment_cut
-from simgesture.recognition.segments import SegmentTable, session_segments, window_segments
-from simgesture.recognition.windows import GESTURE, session_windows
+from simgesture.recognition.data.segments import SegmentTable, session_segments, window_segments
+from simgesture.recognition.data.windows import GESTURE, session_windows
+from simgesture.recognition.model.checkpoint import Recognizer
+from simgesture.recognition.training.enrolment import enrol, enrolment_labels
+from simgesture.recognition.training.enrolment_eval import enrolment_cut
 from simgesture.streams.devices import standard_devices, standard_manifest
 from simgesture.streams.live import SyntheticSource
 from simgesture.streams.participants import make_participant, make_session

@@ -6,18 +6,17 @@ import dataclasses
 import numpy as np
 import pytest
 
-from simgesture.missions.recognizers import decision_settings
-from simgesture.missions.scenario import RecognizerSpec
-from simgesture.recognition.checkpoint import Recognizer
-from simgesture.recognition.decision import DecisionSettings, WindowVerdict
-from simgesture.recognition.evidence import EvidenceRule, evidence_decisions, increments
-from simgesture.recognition.online import ModelBackend, OnlineRecognizer, OracleBackend
-from simgesture.recognition.operating_points import (
+from simgesture.missions.recognizers import RecognizerSpec, decision_settings
+from simgesture.recognition.decisions.evidence import EvidenceRule, evidence_decisions, increments
+from simgesture.recognition.decisions.online import ModelBackend, OnlineRecognizer, OracleBackend
+from simgesture.recognition.decisions.operating_points import (
     Targets,
     points_key,
     select_operating_points,
 )
-from simgesture.recognition.replay import loop_counts, with_margins
+from simgesture.recognition.decisions.replay import loop_counts, with_margins
+from simgesture.recognition.decisions.rules import DecisionSettings, WindowVerdict
+from simgesture.recognition.model.checkpoint import Recognizer
 from simgesture.vocabulary import CLASS_NAMES, GESTURES
 from tests.recognition.test_model import make_recognizer
 from tests.recognition.test_operating_points import CLASSES, HOP, session

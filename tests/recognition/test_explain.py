@@ -9,12 +9,13 @@ import pytest
 import torch
 from PIL import Image
 
-from simgesture.recognition.checkpoint import Recognizer
-from simgesture.recognition.config import ModelConfig
-from simgesture.recognition.explain import explain, main
-from simgesture.recognition.heatmap import DIVERGING, MISSING, heatmap_png
-from simgesture.recognition.normalisation import Standardiser
-from simgesture.recognition.windows import GESTURE, WindowSettings, session_windows
+from simgesture.cli import main as cli_main
+from simgesture.cli.explain import explain
+from simgesture.figures.heatmap import DIVERGING, MISSING, heatmap_png
+from simgesture.recognition.data.normalisation import Standardiser
+from simgesture.recognition.data.windows import GESTURE, WindowSettings, session_windows
+from simgesture.recognition.model.checkpoint import Recognizer
+from simgesture.recognition.model.config import ModelConfig
 from simgesture.streams.recorded import read_dataset
 from simgesture.streams.types import DeviceRecording, DeviceSpec, Manifest, RawSession, Segment
 from simgesture.streams.writer import write_manifest, write_raw_session
@@ -223,7 +224,7 @@ def test_heatmaps_use_a_diverging_scale_grey_for_missing_and_grow_with_the_matri
 
 def test_main_writes_next_to_the_checkpoint_by_default(data_root, tmp_path, capsys):
     checkpoint = recognizer("llr").save(tmp_path / "fold" / "checkpoint.pt")
-    assert main([str(checkpoint), str(data_root), "--sessions", "P02/S1"]) == 0
+    assert cli_main(["explain", str(checkpoint), str(data_root), "--sessions", "P02/S1"]) == 0
     out = tmp_path / "fold" / "explain"
     assert json.loads((out / "explain.json").read_text())["sessions"] == ["P02/S1"]
     assert (out / "llr_by_class.png").is_file()
@@ -246,7 +247,10 @@ def test_main_reports_problems_clearly(data_root, tmp_path, capsys, problem, mes
         checkpoint = tmp_path / "nope.pt"
     data = tmp_path / "nowhere" if problem == "no dataset" else data_root
     sessions = ["--sessions", "P01/S1,P09/S1"] if problem == "unknown session" else []
-    assert main([str(checkpoint), str(data), "--out", str(tmp_path / "x"), *sessions]) == 2
+    assert (
+        cli_main(["explain", str(checkpoint), str(data), "--out", str(tmp_path / "x"), *sessions])
+        == 2
+    )
     err = capsys.readouterr().err
     assert err.startswith("simgesture explain: error: ") and message in err
     assert "Traceback" not in err and not (tmp_path / "x").exists()

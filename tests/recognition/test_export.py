@@ -13,12 +13,12 @@ from simgesture.missions.options import RunOptions
 from simgesture.missions.recognizers import BUNDLED_CHECKPOINT
 from simgesture.missions.scenario import load_scenario
 from simgesture.paths import asset_path, scenario_path
-from simgesture.recognition.checkpoint import CheckpointError, Recognizer
-from simgesture.recognition.config import BaselineConfig, ModelConfig
-from simgesture.recognition.deployed import OnnxRecognizer
-from simgesture.recognition.export import export_onnx, parity, sidecar_path
-from simgesture.recognition.normalisation import Standardiser
-from simgesture.recognition.windows import WindowSettings
+from simgesture.recognition.data.normalisation import Standardiser
+from simgesture.recognition.data.windows import WindowSettings
+from simgesture.recognition.deploy.export import export_onnx, parity, sidecar_path
+from simgesture.recognition.deploy.runtime import OnnxRecognizer
+from simgesture.recognition.model.checkpoint import CheckpointError, Recognizer
+from simgesture.recognition.model.config import BaselineConfig, ModelConfig
 from tests.recognition.test_model import MIXED
 
 PARITY = 1e-4  # the bound on the fused scores, max absolute difference
@@ -155,6 +155,6 @@ def test_the_export_command(tmp_path, capsys):
     assert "wrote" in capsys.readouterr().out
     assert cli_main(["export", str(tmp_path / "none.pt"), "--out", str(out)]) == 2
     assert "checkpoint not found" in capsys.readouterr().err
-    with pytest.raises(SystemExit):
-        cli_main(["export", str(BUNDLED), "--out", str(tmp_path / "model.bin")])
-    assert "should end in .onnx" in capsys.readouterr().err
+    assert cli_main(["export", str(BUNDLED), "--out", str(tmp_path / "model.bin")]) == 2
+    (line,) = capsys.readouterr().err.splitlines()
+    assert line.startswith("simgesture export: error: --out:") and "should end in .onnx" in line

@@ -4,7 +4,7 @@ import math
 
 import torch
 
-from simgesture.recognition.fusion import AttentionFusion, llr_fusion, log_likelihood_ratios
+from simgesture.recognition.model.fusion import AttentionFusion, llr_fusion, log_likelihood_ratios
 
 
 def reference_llr(z: list[float]) -> list[float]:

@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 
 from simgesture.missions.recognizers import BUNDLED_MODEL, load_recognizer
-from simgesture.recognition.device_subsets import INFO_KEY, is_usable, subset_name
-from simgesture.recognition.liveness import STALE_AFTER_S, Liveness, StreamLiveness
-from simgesture.recognition.online import ModelBackend, OnlineRecognizer, StreamBuffer
+from simgesture.recognition.decisions.liveness import STALE_AFTER_S, Liveness, StreamLiveness
+from simgesture.recognition.decisions.online import ModelBackend, OnlineRecognizer, StreamBuffer
+from simgesture.recognition.model.device_subsets import INFO_KEY, is_usable, subset_name
 from simgesture.streams.devices import standard_devices
 from simgesture.streams.faults import FaultSet
 from simgesture.streams.live import SyntheticSource

@@ -4,13 +4,13 @@ import numpy as np
 import pytest
 import torch
 
-from simgesture.recognition.checkpoint import CheckpointError, Recognizer
-from simgesture.recognition.config import ModelConfig, named_config
-from simgesture.recognition.encoders import StreamShape
-from simgesture.recognition.fusion import log_likelihood_ratios
-from simgesture.recognition.model import GestureRecognizer
-from simgesture.recognition.normalisation import Standardiser
-from simgesture.recognition.windows import WindowSettings
+from simgesture.recognition.data.normalisation import Standardiser
+from simgesture.recognition.data.windows import WindowSettings
+from simgesture.recognition.model.checkpoint import CheckpointError, Recognizer
+from simgesture.recognition.model.config import ModelConfig, named_config
+from simgesture.recognition.model.encoders import StreamShape
+from simgesture.recognition.model.fusion import log_likelihood_ratios
+from simgesture.recognition.model.network import GestureRecognizer
 
 STREAMS = [
     StreamShape(f"watch_{s}.{m}", 4 if m == "quat" else 3, 300)
@@ -121,7 +121,7 @@ def test_missing_or_damaged_checkpoints_are_clear_errors(tmp_path):
 
 
 def test_the_batched_gru_computes_what_torch_nn_gru_computes_with_the_same_weights():
-    from simgesture.recognition.encoders import _gru_segment
+    from simgesture.recognition.model.encoders import _gru_segment
 
     torch.manual_seed(0)
     steps, batch, inputs_width, hidden = 9, 4, 5, 6

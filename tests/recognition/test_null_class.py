@@ -7,22 +7,23 @@ import numpy as np
 import pytest
 import torch
 
-from simgesture.recognition.checkpoint import Recognizer
-from simgesture.recognition.config import ModelConfig, named_config
-from simgesture.recognition.decision import (
+from simgesture.recognition.data.windows import GESTURE, NULL, session_windows
+from simgesture.recognition.decisions.evidence import EvidenceRule, evidence_decisions
+from simgesture.recognition.decisions.online import _verdict
+from simgesture.recognition.decisions.operating_points import loop_settings
+from simgesture.recognition.decisions.rules import (
     NULL_ON_TOP,
     SMALL_MARGIN,
     AgreementRule,
     DecisionSettings,
     screen,
 )
-from simgesture.recognition.evidence import EvidenceRule, evidence_decisions
-from simgesture.recognition.experiment import ExperimentSpec, run_experiment
-from simgesture.recognition.model import GestureRecognizer
-from simgesture.recognition.online import _verdict
-from simgesture.recognition.operating_points import loop_settings
-from simgesture.recognition.training import TrainSettings, epoch_order
-from simgesture.recognition.windows import GESTURE, NULL, session_windows
+from simgesture.recognition.model.checkpoint import Recognizer
+from simgesture.recognition.model.config import ModelConfig, named_config
+from simgesture.recognition.model.network import GestureRecognizer
+from simgesture.recognition.training.experiment import run_experiment
+from simgesture.recognition.training.fit import TrainSettings, epoch_order
+from simgesture.recognition.training.spec import ExperimentSpec
 from simgesture.streams.recorded import read_dataset
 from simgesture.streams.synth import synthesize_dataset
 from tests.recognition.test_model import MIXED, STREAMS, inputs, make_recognizer

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from simgesture.recognition.decision import AgreementRule, DecisionSettings, WindowVerdict
-from simgesture.recognition.online import ConfusionBackend, OracleBackend
+from simgesture.recognition.decisions.online import ConfusionBackend, OracleBackend
+from simgesture.recognition.decisions.rules import AgreementRule, DecisionSettings, WindowVerdict
 from simgesture.vocabulary import GESTURES, Gesture
 
 

@@ -3,18 +3,23 @@
 import numpy as np
 import pytest
 
-from simgesture.missions.recognizers import decision_settings
-from simgesture.missions.scenario import RecognizerSpec
-from simgesture.recognition.checkpoint import Recognizer
-from simgesture.recognition.online import DecisionSettings, ModelBackend
-from simgesture.recognition.operating_points import (
+from simgesture.cli.operating_points import run as run_tradeoff
+from simgesture.missions.recognizers import RecognizerSpec, decision_settings
+from simgesture.recognition.decisions.online import DecisionSettings, ModelBackend
+from simgesture.recognition.decisions.operating_points import (
     Targets,
     choose,
     select_operating_points,
     stored_margins,
 )
-from simgesture.recognition.replay import HopScores, count, loop_counts, replay, with_margins
-from simgesture.recognition.tradeoff import run as run_tradeoff
+from simgesture.recognition.decisions.replay import (
+    HopScores,
+    count,
+    loop_counts,
+    replay,
+    with_margins,
+)
+from simgesture.recognition.model.checkpoint import Recognizer
 from simgesture.vocabulary import CLASS_NAMES
 from tests.recognition.test_model import make_recognizer
 

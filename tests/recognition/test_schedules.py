@@ -4,7 +4,7 @@ participants for an experiment."""
 import pytest
 import torch
 
-from simgesture.recognition.training import TrainSettings, _scheduler
+from simgesture.recognition.training.fit import TrainSettings, _scheduler
 from simgesture.streams.types import Dataset
 from simgesture.study.population import training_participants
 
@@ -71,7 +71,7 @@ def test_the_curve_trains_on_the_first_participants_after_the_validation_one():
 
 
 def test_an_explicit_fold_validates_on_the_first_other_participants():
-    from simgesture.recognition.splits import explicit_fold
+    from simgesture.recognition.data.splits import explicit_fold
 
     keys = [f"P{i:02d}/S{s}" for i in range(1, 7) for s in (1, 2)]
     (fold,) = explicit_fold(keys, ["P06"], validation_participants=2)

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from simgesture.recognition.segments import (
+from simgesture.recognition.data.segments import (
     NO_SEGMENT,
     SegmentDecisions,
     SegmentTable,
@@ -11,7 +11,7 @@ from simgesture.recognition.segments import (
     decide,
     segment_metrics,
 )
-from simgesture.recognition.windows import GESTURE, NULL, SYNC
+from simgesture.recognition.data.windows import GESTURE, NULL, SYNC
 
 A, B, C = 0, 1, 2
 

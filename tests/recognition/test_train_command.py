@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from simgesture.cli import main
-from simgesture.recognition.checkpoint import Recognizer
+from simgesture.recognition.model.checkpoint import Recognizer
 from simgesture.streams.types import DeviceRecording, DeviceSpec, Manifest, RawSession, Segment
 from simgesture.streams.writer import write_manifest, write_raw_session
 
@@ -153,7 +153,7 @@ def test_a_train_whose_write_fails_half_way_keeps_the_earlier_checkpoint(
 
     import torch
 
-    from simgesture.recognition.checkpoint import Recognizer
+    from simgesture.recognition.model.checkpoint import Recognizer
 
     out = tmp_path / "run"
     argv = ["train", str(data_root), "--test", "P03", "--epochs", "1", "--window", "1.0"]

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import torch
 
-from simgesture.recognition.training import training_mask
+from simgesture.recognition.training.fit import training_mask
 
 DEVICES = [
     "watch_left",

@@ -3,9 +3,8 @@
 import numpy as np
 import pytest
 
-from simgesture.recognition.experiment import resolve_modalities
-from simgesture.recognition.splits import explicit_fold, lopo_folds, loso_folds
-from simgesture.recognition.windows import (
+from simgesture.recognition.data.splits import explicit_fold, lopo_folds, loso_folds
+from simgesture.recognition.data.windows import (
     GESTURE,
     NULL,
     SYNC,
@@ -13,6 +12,7 @@ from simgesture.recognition.windows import (
     session_windows,
     vote,
 )
+from simgesture.recognition.training.folds import resolve_modalities
 from simgesture.streams.devices import standard_manifest
 from simgesture.streams.types import Segment, Session, Stream
 

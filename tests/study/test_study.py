@@ -96,7 +96,7 @@ def test_success_falls_with_recognition_accuracy(tmp_path):
 
 
 def test_a_worker_loads_the_model_once_for_all_its_runs(tmp_path, monkeypatch):
-    from simgesture.recognition.checkpoint import Recognizer
+    from simgesture.recognition.model.checkpoint import Recognizer
 
     loads = []
     real = Recognizer.load.__func__

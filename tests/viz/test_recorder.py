@@ -15,6 +15,8 @@ import rerun as rr
 from rerun.chunk import RrdReader
 from rerun.error_utils import RerunWarning
 
+from simgesture.cli import main
+from simgesture.cli.common import EXIT_CHECK_FAILED
 from simgesture.envs.world import (
     BoxObstacle,
     CylinderObstacle,
@@ -26,7 +28,6 @@ from simgesture.envs.world import (
 from simgesture.viz.blueprint import Framing
 from simgesture.viz.recorder import CLASS_PALETTE, NULL_COLOR, MissionRecorder
 from simgesture.viz.view import find_rerun_executable
-from simgesture.viz.view import main as view_main
 
 RERUN = find_rerun_executable()
 
@@ -42,6 +43,10 @@ WORLD = World(
 CLASSES = ["idle", "up", "down", "stop"]
 STREAMS = ["watch_left.acc", "ring_right.gyro"]
 SENSOR_ROWS = {"watch_left.acc": 500, "ring_right.gyro": 1000}  # 10 s at 50 Hz and 100 Hz
+
+
+def view_main(argv: list[str]) -> int:
+    return main(["view", *argv])
 
 
 @pytest.fixture(autouse=True)
@@ -559,7 +564,7 @@ def test_view_without_a_display_says_so(recording, capsys, monkeypatch):
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
     monkeypatch.setattr("sys.platform", "linux")
-    assert view_main([str(recording)]) == 1
+    assert view_main([str(recording)]) == EXIT_CHECK_FAILED
     assert "no display" in capsys.readouterr().err
 
 

@@ -1,0 +1,5 @@
+import sys
+
+from simgesture.cli.main import main
+
+sys.exit(main())

@@ -1,0 +1,1 @@
+"""Figures drawn with matplotlib (headless), shared by the commands."""

@@ -1,0 +1,2 @@
+"""The recogniser itself: its settings, encoders, fusion, the network, the baseline and the
+checkpoint that holds them (and which device subsets it can decide from)."""
