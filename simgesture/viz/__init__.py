@@ -1,9 +1,9 @@
 """Rerun recordings of missions: the only package of simgesture that imports ``rerun``.
 
-``MissionRecorder`` (``simgesture.viz.recorder``) writes one run to one ``.rrd`` file;
-``simgesture.viz.blueprint`` holds its viewer layout; ``simgesture.viz.view`` opens a file in
-the Rerun viewer (``simgesture view FILE.rrd``). The names below are imported on first use, so
-``import simgesture.viz`` stays cheap.
+``MissionRecorder`` (``simgesture.viz.recorder``) writes one run to one ``.rrd`` file, whose
+entities ``simgesture.viz.layout`` documents; ``simgesture.viz.blueprint`` holds its viewer
+layout; ``simgesture.viz.view`` opens a file in the Rerun viewer (``simgesture view FILE.rrd``).
+The names below are imported on first use, so ``import simgesture.viz`` stays cheap.
 """
 
 from __future__ import annotations

@@ -9,7 +9,7 @@ beside a table of the last decision's, the attention tensor, linear and angular 
 set-points, score terms) above one text log of the command events, state transitions, goals,
 gesture decisions and photos. The side panels start collapsed. Views of data a run does not
 log (no camera, no photos, no LLRs or no attention) are left out. Entity paths are those
-documented in :mod:`simgesture.viz.recorder`.
+documented in :mod:`simgesture.viz.layout`.
 
 Two details keep a recording deterministic (the same calls give the same file content):
 

@@ -582,12 +582,12 @@ def test_close_optimizes_the_recording(tmp_path: Path) -> None:
 
 
 def test_optimize_failure_keeps_the_file(tmp_path: Path, monkeypatch, capsys) -> None:
-    from simgesture.viz import recorder, view
+    from simgesture.viz import optimize
 
     path = tmp_path / "not.rrd"
     path.write_bytes(b"RRF2 not really a recording")
-    monkeypatch.setattr(view, "find_rerun_executable", lambda: RERUN)
-    assert recorder.optimize_recording(path) is False
+    monkeypatch.setattr(optimize, "find_rerun_executable", lambda: RERUN)
+    assert optimize.optimize_recording(path) is False
     assert path.read_bytes() == b"RRF2 not really a recording"
     assert capsys.readouterr().err.count("\n") == 1
     assert not list(tmp_path.glob("*.tmp"))
