@@ -315,12 +315,12 @@ class RecognizerSpec:
     # it; parsed (and its files checked) when the scenario is loaded
     kind: RecognizerChoice = BUNDLED_MODEL
     delay_s: float = 1.0  # oracle and confusion backends
-    hop_s: float = DecisionSettings.hop_s
-    min_probability: float = DecisionSettings.min_probability
+    hop_s: float = DecisionSettings.hop_s  # s between two decisions (windows scored)
+    min_probability: float = DecisionSettings.min_probability  # agreement rule: least score
     min_margin: float = -1.0  # < 0: the checkpoint's own margins for the rule
     agreement: tuple[int, int] = DecisionSettings.agreement  # agreement rule
-    refractory_s: float = DecisionSettings.refractory_s
+    refractory_s: float = DecisionSettings.refractory_s  # s without decisions after one
     rule: str = DecisionSettings.rule  # "agreement" (k of n windows) | "evidence" (accumulated)
-    # Evidence rule (a calibrated checkpoint brings its own):
+    # evidence rule: evidence this old counts half (a calibrated checkpoint brings its own)
     half_life_s: float = DecisionSettings.half_life_s
-    evidence_cap: float = DecisionSettings.evidence_cap
+    evidence_cap: float = DecisionSettings.evidence_cap  # the most one window adds

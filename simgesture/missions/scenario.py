@@ -32,11 +32,11 @@ class ScriptedGesture:
 @dataclass(frozen=True)
 class OperatorSpec:
     kind: str = "reactive"  # "scripted" or "reactive"
-    position: tuple[float, float] = (0.0, 0.0)
-    yaw: float = 0.0
+    position: tuple[float, float] = (0.0, 0.0)  # m: where the operator stands (x, y)
+    yaw: float = 0.0  # rad: the way the operator faces
     participant_seed: int = 1000  # a style the bundled recogniser was not trained on
-    reaction_time_s: float = 0.8
-    script: tuple[ScriptedGesture, ...] = ()
+    reaction_time_s: float = 0.8  # s from seeing a need to starting the gesture
+    script: tuple[ScriptedGesture, ...] = ()  # scripted operator: [[operator.script]] steps
 
 
 @dataclass(frozen=True)
@@ -45,7 +45,7 @@ class MissionSpec:
     photo_targets: tuple[str, ...] = ()  # goal names to photograph
     land_on: str | None = None  # a landing pad name the vehicle must finish on
     emergency: tuple[str, ...] = ()  # gestures the operator must get obeyed mid-mission
-    cruise_altitude: float = 1.5
+    cruise_altitude: float = 1.5  # m: the height the quadrotor operator flies at
 
 
 @dataclass(frozen=True)
@@ -53,8 +53,8 @@ class SuccessSpec:
     """What a finished mission (every goal done, the vehicle landed and disarmed or stopped)
     must also keep to for success; any safety event fails it too (``missions.scoring``)."""
 
-    max_collisions: int = 0
-    max_geofence_breaches: int = 0
+    max_collisions: int = 0  # collisions a successful mission may have
+    max_geofence_breaches: int = 0  # times it may leave the geofence
     min_operator_distance: float = 1.0  # m
 
 

@@ -81,6 +81,7 @@ class VehicleState:
 
 @dataclass(frozen=True)
 class CommanderSettings:
+    # momentary: a motion lasts while it is recognised; latched: until Stop (or a hazard)
     policy: Policy = Policy.MOMENTARY
     momentary_timeout_s: float = 1.0  # a motion ends this long after its last recognition
     cruise_speed: float = 0.8  # m/s

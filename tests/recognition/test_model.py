@@ -49,7 +49,7 @@ def test_each_modality_has_its_own_encoder():
 
 def test_llr_fusion_with_a_missing_modality_sums_only_the_present_ones():
     torch.manual_seed(0)
-    model = GestureRecognizer(MIXED, 20, ModelConfig(width=16)).eval()
+    model = GestureRecognizer(MIXED, 20, ModelConfig(width=16, null_class=False)).eval()
     x = inputs()
     present = torch.ones(3, 8)
     present[:, 5] = 0.0
@@ -89,7 +89,7 @@ def make_recognizer(classes=tuple(f"c{i}" for i in range(20))):
         [s.channels for s in MIXED],
         [100.0 if s.length == 300 else 50.0 for s in MIXED],
         list(classes),
-        ModelConfig(width=16),
+        ModelConfig(width=16, null_class=False),
         std,
         WindowSettings(),
     )

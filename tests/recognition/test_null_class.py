@@ -48,7 +48,7 @@ def test_the_null_output_comes_apart_from_the_gesture_scores():
     # each gesture's fused score is still the sum of its per-modality LLRs (against the
     # other gestures and Null)
     assert torch.allclose(out.scores, out.llr.sum(dim=1), atol=1e-5)
-    plain = GestureRecognizer(MIXED, N, ModelConfig(width=16)).eval()
+    plain = GestureRecognizer(MIXED, N, ModelConfig(width=16, null_class=False)).eval()
     assert plain(inputs()).null is None
 
 

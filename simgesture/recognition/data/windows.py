@@ -21,8 +21,8 @@ MAX_WINDOW_S = 60.0  # s: a gesture window is seconds long; a minute is far past
 
 @dataclass(frozen=True)
 class WindowSettings:
-    length_s: float = 3.0
-    step_s: float = 1.0
+    length_s: float = 3.0  # s of every stream in one window
+    step_s: float = 1.0  # s between the starts of two windows (offline)
     threshold: float = 0.75  # fraction of the window a class must cover
 
     def __post_init__(self) -> None:

@@ -59,7 +59,7 @@ class DecisionSettings:
     needs: in one window's fused scores (agreement rule), or in the evidence accumulated
     over hops (evidence rule)."""
 
-    hop_s: float = 0.25
+    hop_s: float = 0.25  # s between two decisions (the windows scored)
     min_probability: float = 0.6  # agreement rule
     min_margin: float = 2.0  # the floor under every class's margin
     class_margins: tuple[float, ...] | None = None  # per class, on top of min_margin

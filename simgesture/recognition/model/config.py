@@ -41,7 +41,7 @@ class ModelConfig:
     device_dropout: float = 0.0
     # One more output beside the gestures, trained on the windows of no gesture: the model's
     # own Null hypothesis, so rejection need not be read from the gestures' margins alone.
-    null_class: bool = False
+    null_class: bool = True
 
     def __post_init__(self) -> None:
         if self.fusion not in FUSIONS:
@@ -60,14 +60,16 @@ class ModelConfig:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> ModelConfig:
-        return _from_dict(cls, data, "model config", {"strides": int})
+        # a checkpoint written before the Null class existed has none
+        return _from_dict(cls, {"null_class": False, **data}, "model config", {"strides": int})
 
 
 NAMED_CONFIGS = {
-    # As released with the study: D = 256 (14.35 M parameters for eight modalities).
-    "paper": ModelConfig(width=256),
-    # The default: an eighth of the width, ~2 % of the parameters and FLOPs, and a Null class.
-    "compact": ModelConfig(width=32, null_class=True),
+    # As released with the study: D = 256 (14.35 M parameters for eight modalities), no Null.
+    "paper": ModelConfig(width=256, null_class=False),
+    # The default, ModelConfig(): an eighth of the width, ~2 % of the parameters and FLOPs,
+    # and a Null class.
+    "compact": ModelConfig(),
 }
 
 

@@ -33,9 +33,9 @@ MIN_TRIALS = 2  # the guard cross-fits on two halves of the trials
 class EnrolSettings:
     """How a head is fitted to one person's windows."""
 
-    parts: str = "heads"
-    steps: int = 60
-    learning_rate: float = 0.01
+    parts: str = "heads"  # what adapts: "heads" (every head parameter) or "biases"
+    steps: int = 60  # gradient steps on the person's windows
+    learning_rate: float = 0.01  # of those steps
     anchor: float = 0.1  # L2-SP: weight of the squared distance to the population's head
     min_gain: float = 0.0  # the held-out loss (nats per window) must fall by more than this
     min_accuracy: float = 0.5  # and its held-out accuracy on gesture windows reach this

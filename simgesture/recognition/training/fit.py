@@ -33,12 +33,12 @@ class TrainSettings:
     """How to train; ``for_schedule`` gives each schedule's defaults."""
 
     learning_rate: float = 3e-3  # the peak, under the one-cycle schedule
-    betas: tuple[float, float] = (0.9, 0.999)
-    batch_size: int = 128
+    betas: tuple[float, float] = (0.9, 0.999)  # Adam's moment decay rates
+    batch_size: int = 128  # windows per step
     max_epochs: int = 40  # also the one-cycle schedule's length
     patience: int = 10  # epochs without a better validation macro F1 before stopping
     schedule: str = "fast"  # "fast": one-cycle; "paper": constant learning rate
-    seed: int = 0
+    seed: int = 0  # of initialisation, shuffling and sampling
     device: str = "auto"  # "auto": CUDA when present, else CPU
     # Glove fit varies per person and per mounting (gain and baseline of every capacitance
     # channel), and a handful of training participants cannot cover it: each training window's
