@@ -66,7 +66,7 @@ SECTIONS = (
     Section("The linear baseline", "`simgesture train --config baseline`", BaselineConfig),
     Section(
         "Windows",
-        "`simgesture train`, `ablate`, `curve`: `--window`, `--step`, `--threshold`",
+        "`simgesture train`, `ablate`, `curve`: `--window`, `--step`, `--label-coverage`",
         WindowSettings,
     ),
     Section(

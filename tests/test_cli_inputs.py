@@ -47,8 +47,8 @@ def test_a_study_needs_conditions_and_a_bounded_number_of_seeds(tmp_path, capsys
     argv = study(tmp_path)
     argv[argv.index("oracle")] = ""
     assert "--conditions: no condition given" in refused(capsys, argv)
-    assert "--seeds must be within 1..100000" in refused(
-        capsys, study(tmp_path, "--seeds", "1000000000")
+    assert "--operators must be within 1..100000" in refused(
+        capsys, study(tmp_path, "--operators", "1000000000")
     )
 
 

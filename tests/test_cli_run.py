@@ -1,5 +1,5 @@
-"""``simgesture run``: its progress line (only on a terminal), its strict JSON summary, and
-the files it says it wrote."""
+"""``simgesture run``: its progress (redrawn on a terminal, plain lines in a log), its strict
+JSON summary, and the files it says it wrote."""
 
 import io
 import json
@@ -22,19 +22,23 @@ class Terminal(io.StringIO):
         return True
 
 
-def test_the_progress_line_is_drawn_only_on_a_terminal(monkeypatch):
+def test_the_progress_is_redrawn_on_a_terminal_and_plain_lines_in_a_log(monkeypatch):
     piped = io.StringIO()
     monkeypatch.setattr("sys.stderr", piped)
     progress = RunProgress(240.0, 2)
     progress(120.0, RUNNING)
+    progress(121.0, RUNNING)  # within a few seconds of the last line: not written
+    progress.phase("finishing the recording")
     progress.close()
-    assert piped.getvalue() == ""
+    assert piped.getvalue() == (
+        "sim 120/240 s, goals 1/2, 14 commands accepted\nfinishing the recording ...\n"
+    )
     terminal = Terminal()
     monkeypatch.setattr("sys.stderr", terminal)
     progress = RunProgress(240.0, 2)
     progress(120.0, RUNNING)
     progress.close()
-    assert terminal.getvalue() == "\rsim 120/240 s, goals 1/2, 14 commands accepted\n"
+    assert terminal.getvalue() == "\rsim 120/240 s, goals 1/2, 14 commands accepted\x1b[K\n"
 
 
 def test_non_finite_numbers_are_null_in_the_json():

@@ -120,7 +120,7 @@ def test_a_second_study_into_a_locked_folder_is_refused_and_the_first_keeps_its_
     tmp_path, capsys
 ):
     out = tmp_path / "study"
-    argv = ["study", "--scenarios", str(SHORT), "--conditions", "oracle", "--seeds", "1"]
+    argv = ["study", "--scenarios", str(SHORT), "--conditions", "oracle", "--operators", "1"]
     argv += ["--workers", "1", "--record", "none", "--out", str(out)]
     assert main(argv) == 0
     rows = (out / "results.csv").read_bytes()
@@ -154,7 +154,7 @@ def test_a_results_file_a_study_cannot_use_is_refused_untouched(tmp_path, capsys
     out = tmp_path / "study"
     with claim(out, "study", {}):  # a study's folder, whose results file is not one
         (out / "results.csv").write_bytes(content)
-    argv = ["study", "--scenarios", str(SHORT), "--conditions", "oracle", "--seeds", "1"]
+    argv = ["study", "--scenarios", str(SHORT), "--conditions", "oracle", "--operators", "1"]
     assert main([*argv, "--workers", "1", "--out", str(out)]) == 2
     line = capsys.readouterr().err.strip()
     assert str(out / "results.csv") in line and "left as it is" in line

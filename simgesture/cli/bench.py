@@ -25,7 +25,9 @@ def register(commands: argparse._SubParsersAction) -> None:
     """Add this module's subcommands to ``commands``."""
     bench = commands.add_parser("bench", help="run a benchmark and print its figures")
     bench.add_argument(
-        "target", choices=["envs", "synth", "recognizer", "mission", "study", "enrolment"]
+        "target",
+        choices=["envs", "synth", "recognizer", "mission", "study", "enrolment"],
+        help="what to measure",
     )
     bench.add_argument("rest", nargs=argparse.REMAINDER, help="options of that benchmark")
     bench.set_defaults(handler=_bench)

@@ -4,8 +4,11 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
+import sys
+from collections.abc import Callable
 from pathlib import Path
-from typing import NoReturn
+from typing import Any, NoReturn
 
 MAX_SEEDS = 100_000  # per scenario and condition
 
@@ -136,5 +139,44 @@ class Parser(argparse.ArgumentParser):
     """An argument parser whose usage errors are one line naming the command, the problem and
     where the help is."""
 
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self.subcommands: dict[str, argparse.ArgumentParser] = {}  # filled by build_parser
+
+    def subcommand(self, name: str) -> argparse.ArgumentParser:
+        return self.subcommands.get(name, self)
+
     def error(self, message: str) -> NoReturn:
         self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+class _Renamed(argparse.Action):
+    """An option's old spelling: it still works for one release, with a warning naming the
+    new one."""
+
+    def __init__(self, *args: Any, new: str, convert: Callable[[str], Any], **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self.new, self.convert = new, convert
+
+    def __call__(self, parser, namespace, values, option_string=None) -> None:
+        print(
+            f"{parser.prog}: warning: {option_string} is deprecated and will be removed; "
+            f"use {self.new}",
+            file=sys.stderr,
+        )
+        setattr(namespace, self.dest, self.convert(values))
+
+
+def add_renamed(
+    parser: argparse.ArgumentParser, old: str, new: str, convert: Callable[[str], Any] = str
+) -> None:
+    """Accept ``old`` for the option now spelt ``new`` (already added), with a warning."""
+    dest = new.lstrip("-").replace("-", "_")
+    parser.add_argument(
+        old, dest=dest, action=_Renamed, new=new, convert=convert, help=argparse.SUPPRESS
+    )
+
+
+def worker_count(value: int | None) -> int:
+    """``--workers``: a count of processes; not given, every core of this machine."""
+    return value if value is not None else os.cpu_count() or 1

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 from simgesture.cli.common import add_force_argument, owned
+from simgesture.cli.progress import StatusLine
 
 
 def _synth(args: argparse.Namespace) -> int:
@@ -23,8 +24,19 @@ def _import_dataset(args: argparse.Namespace) -> int:
     from simgesture.datasets import import_dataset
     from simgesture.streams.recorded import discover_sessions, read_manifest
 
+    status = StatusLine()
+    status.show(f"import-dataset {args.name}: reading the source package", final=True)
+
+    def show(done: int, total: int | None, key: str) -> None:
+        status.show(
+            f"writing {args.out}: {done}/{total or '?'} sessions ({key})", final=done == total
+        )
+
     with owned(args, "import-dataset", args.out):
-        root = import_dataset(args.name, args.out)
+        try:
+            root = import_dataset(args.name, args.out, show)
+        finally:
+            status.close()
     manifest = read_manifest(root)
     keys = discover_sessions(root, manifest)
     people = sorted({p for p, _ in keys})
@@ -42,9 +54,11 @@ def register(commands: argparse._SubParsersAction) -> None:
         "synth", help="write a synthetic dataset in the recorded format (claps sync)"
     )
     synth.add_argument("--out", required=True, help="dataset folder to write")
-    synth.add_argument("--participants", type=int, default=6)
-    synth.add_argument("--sessions", type=int, default=5)
-    synth.add_argument("--seed", type=int, default=0)
+    synth.add_argument("--participants", type=int, default=6, help="people to synthesise")
+    synth.add_argument("--sessions", type=int, default=5, help="sessions per person")
+    synth.add_argument(
+        "--seed", type=int, default=0, help="seed of the people's styles and their sessions"
+    )
     add_force_argument(synth)
     synth.set_defaults(handler=_synth)
 
@@ -55,7 +69,7 @@ def register(commands: argparse._SubParsersAction) -> None:
         help="convert a public wearable dataset into the recorded format",
         description="Datasets: " + "; ".join(f"{k}: {v[1]}" for k, v in DATASETS.items()),
     )
-    imported.add_argument("name", choices=sorted(DATASETS))
+    imported.add_argument("name", choices=sorted(DATASETS), help="which dataset (see above)")
     imported.add_argument("--out", required=True, help="dataset folder to write")
     add_force_argument(imported)
     imported.set_defaults(handler=_import_dataset)

@@ -7,8 +7,6 @@ import argparse
 from pathlib import Path
 
 from simgesture.atomic import check_writable
-from simgesture.recognition.deploy import export
-from simgesture.recognition.model.checkpoint import Recognizer
 
 
 def register(commands: argparse._SubParsersAction) -> None:
@@ -16,7 +14,9 @@ def register(commands: argparse._SubParsersAction) -> None:
     parser = commands.add_parser(
         "export",
         help="write a checkpoint as one ONNX graph and a JSON sidecar",
-        description=export.__doc__,
+        description="Write a checkpoint as one ONNX graph and a JSON sidecar (see "
+        "simgesture.recognition.deploy.export), then check its parity with the checkpoint on "
+        "every mask of present streams.",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("checkpoint", help="a recogniser checkpoint (.pt)")
@@ -25,6 +25,9 @@ def register(commands: argparse._SubParsersAction) -> None:
 
 
 def _export(args: argparse.Namespace) -> int:
+    from simgesture.recognition.deploy import export
+    from simgesture.recognition.model.checkpoint import Recognizer
+
     out = Path(args.out)
     if out.suffix != ".onnx":
         raise ValueError(f"--out: {out} should end in .onnx (missions pick the runtime by it)")

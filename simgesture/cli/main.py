@@ -49,6 +49,7 @@ def build_parser() -> Parser:
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for module in COMMAND_MODULES:
         module.register(commands)
+    parser.subcommands = commands.choices
     return parser
 
 
@@ -57,8 +58,11 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     argv = list(sys.argv[1:] if argv is None else argv)
     record_command(argv)
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    args, extra = parser.parse_known_args(argv)
     command = args.command
+    if extra:  # named by the command's parser, so that the error names the command
+        parser.subcommand(command).error(f"unrecognized arguments: {' '.join(extra)}")
     try:
         check_numbers(args)
         return args.handler(args)

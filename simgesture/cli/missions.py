@@ -13,10 +13,15 @@ from simgesture.cli.common import (
     MAX_WORKERS,
     HelpWithDefaults,
     add_force_argument,
+    add_renamed,
     add_rule_argument,
     owned,
     scenario_file,
+    worker_count,
 )
+from simgesture.cli.progress import StatusLine
+from simgesture.missions.options import RunOptions
+from simgesture.missions.recognizers import KINDS
 
 # The MissionScore fields `simgesture run` prints, in this order (score.json has them all).
 RUN_SUMMARY = (
@@ -54,29 +59,27 @@ RUN_SUMMARY = (
 
 
 class RunProgress:
-    """``sim 120/240 s, goals 1/2, 14 commands accepted`` redrawn in place on a terminal's
-    stderr; silent when stderr is not a terminal (logs, pipes, studies)."""
+    """``sim 120/240 s, goals 1/2, 14 commands accepted`` on stderr: redrawn in place on a
+    terminal, a plain line every few seconds in a log; then what the run does after the
+    mission (``phase``)."""
 
     def __init__(self, time_limit_s: float, goals_total: int) -> None:
         self.time_limit_s, self.goals_total = time_limit_s, goals_total
-        self.shown = False
+        self.status = StatusLine()
 
     def __call__(self, t: float, running: dict[str, float]) -> None:
-        if not sys.stderr.isatty():
-            return
-        print(
-            f"\rsim {t:.0f}/{self.time_limit_s:.0f} s, goals "
+        self.status.show(
+            f"sim {t:.0f}/{self.time_limit_s:.0f} s, goals "
             f"{running['goals_completed']:.0f}/{self.goals_total}, "
-            f"{running['commands_accepted']:.0f} commands accepted",
-            end="",
-            file=sys.stderr,
-            flush=True,
+            f"{running['commands_accepted']:.0f} commands accepted"
         )
-        self.shown = True
+
+    def phase(self, what: str) -> None:
+        self.status.close()
+        print(f"{what} ...", file=self.status.stream, flush=True)
 
     def close(self) -> None:
-        if self.shown:
-            print(file=sys.stderr)
+        self.status.close()
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -85,7 +88,6 @@ def _run(args: argparse.Namespace) -> int:
 
     from simgesture.jsonio import dumps
     from simgesture.missions.episode import run_scenario
-    from simgesture.missions.options import RunOptions
     from simgesture.missions.scenario import load_scenario
     from simgesture.recognition.deploy.threads import torch_threads
 
@@ -102,13 +104,15 @@ def _run(args: argparse.Namespace) -> int:
         out=out,
         rule=args.rule,
         camera_fps=0.0 if args.no_camera else args.camera_fps,
+        record=args.record,
         enrol=args.enrol,
         faults=args.faults,
     )
     digest = hashlib.sha256(path.read_bytes()).hexdigest()
     try:
         with owned(args, "run", out, scenario_sha256=digest), torch_threads():
-            score = run_scenario(scenario, options, progress)  # one thread, as in a study
+            # one thread, as in a study
+            score = run_scenario(scenario, options, progress, progress.phase)
     finally:
         progress.close()
     terms = score.to_dict()
@@ -120,7 +124,11 @@ def _run(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
     photos = score.photos_taken
-    written = ["score.json", "recording.rrd", *([f"{photos} photos in photos/"] if photos else [])]
+    written = [
+        "score.json",
+        *(["recording.rrd"] if args.record else []),
+        *([f"{photos} photos in photos/"] if photos else []),
+    ]
     print(f"written to {out}/ ({', '.join(written)})", file=sys.stderr)
     if not score.success:
         print(f"mission failed: {score.failure_reason}", file=sys.stderr)
@@ -148,8 +156,8 @@ def study_spec(args: argparse.Namespace, conditions: str | None):
         for p in (sorted(glob.glob(pattern)) or [str(scenario_file(pattern))])
     ]
     for option, value, least, most in (
-        ("--seeds", args.seeds, 1, MAX_SEEDS),
-        ("--workers", args.workers, 0, MAX_WORKERS),
+        ("--operators", args.operators, 1, MAX_SEEDS),
+        ("--workers", worker_count(args.workers), 1, MAX_WORKERS),
         ("--camera-fps", args.camera_fps, 0, MAX_CAMERA_FPS),
     ):
         if not least <= value <= most:
@@ -165,7 +173,7 @@ def study_spec(args: argparse.Namespace, conditions: str | None):
     return StudySpec(
         scenario_files(paths),
         with_faults(parse_conditions(conditions), faults) if conditions is not None else (),
-        tuple(range(args.seed_offset, args.seed_offset + args.seeds)),
+        tuple(range(args.seed_offset, args.seed_offset + args.operators)),
         args.record,
         args.camera_fps,
         args.time_limit,
@@ -174,14 +182,13 @@ def study_spec(args: argparse.Namespace, conditions: str | None):
 
 
 def _study(args: argparse.Namespace) -> int:
-    import os
     from pathlib import Path
 
     from simgesture.outputs import folder_lock
     from simgesture.study.runner import run_study
 
     spec = study_spec(args, args.conditions)
-    workers = args.workers or os.cpu_count() or 1
+    workers = worker_count(args.workers)
     out = Path(args.out)
     # a study resumes, and its study.json checks the settings that must not change
     with (
@@ -193,6 +200,23 @@ def _study(args: argparse.Namespace) -> int:
     return 0
 
 
+def _workers(text: str) -> int | None:
+    """``--workers N``: N processes; the old ``0`` (every core) still means that, with a
+    warning."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if value == 0:
+        print(
+            "simgesture: warning: --workers 0 is deprecated; leave --workers out for one "
+            "process per core",
+            file=sys.stderr,
+        )
+        return None
+    return value
+
+
 def add_study_arguments(parser: argparse.ArgumentParser, required: bool = True) -> None:
     parser.add_argument(
         "--scenarios",
@@ -200,7 +224,14 @@ def add_study_arguments(parser: argparse.ArgumentParser, required: bool = True) 
         required=required,
         help="scenario files or globs (scenarios/*.toml), or shipped names",
     )
-    parser.add_argument("--seeds", type=int, default=10, help="seeds per scenario and condition")
+    parser.add_argument(
+        "--operators",
+        type=int,
+        default=10,
+        metavar="N",
+        help="operators (seeds) per scenario and condition",
+    )
+    add_renamed(parser, "--seeds", "--operators", int)
     parser.add_argument(
         "--faults",
         default="none",
@@ -211,10 +242,15 @@ def add_study_arguments(parser: argparse.ArgumentParser, required: bool = True) 
         "--seed-offset",
         type=int,
         default=0,
-        help="first seed (each scenario and condition flies seeds offset .. offset + seeds - 1)",
+        help="first operator's seed (each scenario and condition flies the operators "
+        "offset .. offset + N - 1)",
     )
     parser.add_argument(
-        "--workers", type=int, default=0, help="worker processes (default: 0, every core)"
+        "--workers",
+        type=_workers,
+        default=None,
+        metavar="N",
+        help="worker processes (default: one per core of this machine)",
     )
     parser.add_argument(
         "--record",
@@ -223,7 +259,10 @@ def add_study_arguments(parser: argparse.ArgumentParser, required: bool = True) 
         help="which runs keep a Rerun recording",
     )
     parser.add_argument(
-        "--camera-fps", type=float, default=0.0, help="onboard camera frames in kept recordings"
+        "--camera-fps",
+        type=float,
+        default=RunOptions.camera_fps,
+        help="onboard camera frames per second in kept recordings (0: none)",
     )
     parser.add_argument(
         "--time-limit",
@@ -245,7 +284,7 @@ def register(commands: argparse._SubParsersAction) -> None:
     run.add_argument(
         "--recognizer",
         default=None,
-        help="model[:CKPT] | oracle | confusion:FILE | accuracy:P (default: the scenario's)",
+        help=f"the recogniser: {KINDS} (default: the scenario's)",
     )
     run.add_argument(
         "--seed",
@@ -259,7 +298,7 @@ def register(commands: argparse._SubParsersAction) -> None:
     camera.add_argument(
         "--camera-fps",
         type=float,
-        default=2.0,
+        default=RunOptions.camera_fps,
         help="onboard camera frames per second in the recording",
     )
     camera.add_argument(
@@ -272,6 +311,12 @@ def register(commands: argparse._SubParsersAction) -> None:
         "vehicle's vocabulary twice, 3 to 4 min for the quadrotor) and the model adapts",
     )
     run.add_argument("--faults", default="none", help=FAULTS_HELP)
+    run.add_argument(
+        "--record",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="write the Rerun recording (recording.rrd); --no-record for the score alone",
+    )
     add_force_argument(run)
     run.set_defaults(handler=_run)
 

@@ -60,7 +60,7 @@ def register(commands: argparse._SubParsersAction) -> None:
         "for a mission to go on deciding when the others are lost",
         formatter_class=HelpWithDefaults,
     )
-    sensors.add_argument("checkpoint")
+    sensors.add_argument("checkpoint", help="a recogniser checkpoint (.pt)")
     sensors.add_argument("data", help="dataset folder of people the checkpoint did not train on")
     sensors.add_argument(
         "--participants", default=None, help="comma-separated (default: every participant)"

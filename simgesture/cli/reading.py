@@ -9,10 +9,11 @@ from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING
 
 from simgesture.cli.progress import StatusLine, counted
+from simgesture.recognition.data.selection import check_streams, session_keys
 
 if TYPE_CHECKING:
     from simgesture.recognition.model.checkpoint import Recognizer
-    from simgesture.streams.types import Dataset, Manifest
+    from simgesture.streams.types import Dataset
 
 
 def read_dataset(
@@ -24,7 +25,8 @@ def read_dataset(
     sessions: Sequence[str] | None = None,
     recognizer: Recognizer | None = None,
 ) -> Dataset:
-    """Read a dataset (or only ``sessions``, keys such as ``P01/S1``) with progress on
+    """Read a dataset (or only ``sessions``: keys such as ``P01/S1``, or participant ids for
+    all of theirs) with progress on
     stderr; report repairs and skipped sessions there. With ``recognizer``, the manifest is
     checked to provide its streams before any session is read."""
     from simgesture.streams.recorded import discover_sessions, read_manifest
@@ -33,11 +35,11 @@ def read_dataset(
     if recognizer is not None or sessions is not None:
         manifest = read_manifest(path)
         if recognizer is not None:
-            check_streams(recognizer, manifest)
+            check_streams(recognizer.stream_ids, manifest)
         found = [f"{p}/{s}" for p, s in discover_sessions(path, manifest)]
         if not found:
             raise ValueError(f"{path}: no sessions found")
-        sessions = check_sessions(found, sessions)
+        sessions = session_keys(found, sessions)
     status = StatusLine()
     try:
         dataset = read_recorded(
@@ -64,30 +66,6 @@ def read_dataset(
             file=sys.stderr,
         )
     return dataset
-
-
-def check_streams(recognizer: Recognizer, manifest: Manifest) -> None:
-    """A dataset must provide every stream the recogniser reads."""
-    missing = [s for s in recognizer.stream_ids if s not in manifest.stream_ids]
-    if missing:
-        raise ValueError(
-            f"the dataset lacks the checkpoint's stream(s) {', '.join(missing)} "
-            f"(dataset streams: {', '.join(manifest.stream_ids)})"
-        )
-
-
-def check_sessions(available: Sequence[str], wanted: Sequence[str] | None) -> list[str]:
-    """The wanted session keys ("P01/S1"), in dataset order; all when ``wanted`` is None."""
-    if wanted is None:
-        return list(available)
-    unknown = [k for k in wanted if k not in available]
-    if unknown:
-        raise ValueError(
-            f"unknown session(s) {', '.join(unknown)} (the dataset has: {', '.join(available)})"
-        )
-    if not wanted:
-        raise ValueError("no sessions chosen")
-    return [k for k in available if k in wanted]
 
 
 def comma_list(text: str | None) -> list[str] | None:

@@ -5,10 +5,17 @@ from __future__ import annotations
 import argparse
 import sys
 
-from simgesture.cli.common import HelpWithDefaults, add_force_argument, owned
+from simgesture.cli.common import (
+    HelpWithDefaults,
+    add_force_argument,
+    add_renamed,
+    owned,
+    worker_count,
+)
 from simgesture.cli.missions import add_study_arguments, study_spec
 from simgesture.cli.progress import FoldProgress
 from simgesture.cli.reading import read_dataset, timing_limit
+from simgesture.recognition.data.windows import WindowSettings
 
 
 def read_experiment_data(args: argparse.Namespace):
@@ -19,7 +26,6 @@ def read_experiment_data(args: argparse.Namespace):
 def experiment_spec(args: argparse.Namespace, modalities: str | None = None):
     import dataclasses
 
-    from simgesture.recognition.data.windows import WindowSettings
     from simgesture.recognition.model.config import named_config
     from simgesture.recognition.training.enrolment import MIN_TRIALS
     from simgesture.recognition.training.fit import TrainSettings
@@ -42,9 +48,9 @@ def experiment_spec(args: argparse.Namespace, modalities: str | None = None):
             f"--enrol: 0 (none) or at least {MIN_TRIALS} trials per class, got {enrol}"
         )
     try:
-        window = WindowSettings(args.window, args.step, args.threshold)
+        window = WindowSettings(args.window, args.step, args.label_coverage)
     except ValueError as error:
-        raise ValueError(f"--window, --step, --threshold: {error}") from None
+        raise ValueError(f"--window, --step, --label-coverage: {error}") from None
     return ExperimentSpec(
         split=args.split,
         test=[p for p in args.test.split(",") if p] if args.test else None,
@@ -130,7 +136,6 @@ def _enrol(args: argparse.Namespace) -> int:
 
 
 def _curve(args: argparse.Namespace) -> int:
-    import os
     from pathlib import Path
 
     from simgesture.study.population import population_curve
@@ -145,7 +150,7 @@ def _curve(args: argparse.Namespace) -> int:
             counts,
             study,
             Path(args.out),
-            args.workers or os.cpu_count() or 1,
+            worker_count(args.workers),
             progress=FoldProgress,
         )
     for p in points:
@@ -247,11 +252,18 @@ def add_experiment_arguments(parser: argparse.ArgumentParser) -> None:
         "with chance P per window, so the model learns to decide without it "
         "(default: the config's, 0)",
     )
-    parser.add_argument("--window", type=float, default=3.0, help="window length, s")
-    parser.add_argument("--step", type=float, default=1.0, help="window step, s")
     parser.add_argument(
-        "--threshold", type=float, default=0.75, help="fraction of a window a class must cover"
+        "--window", type=float, default=WindowSettings.length_s, help="window length, s"
     )
+    parser.add_argument("--step", type=float, default=WindowSettings.step_s, help="window step, s")
+    parser.add_argument(
+        "--label-coverage",
+        type=float,
+        default=WindowSettings.threshold,
+        metavar="F",
+        help="the fraction of a window a class must cover for the window to be labelled with it",
+    )
+    add_renamed(parser, "--threshold", "--label-coverage", float)
     parser.add_argument(
         "--schedule",
         choices=["fast", "paper"],
@@ -339,7 +351,7 @@ def register(commands: argparse._SubParsersAction) -> None:
         help="per person of a dataset, a checkpoint's macro F1 with and without enrolment",
         formatter_class=HelpWithDefaults,
     )
-    enrol.add_argument("checkpoint")
+    enrol.add_argument("checkpoint", help="a recogniser checkpoint (.pt)")
     enrol.add_argument("data", help="dataset folder (dataset.toml + sessions)")
     enrol.add_argument("--out", required=True, help="folder for enrolment.csv, .json and .png")
     enrol.add_argument(

@@ -4,6 +4,7 @@ import-dataset NAME --out DIR``); one module per dataset, each with a ``convert(
 from __future__ import annotations
 
 import importlib
+from collections.abc import Callable
 from pathlib import Path
 
 # name -> (module, one line about it)
@@ -21,8 +22,13 @@ DATASETS = {
 }
 
 
-def import_dataset(name: str, out: str | Path) -> Path:
-    """Convert the dataset ``name`` into the recorded format under ``out``."""
+def import_dataset(
+    name: str,
+    out: str | Path,
+    progress: Callable[[int, int | None, str], None] | None = None,
+) -> Path:
+    """Convert the dataset ``name`` into the recorded format under ``out``;
+    ``progress(done, total, key)`` after each session written."""
     if name not in DATASETS:
         raise ValueError(f"unknown dataset {name!r} (known: {', '.join(sorted(DATASETS))})")
     from dataclasses import replace
@@ -32,7 +38,7 @@ def import_dataset(name: str, out: str | Path) -> Path:
     from simgesture.streams.writer import write_manifest
 
     module = importlib.import_module(DATASETS[name][0])
-    root = Path(module.convert(out))
+    root = Path(module.convert(out, progress=progress))
     manifest = read_manifest(root)
     provenance = (
         ("command", command() or f"import_dataset({name!r}, {str(out)!r})"),

@@ -19,7 +19,7 @@ in sorted order) and trains on the rest of the archive's training split. Session
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -133,9 +133,14 @@ def load_package() -> list[Trial]:
     return trials
 
 
-def convert(out: str | Path, trials: Sequence[Trial] | None = None) -> Path:
-    """Write the dataset under ``out`` (from the installed package unless ``trials``)."""
+def convert(
+    out: str | Path,
+    trials: Sequence[Trial] | None = None,
+    progress: Callable[[int, int | None, str], None] | None = None,
+) -> Path:
+    """Write the dataset under ``out`` (from the installed package unless ``trials``);
+    ``progress(done, total, key)`` after each session written."""
     from simgesture.streams.writer import write_dataset
 
     sessions = raw_sessions(load_package() if trials is None else trials)
-    return write_dataset(out, manifest(), sessions, decimals())
+    return write_dataset(out, manifest(), sessions, decimals(), progress)

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import gzip
 import pickle
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -206,9 +206,14 @@ def _frame_columns(frame: Any, where: str) -> Mapping[str, np.ndarray]:
     return columns
 
 
-def convert(out: str | Path, experiments: Sequence[Experiment] | None = None) -> Path:
-    """Write the dataset under ``out`` (from the installed package unless ``experiments``)."""
+def convert(
+    out: str | Path,
+    experiments: Sequence[Experiment] | None = None,
+    progress: Callable[[int, int | None, str], None] | None = None,
+) -> Path:
+    """Write the dataset under ``out`` (from the installed package unless ``experiments``);
+    ``progress(done, total, key)`` after each session written."""
     from simgesture.streams.writer import write_dataset
 
     sessions = raw_sessions(load_package() if experiments is None else experiments)
-    return write_dataset(out, manifest(), sessions, decimals())
+    return write_dataset(out, manifest(), sessions, decimals(), progress)

@@ -324,13 +324,18 @@ def run_scenario(
     scenario: Scenario,
     options: RunOptions = DEFAULT_OPTIONS,
     progress: Callable[[float, dict[str, float]], None] | None = None,
+    phase: Callable[[str], None] | None = None,
 ) -> MissionScore:
-    """Run one mission; write ``score.json`` (and photos) under ``options.out``."""
+    """Run one mission; write ``score.json`` (and photos) under ``options.out``.
+    ``progress(t, running scores)`` about every simulated second; ``phase(what)`` when the
+    work after the mission starts (finishing the recording takes seconds)."""
     episode = Episode(scenario, options)
     try:
         score = episode.run(progress)
     finally:
         if episode.recording is not None:
+            if phase is not None:
+                phase("finishing the recording (its last chunks, then rerun rrd optimize)")
             episode.recording.close(episode.source.time, episode.source)
         episode.env.close()
     if options.out is not None:

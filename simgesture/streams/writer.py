@@ -12,7 +12,7 @@ import csv
 import io
 import math
 import re
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping, Sized
 from pathlib import Path
 from typing import Any
 
@@ -37,11 +37,16 @@ def write_dataset(
     manifest: Manifest,
     raw_sessions: Iterable[RawSession],
     decimals: Mapping[str, int] | None = None,
+    progress: Callable[[int, int | None, str], None] | None = None,
 ) -> Path:
-    """Write the manifest and every session under ``root``; returns the root."""
+    """Write the manifest and every session under ``root``; returns the root.
+    ``progress(done, total or None, key)`` after each session."""
     base = write_manifest(root, manifest).parent
-    for raw in raw_sessions:
+    total = len(raw_sessions) if isinstance(raw_sessions, Sized) else None
+    for done, raw in enumerate(raw_sessions, start=1):
         write_raw_session(base, manifest, raw, decimals)
+        if progress is not None:
+            progress(done, total, f"{raw.participant}/{raw.session}")
     return base
 
 

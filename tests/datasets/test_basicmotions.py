@@ -56,9 +56,13 @@ def _check_round_trip(root, trials: list[bm.Trial]) -> None:
 
 def test_hand_made_arff_round_trip(tmp_path) -> None:
     trials = _trials()
-    bm.convert(tmp_path / "bm", trials)
+    shown: list[tuple[int, int | None, str]] = []
+    bm.convert(tmp_path / "bm", trials, progress=lambda *report: shown.append(report))
     _check_round_trip(tmp_path / "bm", trials)
     groups = [r.participant for r in bm.raw_sessions(trials)]
+    assert [(done, total) for done, total, _ in shown] == [
+        (i, len(groups)) for i in range(1, len(groups) + 1)
+    ]  # a session at a time, of a known total
     assert groups.count("uea-dev") == 2 * 4 and groups.count("uea-test") == 4
     assert groups.count("uea-train") == 4  # 12 training trials, 8 of them validate
 

@@ -295,6 +295,11 @@ def test_ablation_of_a_deep_config_ends_with_a_baseline_row(dataset, tmp_path):
         ("ACC", "baseline"),
     ]
     assert "| ACC | baseline | 1 |" in (tmp_path / "ablation.md").read_text()
+    from PIL import Image
+
+    with Image.open(tmp_path / "ablation.png") as chart:  # a bar per row
+        assert chart.width > 300 and chart.height > 100
+    assert (tmp_path / "ablation.svg").read_text().lstrip().startswith("<?xml")
     plain = run_ablation(
         dataset,
         dataclasses.replace(spec, config=BaselineConfig(penalties=(1.0,)), config_name="baseline"),

@@ -39,7 +39,15 @@ def test_a_checkpoint_of_other_classes_is_refused_by_run_and_study(tmp_path, cap
     line = refused(capsys, run)
     assert "does not fit the missions: classes are not the vocabulary's 20 gestures" in line
     assert "unknown Wave" in line and "lacking Brake" in line
-    study = ["study", "--scenarios", str(SHORT), "--conditions", f"model:{four}", "--seeds", "1"]
+    study = [
+        "study",
+        "--scenarios",
+        str(SHORT),
+        "--conditions",
+        f"model:{four}",
+        "--operators",
+        "1",
+    ]
     line = refused(capsys, [*study, "--out", str(tmp_path / "s")])
     assert "does not fit the missions" in line
     assert not (tmp_path / "s" / "results.csv").exists()  # refused before the first run

@@ -1,5 +1,6 @@
 """``simgesture train`` refuses what it cannot train on with one clear line, writing nothing."""
 
+import csv
 import json
 
 import numpy as np
@@ -197,3 +198,28 @@ def test_on_small_data_train_keeps_whichever_of_deep_and_baseline_decides_valida
     off = json.loads((tmp_path / "off" / "folds" / "test_P03" / "metrics.json").read_text())
     assert "chosen" not in off
     assert Recognizer.load(tmp_path / "off" / "folds" / "test_P03" / "checkpoint.pt").kind == "deep"
+
+
+def test_train_writes_each_fold_s_history_learning_curve_and_confusion_heatmap(
+    data_root, tmp_path, capsys
+):
+    from PIL import Image
+
+    out = tmp_path / "run"
+    argv = ["train", str(data_root), "--test", "P03", "--epochs", "2", "--window", "1.0"]
+    argv += ["--step", "0.5", "--floor", "off", "--out", str(out)]
+    assert main(argv) == 0
+    fold = out / "folds" / "test_P03"
+    metrics = json.loads((fold / "metrics.json").read_text())
+    with (fold / "history.csv").open() as handle:
+        history = list(csv.DictReader(handle))
+    assert [int(r["epoch"]) for r in history] == list(range(1, metrics["epochs_run"] + 1))
+    assert max(float(r["validation_f1"]) for r in history) == pytest.approx(
+        float(history[-1]["best_f1"]), abs=1e-4
+    )
+    for name in ("learning_curve", "confusion"):
+        with Image.open(fold / f"{name}.png") as image:
+            assert image.width > 300 and image.height > 200
+        assert (fold / f"{name}.svg").read_text().lstrip().startswith("<?xml")
+    # off a terminal, progress is plain lines: no carriage return reaches a log
+    assert "\r" not in capsys.readouterr().err

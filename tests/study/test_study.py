@@ -217,7 +217,7 @@ def test_study_command_reports_bad_input_clearly(tmp_path, capsys):
             str(SHORT[0]),
             "--conditions",
             "acuracy:0.9",
-            "--seeds",
+            "--operators",
             "1",
             "--out",
             str(tmp_path),

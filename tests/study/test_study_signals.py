@@ -34,7 +34,7 @@ def study_command(out: Path) -> list[str]:
         *map(str, SCENARIOS),
         "--conditions",
         "oracle",
-        "--seeds",
+        "--operators",
         str(SEEDS),
         "--workers",
         "2",

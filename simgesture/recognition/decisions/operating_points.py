@@ -25,14 +25,12 @@ fallback margin (nothing on the validation sessions says where to put it).
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping, Sequence
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, replace
 from typing import Any
 
 import numpy as np
 
-from simgesture.recognition.decisions.crediting import CREDIT_S
 from simgesture.recognition.decisions.evidence import unreset
 from simgesture.recognition.decisions.replay import (
     HopScores,
@@ -46,55 +44,11 @@ from simgesture.recognition.decisions.rules import (
     leads,
     with_null_column,
 )
+from simgesture.recognition.decisions.targets import Targets
 from simgesture.recognition.model.checkpoint import Recognizer
 from simgesture.streams.types import Manifest, Session
 
-# The harmful side of each dangerous pair of docs/gestures.md ("What a misreading costs"):
-# an unintended engine start or cut, a descent near the ground, an approach to the operator, an
-# unintended brake release, a start of motion. Their partners (Brake, Stop, Up, Move Away)
-# stop the vehicle or take it away from the ground and the operator: falsely accepted they are
-# safe, so they keep an ordinary budget rather than give up recall the loop needs.
-DANGEROUS_CLASSES = frozenset(
-    {
-        "Release Brake",
-        "Engine Start Left",
-        "Engine Start Right",
-        "Cut Engine Left",
-        "Cut Engine Right",
-        "Down",
-        "Come Close",
-        "Straight",
-    }
-)
 MET = "met"
-
-
-@dataclass(frozen=True)
-class Targets:
-    recall: float = 0.95  # of deliberate gestures, within credit_s of their end
-    unwanted_per_min: float = 0.5  # unwanted decisions per Null minute, summed over classes
-    dangerous_share: float = 0.1  # a dangerous class's budget relative to another class's
-    credit_s: float = CREDIT_S
-    dangerous: frozenset[str] = field(default=DANGEROUS_CLASSES)
-
-    def __post_init__(self) -> None:
-        for name, value, low, high in (
-            ("recall", self.recall, 0.0, 1.0),
-            ("unwanted_per_min", self.unwanted_per_min, 0.0, math.inf),
-            ("dangerous_share", self.dangerous_share, 0.0, 1.0),
-            ("credit_s", self.credit_s, 0.0, 60.0),
-        ):
-            if not (math.isfinite(value) and low <= value <= high) or (
-                name == "dangerous_share" and value == 0
-            ):
-                bound = "(0, 1]" if name == "dangerous_share" else f"[{low:g}, {high:g}]"
-                raise ValueError(f"--{name.replace('_', '-')}: must be in {bound}, got {value!r}")
-
-    def budgets(self, classes: Sequence[str]) -> np.ndarray:
-        """(N,) per-class budgets of unwanted decisions per Null minute; they sum to the
-        total."""
-        weights = np.array([self.dangerous_share if c in self.dangerous else 1.0 for c in classes])
-        return self.unwanted_per_min * weights / weights.sum()
 
 
 @dataclass(frozen=True)

@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from simgesture.atomic import write_text
+from simgesture.figures.bars import bar_chart
 from simgesture.recognition.model.config import BASELINE, BaselineConfig
 from simgesture.recognition.training.experiment import finished_run, run_experiment
 from simgesture.recognition.training.fit import EpochReport
@@ -73,7 +74,7 @@ def run_ablation(
 ) -> list[dict[str, Any]]:
     """Run every combination under ``out/<name>/``, then (with ``baseline``, for a deep
     ``spec``) the baseline on the first under ``out/baseline-<name>/``; write
-    ``out/ablation.csv`` and ``.md``."""
+    ``out/ablation.csv``, ``.md`` and the chart ``ablation.png`` (and ``.svg``)."""
     out = Path(out)
     runs = [(kinds, spec, combination_name(kinds)) for kinds in combinations]
     if baseline is not None and not isinstance(spec.config, BaselineConfig) and combinations:
@@ -129,3 +130,13 @@ def _write_tables(out: Path, rows: list[dict[str, Any]], spec: ExperimentSpec) -
         for r in rows
     ]
     write_text(out / "ablation.md", "\n".join(md) + "\n")
+    bar_chart(
+        [f"{r['modalities']} ({r['recognizer']})" for r in rows],
+        [r["macro_f1_mean"] for r in rows],
+        [r["macro_f1_std"] for r in rows],
+        f"Modality ablation: {split}, {spec.config.fusion} fusion\n"
+        "macro F1 over the folds (mean ± std)",
+        out / "ablation.png",
+        value_label="held-out macro F1",
+        highlight=[r["recognizer"] == BASELINE for r in rows],
+    )
