@@ -9,15 +9,10 @@ import numpy as np
 import pytest
 
 from simgesture.missions.episode import run_scenario
+from simgesture.missions.gesture_outcomes import gesture_outcomes, levenshtein
 from simgesture.missions.options import RunOptions
 from simgesture.missions.scenario import load_scenario
-from simgesture.missions.scoring import (
-    EventCounter,
-    Trace,
-    gesture_outcomes,
-    levenshtein,
-    mission_score,
-)
+from simgesture.missions.scoring import EventCounter, Trace, mission_score
 from simgesture.streams.types import Segment
 from simgesture.vocabulary import NULL_LABEL
 

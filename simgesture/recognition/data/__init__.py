@@ -1,0 +1,1 @@
+"""Recognition data: windows cut from sessions, folds, segments, metrics, normalisation."""
