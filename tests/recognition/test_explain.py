@@ -10,10 +10,10 @@ import torch
 from PIL import Image
 
 from simgesture.cli import main as cli_main
-from simgesture.cli.explain import explain
 from simgesture.figures.heatmap import DIVERGING, MISSING, heatmap_png
 from simgesture.recognition.data.normalisation import Standardiser
 from simgesture.recognition.data.windows import GESTURE, WindowSettings, session_windows
+from simgesture.recognition.evaluation.explanations import explain
 from simgesture.recognition.model.checkpoint import Recognizer
 from simgesture.recognition.model.config import ModelConfig
 from simgesture.streams.recorded import read_dataset

@@ -3,7 +3,6 @@
 import numpy as np
 import pytest
 
-from simgesture.cli.operating_points import run as run_tradeoff
 from simgesture.missions.recognizers import RecognizerSpec, decision_settings
 from simgesture.recognition.decisions.online import DecisionSettings, ModelBackend
 from simgesture.recognition.decisions.operating_points import (
@@ -19,6 +18,7 @@ from simgesture.recognition.decisions.replay import (
     replay,
     with_margins,
 )
+from simgesture.recognition.evaluation.tradeoff import run as run_tradeoff
 from simgesture.recognition.model.checkpoint import Recognizer
 from simgesture.vocabulary import CLASS_NAMES
 from tests.recognition.test_model import make_recognizer
