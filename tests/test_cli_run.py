@@ -27,11 +27,13 @@ def test_the_progress_is_redrawn_on_a_terminal_and_plain_lines_in_a_log(monkeypa
     monkeypatch.setattr("sys.stderr", piped)
     progress = RunProgress(240.0, 2)
     progress(120.0, RUNNING)
-    progress(121.0, RUNNING)  # within a few seconds of the last line: not written
+    progress(121.0, RUNNING)  # within a few seconds of the last line: held back
     progress.phase("finishing the recording")
     progress.close()
     assert piped.getvalue() == (
-        "sim 120/240 s, goals 1/2, 14 commands accepted\nfinishing the recording ...\n"
+        "sim 120/240 s, goals 1/2, 14 commands accepted\n"
+        "sim 121/240 s, goals 1/2, 14 commands accepted\n"  # the last one held back
+        "finishing the recording ...\n"
     )
     terminal = Terminal()
     monkeypatch.setattr("sys.stderr", terminal)

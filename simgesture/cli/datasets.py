@@ -11,8 +11,12 @@ from simgesture.cli.progress import StatusLine
 def _synth(args: argparse.Namespace) -> int:
     from simgesture.streams.synth import synthesize_dataset
 
+    status = StatusLine()
     with owned(args, "synth", args.out):
-        synthesize_dataset(args.out, args.participants, args.sessions, args.seed)
+        try:
+            synthesize_dataset(args.out, args.participants, args.sessions, args.seed, status.show)
+        finally:
+            status.close()
     print(
         f"dataset written to {args.out}/ "
         f"({args.participants} participants x {args.sessions} sessions)"

@@ -17,7 +17,7 @@ LOG_EVERY_S = 5.0  # off a terminal, the least time between two progress lines
 class StatusLine:
     """One status line: :meth:`show` replaces it. On a terminal every update is drawn at once;
     elsewhere an update is written as a line when ``LOG_EVERY_S`` have passed since the last
-    line, or when it is ``final``."""
+    line, or when it is ``final``, and the last one held back is written on :meth:`close`."""
 
     def __init__(self, stream: TextIO | None = None, every_s: float = LOG_EVERY_S) -> None:
         self.stream = stream if stream is not None else sys.stderr
@@ -25,6 +25,7 @@ class StatusLine:
         self.every_s = every_s
         self._drawn = False
         self._last_line = -float("inf")
+        self._held: str | None = None  # off a terminal: the latest update not yet written
 
     def show(self, text: str, final: bool = False) -> None:
         if self.tty:
@@ -36,13 +37,19 @@ class StatusLine:
         now = time.monotonic()
         if final or now - self._last_line >= self.every_s:
             print(text, file=self.stream, flush=True)
-            self._last_line = now
+            self._last_line, self._held = now, None
+        else:
+            self._held = text
 
     def close(self) -> None:
-        """End the line on a terminal, so that what follows starts on a line of its own."""
+        """End the line on a terminal, so that what follows starts on a line of its own; off a
+        terminal, write the last update held back."""
         if self._drawn:
             print(file=self.stream, flush=True)
             self._drawn = False
+        if self._held is not None:
+            print(self._held, file=self.stream, flush=True)
+            self._held = None
 
 
 def counted(what: str, done: int, total: int, detail: str = "") -> str:

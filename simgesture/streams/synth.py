@@ -80,10 +80,10 @@ def synthesize_dataset(
     participants: int,
     sessions: int,
     seed: int,
-    progress: Callable[[str], None] | None = print,
+    progress: Callable[[str], None] | None = None,
 ) -> Manifest:
     """Write ``participants`` × ``sessions`` synthetic sessions to ``out``; returns the
-    manifest. Same arguments, byte-identical files."""
+    manifest. Same arguments, byte-identical files. ``progress(line)`` after each session."""
     from simgesture.streams.writer import write_manifest, write_raw_session
 
     root = Path(out)
