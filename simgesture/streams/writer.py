@@ -19,7 +19,8 @@ from typing import Any
 import numpy as np
 
 from simgesture.atomic import write_text
-from simgesture.streams.recorded import MANIFEST_FILE, PathLike
+from simgesture.streams.manifest import MANIFEST_FILE
+from simgesture.streams.text_files import PathLike
 from simgesture.streams.types import (
     DEFAULT_MAX_GAP_S,
     DEFAULT_RATE_TOLERANCE,
