@@ -22,7 +22,7 @@ from simgesture.recognition.training.experiment import run_experiment
 from simgesture.recognition.training.spec import ExperimentSpec
 from simgesture.streams.types import Dataset
 from simgesture.study.plan import Condition, StudySpec
-from simgesture.study.report import success_rate
+from simgesture.study.report.rates import success_rate
 
 
 @dataclass(frozen=True)
@@ -174,7 +174,7 @@ def _figure(points: list[CurvePoint], path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from simgesture.study.report import wilson_interval
+    from simgesture.study.report.rates import wilson_interval
 
     counts = [p.participants for p in points]
     fig, ax = plt.subplots(figsize=(6, 4.6), constrained_layout=True)

@@ -2,7 +2,7 @@ import pytest
 
 from simgesture.missions.recognizers import RecognizerChoice, RecognizerKind
 from simgesture.study.plan import Condition
-from simgesture.study.report import is_swap, names_rule, nominal_accuracy
+from simgesture.study.report.conditions import is_swap, names_rule, nominal_accuracy
 
 
 def test_a_condition_round_trips_with_and_without_its_rule():

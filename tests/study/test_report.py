@@ -5,7 +5,9 @@ import math
 import numpy as np
 
 from simgesture.missions.scoring import SCORE_FIELDS
-from simgesture.study.report import command_accuracy, measured, short_names, write_report
+from simgesture.study.report import write_report
+from simgesture.study.report.conditions import short_names
+from simgesture.study.report.measures import command_accuracy, measured
 
 
 def row(scenario, condition, seed, success, time=None, accuracy=1.0, **terms):

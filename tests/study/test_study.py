@@ -12,7 +12,8 @@ from simgesture.cli import main
 from simgesture.missions import recognizers
 from simgesture.study import executors
 from simgesture.study.plan import RunKey, StudySpec, parse_conditions, scenario_files
-from simgesture.study.report import nominal_accuracy, success_rate, wilson_interval
+from simgesture.study.report.conditions import nominal_accuracy
+from simgesture.study.report.rates import success_rate, wilson_interval
 from simgesture.study.results import ResultsTable
 from simgesture.study.runner import COLUMNS, run_study
 
