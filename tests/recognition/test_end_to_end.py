@@ -28,7 +28,7 @@ def trained(tmp_path_factory):
     spec = ExperimentSpec(
         split="loso",
         folds=["P01_S1"],
-        config=ModelConfig(width=24),
+        config=ModelConfig(width=24, null_class=False),  # Null read from the margins
         config_name="test",
         train=TrainSettings(learning_rate=3e-3, max_epochs=12, patience=12, batch_size=32),
     )
