@@ -145,6 +145,7 @@ def learning_curve(
 
     matplotlib.use("Agg")
     from matplotlib import pyplot as plt
+    from matplotlib.ticker import MaxNLocator
 
     baseline = bool(history) and isinstance(history[0], PenaltyReport)
     figure, loss_axis = plt.subplots(figsize=(6.4, 3.6), layout="constrained")
@@ -159,6 +160,7 @@ def learning_curve(
     else:
         x = [r.epoch for r in history]
         loss_axis.set_xlabel("epoch")
+        loss_axis.xaxis.set_major_locator(MaxNLocator(integer=True))
         loss = [r.loss for r in history]
         loss_axis.set_ylabel("training loss")
         kept = history[-1].best_epoch if history else None
