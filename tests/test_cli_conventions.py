@@ -108,3 +108,10 @@ def test_run_and_study_record_camera_frames_at_the_same_rate() -> None:
     run = build_parser().parse_args(["run", "quadrotor_waypoints"])
     study = build_parser().parse_args(STUDY)
     assert run.camera_fps == study.camera_fps > 0
+
+
+def test_a_bad_value_for_an_old_spelling_is_a_usage_error(capsys) -> None:
+    with pytest.raises(SystemExit) as stopped:
+        main([*STUDY, "--seeds", "abc"])
+    assert stopped.value.code == EXIT_BAD_INPUT
+    assert "argument --seeds: invalid int value: 'abc'" in capsys.readouterr().err

@@ -154,9 +154,9 @@ class _Renamed(argparse.Action):
     """An option's old spelling: it still works for one release, with a warning naming the
     new one."""
 
-    def __init__(self, *args: Any, new: str, convert: Callable[[str], Any], **kwargs: Any) -> None:
+    def __init__(self, *args: Any, new: str, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
-        self.new, self.convert = new, convert
+        self.new = new
 
     def __call__(self, parser, namespace, values, option_string=None) -> None:
         print(
@@ -164,16 +164,17 @@ class _Renamed(argparse.Action):
             f"use {self.new}",
             file=sys.stderr,
         )
-        setattr(namespace, self.dest, self.convert(values))
+        setattr(namespace, self.dest, values)
 
 
 def add_renamed(
     parser: argparse.ArgumentParser, old: str, new: str, convert: Callable[[str], Any] = str
 ) -> None:
-    """Accept ``old`` for the option now spelt ``new`` (already added), with a warning."""
+    """Accept ``old`` for the option now spelt ``new`` (already added), with a warning;
+    ``convert`` parses its value as argparse's ``type`` does, so a bad one is a usage error."""
     dest = new.lstrip("-").replace("-", "_")
     parser.add_argument(
-        old, dest=dest, action=_Renamed, new=new, convert=convert, help=argparse.SUPPRESS
+        old, dest=dest, action=_Renamed, new=new, type=convert, help=argparse.SUPPRESS
     )
 
 

@@ -187,6 +187,15 @@ def _ablate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _add_modalities_argument(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--modalities",
+        default=None,
+        help="stream ids (watch_left.acc) or sensor kinds (acc), "
+        "comma-separated (default: every stream of the dataset)",
+    )
+
+
 def add_experiment_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("data", help="dataset folder (dataset.toml + sessions)")
     parser.add_argument(
@@ -320,12 +329,7 @@ def register(commands: argparse._SubParsersAction) -> None:
         formatter_class=HelpWithDefaults,
     )
     add_experiment_arguments(train)
-    train.add_argument(
-        "--modalities",
-        default=None,
-        help="stream ids (watch_left.acc) or sensor kinds (acc), "
-        "comma-separated (default: every stream of the dataset)",
-    )
+    _add_modalities_argument(train)
     train.add_argument(
         "--floor",
         choices=("auto", "choose", "off"),
@@ -390,12 +394,7 @@ def register(commands: argparse._SubParsersAction) -> None:
         formatter_class=HelpWithDefaults,
     )
     add_experiment_arguments(curve)
-    curve.add_argument(
-        "--modalities",
-        default=None,
-        help="stream ids (watch_left.acc) or sensor kinds (acc), "
-        "comma-separated (default: every stream of the dataset)",
-    )
+    _add_modalities_argument(curve)
     curve.add_argument(
         "--counts",
         default="6,12,24,40",

@@ -25,6 +25,7 @@ session at once, for calibration) are thereby the same arithmetic.
 from __future__ import annotations
 
 import numpy as np
+from scipy.signal import lfilter
 
 from simgesture.recognition.decisions.rules import (
     Decision,
@@ -72,8 +73,6 @@ def unreset(
     """(H, N[+1]) the accumulated evidence of successive windows, never reset; Null's last
     when there is a Null hypothesis (``with_null``)."""
     added = increments(with_null(scores, settings.null_margins, null), settings.evidence_cap)
-    from scipy.signal import lfilter  # here: importing scipy.signal takes most of a second
-
     return lfilter([1.0], [1.0, -settings.leak], added, axis=0)
 
 
