@@ -13,9 +13,8 @@ classes — it reports:
   for ``sequential=True`` (the same weights evaluated one modality after another), and their
   ratio, the batched encoders' speed-up; and, unless ``--no-onnx``, the same weights exported
   with ``simgesture export`` and run by onnxruntime on one thread (normalisation inside the
-  graph, as deployed). The GRU recurrence is TorchScript, which specialises over its first
-  calls: each mode is warmed up first. A figure is the best of several repeats of the median
-  over batches of calls (noise only ever slows a run down);
+  graph, as deployed). Each mode is warmed up first. A figure is the best of several repeats
+  of the median over batches of calls (noise only ever slows a run down);
 * training time: Adam (lr 1e-4) steps on batches of 32 random windows, cross-entropy on the
   fused scores, in train mode, on a stated number of threads; given per step, per 1,000
   training windows and per epoch of ``--epoch-windows`` windows (optimisation only: no data
@@ -377,7 +376,7 @@ def main(argv: list[str] | None = None) -> None:
     ):
         parser.error("counts must be positive (--train-threads: 0 or more)")
     if args.warmup < 20:
-        parser.error("--warmup: at least 20 calls (the TorchScript recurrence specialises)")
+        parser.error("--warmup: at least 20 calls")
     default_threads = torch.get_num_threads()
     train_threads = args.train_threads or default_threads
     thread_source = "set by --train-threads" if args.train_threads else "torch default"

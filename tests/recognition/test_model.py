@@ -120,35 +120,40 @@ def test_missing_or_damaged_checkpoints_are_clear_errors(tmp_path):
         Recognizer.load(other)
 
 
-def test_the_batched_gru_computes_what_torch_nn_gru_computes_with_the_same_weights():
-    from simgesture.recognition.model.encoders import _gru_segment
+def test_the_packed_gru_computes_what_torch_nn_gru_computes_with_each_streams_weights():
+    from simgesture.recognition.model.encoders import EncoderBank
 
     torch.manual_seed(0)
-    steps, batch, inputs_width, hidden = 9, 4, 5, 6
-    reference = torch.nn.GRU(inputs_width, hidden, num_layers=2).eval()
-    x = torch.randn(steps, batch, inputs_width)
-    h0 = torch.randn(2, batch, hidden)
-    expected, expected_last = reference(x, h0)
-
-    def transposed(name):  # (3H, in) -> (M=1, in, 3H), gate order r, z, n kept
-        return getattr(reference, name).detach().T[None]
-
-    def bias(name):
-        return getattr(reference, name).detach()[None, None]
-
-    xp = (x @ reference.weight_ih_l0.detach().T + reference.bias_ih_l0.detach())[:, None]
+    width, batch = 6, 4
+    streams = [StreamShape(f"s{i}", 3, 36) for i in range(3)]  # 9 GRU steps after the convs
+    bank = EncoderBank(streams, ModelConfig(width=width)).eval()
+    references = [torch.nn.GRU(width, width, num_layers=2).eval() for _ in streams]
     with torch.no_grad():
-        out, h1, h2 = _gru_segment(
-            xp,
-            h0[0][None],
-            h0[1][None],
-            transposed("weight_hh_l0"),
-            bias("bias_hh_l0"),
-            transposed("weight_ih_l1"),
-            bias("bias_ih_l1"),
-            transposed("weight_hh_l1"),
-            bias("bias_hh_l1"),
-        )
-    assert torch.allclose(out[:, 0], expected, atol=1e-6)
-    assert torch.allclose(h1[0], expected_last[0], atol=1e-6)
-    assert torch.allclose(h2[0], expected_last[1], atol=1e-6)
+        for i, reference in enumerate(references):
+            for layer in range(2):  # torch's (3H, in) stored as (in, 3H), gate order r, z, n kept
+                bank.gru_w_ih[layer][i] = getattr(reference, f"weight_ih_l{layer}").T
+                bank.gru_w_hh[layer][i] = getattr(reference, f"weight_hh_l{layer}").T
+                bank.gru_b_ih[layer][i, 0] = getattr(reference, f"bias_ih_l{layer}")
+                bank.gru_b_hh[layer][i, 0] = getattr(reference, f"bias_hh_l{layer}")
+        x = torch.randn(batch, len(streams), width, 9)
+        packed = bank._recur(x, 0, 3)  # the three streams in one call
+        alone = bank._recur(x[:, 1:2], 1, 2)
+        for i, reference in enumerate(references):
+            expected, _ = reference(x[:, i].permute(2, 0, 1))
+            assert torch.allclose(packed[:, i], expected, atol=1e-6)
+        assert torch.allclose(alone[:, 0], references[1](x[:, 1].permute(2, 0, 1))[0], atol=1e-6)
+
+
+def test_the_packed_encoders_train_as_one_encoder_after_another_does():
+    torch.manual_seed(0)
+    model = GestureRecognizer(MIXED, 20, ModelConfig(width=16)).train()  # six streams a call
+    x, target = inputs(), torch.tensor([0, 5, 19])
+    gradients = []
+    for sequential in (False, True):
+        model.zero_grad()
+        out = model(x, sequential=sequential)
+        torch.nn.functional.cross_entropy(out.scores, target).backward()
+        gradients.append({n: p.grad.clone() for n, p in model.named_parameters()})
+    for name, gradient in gradients[0].items():
+        assert "gru" not in name or gradient.abs().amax(dim=(1, 2)).min() > 0, name
+        assert torch.allclose(gradient, gradients[1][name], atol=1e-5), name

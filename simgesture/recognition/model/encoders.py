@@ -1,20 +1,20 @@
-"""Per-modality encoders with separate weights, evaluated as one batched computation.
+"""Per-modality encoders with separate weights, evaluated as a few batched computations.
 
 Each modality stream has its own encoder: four Conv1D layers along time (Conv → ReLU →
 BatchNorm), a two-layer GRU, and temporal attention over the GRU states whose context, scaled by
 a learnable gate initialised at 0, is added to the last state. All encoders' weights live in
-stacked tensors (modality first), so every layer runs once for all modalities: convolutions as
-grouped convolutions (one group per modality, per input length), the GRU as batched matrix
-products. Modalities are kept sorted by input length, longest first, so that at each GRU step
-the still-running modalities are a prefix of the stack (like a packed sequence): no encoder ever
-reads padding. ``sequential=True`` evaluates the same weights one modality after another — the
-study's way, kept for comparison.
+stacked tensors (modality first). Modalities are kept sorted by input length, longest first;
+those sharing a length run each conv layer as one grouped convolution (one group per modality)
+and their GRUs through torch's GRU kernel (``torch.gru``), several streams side by side per call
+with their weights assembled block-diagonal, so that no stream sees another's state and no
+encoder reads padding. That one call trains, runs online and exports: an ONNX export writes it
+as native GRU nodes. ``sequential=True`` evaluates the same weights one modality after another
+— the study's way, kept for comparison.
 """
 
 from __future__ import annotations
 
 import math
-import warnings
 from dataclasses import dataclass
 
 import torch
@@ -38,59 +38,31 @@ def conv_length(length: int, stride: int, kernel: int) -> int:
     return (length + 2 * pad - kernel) // stride + 1
 
 
-def _gru_segment(
-    xp: torch.Tensor,
-    h1: torch.Tensor,
-    h2: torch.Tensor,
-    w1: torch.Tensor,
-    b1: torch.Tensor,
-    wi2: torch.Tensor,
-    bi2: torch.Tensor,
-    w2: torch.Tensor,
-    b2: torch.Tensor,
-) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-    """Two GRU layers over time steps of ``xp`` (T, M, B, 3H), the first layer's input
-    projection; weights (M, H, 3H), biases (M, 1, 3H). Gates as torch.nn.GRU: r, z, n."""
-    hidden = h1.shape[-1]
-    outputs = []
-    # unbind, not xp[t]: the backward of indexing would zero-fill a full-size gradient per step.
-    for x in xp.unbind(0):
-        g = torch.baddbmm(b1, h1, w1)
-        rz = torch.sigmoid(x[:, :, : 2 * hidden] + g[:, :, : 2 * hidden])
-        n = torch.tanh(x[:, :, 2 * hidden :] + rz[:, :, :hidden] * g[:, :, 2 * hidden :])
-        h1 = n + rz[:, :, hidden:] * (h1 - n)
-        x2 = torch.baddbmm(bi2, h1, wi2)
-        g2 = torch.baddbmm(b2, h2, w2)
-        rz2 = torch.sigmoid(x2[:, :, : 2 * hidden] + g2[:, :, : 2 * hidden])
-        n2 = torch.tanh(x2[:, :, 2 * hidden :] + rz2[:, :, :hidden] * g2[:, :, 2 * hidden :])
-        h2 = n2 + rz2[:, :, hidden:] * (h2 - n2)
-        outputs.append(h2)
-    return torch.stack(outputs), h1, h2
+# Streams of one input length share a GRU call, side by side, up to this much hidden state.
+# Packing k streams divides the kernel's calls (each a dozen ops per time step) by k but makes
+# each product k times the useful work (the off-diagonal blocks are zeros). At D = 32, batch 1,
+# one thread, packs of 1, 2, 3 and 6 streams took 18, 12, 10 and 9 ms per window in torch and
+# 2.0, 2.0, 2.25 and 3.2 ms in onnxruntime (whose steps cost little): three, the most that
+# costs onnxruntime little, is the compromise; at D = 256 each stream gets its own call.
+PACKED_HIDDEN = 96
 
 
-def _scripted(function):
-    """TorchScript runs the recurrence ~1.6x faster than eager at batch 1 (fewer interpreter
-    round trips per step). torch 2.13 marks ``torch.jit.script`` deprecated; fall back to eager
-    where it is gone."""
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", DeprecationWarning)
-            return torch.jit.script(function)
-    except Exception:  # scripting unavailable in this torch build
-        return function
+def _block_diagonal(weight: torch.Tensor, m: int, width: int) -> torch.Tensor:
+    """Stacked weights of m streams (m, D, 3D), D = ``width`` → torch.nn.GRU's layout
+    (3·m·D, m·D) for the streams side by side: each gate (r, z, n) block-diagonal."""
+    if m == 1:
+        return weight[0].T
+    eye = torch.eye(m, dtype=weight.dtype, device=weight.device)
+    # packed[i, k, g, j, h] = weight[i, k, g·D + h] where i = j, else 0. Built (m·D, 3·m·D) and
+    # returned as its transpose, like weight[0].T: the kernel's one-row products at batch 1
+    # are faster on this layout than on a contiguous (3·m·D, m·D).
+    packed = weight.view(m, width, 3, 1, width) * eye.view(m, 1, 1, m, 1)
+    return packed.reshape(m * width, 3 * m * width).T
 
 
-_gru_segment_scripted = _scripted(_gru_segment)
-
-
-def _exporting() -> bool:
-    return torch.onnx.is_in_onnx_export() or torch.jit.is_tracing() or torch.compiler.is_compiling()
-
-
-def _recurrence():
-    """The scripted recurrence, except while exporting (ONNX, tracing, compiling): exporters
-    follow eager Python."""
-    return _gru_segment if _exporting() else _gru_segment_scripted
+def _packed_bias(bias: torch.Tensor, m: int, width: int) -> torch.Tensor:
+    """Stacked biases of m streams (m, 1, 3D) → torch.nn.GRU's (3·m·D,), gate-major."""
+    return bias.view(m, 3, width).transpose(0, 1).reshape(3 * m * width)
 
 
 class EncoderBank(nn.Module):
@@ -178,12 +150,22 @@ class EncoderBank(nn.Module):
 
     def _encode(self, inputs: list[torch.Tensor], first: int, last: int) -> torch.Tensor:
         """Encoders first..last-1 (sorted order) on their inputs → (B, last - first, D)."""
-        convolved = []
+        lengths = self._lengths[first:last]
+        pack = max(1, PACKED_HIDDEN // self.width)
+        states, finals = [], []
         for a, b in self._groups:
             lo, hi = max(a, first), min(b, last)
-            if lo < hi:
-                convolved.append(self._convolve(inputs[lo - first : hi - first], lo, hi))
-        return self._recur_and_pool(convolved, first, last)
+            if lo >= hi:
+                continue
+            convolved = self._convolve(inputs[lo - first : hi - first], lo, hi)
+            for start in range(lo, hi, pack):
+                stop = min(start + pack, hi)
+                out = self._recur(convolved[:, start - lo : stop - lo], start, stop)
+                # Time-major (T, k, B, D); a shorter stream's padded tail is never read.
+                padding = lengths[0] - self._lengths[start]
+                states.append(F.pad(out, (0, 0, 0, 0, 0, 0, 0, padding)))
+                finals.append(out[-1])
+        return self._pool(torch.cat(states, dim=1), torch.cat(finals), slice(first, last), lengths)
 
     def _convolve(self, inputs: list[torch.Tensor], a: int, b: int) -> torch.Tensor:
         """Conv stack for modalities [a, b) sharing a length → (B, b - a, D, T')."""
@@ -220,74 +202,29 @@ class EncoderBank(nn.Module):
             )
         return x.view(batch, m, d, -1)
 
-    def _recur_and_pool(self, convolved: list[torch.Tensor], first: int, last: int) -> torch.Tensor:
-        d = self.width
-        lengths = self._lengths[first:last]
-        longest = lengths[0]
-        # Time-major (T, M, B, D); shorter groups end early and their tail is never read.
-        steps = [
-            F.pad(c.permute(3, 1, 0, 2), (0, 0, 0, 0, 0, 0, 0, longest - c.shape[3]))
-            for c in convolved
-        ]
-        x = torch.cat(steps, dim=1)
-        m, batch = x.shape[1], x.shape[2]
-        span = slice(first, last)
-        if _exporting():
-            states, last_state = self._recur_per_stream(x, first, lengths)
-            return self._pool(states, last_state, span, lengths)
-        xp = torch.einsum("tmbd,mdg->tmbg", x, self.gru_w_ih[0][span]) + self.gru_b_ih[0][span]
-        h1 = x.new_zeros(m, batch, d)
-        h2 = x.new_zeros(m, batch, d)
-        pieces, finals = [], [None] * m
-        t = 0
-        for active, until in self._segments(lengths):
-            out, h1a, h2a = _recurrence()(
-                xp[t:until, :active],
-                h1[:active],
-                h2[:active],
-                self.gru_w_hh[0][first : first + active],
-                self.gru_b_hh[0][first : first + active],
-                self.gru_w_ih[1][first : first + active],
-                self.gru_b_ih[1][first : first + active],
-                self.gru_w_hh[1][first : first + active],
-                self.gru_b_hh[1][first : first + active],
+    def _recur(self, x: torch.Tensor, first: int, last: int) -> torch.Tensor:
+        """Both GRU layers of encoders first..last-1, sharing an input length, on their conv
+        features x (B, k, D, T') → states (T', k, B, D). One call of torch's GRU kernel, which
+        an ONNX export writes as native GRU nodes (one per layer): the k streams side by side,
+        weights block-diagonal. Sizes come from Python ints, not tensor shapes, so that an
+        exporter sees them as constants (its GRU node needs a static hidden size)."""
+        k, d, steps = last - first, self.width, self._lengths[first]
+        params = [
+            p
+            for layer in range(2)
+            for p in (
+                _block_diagonal(self.gru_w_ih[layer][first:last], k, d),
+                _block_diagonal(self.gru_w_hh[layer][first:last], k, d),
+                _packed_bias(self.gru_b_ih[layer][first:last], k, d),
+                _packed_bias(self.gru_b_hh[layer][first:last], k, d),
             )
-            pieces.append(F.pad(out, (0, 0, 0, 0, 0, m - active)))
-            h1 = torch.cat([h1a, h1[active:]])
-            h2 = torch.cat([h2a, h2[active:]])
-            for i in range(active):
-                if lengths[i] == until:
-                    finals[i] = h2a[i]
-            t = until
-        states = torch.cat(pieces)  # (T, M, B, D)
-        last_state = torch.stack(finals)  # (M, B, D)
-        return self._pool(states, last_state, span, lengths)
-
-    def _recur_per_stream(
-        self, x: torch.Tensor, first: int, lengths: list[int]
-    ) -> tuple[torch.Tensor, torch.Tensor]:
-        """The same two GRU layers as ``_gru_segment``, one stream at a time through torch's
-        GRU kernel (same gates), which an ONNX export writes as one GRU node per stream: an
-        exporter would otherwise unroll every time step into the graph."""
-        longest, states, finals = lengths[0], [], []
-        for j, length in enumerate(lengths):
-            i = first + j
-            params = [
-                p
-                for layer in range(2)
-                for p in (
-                    self.gru_w_ih[layer][i].T,
-                    self.gru_w_hh[layer][i].T,
-                    self.gru_b_ih[layer][i, 0],
-                    self.gru_b_hh[layer][i, 0],
-                )
-            ]
-            sequence = x[:length, j]  # (T_j, B, D)
-            hidden = sequence.new_zeros(2, sequence.shape[1], self.width)
-            out, _ = torch._VF.gru(sequence, hidden, params, True, 2, 0.0, False, False, False)
-            states.append(F.pad(out, (0, 0, 0, 0, 0, longest - length)))
-            finals.append(out[-1])
-        return torch.stack(states, dim=1), torch.stack(finals)
+        ]
+        # contiguous: at batch 1 the reshape is a strided view, on which the kernel's input
+        # projection falls back to a batched product over the time steps (slower).
+        sequence = x.permute(3, 0, 1, 2).reshape(steps, -1, k * d).contiguous()
+        hidden = sequence.new_zeros(2, sequence.shape[1], k * d)
+        out, _ = torch.gru(sequence, hidden, params, True, 2, 0.0, self.training, False, False)
+        return out.view(steps, -1, k, d).transpose(1, 2)
 
     def _pool(
         self, states: torch.Tensor, last_state: torch.Tensor, span: slice, lengths: list[int]
@@ -305,12 +242,3 @@ class EncoderBank(nn.Module):
         context = torch.einsum("tmb,tmbd->mbd", weights, states)
         features = last_state + self.gate[span, None, None] * context
         return features.transpose(0, 1)  # (B, M, D)
-
-    @staticmethod
-    def _segments(lengths: list[int]) -> list[tuple[int, int]]:
-        """(active modalities, run until step) for lengths sorted longest first."""
-        segments = []
-        for until in sorted(set(lengths)):
-            active = sum(1 for n in lengths if n >= until)
-            segments.append((active, until))
-        return segments
