@@ -69,7 +69,9 @@ class _Graph(nn.Module):
             (x - getattr(self, f"mean_{i}")) / getattr(self, f"std_{i}") * present[:, i, None, None]
             for i, x in enumerate(windows)
         ]
-        out = self.model(normalised, present)
+        # One stream per GRU call: onnxruntime steps a GRU node cheaply, so the packed calls'
+        # block-diagonal zeros would only cost it (2.2 ms a window against 2.0 ms) and size.
+        out = self.model(normalised, present, sequential=True)
         return {"scores": out.scores, "null": out.null, "llr": out.llr, "attention": out.attention}
 
     def forward(self, *inputs: torch.Tensor) -> tuple[torch.Tensor, ...]:
@@ -90,8 +92,10 @@ def export_onnx(recognizer: Recognizer, path: str | Path, source: str = "") -> P
         # The tracer warns that Python loops and shape reads are baked into the graph: they
         # are, on purpose (window lengths and stream counts are fixed per recogniser).
         warnings.simplefilter("ignore", torch.jit.TracerWarning)
-        # torch marks this (TorchScript) exporter deprecated. Its torch.export successor takes
-        # about 7 minutes on the unrolled recurrence here and writes a graph 1.8x the size.
+        # torch marks this (TorchScript) exporter deprecated. Its torch.export successor
+        # (dynamo=True, with onnxscript) writes the same graph, 6 GRU nodes and the same
+        # latency and parity, but takes 36 s here against 3 s: too long for a mission's first
+        # use of a checkpoint (recognition.deploy.inference) and for the tests' exports.
         warnings.simplefilter("ignore", DeprecationWarning)
         # Its notes on the GRU node's batch size and on slices it cannot fold: the graph is
         # exported at batch 2 and runs at any batch (tests/recognition/test_export.py).

@@ -9,7 +9,7 @@ and their GRUs through torch's GRU kernel (``torch.gru``), several streams side 
 with their weights assembled block-diagonal, so that no stream sees another's state and no
 encoder reads padding. That one call trains, runs online and exports: an ONNX export writes it
 as native GRU nodes. ``sequential=True`` evaluates the same weights one modality after another
-— the study's way, kept for comparison.
+— the study's way, and the export's (one GRU node per stream and layer).
 """
 
 from __future__ import annotations
@@ -40,10 +40,11 @@ def conv_length(length: int, stride: int, kernel: int) -> int:
 
 # Streams of one input length share a GRU call, side by side, up to this much hidden state.
 # Packing k streams divides the kernel's calls (each a dozen ops per time step) by k but makes
-# each product k times the useful work (the off-diagonal blocks are zeros). At D = 32, batch 1,
-# one thread, packs of 1, 2, 3 and 6 streams took 18, 12, 10 and 9 ms per window in torch and
-# 2.0, 2.0, 2.25 and 3.2 ms in onnxruntime (whose steps cost little): three, the most that
-# costs onnxruntime little, is the compromise; at D = 256 each stream gets its own call.
+# each product k times the useful work (the off-diagonal blocks are zeros). At D = 32, one
+# thread, packs of 1, 3, 6 and 8 streams took 18.0, 9.7, 8.6 and 8.4 ms per window at batch 1
+# and 327, 234, 250 and 251 ms per training step of 32 windows: three is the fastest to train,
+# which is torch's main work now that missions run the exported graph; at D = 256 each stream
+# gets its own call.
 PACKED_HIDDEN = 96
 
 
