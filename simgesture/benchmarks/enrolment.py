@@ -13,7 +13,6 @@ import argparse
 import statistics
 import time
 
-from simgesture.benchmarks import positive_int
 from simgesture.missions.enrolment import enrol_operator
 from simgesture.missions.recognizers import BUNDLED_MODEL, load_recognizer
 from simgesture.recognition.deploy.threads import use_mission_threads
@@ -26,13 +25,10 @@ TARGET_CPU_S = 10.0
 PARTICIPANT_SEED = 1001  # the shipped scenarios' population of operators
 
 
-def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(prog="simgesture bench enrolment", description=__doc__)
-    parser.add_argument("--operators", type=positive_int, default=3, help="operators per vehicle")
-    parser.add_argument("--seed", type=int, default=600, help="the first operator")
-    args = parser.parse_args(argv)
+def run(args: argparse.Namespace) -> None:
+    """The bench, with ``arguments.BENCHMARKS``' options."""
     use_mission_threads()
-    recognizer = load_recognizer(BUNDLED_MODEL.file)
+    recognizer = load_recognizer(BUNDLED_MODEL.file, "torch")  # enrolment adapts in torch
     devices = tuple(d.name for d in standard_devices())
     print(f"{'vehicle':10s} {'operator':>8s} {'protocol':>9s} {'CPU':>7s} {'adapt':>7s}  kept")
     cpu_seconds = []
@@ -54,7 +50,3 @@ def main(argv: list[str] | None = None) -> None:
         f"CPU per enrolment: median {statistics.median(cpu_seconds):.2f} s, worst {worst:.2f} s; "
         f"target <= {TARGET_CPU_S:g} s: {verdict}"
     )
-
-
-if __name__ == "__main__":
-    main()

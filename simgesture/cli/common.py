@@ -96,6 +96,53 @@ def add_rule_argument(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def names(text: str) -> list[str]:
+    """An argparse type: comma-separated names (``"P01, P02/S1"``) → a list; none given is a
+    usage error. Every option that selects data takes its names this way."""
+    items = [item.strip() for item in text.split(",") if item.strip()]
+    if not items:
+        raise argparse.ArgumentTypeError(f"no names in {text!r} (give them comma-separated)")
+    return items
+
+
+def add_participants_argument(
+    parser: argparse.ArgumentParser, flag: str = "--participants", use: str = "use only"
+) -> None:
+    """A data-selection option naming participants: ``P01,P02``."""
+    parser.add_argument(
+        flag,
+        type=names,
+        default=None,
+        metavar="P01,P02",
+        help=f"{use} these participants, comma-separated (default: every participant)",
+    )
+
+
+def add_sessions_argument(parser: argparse.ArgumentParser, use: str = "use only") -> None:
+    """A data-selection option naming sessions: a key (``P01/S1``) names one, a participant
+    (``P02``) all of theirs."""
+    parser.add_argument(
+        "--sessions",
+        type=names,
+        default=None,
+        metavar="P01/S1,P02",
+        help=f"{use} these sessions, comma-separated: a key (P01/S1) names one, a participant "
+        "(P02) all of theirs (default: every session)",
+    )
+
+
+def add_inference_argument(parser: argparse.ArgumentParser) -> None:
+    from simgesture.recognition.deploy.engines import DEFAULT_ENGINE, ENGINES
+
+    parser.add_argument(
+        "--inference",
+        choices=ENGINES,
+        default=DEFAULT_ENGINE,
+        help="what runs a model checkpoint: onnxruntime (its ONNX graph, made on first use "
+        "and cached) or torch; the same decisions either way",
+    )
+
+
 class HelpWithDefaults(argparse.HelpFormatter):
     """Option help that ends with the option's default, unless the help already names it (or
     there is none to show: a flag, a None the help explains, a required option)."""

@@ -13,6 +13,7 @@ from simgesture.cli.common import (
     MAX_WORKERS,
     HelpWithDefaults,
     add_force_argument,
+    add_inference_argument,
     add_renamed,
     add_rule_argument,
     owned,
@@ -107,6 +108,7 @@ def _run(args: argparse.Namespace) -> int:
         record=args.record,
         enrol=args.enrol,
         faults=args.faults,
+        inference=args.inference,
     )
     digest = hashlib.sha256(path.read_bytes()).hexdigest()
     try:
@@ -178,6 +180,7 @@ def study_spec(args: argparse.Namespace, conditions: str | None):
         args.camera_fps,
         args.time_limit,
         args.rule,
+        args.inference,
     )
 
 
@@ -271,6 +274,7 @@ def add_study_arguments(parser: argparse.ArgumentParser, required: bool = True) 
         help="override every scenario's time limit, s (default: each scenario's own)",
     )
     add_rule_argument(parser)
+    add_inference_argument(parser)
 
 
 def register(commands: argparse._SubParsersAction) -> None:
@@ -293,6 +297,7 @@ def register(commands: argparse._SubParsersAction) -> None:
         help="the run's seed (operator, session, recogniser draws); default: the scenario's",
     )
     add_rule_argument(run)
+    add_inference_argument(run)
     run.add_argument("--out", default=None, help="output folder (default: runs/<scenario>)")
     camera = run.add_mutually_exclusive_group()
     camera.add_argument(

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from simgesture.missions.recognizers import RecognizerChoice
+from simgesture.recognition.deploy.engines import DEFAULT_ENGINE, ENGINES
 from simgesture.streams.faults import NO_FAULTS, FaultSet
 
 
@@ -25,6 +26,9 @@ class RunOptions:
     enrol: bool = False  # the operator enrols first and the model adapts (``missions.enrolment``)
     # Sensor faults on top of the scenario's own: a FaultSet, or its text (parsed here).
     faults: FaultSet | str = NO_FAULTS
+    # What runs a model checkpoint: onnxruntime (its graph, made and cached on first use) or
+    # torch; the same decisions either way. Enrolment adapts the model in torch.
+    inference: str = DEFAULT_ENGINE
 
     def __post_init__(self) -> None:
         if isinstance(self.recognizer, str):
@@ -35,6 +39,8 @@ class RunOptions:
             )
         if isinstance(self.faults, str):
             object.__setattr__(self, "faults", FaultSet.parse(self.faults))
+        if self.inference not in ENGINES:
+            raise ValueError(f"inference: expected one of {ENGINES}, got {self.inference!r}")
         if self.seed is not None and self.seed < 0:
             raise ValueError(f"seed must be at least 0, got {self.seed}")
         if not (math.isfinite(self.camera_fps) and self.camera_fps >= 0):

@@ -21,6 +21,7 @@ import numpy as np
 
 from simgesture.paths import asset_path
 from simgesture.recognition.decisions.rules import DecisionSettings
+from simgesture.recognition.deploy.engines import DEFAULT_ENGINE
 from simgesture.vocabulary import GESTURES, Gesture, vocabulary_order
 
 if TYPE_CHECKING:
@@ -136,17 +137,13 @@ BUNDLED_MODEL = RecognizerChoice(RecognizerKind.MODEL)  # plain ``model``
 
 
 @lru_cache(maxsize=8)
-def load_recognizer(path: Path):
+def load_recognizer(path: Path, engine: str = DEFAULT_ENGINE):
     """A checkpoint (or an exported ``.onnx`` model), loaded once per process (a worker
-    running many missions shares it), and checked to fit the missions (``check_fits``)."""
-    if path.suffix == ".onnx":
-        from simgesture.recognition.deploy.runtime import OnnxRecognizer
+    running many missions shares it) to run on ``engine`` (``recognition.deploy.inference``:
+    onnxruntime, or torch), and checked to fit the missions (``check_fits``)."""
+    from simgesture.recognition.deploy.inference import load_for_inference
 
-        recognizer = OnnxRecognizer.load(path)
-    else:
-        from simgesture.recognition.model.checkpoint import Recognizer
-
-        recognizer = Recognizer.load(path)
+    recognizer = load_for_inference(path, engine)
     check_fits(recognizer, path)
     return recognizer
 
@@ -223,9 +220,15 @@ def swap_matrix(source: Gesture, target: Gesture, probability: float) -> np.ndar
     return matrix
 
 
-def make_backend(choice: RecognizerChoice, intended, delay_s: float, rng: np.random.Generator):
-    """The recogniser backend ``choice`` names (see the module docstring); a string must be
-    parsed first (``RecognizerChoice.parse``)."""
+def make_backend(
+    choice: RecognizerChoice,
+    intended,
+    delay_s: float,
+    rng: np.random.Generator,
+    engine: str = DEFAULT_ENGINE,
+):
+    """The recogniser backend ``choice`` names (see the module docstring), a model running on
+    ``engine``; a string must be parsed first (``RecognizerChoice.parse``)."""
     # Here, not at the top: checking a string (a scenario being loaded) needs no torch.
     from simgesture.recognition.decisions.online import (
         ConfusionBackend,
@@ -238,7 +241,7 @@ def make_backend(choice: RecognizerChoice, intended, delay_s: float, rng: np.ran
             f"make_backend needs a RecognizerChoice (RecognizerChoice.parse), got {choice!r}"
         )
     if choice.kind == RecognizerKind.MODEL:
-        return ModelBackend(load_recognizer(choice.file))
+        return ModelBackend(load_recognizer(choice.file, engine))
     if choice.kind == RecognizerKind.ORACLE:
         return OracleBackend(intended, delay_s)
     if choice.kind == RecognizerKind.ACCURACY:

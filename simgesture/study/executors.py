@@ -14,6 +14,7 @@ from concurrent.futures.process import BrokenProcessPool
 from multiprocessing import get_context
 from typing import Any
 
+from simgesture.recognition.deploy.engines import DEFAULT_ENGINE
 from simgesture.study.interrupt import reclaim_signals
 from simgesture.study.plan import Condition
 from simgesture.study.worker import RunTask, execute, warm_up
@@ -26,12 +27,16 @@ class WorkerDied(OSError):
 
 
 def run_local(
-    tasks: list[RunTask], workers: int, conditions: tuple[Condition, ...], on_row: OnRow
+    tasks: list[RunTask],
+    workers: int,
+    conditions: tuple[Condition, ...],
+    on_row: OnRow,
+    engine: str = DEFAULT_ENGINE,
 ) -> None:
     """A pool of ``workers`` processes (spawned: no inherited torch threads or env state);
     with one worker, the runs go one after another in this process."""
     if workers <= 1:
-        warm_up(conditions)
+        warm_up(conditions, engine)
         for task in tasks:
             on_row(execute(task))
         return
@@ -39,7 +44,7 @@ def run_local(
         max_workers=min(workers, len(tasks)),
         mp_context=get_context("spawn"),
         initializer=_pool_worker,
-        initargs=(conditions,),
+        initargs=(conditions, engine),
     )
     pending: set[Future] = set()
     try:
@@ -66,11 +71,11 @@ def run_local(
     pool.shutdown()
 
 
-def _pool_worker(conditions: tuple[Condition, ...]) -> None:
+def _pool_worker(conditions: tuple[Condition, ...], engine: str) -> None:
     """A pool worker leaves Ctrl-C (which a terminal sends its whole process group) to the
     study, which ends its workers itself."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    warm_up(conditions)
+    warm_up(conditions, engine)
 
 
 def _stop(pool: ProcessPoolExecutor) -> None:
@@ -97,6 +102,7 @@ def run_ray(
     conditions: tuple[Condition, ...],
     on_row: OnRow,
     address: str | None = None,
+    engine: str = DEFAULT_ENGINE,
 ) -> None:
     """The same runs on Ray: ``workers`` actors, each warmed up once, fed the runs as tasks.
     Without ``address`` a local Ray instance is started (and stopped) with ``workers`` CPUs.
@@ -121,8 +127,8 @@ def run_ray(
 
     @ray.remote(num_cpus=1)
     class StudyWorker:
-        def __init__(self, conditions: tuple[Condition, ...]) -> None:
-            warm_up(conditions)
+        def __init__(self, conditions: tuple[Condition, ...], engine: str) -> None:
+            warm_up(conditions, engine)
 
         def run(self, task: RunTask) -> dict[str, Any]:
             return execute(task)
@@ -132,7 +138,7 @@ def run_ray(
         # no more actors than runs, nor than the cluster has CPUs: surplus ones never start
         capacity = int(ray.cluster_resources().get("CPU", 1))
         count = max(1, min(workers, len(tasks), capacity))
-        actors = [StudyWorker.remote(conditions) for _ in range(count)]
+        actors = [StudyWorker.remote(conditions, engine) for _ in range(count)]
         pool = ActorPool(actors)
         for row in pool.map_unordered(lambda actor, task: actor.run.remote(task), tasks):
             on_row(row)

@@ -10,6 +10,7 @@ from pathlib import Path
 from simgesture.missions.recognizers import RecognizerChoice, RecognizerKind
 from simgesture.missions.scenario import load_scenario
 from simgesture.recognition.decisions.rules import RULES
+from simgesture.recognition.deploy.engines import DEFAULT_ENGINE
 from simgesture.streams.faults import NO_FAULTS, FaultSet
 from simgesture.vocabulary import Gesture
 
@@ -98,6 +99,8 @@ class StudySpec:
     camera_fps: float = 0.0  # onboard frames in kept recordings
     time_limit_s: float | None = None  # overrides every scenario's (quick sweeps)
     rule: str | None = None  # overrides every scenario's decision rule
+    # what runs a model checkpoint: onnxruntime | torch (the same rows either way)
+    inference: str = DEFAULT_ENGINE
 
     def runs(self) -> list[RunKey]:
         return [

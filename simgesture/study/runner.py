@@ -121,7 +121,7 @@ def _run_study(
         raise ValueError(f"--record must be one of {', '.join(RECORD_MODES)}, got {spec.record!r}")
     if backend not in ("local", "ray"):
         raise ValueError(f"--backend must be local or ray, got {backend!r}")
-    check_models(spec.conditions)
+    check_models(spec.conditions, spec.inference)
     out.mkdir(parents=True, exist_ok=True)
     check_settings(spec, out / "study.json")
     table = ResultsTable(out / "results.csv", COLUMNS)
@@ -139,6 +139,7 @@ def _run_study(
             spec.camera_fps,
             spec.time_limit_s,
             spec.rule,
+            spec.inference,
         )
         for key in runs
         if key not in table or table.rows[key].get("error")
@@ -156,9 +157,9 @@ def _run_study(
     with guard:  # the workers stopped, the rows kept: then a second signal may end us
         try:
             if tasks and backend == "ray":
-                run_ray(tasks, workers, spec.conditions, on_row, ray_address)
+                run_ray(tasks, workers, spec.conditions, on_row, ray_address, spec.inference)
             elif tasks:
-                run_local(tasks, workers, spec.conditions, on_row)
+                run_local(tasks, workers, spec.conditions, on_row, spec.inference)
         except StudyInterrupted as stop:
             stopped = stop
         finally:

@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from simgesture.missions.recognizers import RecognizerKind, load_recognizer
+from simgesture.recognition.deploy.engines import DEFAULT_ENGINE
 from simgesture.study.plan import Condition, RunKey, slug
 
 
@@ -28,11 +29,13 @@ class RunTask:
     camera_fps: float
     time_limit_s: float | None
     rule: str | None = None  # the decision rule, over the scenario's
+    inference: str = DEFAULT_ENGINE  # what runs a model checkpoint: onnxruntime | torch
 
 
-def warm_up(conditions: tuple[Condition, ...]) -> None:
+def warm_up(conditions: tuple[Condition, ...], engine: str = DEFAULT_ENGINE) -> None:
     """Pin torch to one thread (workers run side by side, and every backend must compute the
-    same numbers) and load each model checkpoint once for all the runs of this process."""
+    same numbers) and load each model checkpoint on ``engine`` once for all the runs of this
+    process."""
     from simgesture.recognition.deploy.threads import use_mission_threads
 
     use_mission_threads()
@@ -40,16 +43,17 @@ def warm_up(conditions: tuple[Condition, ...]) -> None:
         if condition.recognizer.kind == RecognizerKind.MODEL:
             # a worker must come up whatever a model's trouble: each run then reports it
             with contextlib.suppress(Exception):
-                load_recognizer(condition.recognizer.file)
+                load_recognizer(condition.recognizer.file, engine)
 
 
-def check_models(conditions: tuple[Condition, ...]) -> None:
-    """Load every model a study's conditions name, as a worker will, and check it fits the
-    missions: a checkpoint that cannot be read or cannot decide a mission is refused before
-    the first run, in one line naming it and what differs."""
+def check_models(conditions: tuple[Condition, ...], engine: str = DEFAULT_ENGINE) -> None:
+    """Load every model a study's conditions name, as a worker will (on ``engine``: a graph
+    made here once is the cache every worker reads), and check it fits the missions: a
+    checkpoint that cannot be read or cannot decide a mission is refused before the first run,
+    in one line naming it and what differs."""
     for condition in conditions:
         if condition.recognizer.kind == RecognizerKind.MODEL:
-            load_recognizer(condition.recognizer.file)
+            load_recognizer(condition.recognizer.file, engine)
 
 
 def run_directory(recordings: Path, key: RunKey) -> Path:
@@ -98,6 +102,7 @@ def execute(task: RunTask) -> dict[str, Any]:
                 rule=task.condition.rule or task.rule,
                 enrol=task.condition.enrol,
                 faults=task.condition.faults,
+                inference=task.inference,
             ),
         )
     except Exception as error:  # reported in the row: the sweep goes on

@@ -58,7 +58,7 @@ def test_a_short_gap_is_filled_on_the_line_and_a_long_one_starts_the_window_afre
 
 @pytest.fixture(scope="module")
 def bundled():
-    return load_recognizer(BUNDLED_MODEL.file)
+    return load_recognizer(BUNDLED_MODEL.file, "torch")  # its tensors() shows the mask
 
 
 def drive(recognizer, faults, until, seed=5):

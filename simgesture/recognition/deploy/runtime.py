@@ -2,8 +2,7 @@
 
 ``OnnxRecognizer`` reads the ONNX graph and its sidecar and answers like a checkpoint's
 ``Recognizer`` where missions and replays use one: the same stream ids, classes, window and
-operating points, and ``classify`` giving a ``RecognizerOutput``. onnxruntime comes with the
-``onnx`` extra (``pip install 'simgesture[onnx]'``).
+operating points, and ``classify`` giving a ``RecognizerOutput``.
 """
 
 from __future__ import annotations
@@ -30,13 +29,8 @@ from simgesture.recognition.model.network import RecognizerOutput
 
 
 def _session(path: Path, threads: int):
-    try:
-        import onnxruntime
-    except ImportError:
-        raise CheckpointError(
-            f"{path}: running an ONNX recogniser needs onnxruntime; install "
-            "it with pip install 'simgesture[onnx]'"
-        ) from None
+    import onnxruntime
+
     options = onnxruntime.SessionOptions()
     # One window per hop: threads only add hand-over cost at batch 1.
     options.intra_op_num_threads = threads
