@@ -17,15 +17,25 @@ from simgesture.cli.main import build_parser
 SHORT = Path(__file__).parent / "study" / "short_quadrotor.toml"
 
 
+def subcommands(parser: argparse.ArgumentParser) -> dict[str, argparse.ArgumentParser]:
+    found = {}
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for name, sub in action.choices.items():
+                found[name] = sub
+                found |= {f"{name} {k}": v for k, v in subcommands(sub).items()}
+    return found
+
+
 def commands() -> dict[str, argparse.ArgumentParser]:
-    parser = build_parser()
-    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
-    return dict(sub.choices)
+    """Every command, and every subcommand (``bench mission``) beside it."""
+    return subcommands(build_parser())
 
 
 def test_every_option_of_every_command_says_what_it_does() -> None:
     found = commands()
     assert {"run", "study", "train", "explain", "operating-points", "export", "view"} <= set(found)
+    assert {"bench mission", "bench recognizer", "bench study"} <= set(found)
     silent = [
         f"{name} {action.option_strings or action.dest}"
         for name, parser in found.items()
@@ -88,6 +98,12 @@ TRAIN = ["train", "data", "--out", "o"]
         ([*STUDY, "--seeds", "3"], "--seeds", "operators", 3),
         ([*STUDY, "--workers", "0"], "--workers 0", "workers", None),
         ([*TRAIN, "--threshold", "0.8"], "--threshold", "label_coverage", 0.8),
+        (
+            ["operating-points", "c.pt", "d", "--out", "o", "--select", "P01/S1, P02"],
+            "--select",
+            "sessions",
+            ["P01/S1", "P02"],
+        ),
     ],
 )
 def test_a_renamed_option_still_works_with_a_warning(argv, old, field, value, capsys) -> None:
@@ -115,3 +131,28 @@ def test_a_bad_value_for_an_old_spelling_is_a_usage_error(capsys) -> None:
         main([*STUDY, "--seeds", "abc"])
     assert stopped.value.code == EXIT_BAD_INPUT
     assert "argument --seeds: invalid int value: 'abc'" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        [*TRAIN, "--participants", "P01, P02,"],
+        [*TRAIN, "--test", "P01,P02"],
+        [*TRAIN, "--folds", "P01,P02"],
+        ["ablate", "data", "--out", "o", "--participants", "P01,P02"],
+        ["curve", "data", "--out", "o", "--participants", "P01,P02"],
+        ["sensors", "c.pt", "d", "--participants", "P01,P02"],
+        ["enrol", "c.pt", "d", "--out", "o", "--participants", "P01,P02"],
+        ["explain", "c.pt", "d", "--sessions", "P01,P02"],
+        ["operating-points", "c.pt", "d", "--out", "o", "--sessions", "P01,P02"],
+        ["results-table", "r", "--folds", "P01,P02"],
+    ],
+)
+def test_every_option_that_selects_data_takes_names_one_way(argv, capsys) -> None:
+    flag = argv[-2]
+    args = build_parser().parse_args(argv)
+    assert getattr(args, flag.lstrip("-")) == ["P01", "P02"]
+    with pytest.raises(SystemExit) as stopped:
+        main([*argv[:-1], " , "])
+    assert stopped.value.code == EXIT_BAD_INPUT
+    assert f"argument {flag}: no names in" in capsys.readouterr().err

@@ -16,7 +16,6 @@ from collections.abc import Callable
 import mujoco
 import numpy as np
 
-from simgesture.benchmarks import positive_int
 from simgesture.envs.base import VehicleEnv
 from simgesture.envs.quadrotor import QuadrotorEnv
 from simgesture.envs.rover import RoverEnv
@@ -83,11 +82,8 @@ def bench_env(
     }
 
 
-def main(argv: list[str] | None = None) -> list[dict[str, float]]:
-    parser = argparse.ArgumentParser(prog="simgesture bench envs", description=__doc__)
-    parser.add_argument("--steps", type=positive_int, default=20_000, help="env steps per repeat")
-    parser.add_argument("--repeats", type=positive_int, default=5)
-    args = parser.parse_args(argv)
+def run(args: argparse.Namespace) -> list[dict[str, float]]:
+    """The bench, with ``arguments.BENCHMARKS``' options."""
     cases = [
         ("simgesture/Quadrotor-v0", QuadrotorEnv(), {"start_mode": "hover"}),
         ("simgesture/Rover-v0", RoverEnv(), {"start_mode": "enabled"}),
@@ -111,7 +107,3 @@ def main(argv: list[str] | None = None) -> list[dict[str, float]]:
             f"{r['raw_mj_step_per_s']:14.0f} {r['physics_ratio']:13.3f}"
         )
     return results
-
-
-if __name__ == "__main__":
-    main()

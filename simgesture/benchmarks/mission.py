@@ -13,20 +13,26 @@ import tempfile
 import time
 from pathlib import Path
 
-from simgesture.benchmarks import positive_number
 from simgesture.missions.episode import Episode
 from simgesture.missions.options import RunOptions
 from simgesture.missions.scenario import load_scenario
 from simgesture.paths import scenario_path
+from simgesture.recognition.deploy.engines import DEFAULT_ENGINE
 from simgesture.recognition.deploy.threads import use_mission_threads
 
 
 def run_case(
-    scenario_name: str, recognizer: str, camera_fps: float, seconds: float, out: Path
+    scenario_name: str,
+    recognizer: str,
+    camera_fps: float,
+    seconds: float,
+    out: Path,
+    inference: str = DEFAULT_ENGINE,
 ) -> tuple[float, float, dict[str, float]]:
     scenario = load_scenario(scenario_path(f"{scenario_name}.toml"))
     scenario = dataclasses.replace(scenario, time_limit_s=seconds)
-    episode = Episode(scenario, RunOptions(recognizer=recognizer, out=out, camera_fps=camera_fps))
+    options = RunOptions(recognizer=recognizer, out=out, camera_fps=camera_fps, inference=inference)
+    episode = Episode(scenario, options)
     started = time.perf_counter()
     score = episode.run()
     episode.recording.close(episode.source.time, episode.source)
@@ -34,16 +40,12 @@ def run_case(
     return score.sim_time_s, wall, episode.timings
 
 
-def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(prog="simgesture bench mission", description=__doc__)
-    parser.add_argument("--scenario", default="quadrotor_corridor")
-    parser.add_argument("--recognizer", default="model")
-    parser.add_argument("--seconds", type=positive_number, default=120.0)
-    args = parser.parse_args(argv)
+def run(args: argparse.Namespace) -> None:
+    """The bench, with ``arguments.BENCHMARKS``' options."""
     use_mission_threads()  # one core, as the target says
     print(
-        f"{args.scenario}, recognizer {args.recognizer}, up to {args.seconds:.0f} s of "
-        "simulation, one thread"
+        f"{args.scenario}, recognizer {args.recognizer} on {args.inference}, up to "
+        f"{args.seconds:.0f} s of simulation, one thread"
     )
     header = (
         f"{'camera':>10s} {'sim s':>7s} {'wall s':>7s} {'x real time':>11s}  "
@@ -53,7 +55,12 @@ def main(argv: list[str] | None = None) -> None:
     with tempfile.TemporaryDirectory() as folder:
         for fps in (0.0, 5.0):
             sim, wall, split = run_case(
-                args.scenario, args.recognizer, fps, args.seconds, Path(folder) / f"fps{fps:g}"
+                args.scenario,
+                args.recognizer,
+                fps,
+                args.seconds,
+                Path(folder) / f"fps{fps:g}",
+                args.inference,
             )
             parts = " / ".join(
                 f"{split[k]:.2f}"
@@ -67,7 +74,3 @@ def main(argv: list[str] | None = None) -> None:
             )
             label = "none" if fps == 0 else f"{fps:g} fps"
             print(f"{label:>10s} {sim:7.1f} {wall:7.2f} {sim / wall:10.1f}x  {parts}")
-
-
-if __name__ == "__main__":
-    main()

@@ -46,9 +46,8 @@ import torch
 import torch.nn.functional as F
 from torch.utils.flop_counter import FlopCounterMode
 
-from simgesture.benchmarks import positive_int, positive_number
 from simgesture.recognition.deploy.threads import torch_threads
-from simgesture.recognition.model.config import BASELINE, FUSIONS, NAMED_CONFIGS, named_config
+from simgesture.recognition.model.config import BASELINE, NAMED_CONFIGS, named_config
 from simgesture.recognition.model.encoders import StreamShape
 from simgesture.recognition.model.network import GestureRecognizer
 
@@ -127,13 +126,9 @@ def best_per_call(
 
 def onnx_runner(
     model: GestureRecognizer, inputs: list[torch.Tensor], folder: Path
-) -> Callable[[], object] | None:
+) -> Callable[[], object]:
     """A batch-1 call of ``model`` exported to ONNX and run by onnxruntime on one thread
-    (normalisation inside the graph, as deployed); None without onnxruntime."""
-    try:
-        import onnxruntime  # noqa: F401  (only its presence is checked here)
-    except ImportError:
-        return None
+    (normalisation inside the graph, as deployed)."""
     from simgesture.recognition.data.normalisation import Standardiser
     from simgesture.recognition.data.windows import WindowSettings
     from simgesture.recognition.deploy.export import export_onnx
@@ -249,10 +244,8 @@ def bench_config(
 
 
 def _onnxruntime_version() -> str:
-    try:
-        import onnxruntime
-    except ImportError:
-        return "(not installed: pip install 'simgesture[onnx]')"
+    import onnxruntime
+
     return onnxruntime.__version__
 
 
@@ -285,75 +278,8 @@ def _ratio(compact: dict, paper: dict, key: str) -> str:
     return f"{ratio:.4f} (paper {1 / ratio:.1f}x)"
 
 
-def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(
-        prog="simgesture bench recognizer",
-        description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
-    parser.add_argument(
-        "--repeats",
-        type=positive_int,
-        default=5,
-        help="repeats per latency and training figure (best counts)",
-    )
-    parser.add_argument(
-        "--epoch-windows",
-        type=positive_int,
-        default=320,
-        help="training windows per epoch for the epoch time (320: 10 batches)",
-    )
-    parser.add_argument(
-        "--configs",
-        default="compact,paper",
-        help=f"comma-separated named configs, of {sorted(NAMED_CONFIGS)}",
-    )
-    parser.add_argument("--fusion", default="llr", choices=FUSIONS)
-    parser.add_argument(
-        "--train-threads",
-        type=int,
-        default=0,
-        help="torch threads for training; 0: torch's default in this process",
-    )
-    parser.add_argument(
-        "--warmup", type=int, default=20, help="warm-up calls per latency mode (at least 20)"
-    )
-    parser.add_argument(
-        "--batches", type=positive_int, default=5, help="batches of calls per repeat"
-    )
-    parser.add_argument(
-        "--batch-seconds",
-        type=positive_number,
-        default=0.1,
-        help="target length of a batch of latency calls",
-    )
-    parser.add_argument("--train-warmup", type=int, default=2, help="warm-up training steps")
-    parser.add_argument(
-        "--train-steps", type=positive_int, default=5, help="training steps per repeat"
-    )
-    parser.add_argument(
-        "--slow-step",
-        type=float,
-        default=1.0,
-        help="a first training step slower than this (s) gets 1 step a repeat, at most 2 repeats",
-    )
-    parser.add_argument(
-        "--no-onnx",
-        action="store_true",
-        help="skip exporting each config to ONNX and timing it in onnxruntime",
-    )
-    parser.add_argument(
-        "--no-schedules",
-        action="store_true",
-        help="skip the real-training comparison of the schedules (minutes)",
-    )
-    parser.add_argument(
-        "--paper-epochs",
-        type=positive_int,
-        default=None,
-        help="cap the paper schedule's epochs (default: its own, 150)",
-    )
-    args = parser.parse_args(argv)
+def run(args: argparse.Namespace) -> None:
+    """The bench, with ``arguments.BENCHMARKS``' options."""
     configs = [c.strip() for c in args.configs.split(",") if c.strip()]
     unknown = sorted(set(configs) - set(NAMED_CONFIGS))
     if unknown or not configs:
@@ -362,7 +288,7 @@ def main(argv: list[str] | None = None) -> None:
             if BASELINE in unknown
             else ""
         )
-        parser.error(
+        raise ValueError(
             f"--configs: unknown {unknown}; expected some of {sorted(NAMED_CONFIGS)}" + hint
         )
     if (
@@ -374,9 +300,9 @@ def main(argv: list[str] | None = None) -> None:
         or args.batch_seconds <= 0
         or args.train_threads < 0
     ):
-        parser.error("counts must be positive (--train-threads: 0 or more)")
+        raise ValueError("counts must be positive (--train-threads: 0 or more)")
     if args.warmup < 20:
-        parser.error("--warmup: at least 20 calls")
+        raise ValueError("--warmup: at least 20 calls")
     default_threads = torch.get_num_threads()
     train_threads = args.train_threads or default_threads
     thread_source = "set by --train-threads" if args.train_threads else "torch default"
@@ -440,7 +366,3 @@ def main(argv: list[str] | None = None) -> None:
         )
         print_comparison(compare_schedules(max_epochs={"paper": args.paper_epochs}))
     print(f"took {time.perf_counter() - started:.0f} s")
-
-
-if __name__ == "__main__":
-    main()

@@ -12,30 +12,23 @@ import tempfile
 import time
 from pathlib import Path
 
-from simgesture.benchmarks import positive_int
 from simgesture.paths import scenario_path
 from simgesture.study.plan import StudySpec, parse_conditions, scenario_files
 from simgesture.study.runner import run_study
 
 
-def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(prog="simgesture bench study", description=__doc__)
-    parser.add_argument("--scenarios", nargs="+", default=["quadrotor_waypoints", "rover_delivery"])
-    parser.add_argument("--conditions", default="oracle,accuracy:0.9")
-    parser.add_argument("--seeds", type=positive_int, default=12)
-    parser.add_argument("--workers", type=positive_int, nargs="+", default=[1, 2])
-    parser.add_argument("--backend", choices=["local", "ray"], default="local")
-    args = parser.parse_args(argv)
+def run(args: argparse.Namespace) -> None:
+    """The bench, with ``arguments.BENCHMARKS``' options."""
     spec = StudySpec(
         scenario_files([scenario_path(f"{n}.toml") for n in args.scenarios]),
         parse_conditions(args.conditions),
-        tuple(range(args.seeds)),
+        tuple(range(args.operators)),
         "none",
     )
     runs = len(spec.runs())
     print(
         f"{runs} runs ({len(spec.scenarios)} scenarios x {len(spec.conditions)} conditions "
-        f"x {args.seeds} seeds), backend {args.backend}"
+        f"x {args.operators} operators), backend {args.backend}"
     )
     baseline = None
     for workers in args.workers:
@@ -48,7 +41,3 @@ def main(argv: list[str] | None = None) -> None:
             f"{workers} worker(s): {seconds:6.1f} s, {60 * runs / seconds:5.1f} runs/min, "
             f"speed-up {baseline / seconds:4.2f}x"
         )
-
-
-if __name__ == "__main__":
-    main()

@@ -10,16 +10,12 @@ import argparse
 import tempfile
 import time
 
-from simgesture.benchmarks import positive_int
 from simgesture.streams.devices import DECIMALS, standard_manifest
 from simgesture.streams.synth import plan_dataset, synthesize_session
 
 
-def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(prog="simgesture bench synth", description=__doc__)
-    parser.add_argument("--sessions", type=positive_int, default=3, help="sessions to time")
-    parser.add_argument("--seed", type=int, default=0)
-    args = parser.parse_args(argv)
+def run(args: argparse.Namespace) -> None:
+    """The bench, with ``arguments.BENCHMARKS``' options."""
     from simgesture.streams.writer import write_raw_session
 
     manifest = standard_manifest()
@@ -41,7 +37,3 @@ def main(argv: list[str] | None = None) -> None:
                 f"{split.sampling:8.2f}s {synth_s:6.2f}s {written - synthesised:6.2f}s "
                 f"{synth_s * 480.0 / length:14.2f} s"
             )
-
-
-if __name__ == "__main__":
-    main()

@@ -6,7 +6,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from simgesture.cli.reading import comma_list, read_dataset
+from simgesture.cli.common import add_sessions_argument
+from simgesture.cli.reading import read_dataset
 from simgesture.outputs import claim
 
 
@@ -24,12 +25,7 @@ def register(commands: argparse._SubParsersAction) -> None:
     parser.add_argument(
         "--out", default=None, help="output folder (default: <checkpoint's folder>/explain)"
     )
-    parser.add_argument(
-        "--sessions",
-        default=None,
-        help="only these sessions, comma-separated: a key (P01/S1) or a participant (P02, "
-        "all of theirs)",
-    )
+    add_sessions_argument(parser, use="explain only")
     parser.add_argument(
         "--force",
         action="store_true",
@@ -43,7 +39,7 @@ def _explain(args: argparse.Namespace) -> int:
     from simgesture.recognition.model.checkpoint import BASELINE, Recognizer
 
     out = Path(args.out) if args.out else Path(args.checkpoint).parent / "explain"
-    sessions = comma_list(args.sessions)
+    sessions = args.sessions
     recognizer = Recognizer.load(args.checkpoint)
     settings = {"checkpoint": str(Path(args.checkpoint).resolve()), "sessions": sessions}
     with claim(out, "explain", {**settings, "data": str(Path(args.data).resolve())}, args.force):

@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from simgesture.cli.common import HelpWithDefaults
+from simgesture.cli.common import HelpWithDefaults, add_participants_argument
 from simgesture.cli.reading import read_dataset
 
 
@@ -22,8 +22,7 @@ def _sensors(args: argparse.Namespace) -> int:
 
     recognizer = Recognizer.load(args.checkpoint)
     dataset = read_dataset(args.data)
-    people = [p for p in args.participants.split(",") if p] if args.participants else None
-    dataset = select_participants(dataset, people)
+    dataset = select_participants(dataset, args.participants)
     windows = Windows.concatenate(
         list(dataset_windows(dataset, recognizer.stream_ids, recognizer.window).values())
     )
@@ -62,9 +61,7 @@ def register(commands: argparse._SubParsersAction) -> None:
     )
     sensors.add_argument("checkpoint", help="a recogniser checkpoint (.pt)")
     sensors.add_argument("data", help="dataset folder of people the checkpoint did not train on")
-    sensors.add_argument(
-        "--participants", default=None, help="comma-separated (default: every participant)"
-    )
+    add_participants_argument(sensors, use="score on")
     sensors.add_argument(
         "--write",
         action="store_true",

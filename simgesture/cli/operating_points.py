@@ -8,9 +8,9 @@ import argparse
 from pathlib import Path
 
 from simgesture.atomic import check_writable
-from simgesture.cli.common import owned
+from simgesture.cli.common import add_renamed, add_sessions_argument, names, owned
 from simgesture.cli.progress import StatusLine, counted
-from simgesture.cli.reading import comma_list, read_dataset
+from simgesture.cli.reading import read_dataset
 from simgesture.recognition.decisions.rules import RULES
 from simgesture.recognition.decisions.targets import Targets
 
@@ -25,12 +25,8 @@ def register(commands: argparse._SubParsersAction) -> None:
     parser.add_argument("checkpoint", help="a recogniser checkpoint (.pt)")
     parser.add_argument("data", help="dataset folder (dataset.toml + sessions)")
     parser.add_argument("--out", required=True, help="folder for the JSON and the PNG")
-    parser.add_argument(
-        "--select",
-        default=None,
-        help="sessions to choose on (P01/S1,...; a participant id takes all "
-        "of its sessions); the others are held out. Default: all",
-    )
+    add_sessions_argument(parser, use="choose on")  # the others are held out
+    add_renamed(parser, "--select", "--sessions", names)
     parser.add_argument(
         "--rule",
         choices=RULES,
@@ -78,7 +74,7 @@ def _operating_points(args: argparse.Namespace) -> int:
         recognizer = Recognizer.load(args.checkpoint)
         dataset = read_dataset(args.data, recognizer=recognizer)
         keys = [s.key for s in dataset.sessions]
-        select = session_keys(keys, comma_list(args.select))
+        select = session_keys(keys, args.sessions)
         settings = calibration_settings(
             recognizer.info, recognizer.classes, args.rule, recognizer.has_null
         )

@@ -32,6 +32,7 @@ def read_dataset(
     from simgesture.streams.recorded import discover_sessions, read_manifest
     from simgesture.streams.recorded import read_dataset as read_recorded
 
+    manifest = None
     if recognizer is not None or sessions is not None:
         manifest = read_manifest(path)
         if recognizer is not None:
@@ -51,6 +52,7 @@ def read_dataset(
             rate_tolerance=rate_tolerance,
             skip_bad_sessions=skip_bad_sessions,
             sessions=sessions,
+            manifest=manifest,
         )
     finally:
         status.close()
@@ -66,11 +68,6 @@ def read_dataset(
             file=sys.stderr,
         )
     return dataset
-
-
-def comma_list(text: str | None) -> list[str] | None:
-    """``"P01, P02,"`` → ``["P01", "P02"]``; None stays None (the option was not given)."""
-    return None if text is None else [item.strip() for item in text.split(",") if item.strip()]
 
 
 def timing_limit(key: str) -> Callable[[str], float]:

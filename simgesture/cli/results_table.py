@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from simgesture.cli.reading import comma_list
+from simgesture.cli.common import names
 
 COLUMNS = (
     ("macro_f1", "macro F1"),
@@ -77,8 +77,10 @@ def register(commands: argparse._SubParsersAction) -> None:
     parser.add_argument("runs", nargs="+", help="run folders written by simgesture train")
     parser.add_argument(
         "--folds",
+        type=names,
         default=None,
-        help="only these folds of every run, comma-separated (e.g. P01,P02)",
+        metavar="P01,P02",
+        help="only these folds of every run, comma-separated",
     )
     parser.set_defaults(handler=_results_table)
 
@@ -86,7 +88,7 @@ def register(commands: argparse._SubParsersAction) -> None:
 def _results_table(args: argparse.Namespace) -> int:
     runs = {Path(r).name: read_run(Path(r)) for r in args.runs}
     try:
-        text = table(runs, comma_list(args.folds))
+        text = table(runs, args.folds)
     except KeyError as error:
         raise ValueError(f"a run's metrics.json lacks the field {error}") from None
     print(text)

@@ -8,7 +8,9 @@ import sys
 from simgesture.cli.common import (
     HelpWithDefaults,
     add_force_argument,
+    add_participants_argument,
     add_renamed,
+    names,
     owned,
     worker_count,
 )
@@ -53,7 +55,7 @@ def experiment_spec(args: argparse.Namespace, modalities: str | None = None):
         raise ValueError(f"--window, --step, --label-coverage: {error}") from None
     return ExperimentSpec(
         split=args.split,
-        test=[p for p in args.test.split(",") if p] if args.test else None,
+        test=args.test,
         config=config,
         config_name=args.config,
         modalities=modalities if modalities is not None else args.modalities,
@@ -67,8 +69,8 @@ def experiment_spec(args: argparse.Namespace, modalities: str | None = None):
             seed=args.seed,
             device=args.device,
         ),
-        folds=[f for f in args.folds.split(",") if f] if args.folds else None,
-        participants=[p for p in args.participants.split(",") if p] if args.participants else None,
+        folds=args.folds,
+        participants=args.participants,
         validation_participants=args.validation_participants,
         enrol_trials=enrol,
         floor=getattr(args, "floor", "off"),
@@ -103,6 +105,7 @@ def _enrol(args: argparse.Namespace) -> int:
     from simgesture.recognition.model.checkpoint import Recognizer
     from simgesture.recognition.training.enrolment import MIN_TRIALS
     from simgesture.recognition.training.enrolment_eval import evaluate_enrolment, write_enrolment
+    from simgesture.recognition.training.folds import select_participants
 
     if args.trials < MIN_TRIALS:
         raise ValueError(
@@ -111,11 +114,8 @@ def _enrol(args: argparse.Namespace) -> int:
     recognizer = Recognizer.load(args.checkpoint)
     with owned(args, "enrol", args.out):
         dataset = read_dataset(args.data)
-        people = (
-            [p for p in args.participants.split(",") if p]
-            if args.participants
-            else sorted({s.participant for s in dataset.sessions})
-        )
+        dataset = select_participants(dataset, args.participants)
+        people = sorted({s.participant for s in dataset.sessions})
         rows = evaluate_enrolment(
             recognizer,
             dataset,
@@ -228,9 +228,10 @@ def add_experiment_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--test",
+        type=names,
         default=None,
-        help="explicit split: comma-separated test participants (P02,P04); "
-        "default: the --split folds",
+        metavar="P02,P04",
+        help="explicit split: these test participants, comma-separated; default: the --split folds",
     )
     parser.add_argument(
         "--fusion",
@@ -304,7 +305,11 @@ def add_experiment_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--device", default="auto", help="auto (CUDA when present), cpu, cuda")
     parser.add_argument(
-        "--folds", default=None, help="run only these folds (comma-separated names; default: all)"
+        "--folds",
+        type=names,
+        default=None,
+        metavar="P01,P02",
+        help="run only these folds, comma-separated (default: all)",
     )
     parser.add_argument(
         "--validation-participants",
@@ -313,11 +318,7 @@ def add_experiment_arguments(parser: argparse.ArgumentParser) -> None:
         help="with --test: validate (early stopping, operating points) on "
         "this many of the other participants, the first in sorted order",
     )
-    parser.add_argument(
-        "--participants",
-        default=None,
-        help="use only these participants (comma-separated ids; default: all)",
-    )
+    add_participants_argument(parser)
     parser.add_argument("--out", required=True, help="output folder")
 
 
@@ -358,9 +359,7 @@ def register(commands: argparse._SubParsersAction) -> None:
     enrol.add_argument("checkpoint", help="a recogniser checkpoint (.pt)")
     enrol.add_argument("data", help="dataset folder (dataset.toml + sessions)")
     enrol.add_argument("--out", required=True, help="folder for enrolment.csv, .json and .png")
-    enrol.add_argument(
-        "--participants", default=None, help="comma-separated (default: every participant)"
-    )
+    add_participants_argument(enrol, use="enrol and score")
     enrol.add_argument(
         "--trials", type=int, default=2, help="trials of each class that adapt (at least 2)"
     )

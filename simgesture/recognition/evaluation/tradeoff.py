@@ -1,7 +1,7 @@
 """A checkpoint's operating points chosen on a dataset, and the trade-off they make
 (``simgesture operating-points CHECKPOINT DATA --out DIR``).
 
-The sessions chosen with ``--select`` (all by default) are replayed to choose the per-class
+The sessions chosen with ``--sessions`` (all by default) are replayed to choose the per-class
 margins (``operating_points.select_operating_points``); every other session is held out and
 only evaluated. Printed: per class, the margins the loop uses today and the chosen ones, with
 the recall and unwanted decisions (false activations and misreadings) per Null minute each
