@@ -145,14 +145,16 @@ def read_dataset(
     rate_tolerance: float | None = None,
     skip_bad_sessions: bool = False,
     sessions: Sequence[str] | None = None,
+    manifest: Manifest | None = None,
 ) -> Dataset:
-    """Read the manifest and every discovered session (or only ``sessions``, keys such as
-    ``P01/S1``, in dataset order); ``progress(done, total, key)`` after each.
+    """Read the manifest (unless the caller has, ``manifest``) and every discovered session
+    (or only ``sessions``, keys such as ``P01/S1``, in dataset order); ``progress(done,
+    total, key)`` after each.
 
     ``max_gap_s`` and ``rate_tolerance`` override the manifest's timing limits. With
     ``skip_bad_sessions`` a session the reader rejects is left out and its error message kept in
     ``Dataset.skipped``; when that leaves none, the dataset is rejected."""
-    manifest = read_manifest(root)
+    manifest = manifest or read_manifest(root)
     keys = discover_sessions(root, manifest)
     if sessions is not None:
         unknown = sorted(set(sessions) - {f"{p}/{s}" for p, s in keys})
