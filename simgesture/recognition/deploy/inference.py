@@ -5,8 +5,9 @@ onnxruntime runs the exported graph of the same weights about three times faster
 batch 1, with the same decisions (``tests/missions/test_inference.py``). The graph is made
 from the checkpoint on first use (``simgesture export``'s code, parity checked) and kept in a
 cache keyed by the checkpoint's bytes and the code that computes and exports it, so a changed
-checkpoint or model code gets its own graph, and a damaged cached graph is made again. The cache lives in
-``$SIMGESTURE_CACHE``, else ``$XDG_CACHE_HOME/simgesture``, else ``~/.cache/simgesture``.
+checkpoint or model code gets its own graph, and a damaged cached graph is made again. The
+cache lives in ``$SIMGESTURE_CACHE``, else ``$XDG_CACHE_HOME/simgesture``, else
+``~/.cache/simgesture``.
 """
 
 from __future__ import annotations
@@ -43,7 +44,7 @@ def _cache_key(checkpoint: Path) -> str:
     digest = hashlib.sha256(checkpoint.read_bytes())
     # The graph depends on the code that computes and exports it too: the model's modules,
     # the exporter, torch's version. Any change there makes (and checks) a new graph.
-    sources = sorted(Path(model.__file__).parent.glob("*.py")) + [Path(export.__file__)]
+    sources = [*sorted(Path(model.__file__).parent.glob("*.py")), Path(export.__file__)]
     for source in sources:
         digest.update(source.read_bytes())
     digest.update(torch.__version__.encode())
