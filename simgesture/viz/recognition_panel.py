@@ -49,7 +49,9 @@ class RecognitionPanel:
                 scalar_columns,
                 t,
                 s[:, j].copy(),
-                style=rr.SeriesLines(names=[name], colors=[self._color(name, j)], widths=[1.5]),
+                style=lambda name=name, j=j: rr.SeriesLines(
+                    names=[name], colors=[self._color(name, j)], widths=[1.5]
+                ),
             )
         if null is not None:
             self._out.buffer(
@@ -57,7 +59,7 @@ class RecognitionPanel:
                 scalar_columns,
                 t,
                 as_rows(null, len(t), "recognition null", ()),
-                style=rr.SeriesLines(names=["Null"], colors=[NULL_COLOR], widths=[2.5]),
+                style=lambda: rr.SeriesLines(names=["Null"], colors=[NULL_COLOR], widths=[2.5]),
             )
         if attention is not None:
             streams = self._streams(stream_ids, "recognition")
@@ -117,7 +119,7 @@ class RecognitionPanel:
                     scalar_columns,
                     t[at],
                     y[at],
-                    style=rr.SeriesPoints(
+                    style=lambda label=label: rr.SeriesPoints(
                         names=[f"decided: {label}"],
                         colors=[self._color(label, 0)],  # outside the vocabulary: colour 0
                         markers=[rr.components.MarkerShape.Diamond],
@@ -133,7 +135,7 @@ class RecognitionPanel:
                     scalar_columns,
                     t,
                     llr[:, i].copy(),
-                    style=rr.SeriesPoints(
+                    style=lambda i=i, stream=stream: rr.SeriesPoints(
                         names=[stream],
                         colors=[class_color(2 * i)],  # tab20's darker half: tab10
                         markers=[rr.components.MarkerShape.Circle],

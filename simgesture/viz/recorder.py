@@ -292,9 +292,11 @@ class MissionRecorder:
             part = (centre, np.full((1, 3), float(radius) * 1.15))
             line = f"next goal: {name}"
         # unlabelled, not to write over a waypoint's own label: the command log names it
-        style = rr.Ellipsoids3D.from_fields(
-            colors=[_CURRENT_GOAL], fill_mode=rr.components.FillMode.Solid
-        )
+        def style() -> rr.Ellipsoids3D:
+            return rr.Ellipsoids3D.from_fields(
+                colors=[_CURRENT_GOAL], fill_mode=rr.components.FillMode.Solid
+            )
+
         self._out.buffer("world/current_goal", goal_columns, times, part, style=style)
         self._out.buffer("mission/goal", text_columns, times, ([line], [rr.TextLogLevel.INFO]))
         self._out.covered(times)

@@ -100,15 +100,16 @@ class RecordingWriter:
         part: Any,
         *,
         line_name: str | None = None,
-        style: Any = None,
+        style: Callable[[], Any] | None = None,
     ) -> None:
         """Keep rows of ``path`` for the next flush; its first rows also log its static
-        ``style`` (else a ``SeriesLines`` named ``line_name``, if given)."""
+        ``style()`` (else a ``SeriesLines`` named ``line_name``, if given). ``style`` is a
+        factory, called once: a series' style is made once, not every hop."""
         series = self._series.get(path)
         if series is None:
             series = self._series[path] = _Series(build)
             if style is not None:
-                self.static(path, style)
+                self.static(path, style())
             elif line_name is not None:
                 self.static(path, rr.SeriesLines(names=[line_name]))
         series.times.append(times)
