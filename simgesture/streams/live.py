@@ -115,20 +115,32 @@ class SyntheticSource:
         return self._wearer.body.skeleton(self.timeline.pose(times))
 
     def read(self, until: float) -> list[StreamChunk]:
-        chunks = []
+        """Every device's samples from where it stopped up to ``until``. Devices at one rate
+        share their sample times, and the body is posed once for them (``Wearer.pose_at``);
+        each then draws its noise in device order, as it always did."""
+        spans: dict[tuple[int, int, float], list[str]] = {}
         for device in self.devices:
             first = self._next[device.name]
             stop = _first_index_at_or_after(until, device.rate_hz)
-            if stop <= first:
+            if stop > first:
+                spans.setdefault((first, stop, device.rate_hz), []).append(device.name)
+        posed = {}
+        for (first, stop, rate), names in spans.items():
+            times = np.arange(first, stop) / rate
+            body = self._wearer.pose_at(self.timeline, times, tuple(names))
+            posed |= {name: (times, body) for name in names}
+        chunks = []
+        for device in self.devices:
+            if device.name not in posed:
                 continue
-            times = np.arange(first, stop) / device.rate_hz
-            values = self._wearer.sample(device.name, self.timeline, times)
+            times, body = posed[device.name]
+            values = self._wearer.read(device.name, body, times)
             for modality in device.modalities:
                 chunks.append(
                     StreamChunk(
                         device.stream_id(modality), times[0], device.rate_hz, values[modality]
                     )
                 )
-            self._next[device.name] = stop
+            self._next[device.name] = _first_index_at_or_after(until, device.rate_hz)
         self.time = max(self.time, until)
         return chunks

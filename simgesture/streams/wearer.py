@@ -3,15 +3,25 @@ performance. Files (``synth``) and live chunks (``live``) both sample through th
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from simgesture.streams.devices import Glove, Watch, standard_devices
-from simgesture.streams.operator import ARM, FINGERS, OperatorBody
+from simgesture.streams.operator import ARM, FINGERS, ImuReadings, OperatorBody
 from simgesture.streams.participants import ParticipantStyle, SessionConditions
 from simgesture.streams.protocol import Timeline
 from simgesture.streams.types import DeviceSpec
 
 WRIST_FLEX = 5  # index of wrist flexion within an arm's joints
+
+
+@dataclass(frozen=True)
+class BodyAt:
+    """The body at some times: joint positions (N, 23) and the readings at some sites."""
+
+    q: np.ndarray
+    readings: dict[str, ImuReadings]
 
 
 class Wearer:
@@ -41,11 +51,23 @@ class Wearer:
     def sample(self, device: str, timeline: Timeline, times: np.ndarray) -> dict[str, np.ndarray]:
         """``device``'s values at reference ``times``: a watch's acc, gyro, quat; a glove's
         capa and its own imu (acc then gyro)."""
+        return self.read(device, self.pose_at(timeline, times, (device,)), times)
+
+    def pose_at(self, timeline: Timeline, times: np.ndarray, devices: tuple[str, ...]) -> BodyAt:
+        """The body at ``times`` and the inertial readings at ``devices``' sites: the costly,
+        noise-free part of sampling, computed once for every device sampled at these times."""
         q, qd, qdd = timeline.kinematics(times)
-        readings = self.body.imu(q, qd, qdd, sites=(device,))[device]
+        return BodyAt(q, self.body.imu(q, qd, qdd, sites=devices))
+
+    def read(self, device: str, body: BodyAt, times: np.ndarray) -> dict[str, np.ndarray]:
+        """``device``'s values from ``body`` (``pose_at`` the same ``times``), its noise drawn
+        now: devices read in the same order draw the same noise."""
         if device in self._watches:
-            return self._watches[device].modalities(readings, times)
+            return self._watches[device].modalities(body.readings[device], times)
         side = self.devices[device].side
         return self._gloves[device].modalities(
-            q[:, FINGERS[side]], q[:, ARM[side].start + WRIST_FLEX], readings, times
+            body.q[:, FINGERS[side]],
+            body.q[:, ARM[side].start + WRIST_FLEX],
+            body.readings[device],
+            times,
         )
