@@ -106,7 +106,9 @@ class EpisodeRecording:
         self.recorder.world(scenario.world, scenario.operator.position, scenario.operator.yaw)
         self.scenario, self.classes, self.stream_ids = scenario, classes, stream_ids
         self.camera_period = 1.0 / camera_fps if camera_fps > 0 else math.inf
-        self._next_camera = 0.0
+        # no camera: no frame at all (it used to log one at the first hop, and set up a
+        # renderer for it: a third of a second)
+        self._next_camera = 0.0 if camera_fps > 0 else math.inf
         self._next_skeleton = 0.0
         self._next_score = 0.0
         self._steps: list[tuple[float, np.ndarray, np.ndarray, list[float]]] = []

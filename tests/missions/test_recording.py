@@ -65,3 +65,4 @@ def test_a_model_run_records_each_decision_s_llrs_and_each_goal(tmp_path):
     assert rows["/recognition/contribution"] == decisions
     # each goal in turn (wp1, wp2, over the pad), then "every goal done"
     assert rows["/world/current_goal"] == rows["/mission/goal"] == 3 + score.success
+    assert rows["/camera/onboard"] == 0  # no camera: not one frame
