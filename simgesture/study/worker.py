@@ -79,40 +79,66 @@ def discard(task: RunTask) -> None:
 
 
 def execute(task: RunTask) -> dict[str, Any]:
-    """The run's row: its key, every score term, the recording kept (if any) and any error."""
-    from simgesture.missions.episode import run_scenario
-    from simgesture.missions.options import RunOptions
-    from simgesture.missions.scenario import load_scenario
+    """The run's row: its key, every score term, the recording kept (if any) and any error.
 
+    Keeping the failures' recordings only, the run goes unrecorded first, and a failed one is
+    flown again, recorded: a run is reproducible (same seed, same score), and recording costs
+    a mission about a third of its time, which most runs, succeeding, would throw away."""
     key = task.key
     row: dict[str, Any] = {"scenario": key.scenario, "condition": key.condition, "seed": key.seed}
     out = None if task.recordings is None else run_directory(task.recordings, key)
     try:
-        scenario = load_scenario(task.scenario_file)
-        if task.time_limit_s is not None:
-            scenario = dataclasses.replace(scenario, time_limit_s=task.time_limit_s)
-        score = run_scenario(
-            scenario,
-            RunOptions(
-                recognizer=task.condition.recognizer,
-                seed=key.seed,
-                out=out,
-                camera_fps=task.camera_fps,
-                record=out is not None,
-                rule=task.condition.rule or task.rule,
-                enrol=task.condition.enrol,
-                faults=task.condition.faults,
-                inference=task.inference,
-            ),
-        )
+        if out is not None and task.keep == "failures":
+            score = _fly(task, None)
+            if not score.success:
+                _same_run(score, _fly(task, out), key)
+        else:
+            score = _fly(task, out)
     except Exception as error:  # reported in the row: the sweep goes on
         last = traceback.extract_tb(error.__traceback__)[-1]
         row["error"] = f"{type(error).__name__}: {error} ({Path(last.filename).name}:{last.lineno})"
         return row
     row.update({k: v for k, v in score.to_dict().items() if k not in row and k != "recognizer"})
     row["error"] = ""
-    if out is not None and task.keep == "failures" and score.success:
-        _remove(out, up_to=task.recordings)
-    elif out is not None:
+    if out is not None and (out / "recording.rrd").is_file():
         row["recording"] = str(out.relative_to(task.recordings.parent) / "recording.rrd")
     return row
+
+
+def _fly(task: RunTask, out: Path | None):
+    """The task's mission, recorded into ``out`` (None: not recorded, nothing written)."""
+    from simgesture.missions.episode import run_scenario
+    from simgesture.missions.options import RunOptions
+    from simgesture.missions.scenario import load_scenario
+
+    scenario = load_scenario(task.scenario_file)
+    if task.time_limit_s is not None:
+        scenario = dataclasses.replace(scenario, time_limit_s=task.time_limit_s)
+    return run_scenario(
+        scenario,
+        RunOptions(
+            recognizer=task.condition.recognizer,
+            seed=task.key.seed,
+            out=out,
+            camera_fps=task.camera_fps,
+            record=out is not None,
+            rule=task.condition.rule or task.rule,
+            enrol=task.condition.enrol,
+            faults=task.condition.faults,
+            inference=task.inference,
+        ),
+    )
+
+
+def _same_run(first, recorded, key: RunKey) -> None:
+    """A failed run flown again to record it must be the same run, or its recording lies."""
+    differ = [
+        name
+        for name, value in first.to_dict().items()
+        if name != "wall_time_s" and str(value) != str(recorded.to_dict()[name])
+    ]
+    if differ:
+        raise RuntimeError(
+            f"run {key}: flown again to record it, it scored otherwise ({', '.join(differ)}): "
+            "the run is not reproducible"
+        )

@@ -4,6 +4,7 @@ import csv
 import dataclasses
 import itertools
 import math
+import subprocess
 from pathlib import Path
 
 import pytest
@@ -16,9 +17,11 @@ from simgesture.study.report.conditions import nominal_accuracy
 from simgesture.study.report.rates import success_rate, wilson_interval
 from simgesture.study.results import ResultsTable
 from simgesture.study.runner import COLUMNS, run_study
+from simgesture.viz.view import find_rerun_executable
 
 HERE = Path(__file__).parent
 SHORT = [HERE / "short_quadrotor.toml", HERE / "short_rover.toml"]
+RERUN = str(find_rerun_executable())
 TINY = ("oracle", "accuracy:0.7", "swap:Straight>Stop@1")
 
 
@@ -132,6 +135,23 @@ def test_failed_runs_keep_their_recordings_and_the_report_links_them(tmp_path):
     assert not any(
         p.is_dir() and not any(p.iterdir()) for p in (tmp_path / "recordings").rglob("*")
     )
+
+
+def test_keeping_failures_flies_them_again_recorded_with_the_same_rows_and_recordings(tmp_path):
+    conditions = ("oracle", "swap:Engine Start Left>Cut Engine Left@1")
+    kept = run_study(tiny_spec(conditions, (0,), "failures"), tmp_path / "f", progress=False)
+    every = run_study(tiny_spec(conditions, (0,), "all"), tmp_path / "a", progress=False)
+    assert comparable(kept).keys() == comparable(every).keys()
+    for key, row in comparable(kept).items():
+        other = comparable(every)[key]
+        assert {c: v for c, v in row.items() if c != "recording"} == {
+            c: v for c, v in other.items() if c != "recording"
+        }
+        if not row["success"]:  # recorded on its second flight: the first flight's recording
+            files = [str(root / row["recording"]) for root in (tmp_path / "f", tmp_path / "a")]
+            compared = subprocess.run([RERUN, "rrd", "compare", *files], capture_output=True)
+            assert compared.returncode == 0, compared.stderr
+    assert sum(not r["success"] for r in kept.rows.values()) >= 1
 
 
 def test_a_run_that_breaks_is_a_row_with_its_error(tmp_path):
