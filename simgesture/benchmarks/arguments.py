@@ -12,7 +12,7 @@ import math
 from collections.abc import Callable
 from pathlib import Path
 
-from simgesture.recognition.deploy.engines import DEFAULT_ENGINE, ENGINES
+from simgesture.recognition.deploy.engines import DEFAULT_ENGINE, ENGINES, TORCH
 
 
 def positive_int(text: str) -> int:
@@ -61,24 +61,34 @@ def _mission(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--inference",
         choices=ENGINES,
-        default=DEFAULT_ENGINE,
-        help="what runs a model checkpoint: onnxruntime or torch",
+        nargs="+",
+        default=[TORCH, DEFAULT_ENGINE],
+        help="what runs a model checkpoint, each timed in turn (torch: the path before)",
     )
+
+
+SHIPPED = (
+    "quadrotor_corridor",
+    "quadrotor_emergency",
+    "quadrotor_inspection",
+    "quadrotor_waypoints",
+    "rover_delivery",
+    "rover_slalom",
+)
 
 
 def _study(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--scenarios", nargs="+", default=list(SHIPPED), help="shipped scenarios")
     parser.add_argument(
-        "--scenarios",
-        nargs="+",
-        default=["quadrotor_waypoints", "rover_delivery"],
-        help="shipped scenarios",
+        "--conditions", default="model,oracle", help="conditions, as study spells them"
     )
+    parser.add_argument("--operators", type=positive_int, default=10, help="operators per cell")
+    parser.add_argument("--seed-offset", type=int, default=0, help="the first operator")
     parser.add_argument(
-        "--conditions", default="oracle,accuracy:0.9", help="conditions, as study spells them"
-    )
-    parser.add_argument("--operators", type=positive_int, default=12, help="operators per cell")
-    parser.add_argument(
-        "--workers", type=positive_int, nargs="+", default=[1, 2], help="worker counts to time"
+        "--workers",
+        type=positive_int,
+        default=None,
+        help="worker processes (default: one per core of this machine)",
     )
     parser.add_argument(
         "--backend", choices=["local", "ray"], default="local", help="where the runs execute"

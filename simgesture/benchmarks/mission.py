@@ -40,37 +40,41 @@ def run_case(
     return score.sim_time_s, wall, episode.timings
 
 
+STAGES = ("synthesis", "recognition", "control_and_physics", "recording", "operator")
+
+
 def run(args: argparse.Namespace) -> None:
     """The bench, with ``arguments.BENCHMARKS``' options."""
     use_mission_threads()  # one core, as the target says
     print(
-        f"{args.scenario}, recognizer {args.recognizer} on {args.inference}, up to "
-        f"{args.seconds:.0f} s of simulation, one thread"
+        f"{args.scenario}, recognizer {args.recognizer} on {' and '.join(args.inference)}, up "
+        f"to {args.seconds:.0f} s of simulation, one thread"
     )
-    header = (
-        f"{'camera':>10s} {'sim s':>7s} {'wall s':>7s} {'x real time':>11s}  "
+    print(
+        f"{'engine':>12s} {'camera':>8s} {'sim s':>7s} {'wall s':>7s} {'x real time':>11s}  "
         "synthesis / recognition / control+physics / recording / operator (s)"
     )
-    print(header)
+    walls: dict[tuple[str, float], float] = {}
     with tempfile.TemporaryDirectory() as folder:
         for fps in (0.0, 5.0):
-            sim, wall, split = run_case(
-                args.scenario,
-                args.recognizer,
-                fps,
-                args.seconds,
-                Path(folder) / f"fps{fps:g}",
-                args.inference,
-            )
-            parts = " / ".join(
-                f"{split[k]:.2f}"
-                for k in (
-                    "synthesis",
-                    "recognition",
-                    "control_and_physics",
-                    "recording",
-                    "operator",
+            for engine in args.inference:
+                sim, wall, split = run_case(
+                    args.scenario,
+                    args.recognizer,
+                    fps,
+                    args.seconds,
+                    Path(folder) / f"{engine}-fps{fps:g}",
+                    engine,
                 )
-            )
-            label = "none" if fps == 0 else f"{fps:g} fps"
-            print(f"{label:>10s} {sim:7.1f} {wall:7.2f} {sim / wall:10.1f}x  {parts}")
+                walls[engine, fps] = wall
+                parts = " / ".join(f"{split[k]:.2f}" for k in STAGES)
+                label = "none" if fps == 0 else f"{fps:g} fps"
+                print(
+                    f"{engine:>12s} {label:>8s} {sim:7.1f} {wall:7.2f} {sim / wall:10.1f}x  {parts}"
+                )
+    if len(args.inference) == 2:
+        first, second = args.inference
+        for fps in (0.0, 5.0):
+            label = "no camera" if fps == 0 else f"camera at {fps:g} fps"
+            ratio = walls[first, fps] / walls[second, fps]
+            print(f"{label}: {second} {ratio:.2f}x faster than {first}")

@@ -140,6 +140,7 @@ def _run_study(
             spec.time_limit_s,
             spec.rule,
             spec.inference,
+            spec.reflight,
         )
         for key in runs
         if key not in table or table.rows[key].get("error")

@@ -30,6 +30,7 @@ class RunTask:
     time_limit_s: float | None
     rule: str | None = None  # the decision rule, over the scenario's
     inference: str = DEFAULT_ENGINE  # what runs a model checkpoint: onnxruntime | torch
+    reflight: bool = True  # keep="failures": fly unrecorded, a failure again recorded
 
 
 def warm_up(conditions: tuple[Condition, ...], engine: str = DEFAULT_ENGINE) -> None:
@@ -83,17 +84,21 @@ def execute(task: RunTask) -> dict[str, Any]:
 
     Keeping the failures' recordings only, the run goes unrecorded first, and a failed one is
     flown again, recorded: a run is reproducible (same seed, same score), and recording costs
-    a mission about a third of its time, which most runs, succeeding, would throw away."""
+    a mission about a third of its time, which most runs, succeeding, would throw away.
+    ``reflight=False`` records every run and deletes the successes' recordings, the way it
+    was done before (``simgesture bench study`` times both)."""
     key = task.key
     row: dict[str, Any] = {"scenario": key.scenario, "condition": key.condition, "seed": key.seed}
     out = None if task.recordings is None else run_directory(task.recordings, key)
     try:
-        if out is not None and task.keep == "failures":
+        if out is not None and task.keep == "failures" and task.reflight:
             score = _fly(task, None)
             if not score.success:
                 _same_run(score, _fly(task, out), key)
         else:
             score = _fly(task, out)
+            if out is not None and task.keep == "failures" and score.success:
+                _remove(out, up_to=task.recordings)
     except Exception as error:  # reported in the row: the sweep goes on
         last = traceback.extract_tb(error.__traceback__)[-1]
         row["error"] = f"{type(error).__name__}: {error} ({Path(last.filename).name}:{last.lineno})"
