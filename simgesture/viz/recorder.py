@@ -291,6 +291,7 @@ class MissionRecorder:
             centre = as_rows([position], 1, f"goal {name} position", (3,))
             part = (centre, np.full((1, 3), float(radius) * 1.15))
             line = f"next goal: {name}"
+
         # unlabelled, not to write over a waypoint's own label: the command log names it
         def style() -> rr.Ellipsoids3D:
             return rr.Ellipsoids3D.from_fields(
