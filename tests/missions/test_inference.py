@@ -3,7 +3,6 @@ cached; its decisions and scores are torch's."""
 
 import dataclasses
 import json
-import os
 
 import numpy as np
 import pytest
@@ -128,11 +127,30 @@ def test_the_cache_follows_the_environment(monkeypatch, tmp_path):
     assert inference.cache_root() == tmp_path / "simgesture"
     monkeypatch.setenv("SIMGESTURE_CACHE", str(tmp_path / "mine"))
     assert inference.cache_root() == tmp_path / "mine"
-    assert os.environ["SIMGESTURE_CACHE"].endswith("mine")
 
 
 def test_a_mission_loads_its_model_once_per_engine():
     load_recognizer.cache_clear()
-    a = load_recognizer(BUNDLED_MODEL.file)
-    assert load_recognizer(BUNDLED_MODEL.file) is a
-    assert load_recognizer(BUNDLED_MODEL.file, "torch") is not a
+    default = load_recognizer(BUNDLED_MODEL.file)
+    assert isinstance(default, OnnxRecognizer) and load_recognizer(BUNDLED_MODEL.file) is default
+    in_torch = load_recognizer(BUNDLED_MODEL.file, "torch")
+    assert (
+        isinstance(in_torch, Recognizer)
+        and load_recognizer(BUNDLED_MODEL.file, "torch") is in_torch
+    )
+
+
+def test_a_check_cut_short_leaves_nothing_that_would_be_trusted(checkpoint, monkeypatch):
+    checks = []
+    real_parity = export.parity
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(export, "parity", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        inference.load_for_inference(checkpoint)
+    assert cached_graphs() == [] and not list(inference.cache_root().glob("onnx/.*partial"))
+    monkeypatch.setattr(export, "parity", lambda *a, **k: checks.append(1) or real_parity(*a, **k))
+    assert isinstance(inference.load_for_inference(checkpoint), OnnxRecognizer)
+    assert checks == [1]  # made and checked again, not taken as it was left

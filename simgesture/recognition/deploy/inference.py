@@ -36,26 +36,36 @@ def cache_root() -> Path:
 
 
 def _cache_key(checkpoint: Path) -> str:
+    import onnx
+    import onnxruntime
     import torch
 
     from simgesture.recognition import model
-    from simgesture.recognition.deploy import export
+    from simgesture.recognition.data import normalisation
+    from simgesture.recognition.deploy import export, sidecar
 
     digest = hashlib.sha256(checkpoint.read_bytes())
     # The graph depends on the code that computes and exports it too: the model's modules,
-    # the exporter, torch's version. Any change there makes (and checks) a new graph.
-    sources = [*sorted(Path(model.__file__).parent.glob("*.py")), Path(export.__file__)]
+    # the normalisation baked into it, the exporter and its opset, and the versions of torch,
+    # onnx and onnxruntime. Any change there makes (and checks) a new graph.
+    sources = [
+        *sorted(Path(model.__file__).parent.glob("*.py")),
+        Path(normalisation.__file__),
+        Path(export.__file__),
+        Path(sidecar.__file__),
+    ]
     for source in sources:
         digest.update(source.read_bytes())
-    digest.update(torch.__version__.encode())
+    digest.update(f"{torch.__version__}|{onnx.__version__}|{onnxruntime.__version__}".encode())
     return digest.hexdigest()[:32]
 
 
 @contextmanager
-def _locked(folder: Path) -> Iterator[None]:
-    """One process at a time makes a graph (a study's workers start together)."""
-    folder.mkdir(parents=True, exist_ok=True)
-    with (folder / ".lock").open("w") as lock:
+def _locked(lock_file: Path) -> Iterator[None]:
+    """One process at a time makes a graph (a study's workers start together). The lock file
+    lives beside the graph's folder, never in it, so that removing a folder frees no lock."""
+    lock_file.parent.mkdir(parents=True, exist_ok=True)
+    with lock_file.open("w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
         try:
             yield
@@ -63,32 +73,41 @@ def _locked(folder: Path) -> Iterator[None]:
             fcntl.flock(lock, fcntl.LOCK_UN)
 
 
-def _export_checked(recognizer: Recognizer, graph: Path, checkpoint: Path) -> None:
+def _export_checked(recognizer: Recognizer, folder: Path, checkpoint: Path) -> None:
+    """Export ``recognizer`` into ``folder`` (``model.onnx`` and its sidecar), which appears
+    only once the graph has passed its parity check: an export or a check cut short leaves
+    nothing a later run would trust."""
     from simgesture.recognition.deploy.export import export_onnx, parity
 
-    export_onnx(recognizer, graph, source=str(checkpoint))
-    worst = parity(recognizer, graph)
-    if max(worst.values()) > PARITY_TOLERANCE:
-        shutil.rmtree(graph.parent, ignore_errors=True)
-        raise CheckpointError(
-            f"{checkpoint}: its ONNX graph differs from the checkpoint by up to "
-            f"{max(worst.values()):.2g} ({worst}); run it with --inference torch"
-        )
+    partial = folder.with_name(f".{folder.name}.{os.getpid()}.partial")
+    shutil.rmtree(partial, ignore_errors=True)
+    try:
+        export_onnx(recognizer, partial / "model.onnx", source=str(checkpoint))
+        worst = parity(recognizer, partial / "model.onnx")
+        if max(worst.values()) > PARITY_TOLERANCE:
+            raise CheckpointError(
+                f"{checkpoint}: its ONNX graph differs from the checkpoint by up to "
+                f"{max(worst.values()):.2g} ({worst}); run it with --inference torch"
+            )
+        os.replace(partial, folder)
+    finally:
+        shutil.rmtree(partial, ignore_errors=True)
 
 
 def cached_graph(checkpoint: Path, recognizer: Recognizer | None = None):
     """The ``OnnxRecognizer`` of ``checkpoint``'s graph, made and cached on first use."""
     from simgesture.recognition.deploy.runtime import OnnxRecognizer
 
-    folder = cache_root() / "onnx" / _cache_key(checkpoint)
+    key = _cache_key(checkpoint)
+    folder = cache_root() / "onnx" / key
     graph = folder / "model.onnx"
-    with _locked(folder):
+    with _locked(folder.with_name(f"{key}.lock")):
         if graph.is_file():
             try:
                 return OnnxRecognizer.load(graph)
-            except CheckpointError:  # damaged (a full disk, an interrupted copy): make it again
-                graph.unlink()
-        _export_checked(recognizer or Recognizer.load(checkpoint), graph, checkpoint)
+            except CheckpointError:  # damaged since (a full disk, a bad copy): make it again
+                shutil.rmtree(folder)
+        _export_checked(recognizer or Recognizer.load(checkpoint), folder, checkpoint)
         return OnnxRecognizer.load(graph)
 
 
