@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from simgesture.missions.recognizers import RecognizerKind, load_recognizer
-from simgesture.recognition.deploy.engines import DEFAULT_ENGINE
+from simgesture.recognition.deploy.engines import DEFAULT_ENGINE, TORCH
 from simgesture.study.plan import Condition, RunKey, slug
 
 
@@ -33,6 +33,12 @@ class RunTask:
     reflight: bool = True  # keep="failures": fly unrecorded, a failure again recorded
 
 
+def engine_of(condition: Condition, engine: str) -> str:
+    """What runs a condition's model: ``engine``, except under enrolment, which adapts the
+    model in torch (``missions.episode``)."""
+    return TORCH if condition.enrol else engine
+
+
 def warm_up(conditions: tuple[Condition, ...], engine: str = DEFAULT_ENGINE) -> None:
     """Pin torch to one thread (workers run side by side, and every backend must compute the
     same numbers) and load each model checkpoint on ``engine`` once for all the runs of this
@@ -44,7 +50,7 @@ def warm_up(conditions: tuple[Condition, ...], engine: str = DEFAULT_ENGINE) -> 
         if condition.recognizer.kind == RecognizerKind.MODEL:
             # a worker must come up whatever a model's trouble: each run then reports it
             with contextlib.suppress(Exception):
-                load_recognizer(condition.recognizer.file, engine)
+                load_recognizer(condition.recognizer.file, engine_of(condition, engine))
 
 
 def check_models(conditions: tuple[Condition, ...], engine: str = DEFAULT_ENGINE) -> None:
@@ -54,7 +60,7 @@ def check_models(conditions: tuple[Condition, ...], engine: str = DEFAULT_ENGINE
     in one line naming it and what differs."""
     for condition in conditions:
         if condition.recognizer.kind == RecognizerKind.MODEL:
-            load_recognizer(condition.recognizer.file, engine)
+            load_recognizer(condition.recognizer.file, engine_of(condition, engine))
 
 
 def run_directory(recordings: Path, key: RunKey) -> Path:
@@ -91,30 +97,37 @@ def execute(task: RunTask) -> dict[str, Any]:
     row: dict[str, Any] = {"scenario": key.scenario, "condition": key.condition, "seed": key.seed}
     out = None if task.recordings is None else run_directory(task.recordings, key)
     try:
-        if out is not None and task.keep == "failures" and task.reflight:
+        recorded = out is not None
+        if recorded and task.keep == "failures" and task.reflight:
             score = _fly(task, None)
-            if not score.success:
+            recorded = not score.success
+            if recorded:
                 _same_run(score, _fly(task, out), key)
         else:
             score = _fly(task, out)
-            if out is not None and task.keep == "failures" and score.success:
-                _remove(out, up_to=task.recordings)
+        if out is not None and task.keep == "failures" and score.success:
+            _remove(out, up_to=task.recordings)  # and whatever an earlier attempt left there
+            recorded = False
     except Exception as error:  # reported in the row: the sweep goes on
         last = traceback.extract_tb(error.__traceback__)[-1]
         row["error"] = f"{type(error).__name__}: {error} ({Path(last.filename).name}:{last.lineno})"
         return row
     row.update({k: v for k, v in score.to_dict().items() if k not in row and k != "recognizer"})
     row["error"] = ""
-    if out is not None and (out / "recording.rrd").is_file():
+    if recorded:
         row["recording"] = str(out.relative_to(task.recordings.parent) / "recording.rrd")
     return row
 
 
 def _fly(task: RunTask, out: Path | None):
-    """The task's mission, recorded into ``out`` (None: not recorded, nothing written)."""
+    """The task's mission, recorded into ``out`` (None: not recorded, nothing written), which
+    holds nothing of an earlier attempt."""
     from simgesture.missions.episode import run_scenario
     from simgesture.missions.options import RunOptions
     from simgesture.missions.scenario import load_scenario
+
+    if out is not None:
+        shutil.rmtree(out, ignore_errors=True)
 
     scenario = load_scenario(task.scenario_file)
     if task.time_limit_s is not None:

@@ -11,12 +11,13 @@ import pytest
 
 from simgesture.cli import main
 from simgesture.missions import recognizers
-from simgesture.study import executors
+from simgesture.study import executors, worker
 from simgesture.study.plan import RunKey, StudySpec, parse_conditions, scenario_files
 from simgesture.study.report.conditions import nominal_accuracy
 from simgesture.study.report.rates import success_rate, wilson_interval
 from simgesture.study.results import ResultsTable
 from simgesture.study.runner import COLUMNS, run_study
+from simgesture.study.worker import run_directory
 from simgesture.viz.view import find_rerun_executable
 
 HERE = Path(__file__).parent
@@ -139,8 +140,17 @@ def test_failed_runs_keep_their_recordings_and_the_report_links_them(tmp_path):
 
 def test_keeping_failures_flies_them_again_recorded_with_the_same_rows_and_recordings(tmp_path):
     conditions = ("oracle", "swap:Engine Start Left>Cut Engine Left@1")
-    kept = run_study(tiny_spec(conditions, (0,), "failures"), tmp_path / "f", progress=False)
-    every = run_study(tiny_spec(conditions, (0,), "all"), tmp_path / "a", progress=False)
+    with_camera = {"camera_fps": 1.0}
+    kept = run_study(
+        dataclasses.replace(tiny_spec(conditions, (0,), "failures"), **with_camera),
+        tmp_path / "f",
+        progress=False,
+    )
+    every = run_study(
+        dataclasses.replace(tiny_spec(conditions, (0,), "all"), **with_camera),
+        tmp_path / "a",
+        progress=False,
+    )
     assert comparable(kept).keys() == comparable(every).keys()
     for key, row in comparable(kept).items():
         other = comparable(every)[key]
@@ -152,6 +162,24 @@ def test_keeping_failures_flies_them_again_recorded_with_the_same_rows_and_recor
             compared = subprocess.run([RERUN, "rrd", "compare", *files], capture_output=True)
             assert compared.returncode == 0, compared.stderr
     assert sum(not r["success"] for r in kept.rows.values()) >= 1
+
+
+def test_a_success_links_no_recording_an_earlier_attempt_left(tmp_path):
+    spec = tiny_spec(("oracle",), (0,), "failures")
+    key = spec.runs()[0]
+    leftover = run_directory((tmp_path / "recordings").resolve(), key) / "recording.rrd"
+    leftover.parent.mkdir(parents=True)
+    leftover.write_bytes(b"from a run that broke")
+    row = run_study(spec, tmp_path, progress=False).rows[key]
+    assert row["success"] and row["recording"] is None
+    assert not leftover.exists()
+
+
+def test_an_enrolment_condition_loads_its_model_in_torch(monkeypatch):
+    loaded = []
+    monkeypatch.setattr(worker, "load_recognizer", lambda path, engine: loaded.append(engine))
+    worker.check_models(parse_conditions("model,model+enrol"), "onnxruntime")
+    assert loaded == ["onnxruntime", "torch"]
 
 
 def test_a_run_that_breaks_is_a_row_with_its_error(tmp_path):
