@@ -163,7 +163,7 @@ BENCHMARKS: dict[str, tuple[str, Callable[[argparse.ArgumentParser], None]]] = {
     "synth": ("seconds to synthesise a session", _synth),
     "recognizer": ("size, FLOPs, latency and training time of the recogniser", _recognizer),
     "mission": ("a mission's speed against real time, split by stage", _mission),
-    "study": ("study runs per minute and the speed-up with workers", _study),
+    "study": ("a study's missions per minute, as before and now", _study),
     "enrolment": ("CPU seconds to enrol an operator", _enrolment),
 }
 

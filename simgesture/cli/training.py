@@ -114,8 +114,11 @@ def _enrol(args: argparse.Namespace) -> int:
     recognizer = Recognizer.load(args.checkpoint)
     with owned(args, "enrol", args.out):
         dataset = read_dataset(args.data)
-        dataset = select_participants(dataset, args.participants)
-        people = sorted({s.participant for s in dataset.sessions})
+        dataset = select_participants(dataset, args.participants)  # unknown names: an error
+        # in the order given (each once), else every participant in sorted order
+        people = list(
+            dict.fromkeys(args.participants or sorted(s.participant for s in dataset.sessions))
+        )
         rows = evaluate_enrolment(
             recognizer,
             dataset,
