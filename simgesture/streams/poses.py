@@ -9,7 +9,15 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from simgesture.streams.operator import ARM, FINGERS, LIMB, NUM_JOINTS, TORSO
+from simgesture.streams.operator import (
+    ARM,
+    ARM_JOINTS,
+    FINGER_JOINTS,
+    FINGERS,
+    LIMB,
+    NUM_JOINTS,
+    TORSO,
+)
 
 DEG = math.pi / 180.0
 
@@ -70,15 +78,6 @@ def mirror(q: np.ndarray) -> np.ndarray:
 
 def joint(side: str, name: str) -> int:
     """Index of an arm or finger joint in the drive vector."""
-    arm_names = (
-        "shoulder_flex",
-        "shoulder_abd",
-        "shoulder_rot",
-        "elbow",
-        "pronation",
-        "wrist_flex",
-        "wrist_dev",
-    )
-    if name in arm_names:
-        return ARM[side].start + arm_names.index(name)
-    return FINGERS[side].start + ("thumb", "index", "fingers").index(name)
+    if name in ARM_JOINTS:
+        return ARM[side].start + ARM_JOINTS.index(name)
+    return FINGERS[side].start + FINGER_JOINTS.index(name)

@@ -8,12 +8,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from simgesture.streams.devices import Glove, Watch, standard_devices
-from simgesture.streams.operator import ARM, FINGERS, ImuReadings, OperatorBody
+from simgesture.streams.operator import ARM, ARM_JOINTS, FINGERS, ImuReadings, OperatorBody
 from simgesture.streams.participants import ParticipantStyle, SessionConditions
 from simgesture.streams.protocol import Timeline
 from simgesture.streams.types import DeviceSpec
 
-WRIST_FLEX = 5  # index of wrist flexion within an arm's joints
+WRIST_FLEX = ARM_JOINTS.index("wrist_flex")  # within an arm's joints
 
 
 @dataclass(frozen=True)
