@@ -42,7 +42,7 @@ from simgesture.missions.scoring import (
 from simgesture.missions.sensing import SensingTally
 from simgesture.missions.understanding import UnderstandingMonitor
 from simgesture.recognition.decisions.online import ModelBackend, OnlineRecognizer
-from simgesture.recognition.deploy.engines import TORCH
+from simgesture.recognition.deploy.engines import engine_for
 from simgesture.recognition.model.checkpoint import Recognizer
 from simgesture.recognition.training.enrolment import Enrolment
 from simgesture.streams.devices import standard_devices
@@ -78,8 +78,7 @@ class Episode:
         self.intended = Intended(self.source)
         r = scenario.recognizer
         self.recognizer_choice: RecognizerChoice = options.recognizer or r.kind
-        # Enrolment adapts the checkpoint's head, which only torch can train.
-        engine = TORCH if options.enrol else options.inference
+        engine = engine_for(options.inference, options.enrol)
         backend = make_backend(self.recognizer_choice, self.intended, r.delay_s, self.rng, engine)
         self.enrolment: Enrolment | None = None
         self.enrolment_s = 0.0  # the operator's time in the protocol

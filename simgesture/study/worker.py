@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from simgesture.missions.recognizers import RecognizerKind, load_recognizer
-from simgesture.recognition.deploy.engines import DEFAULT_ENGINE, TORCH
+from simgesture.recognition.deploy.engines import DEFAULT_ENGINE, engine_for
 from simgesture.study.plan import Condition, RunKey, slug
 
 
@@ -33,12 +33,6 @@ class RunTask:
     reflight: bool = True  # keep="failures": fly unrecorded, a failure again recorded
 
 
-def engine_of(condition: Condition, engine: str) -> str:
-    """What runs a condition's model: ``engine``, except under enrolment, which adapts the
-    model in torch (``missions.episode``)."""
-    return TORCH if condition.enrol else engine
-
-
 def warm_up(conditions: tuple[Condition, ...], engine: str = DEFAULT_ENGINE) -> None:
     """Pin torch to one thread (workers run side by side, and every backend must compute the
     same numbers) and load each model checkpoint on ``engine`` once for all the runs of this
@@ -50,7 +44,7 @@ def warm_up(conditions: tuple[Condition, ...], engine: str = DEFAULT_ENGINE) -> 
         if condition.recognizer.kind == RecognizerKind.MODEL:
             # a worker must come up whatever a model's trouble: each run then reports it
             with contextlib.suppress(Exception):
-                load_recognizer(condition.recognizer.file, engine_of(condition, engine))
+                load_recognizer(condition.recognizer.file, engine_for(engine, condition.enrol))
 
 
 def check_models(conditions: tuple[Condition, ...], engine: str = DEFAULT_ENGINE) -> None:
@@ -60,7 +54,7 @@ def check_models(conditions: tuple[Condition, ...], engine: str = DEFAULT_ENGINE
     in one line naming it and what differs."""
     for condition in conditions:
         if condition.recognizer.kind == RecognizerKind.MODEL:
-            load_recognizer(condition.recognizer.file, engine_of(condition, engine))
+            load_recognizer(condition.recognizer.file, engine_for(engine, condition.enrol))
 
 
 def run_directory(recordings: Path, key: RunKey) -> Path:

@@ -101,16 +101,16 @@ def test_success_falls_with_recognition_accuracy(tmp_path):
 
 
 def test_a_worker_loads_the_model_once_for_all_its_runs(tmp_path, monkeypatch):
-    from simgesture.recognition.model.checkpoint import Recognizer
+    from simgesture.recognition.deploy import inference
 
     loads = []
-    real = Recognizer.load.__func__
+    real = inference.load_for_inference
 
-    def counting(cls, path):
+    def counting(path, engine):  # a checkpoint, or its cached graph: what a run classifies with
         loads.append(path)
-        return real(cls, path)
+        return real(path, engine)
 
-    monkeypatch.setattr(Recognizer, "load", classmethod(counting))
+    monkeypatch.setattr(inference, "load_for_inference", counting)
     recognizers.load_recognizer.cache_clear()
     spec = StudySpec(
         scenario_files(SHORT), parse_conditions("model"), (0, 1), "none", time_limit_s=4.0

@@ -94,8 +94,9 @@ def _export_checked(recognizer: Recognizer, folder: Path, checkpoint: Path) -> N
         shutil.rmtree(partial, ignore_errors=True)
 
 
-def cached_graph(checkpoint: Path, recognizer: Recognizer | None = None):
-    """The ``OnnxRecognizer`` of ``checkpoint``'s graph, made and cached on first use."""
+def cached_graph(checkpoint: Path):
+    """The ``OnnxRecognizer`` of ``checkpoint``'s graph, made and cached on first use (only
+    then is the checkpoint itself loaded)."""
     from simgesture.recognition.deploy.runtime import OnnxRecognizer
 
     key = _cache_key(checkpoint)
@@ -107,7 +108,7 @@ def cached_graph(checkpoint: Path, recognizer: Recognizer | None = None):
                 return OnnxRecognizer.load(graph)
             except CheckpointError:  # damaged since (a full disk, a bad copy): make it again
                 shutil.rmtree(folder)
-        _export_checked(recognizer or Recognizer.load(checkpoint), folder, checkpoint)
+        _export_checked(Recognizer.load(checkpoint), folder, checkpoint)
         return OnnxRecognizer.load(graph)
 
 
@@ -122,7 +123,8 @@ def load_for_inference(path: Path, engine: str = DEFAULT_ENGINE):
         from simgesture.recognition.deploy.runtime import OnnxRecognizer
 
         return OnnxRecognizer.load(path)
-    recognizer = Recognizer.load(path)
     if engine == TORCH:
-        return recognizer
-    return cached_graph(path, recognizer)
+        return Recognizer.load(path)
+    if not path.is_file():  # as Recognizer.load says it
+        raise CheckpointError(f"checkpoint not found: {path}")
+    return cached_graph(path)
