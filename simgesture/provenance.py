@@ -7,6 +7,7 @@ line (``simgesture.cli.main`` records it); code called as a library records none
 
 from __future__ import annotations
 
+import hashlib
 import shlex
 import subprocess
 from collections.abc import Sequence
@@ -43,18 +44,65 @@ def _git(*args: str) -> str | None:
     return done.stdout.strip()
 
 
+# What a run's behaviour depends on: the package, its bundled assets and scenarios.
+CODE_PATHS = ("simgesture", "assets", "scenarios", "pyproject.toml")
+
+
+def _checkout_changes() -> str | None:
+    """sha256 of the uncommitted changes to ``CODE_PATHS`` (tracked files' diff against HEAD,
+    and untracked files' bytes); None when there are none."""
+    top = [f":(top){path}" for path in CODE_PATHS]  # from the checkout's root, not this folder
+    diff = _git("diff", "HEAD", "--binary", "--", *top)
+    untracked = _git("ls-files", "--others", "--exclude-standard", "--full-name", "--", *top)
+    if diff is None or untracked is None:
+        return None
+    if not diff and not untracked:
+        return None
+    root = _git("rev-parse", "--show-toplevel")
+    hasher = hashlib.sha256(diff.encode())
+    for name in sorted(untracked.splitlines()):
+        hasher.update(name.encode())
+        path = Path(root or ".") / name
+        if path.is_file():
+            hasher.update(path.read_bytes())
+    return hasher.hexdigest()
+
+
+def _package_digest() -> str:
+    """sha256 of the installed package's files (a wheel has no commit to name)."""
+    package = Path(__file__).parent
+    hasher = hashlib.sha256()
+    for path in sorted(package.rglob("*")):
+        if path.is_file() and "__pycache__" not in path.parts:
+            hasher.update(str(path.relative_to(package)).encode())
+            hasher.update(path.read_bytes())
+    return hasher.hexdigest()
+
+
 @lru_cache(maxsize=1)
 def code_version() -> dict[str, Any]:
-    """The package's version, and the git commit of the checkout it runs from (None when it
-    is installed from a wheel), with whether tracked files differed from that commit."""
+    """The package's version and the code it runs: in a git checkout, the commit and a digest
+    of any uncommitted change (None when there is none); installed from a wheel, no commit
+    and a digest of the package's files. ``code_id`` spells it in one word."""
     from simgesture import __version__
 
     commit = _git("rev-parse", "HEAD")
-    dirty = None
+    digest = _checkout_changes() if commit else _package_digest()
+    return {
+        "simgesture": __version__,
+        "commit": commit or None,
+        "dirty": bool(digest) if commit else None,
+        "digest": digest,
+    }
+
+
+def code_id(code: dict[str, Any]) -> str:
+    """One word for a code version: the commit (``+`` the first 12 hex digits of the digest
+    of its uncommitted changes), or ``wheel-VERSION+DIGEST`` for an installed package."""
+    commit, digest = code.get("commit"), code.get("digest")
     if commit:
-        status = _git("status", "--porcelain", "--untracked-files=no")
-        dirty = None if status is None else bool(status)
-    return {"simgesture": __version__, "commit": commit or None, "dirty": dirty}
+        return commit + (f"+{digest[:12]}" if digest else "")
+    return f"wheel-{code.get('simgesture', '?')}" + (f"+{digest[:12]}" if digest else "")
 
 
 def describe_code(code: dict[str, Any]) -> str:

@@ -65,6 +65,12 @@ def _mission(parser: argparse.ArgumentParser) -> None:
         default=[TORCH, DEFAULT_ENGINE],
         help="what runs a model checkpoint, each timed in turn (torch: the path before)",
     )
+    parser.add_argument(
+        "--log-repeats",
+        type=positive_int,
+        default=3,
+        help="missions per sink timing the run log's file against memory",
+    )
 
 
 SHIPPED = (

@@ -4,9 +4,10 @@ path it replaced, in the same run.
 The same sweep (shipped scenarios × conditions × operators, keeping failures' recordings, as
 ``simgesture study`` does by default) runs twice in fresh folders on the same workers: as
 before (the checkpoint in torch, every run recorded and the successes' recordings deleted) and
-as now (the checkpoint's graph in onnxruntime; runs flown unrecorded and a failure again,
-recorded). The times include starting the worker processes, as a real study's do. The two
-must give the same rows (wall time aside), and the bench says whether they do. Since the one
+as now (the checkpoint's graph in onnxruntime; runs flown unrecorded and a failure's
+recording exported from its log). The times include starting the worker processes, as a real
+study's do. The two must give the same rows (wall time and the log's digest aside: the log
+holds the wall time and the engine), and the bench says whether they do. Since the one
 GRU implementation, torch at batch 1 is about 1.35x slower than the scripted recurrence the
 path before ran (docs/results.md): the ratio printed is against torch as it is now.
 
@@ -28,7 +29,7 @@ from simgesture.study.plan import StudySpec, parse_conditions, scenario_files
 from simgesture.study.runner import run_study
 
 PATHS = {
-    "before": {"inference": "torch", "reflight": False},
+    "before": {"inference": "torch", "export_failures": False},
     "now": {},
 }
 
@@ -62,7 +63,7 @@ def run(args: argparse.Namespace) -> None:
             seconds = time.perf_counter() - started
         rates[name] = 60 * runs / seconds
         rows[name] = {
-            key: {c: v for c, v in row.items() if c not in ("wall_time_s", "recording")}
+            key: {c: v for c, v in row.items() if c not in ("wall_time_s", "recording", "log_digest")}
             for key, row in table.rows.items()
         }
         print(f"{name:>7s}: {seconds:6.1f} s, {rates[name]:5.1f} missions/min", flush=True)

@@ -16,6 +16,7 @@ from simgesture.cli import (
     models,
     operating_points,
     results_table,
+    stored_runs,
     training,
     view,
 )
@@ -30,6 +31,7 @@ from simgesture.study.interrupt import StudyInterrupted
 # Each module adds its subcommands, in the order `simgesture --help` lists them.
 COMMAND_MODULES = (
     missions,
+    stored_runs,
     live,
     datasets,
     training,

@@ -194,7 +194,7 @@ def _study(args: argparse.Namespace) -> int:
         folder_lock(out, "`simgesture study`"),
         owned(args, "study", out, resumes=True, ignore=tuple(vars(args))),
     ):
-        table = run_study(spec, out, workers, args.backend, args.ray_address)
+        table = run_study(spec, out, workers, args.backend, args.ray_address, rescore=args.rescore)
     print(f"{len(table.rows)} runs in {out}/results.csv; report: {out}/report.md")
     return 0
 
@@ -346,6 +346,12 @@ def register(commands: argparse._SubParsersAction) -> None:
     )
     study.add_argument(
         "--ray-address", default=None, help="an existing Ray cluster (default: start a local one)"
+    )
+    study.add_argument(
+        "--rescore",
+        action="store_true",
+        help="resuming a study that other code flew: first score its runs again from their "
+        "stored logs by this code, then fly the rest with it",
     )
     add_force_argument(study)
     study.set_defaults(handler=_study)

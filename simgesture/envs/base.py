@@ -257,6 +257,14 @@ class VehicleEnv(gymnasium.Env):
         """The forward onboard camera's image (H, W, 3) uint8, whatever the render mode."""
         return self.camera_image(self._onboard_camera)
 
+    def show_pose(self, position, quaternion) -> None:
+        """Place the vehicle at ``position`` and ``quaternion`` (w x y z) without a physics
+        step, to render it there: a stored run's frames are rendered again from its log."""
+        a = self._qpos
+        self.data.qpos[a : a + 3] = position
+        self.data.qpos[a + 3 : a + 7] = quaternion
+        mujoco.mj_forward(self.model, self.data)
+
     def camera_image(self, camera: int | str) -> np.ndarray:
         if self._renderer is None:
             self._renderer = mujoco.Renderer(self.model, self.height, self.width)

@@ -1,13 +1,17 @@
-"""The episode loop: operator → synthetic wearables → online recogniser → commander → vehicle,
-scored, and recorded to Rerun.
+"""The episode loop: operator → wearables → online recogniser → commander → vehicle, each
+step appended to the run's log, from which the score and the recording are made.
 
 Per control step (100 Hz) the commander turns its current motion into a set-point for the env;
 every recognition hop the new sensor chunks go to the recogniser and a decided gesture to the
-commander; whenever the synthetic operator is free, the operator picks the next gesture.
+commander; whenever the synthetic operator is free, the operator picks the next gesture. The
+loop judges nothing: it appends what was observed and done to an ``EventLog``
+(``runlog.schema`` names the records), and ``missions.run_score`` scores that log.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import hashlib
 import time
 from collections.abc import Callable
 from dataclasses import replace
@@ -23,43 +27,148 @@ from simgesture.missions.enrolment import enrol_operator
 from simgesture.missions.mission_view import MissionView
 from simgesture.missions.operators import Performer, ReactiveOperator, ScriptedOperator
 from simgesture.missions.options import DEFAULT_OPTIONS, RunOptions
-from simgesture.missions.progress import MissionProgress, route_of
+from simgesture.missions.progress import MissionProgress
 from simgesture.missions.recognizers import (
     Intended,
     RecognizerChoice,
     decision_settings,
     make_backend,
 )
+from simgesture.missions.run_score import score_run
+from simgesture.missions.running_scores import RunningScores
 from simgesture.missions.scenario import Scenario
 from simgesture.missions.scenario_checks import control_steps
-from simgesture.missions.scoring import (
-    EventCounter,
-    MissionScore,
-    Trace,
-    mission_score,
-    running_scores,
-)
-from simgesture.missions.sensing import SensingTally
-from simgesture.missions.understanding import UnderstandingMonitor
+from simgesture.missions.scoring import MissionScore
+from simgesture.provenance import code_id, code_version
+from simgesture.recognition.decisions.liveness import Liveness
 from simgesture.recognition.decisions.online import ModelBackend, OnlineRecognizer
 from simgesture.recognition.deploy.engines import engine_for
 from simgesture.recognition.model.checkpoint import Recognizer
 from simgesture.recognition.training.enrolment import Enrolment
+from simgesture.runlog.log import EventLog, FileSink
+from simgesture.runlog.reader import RunLog
+from simgesture.runlog.schema import (
+    COMMAND,
+    END,
+    ENROLMENT,
+    GOAL,
+    GOAL_DONE,
+    HOP,
+    PERFORMANCE,
+    PHOTO,
+    SAMPLES,
+    STATE,
+    TRUTH,
+    VEHICLE,
+    VIEW,
+)
 from simgesture.streams.devices import device_set
 from simgesture.streams.live import SyntheticSource
+from simgesture.streams.motions import NORMAL, Emphasis
 from simgesture.streams.participants import make_participant, make_session
-from simgesture.teleop.commander import Commander, Request, VehicleState
-from simgesture.vocabulary import Vehicle
+from simgesture.teleop.commander import Commander, Event, Request, VehicleState
+from simgesture.vocabulary import Gesture, Vehicle
 
 if TYPE_CHECKING:
     from simgesture.live.source import PhoneSource
 
-CONTACT_CHATTER_S = 0.5  # contacts closer together than this are one collision
-PROGRESS_STEPS = 100  # control steps (1 s) between progress reports
+PROGRESS_STEPS = 100  # control steps (1 s) between progress reports, and between vehicle batches
+
+
+def synthetic_source(scenario: Scenario, seed: int) -> SyntheticSource:
+    """The synthetic operator of ``seed`` on ``scenario``: a participant style the bundled
+    recogniser never saw (the scenario's ``participant_seed`` draws them), in a session of its
+    own, wearing the scenario's devices. Every draw its sensors make follows from these, so a
+    run log's performances re-synthesise its samples (``missions.export``)."""
+    devices = device_set(scenario.operator.devices)
+    style = make_participant(seed, scenario.operator.participant_seed)
+    conditions = make_session(style, 0, 0, seed, tuple(d.name for d in devices))
+    return SyntheticSource(style, conditions, devices=devices)
+
+
+VERDICT_DECIMALS = 5  # a verdict's scores, LLRs and weights as the log keeps them
+
+
+def _rounded(values, decimals: int) -> list | None:
+    return None if values is None else np.round(np.asarray(values, float), decimals).tolist()
+
+
+def verdict_record(verdict) -> dict[str, Any] | None:
+    """A window's verdict as the log keeps it: the streams it read, the fused class scores
+    (vocabulary order), the Null score, per-stream LLRs and attention weights (or None), each
+    to ``VERDICT_DECIMALS`` decimals."""
+    if verdict is None:
+        return None
+    return {
+        "streams": list(verdict.streams),
+        "scores": _rounded(verdict.scores, VERDICT_DECIMALS),
+        "null": None if verdict.null is None else round(float(verdict.null), VERDICT_DECIMALS),
+        "llr": _rounded(verdict.llr, VERDICT_DECIMALS),
+        "attention": _rounded(verdict.attention, VERDICT_DECIMALS),
+    }
+
+
+class LoggedBody:
+    """The synthetic body as the operator drives it, each performance logged (what was
+    started, to re-synthesise it) with the truth it leaves (the labelled segments, which only
+    the scorer reads)."""
+
+    def __init__(self, source: SyntheticSource, log: EventLog) -> None:
+        self.source, self.log = source, log
+
+    @property
+    def busy_until(self) -> float:
+        return self.source.busy_until
+
+    def perform(self, gesture: Gesture, at: float, emphasis: Emphasis = NORMAL):
+        self.log.append(
+            PERFORMANCE,
+            at,
+            gesture=gesture.label,
+            emphasis=dataclasses.asdict(emphasis),
+        )
+        known = len(self.source.labels)
+        segment = self.source.perform(gesture, at=at, emphasis=emphasis)
+        for label in self.source.labels[known:]:
+            self.log.append(TRUTH, None, segment=[label.start, label.end, label.label])
+        return segment
+
+
+class StepBatch:
+    """The control steps since the last vehicle record, as the log keeps them (positions to
+    the µm, quaternions to 1e-7, set-points to 1e-6)."""
+
+    def __init__(self) -> None:
+        self.t0: float | None = None
+        self.position: list[tuple[float, ...]] = []
+        self.quaternion: list[tuple[float, ...]] = []
+        self.setpoint: list[list[float]] = []
+        self.collided: list[int] = []
+        self.breach: list[int] = []
+
+    def add(self, t: float, vehicle, action: list[float]) -> None:
+        if self.t0 is None:
+            self.t0 = t
+        self.position.append(vehicle.position)
+        self.quaternion.append(vehicle.quaternion)
+        self.setpoint.append(action)
+        self.collided.append(int(vehicle.collided))
+        self.breach.append(int(vehicle.geofence_breach))
+
+    def fields(self, dt: float) -> dict[str, Any]:
+        return {
+            "t0": self.t0,
+            "dt": dt,
+            "position": _rounded(self.position, 6),
+            "quaternion": _rounded(self.quaternion, 7),
+            "setpoint": _rounded(self.setpoint, 6),
+            "collided": self.collided,
+            "breach": self.breach,
+        }
 
 
 class Episode:
-    """One mission run."""
+    """One mission run, logged as it goes (``log``)."""
 
     def __init__(
         self,
@@ -76,16 +185,13 @@ class Episode:
         self.env.reset(seed=self.seed, options={"start": scenario.start})
         self.vehicle = self.env.readout()
         if person is None:
-            devices = device_set(scenario.operator.devices)
-            # Each seed is another operator (a style the bundled recogniser never saw: the
-            # scenario's participant_seed draws them) in another session.
-            style = make_participant(self.seed, scenario.operator.participant_seed)
-            conditions = make_session(style, 0, 0, self.seed, tuple(d.name for d in devices))
-            self.source = SyntheticSource(style, conditions, devices=devices)
+            self.source = synthetic_source(scenario, self.seed)
+            devices = self.source.devices
         else:
             if options.enrol:
                 raise ValueError("a live person is not enrolled in the loop: drop --enrol")
             devices, self.source = person.devices, person
+        self.live = person is not None
         self.faults = scenario.faults + options.faults
         self.injector = self.faults.injector((self.seed, 13))
         self.intended = Intended(self.source)
@@ -96,7 +202,7 @@ class Episode:
         self.enrolment: Enrolment | None = None
         self.enrolment_s = 0.0  # the operator's time in the protocol
         if options.enrol:
-            backend = self._enrolled(backend, style, conditions)
+            backend = self._enrolled(backend)
         worn = tuple(s for d in devices for s in d.stream_ids)
         self.recognizer = OnlineRecognizer(
             backend, decision_settings(r, backend, options.rule), worn
@@ -108,13 +214,37 @@ class Episode:
                 f"operator's devices deliver ({', '.join(worn)}): set the scenario's "
                 "operator.devices to what the recogniser was trained on"
             )
-        self.understanding = UnderstandingMonitor(tuple(streams))
         self.commander = Commander(
             scenario.vehicle,
             scenario.commander,
             scenario.operator.position,
             scenario.world.geofence,
         )
+        self.decisions: list[Any] = []  # the recogniser's, hop by hop (a live page reads them)
+        self.photos: list[tuple[float, np.ndarray]] = []
+        self.progress = MissionProgress(scenario)
+        self.running = RunningScores(scenario.operator.position, self.env.control_dt)
+        self.timings = dict.fromkeys(
+            ("synthesis", "recognition", "control_and_physics", "recording", "operator"), 0.0
+        )
+        self.log = EventLog(self._header(worn, tuple(streams), backend), [self.running])
+        if options.out is not None:
+            self.log.add_sink(FileSink(Path(options.out)))
+        self.recording = None
+        if options.record and options.out is not None:
+            from simgesture.missions.recording import RecordingSink
+
+            self.recording = RecordingSink(
+                Path(options.out) / "recording.rrd",
+                scenario,
+                self.log.header,
+                options.camera_fps,
+                lambda t: self.env.onboard_image(),
+                options.watch,
+            )
+            self.log.add_sink(self.recording)
+        if self.enrolment is not None:
+            self.log.append(ENROLMENT, None, s=self.enrolment_s, adapted=self.enrolment.accepted)
         operator = ScriptedOperator if scenario.operator.kind == "scripted" else ReactiveOperator
         # each seed: another person; a live person chooses for themselves
         self.performer = (
@@ -122,49 +252,67 @@ class Episode:
             if person
             else Performer(
                 operator(scenario, seed=self.seed),
-                self.source,
+                LoggedBody(self.source, self.log),
                 scenario.operator.reaction_time_s,
             )
         )
-        self.trace = Trace(
-            collisions=EventCounter(round(CONTACT_CHATTER_S / self.env.control_dt)),
-            intent_known=person is None,
-        )
-        self.events: list[Any] = []
-        self.decisions: list[Any] = []
-        self.photos: list[tuple[float, np.ndarray, bool]] = []
-        self.progress = MissionProgress(scenario)
-        self._last_decision = 0.0
-        self.sensing = SensingTally()
-        self._logged_events = 0
-        self.timings = dict.fromkeys(
-            ("synthesis", "recognition", "control_and_physics", "recording", "operator"), 0.0
-        )
-        self.recording = None
-        if options.record and options.out is not None:
-            from simgesture.missions.recording import EpisodeRecording
+        self._state: str | None = None
+        self._goal: object = ()  # as logged: nothing yet
+        self._steps = StepBatch()
+        self._first_hop = True
+        self._last_hop = 0.0  # the commander's watchdog is fed the last hop's time
 
-            self.recording = EpisodeRecording(
-                Path(options.out) / "recording.rrd",
-                scenario,
-                self.seed,
-                str(self.recognizer_choice),
-                self.recognizer.backend,
-                list(worn),
-                options.camera_fps,
-                options.watch,
-            )
+    def _header(self, worn: tuple[str, ...], streams: tuple[str, ...], backend) -> dict:
+        from simgesture.missions.recording import fusion_of
 
-    def _enrolled(self, backend, style, conditions):
+        s, code = self.scenario, code_version()
+        return {
+            "code": {**code, "id": code_id(code)},
+            "scenario": {
+                "name": s.name,
+                "path": s.path,
+                "sha256": hashlib.sha256(s.text.encode()).hexdigest() if s.text else None,
+                "text": s.text or None,
+            },
+            "seed": self.seed,
+            "recognizer": {
+                "choice": str(self.recognizer_choice),
+                "streams": list(streams),
+                "fusion": fusion_of(backend),
+            },
+            "options": {
+                "rule": self.recognizer.settings.rule,
+                "faults": str(self.faults),
+                # each fault whole (its text rounds numbers): the injector is drawn again
+                "fault_list": [dataclasses.asdict(f) for f in self.faults.faults],
+                "enrol": self.options.enrol,
+                "inference": self.options.inference,
+                "time_limit_s": s.time_limit_s,
+            },
+            "source": "live" if self.live else "synthetic",
+            "operator": {
+                "kind": "person" if self.live else s.operator.kind,
+                "participant_seed": None if self.live else s.operator.participant_seed,
+                "devices": s.operator.devices,
+            },
+            "worn": list(worn),
+            "hop_s": self.recognizer.hop_s,
+            "control_dt": self.env.control_dt,
+            # what a live person meant is unknown: the log holds no truth to judge by
+            "intent_known": not self.live,
+        }
+
+    def _enrolled(self, backend):
         """The model backend adapted to this operator by the enrolment protocol, performed
-        in this session (the devices as worn) by a source of its own, so that the mission's
-        streams are the same with enrolment as without."""
+        in this session by a source of its own, so that the mission's streams are the same
+        with enrolment as without."""
         recognizer = getattr(backend, "recognizer", None)
         if not isinstance(recognizer, Recognizer):
             raise ValueError(
                 f"enrolment adapts a model checkpoint (model[:CKPT], a .pt file); "
                 f"{self.recognizer_choice} has nothing to adapt"
             )
+        style, conditions = self.source.participant, self.source.conditions
         source = SyntheticSource(style, replace(conditions, seed=(*conditions.seed, 101)))
         self.enrolment, session = enrol_operator(
             recognizer, source, self.scenario.vehicle, self.seed
@@ -182,6 +330,12 @@ class Episode:
         c = self.commander
         return MissionView.of(t, self.vehicle, target, c.state, c.speed_scale)
 
+    def _look(self, t: float) -> MissionView:
+        """What the operator sees when it looks, logged."""
+        view = self.view(t)
+        self.log.append(VIEW, t, view=view.to_dict())
+        return view
+
     # -- the loop ---------------------------------------------------------------------------
 
     def run(
@@ -196,66 +350,50 @@ class Episode:
         dt = self.env.control_dt
         hop = control_steps(self.recognizer.hop_s)
         steps = round(self.scenario.time_limit_s / dt)
-        t = 0.0
+        t, ended = 0.0, "time limit"
         for step in range(1, steps + 1):
             if pace is not None and not pace(step * dt):
+                ended = "stopped"
                 break
             t = step * dt
             if step % hop == 0:
                 self._recognise(t)
             if self.performer is not None:
                 clock = time.perf_counter()
-                self.performer.step(t, self.view)
+                self.performer.step(t, self._look)
                 self.timings["operator"] += time.perf_counter() - clock
             clock = time.perf_counter()
             events, requests = self.commander.tick(
-                t, self.vehicle_state(), self._last_decision, self.recognizer.sensing_lost
+                t, self.vehicle_state(), self._last_hop, self.recognizer.sensing_lost
             )
-            self._log(events, requests, t)
+            self._commands(events, requests, t)
             action = self.commander.setpoint(self.vehicle_state(), dt)
             _, _, terminated, _, _ = self.env.step(np.array(action))
             self.vehicle = self.env.readout()
-            self._score_step(t)
+            self._step(t, action)
             self.timings["control_and_physics"] += time.perf_counter() - clock
-            if self.recording is not None:
-                clock = time.perf_counter()
-                state = f"{self.vehicle.mode.name} / {self.commander.state}"
-                self.recording.step(t, self.vehicle, action, state, self.progress.current)
-                self.timings["recording"] += time.perf_counter() - clock
-            if progress is not None and step % PROGRESS_STEPS == 0:
-                progress(t, running_scores(self.trace))
+            if step % PROGRESS_STEPS == 0:
+                self._flush_steps()
+                if progress is not None:
+                    progress(t, self.running.terms())
             if terminated or self.progress.done(self.vehicle):
+                ended = "terminated" if terminated else "done"
                 break
-        self.trace.finished_at = t if self.progress.done(self.vehicle) else None
-        return self.score(t, time.perf_counter() - started)
-
-    def score(self, t: float, wall: float) -> MissionScore:
-        score = mission_score(
-            self.scenario,
-            self.trace,
-            self.source.labels,
-            route_of(self.scenario),
-            self.progress.pending_goal,
+        self._flush_steps()
+        done = self.progress.done(self.vehicle)
+        self.log.append(
+            END,
             t,
-            wall,
-            hop_s=self.recognizer.hop_s,
-            recognizer=str(self.recognizer_choice),
-            rule=self.recognizer.settings.rule,
-            seed=self.seed,
-            faults=str(self.faults),
-            **self.sensing.terms(),
+            finished_at=t if done else None,
+            pending_goal=self.progress.pending_goal,
+            ended=ended,
+            wall_s=time.perf_counter() - started,
         )
-        alerts = self.understanding.suspicions
-        score = replace(
-            score,
-            not_understood_alerts=len(alerts),
-            suspected_cause=alerts[0].suspect if alerts else None,
-        )
-        if self.enrolment is None:
-            return score
-        return replace(
-            score, enrolment_s=self.enrolment_s, enrolment_adapted=self.enrolment.accepted
-        )
+        return self.score()
+
+    def score(self) -> MissionScore:
+        """The score of the log so far (``missions.run_score``)."""
+        return score_run(RunLog(tuple(self.log.records), complete=True), self.scenario)
 
     def _recognise(self, t: float) -> None:
         clock = time.perf_counter()
@@ -264,44 +402,57 @@ class Episode:
         clock = time.perf_counter()
         decision = self.recognizer.update(t, chunks)
         self.timings["recognition"] += time.perf_counter() - clock
-        self._last_decision = t
-        self.events.extend(self.sensing.hop(t, self.recognizer, decision))
         self.decisions.append(decision)
-        self.understanding.update(t, decision, self.source.labels)
-        if decision.gesture is not None:
-            self._command(t, decision)
-        if self.recording is not None:
-            clock = time.perf_counter()
-            self.recording.hop(
-                t,
-                chunks,
-                decision,
-                self.source,
-                self.events[self._logged_events :],
-                self.env.onboard_image,
+        self._last_hop = t
+        clock = time.perf_counter()
+        if self.live:  # a person's samples cannot be synthesised again: the log keeps them
+            self.log.append(
+                SAMPLES, t, chunks=[[c.stream_id, c.start, c.rate_hz, c.values] for c in chunks]
             )
-            self._logged_events = len(self.events)
-            self.recording.scores(t, running_scores(self.trace))
-            self.timings["recording"] += time.perf_counter() - clock
-
-    def _command(self, t: float, decision) -> None:
-        self.trace.decided.append((t, decision.gesture.label))
-        events, requests = self.commander.on_gesture(
-            t, decision.gesture, self.vehicle_state(), decision.repeat
+        self.log.append(
+            HOP,
+            t,
+            extras={"chunks": chunks, "skeleton": self.source.skeleton},
+            chunks=[[c.stream_id, c.start, len(c.values), c.rate_hz] for c in chunks],
+            changes=self._changes(),
+            lost=self.recognizer.sensing_lost,
+            verdict=verdict_record(decision.verdict),
+            decision={
+                "gesture": None if decision.gesture is None else decision.gesture.label,
+                "reason": decision.reason,
+                "repeat": decision.repeat,
+            },
         )
-        if events and events[0].kind == "accepted":
-            delayed = t - self.scenario.recognizer.delay_s  # what a late decision answers
-            self.trace.record_accepted(
-                t,
-                decision.gesture,
-                self.intended(delayed) or self.intended(t),
-                self.vehicle.airborne,
-                lambda instance: self.source.labels[instance].start,
+        self.timings["recording"] += time.perf_counter() - clock
+        if decision.gesture is not None:
+            events, requests = self.commander.on_gesture(
+                t, decision.gesture, self.vehicle_state(), decision.repeat
             )
-        self._log(events, requests, t)
+            self._commands(events, requests, t)
 
-    def _log(self, events, requests, t: float) -> None:
-        self.events.extend(events)
+    def _changes(self) -> list[list[str]]:
+        """The streams' changes of state at this hop: at the first, the streams not
+        delivering (that the others deliver is no news)."""
+        if self._first_hop:
+            self._first_hop = False
+            return [
+                [stream, state.value, f"{stream} {state.value} at the start"]
+                for stream, state in self.recognizer.liveness.states.items()
+                if state is not Liveness.LIVE
+            ]
+        return [[c.stream_id, c.state.value, c.describe()] for c in self.recognizer.changes]
+
+    def _commands(self, events: list[Event], requests: list[Request], t: float) -> None:
+        for e in events:
+            self.log.append(
+                COMMAND,
+                e.time,
+                event=e.kind,
+                gesture=e.gesture,
+                command=e.command,
+                reason=e.reason,
+                airborne=self.vehicle.airborne,
+            )
         for request in requests:
             self._carry_out(request, t)
 
@@ -326,21 +477,37 @@ class Episode:
         image = self.env.onboard_image()
         target = self.progress.photo_target()
         shows = target is not None and self.env.sees(target.position)
-        self.photos.append((t, image, shows))
-        self.trace.photos.append((t, shows))
-        if self.recording is not None:
-            self.recording.photo(t, image, f"photo_{len(self.photos) - 1:02d}")
+        name = f"photo_{len(self.photos):02d}"
+        self.photos.append((t, image))
+        self.log.append(PHOTO, t, extras={"image": image}, name=name, on_target=shows)
         if shows:
-            self.trace.goal_times[self.progress.photographed()] = t
+            self.log.append(GOAL_DONE, t, goal=self.progress.photographed())
 
-    def _score_step(self, t: float) -> None:
+    def _step(self, t: float, action: list[float]) -> None:
+        """One control step: its pose into the batch; the state and goal when they change."""
         v = self.vehicle
-        self.trace.record_step(
-            v.position, v.collided, v.geofence_breach, self.scenario.operator.position
-        )
+        self._steps.add(t, v, action)
         reached = self.progress.reached(v)
         if reached is not None:
-            self.trace.goal_times[reached] = t
+            self.log.append(GOAL_DONE, t, goal=reached)
+        state = f"{v.mode.name} / {self.commander.state}"
+        if state != self._state:
+            self._state = state
+            self.log.append(STATE, t, state=state)
+        goal = self.progress.current
+        if goal != self._goal:
+            self._goal = goal
+            marker = (
+                None
+                if goal is None
+                else {"name": goal.name, "position": goal.position, "radius": goal.radius}
+            )
+            self.log.append(GOAL, t, goal=marker)
+
+    def _flush_steps(self) -> None:
+        if self._steps.t0 is not None:
+            self.log.append(VEHICLE, self._steps.t0, **self._steps.fields(self.env.control_dt))
+            self._steps = StepBatch()
 
 
 def run_scenario(
@@ -352,25 +519,27 @@ def run_scenario(
     pace: Callable[[float], bool] | None = None,
     started: Callable[[Episode], None] | None = None,
 ) -> MissionScore:
-    """Run one mission; write ``score.json`` (and photos) under ``options.out``.
+    """Run one mission; write its log, ``score.json`` (and photos) under ``options.out``.
     ``progress(t, running scores)`` about every simulated second; ``phase(what)`` when the
     work after the mission starts (finishing the recording takes seconds). A live run:
-    ``person`` flies, ``pace`` as for ``Episode.run``, ``started(episode)`` once it is made."""
+    ``person`` flies, ``pace`` as for ``Episode.run``, ``started(episode)`` once it is made.
+    A run that raises leaves its log as ``events.partial.jsonl``."""
     episode = Episode(scenario, options, person)
+    complete = False
     try:
         if started is not None:
             started(episode)
         score = episode.run(progress, pace)
+        complete = True
     finally:
-        if episode.recording is not None:
-            if phase is not None:
-                phase("finishing the recording (its last chunks, then rerun rrd optimize)")
-            episode.recording.close(episode.source.time, episode.source)
+        if episode.recording is not None and phase is not None:
+            phase("finishing the recording (its last chunks, then rerun rrd optimize)")
+        episode.log.close(complete)
         episode.env.close()
     if options.out is not None:
         from simgesture.missions.recording import write_photos
 
         out = Path(options.out)
         write_json(out / "score.json", score.to_dict())
-        write_photos(out / "photos", [(t, image) for t, image, _ in episode.photos])
+        write_photos(out / "photos", episode.photos)
     return score

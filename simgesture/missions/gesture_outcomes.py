@@ -112,9 +112,12 @@ def gesture_outcomes(
     end_time: float,
     within: float = CREDIT_S,
     hop_s: float = DecisionSettings.hop_s,
+    decidable: np.ndarray | None = None,
 ) -> GestureOutcomes:
     """Score the recogniser's ``decisions`` ((time, gesture label), in time order) against the
     operator's ``labels`` over a run that ended at ``end_time``, decided every ``hop_s``.
+    ``decidable``: the hop times at which a decision was possible (a window classified); only
+    they count as Null time (None: every hop of the grid).
 
     A gesture counts as performed once it has ended by ``end_time`` (the one cut off by a
     time-out had no fair chance) or once a decision was credited to it."""
@@ -162,7 +165,13 @@ def gesture_outcomes(
         missed=missed,
         misreadings=int(credited.misreading.sum()),
         false_activations=int(credited.false_activation.sum()),
-        null_minutes=null_minutes(hop_grid(end_time, hop_s), onsets, ends, hop_s, within),
+        null_minutes=null_minutes(
+            hop_grid(end_time, hop_s) if decidable is None else np.asarray(decidable, float),
+            onsets,
+            ends,
+            hop_s,
+            within,
+        ),
         latencies_from_end=tuple(latencies),
         edit_distance=levenshtein([gestures[g].label for g in performed], sequence),
     )

@@ -1,31 +1,32 @@
-"""What an episode sends to its Rerun recording, one recognition hop at a time.
+"""A run's Rerun recording, made from its log (``RecordingSink``).
 
-The episode loop hands over plain values as they happen; this module turns each hop's values
-into arrays for ``viz.MissionRecorder``, the one buffering layer (it gathers them into chunks
-and writes them every few seconds of simulation; only viz imports rerun).
-The onboard photos are written as PNG files beside it (``write_photos``).
+The sink takes the run log's records as they are appended (or as a stored log is read back:
+``missions.export``) and turns them into arrays for ``viz.MissionRecorder``, the one buffering
+layer (it gathers them into chunks and writes them every few seconds of simulation; only viz
+imports rerun). The onboard photos are written as PNG files beside it (``write_photos``).
 """
 
 from __future__ import annotations
 
 import itertools
 import math
+from collections.abc import Callable, Mapping
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import Any
 
 import numpy as np
 
 from simgesture.atomic import write_bytes
-from simgesture.envs.world import GoalMarker
+from simgesture.missions.running_scores import RunningScores
 from simgesture.missions.scenario import Scenario
+from simgesture.recognition.decisions.rules import softmax, with_null_column
 from simgesture.rotation import from_axis_angle, rotate
-from simgesture.streams.live import SyntheticSource
+from simgesture.runlog.schema import COMMAND, GOAL, HOP, PHOTO, STATE, VEHICLE
 from simgesture.streams.operator import SKELETON_SITES
 from simgesture.streams.types import StreamChunk, modality_of
 from simgesture.vocabulary import GESTURES, Vehicle
 
-if TYPE_CHECKING:
-    from simgesture.envs.base import VehicleReadout
+SENSOR = "sensor"  # the command log's kind for a stream's change of state
 
 
 def _bones() -> list[tuple[int, int]]:
@@ -69,36 +70,39 @@ def fusion_of(backend) -> str | None:
 
 LIVE_FLUSH_S = 0.5
 
+Camera = Callable[[float], np.ndarray]  # the onboard frame at a time of the run
 
-class EpisodeRecording:
-    """Sends one episode's signals to a ``MissionRecorder``, hop by hop."""
+
+class RecordingSink:
+    """A run's log, record by record, sent to a ``viz.MissionRecorder`` (a sink of
+    ``runlog.EventLog``): the recording is a function of the log. Beside a hop record it takes
+    the extras the log leaves out: the sensor chunks (``chunks``), the operator's skeleton
+    (``skeleton``: times -> points, None for a live person) and, beside a photo, its image;
+    ``camera`` renders an onboard frame when one is due."""
 
     def __init__(
         self,
         path: Path,
         scenario: Scenario,
-        seed: int,
-        recognizer: str,
-        backend,
-        device_streams: list[str],
+        header: dict[str, Any],
         camera_fps: float,
+        camera: Camera | None,
         watch: str | None = None,
     ) -> None:
-        """``backend``: the recogniser's backend: a model's streams are the ones recorded (the
-        devices' otherwise), and its fusion says whether per-modality LLRs or attention
-        weights come (neither from the oracle or a confusion model)."""
-        from simgesture.recognition.decisions.online import ModelBackend
+        """``header``: the run log's header (the recogniser's streams and fusion say whether
+        per-modality LLRs or attention weights come: neither from the oracle or a confusion
+        model)."""
         from simgesture.viz.blueprint import Framing
         from simgesture.viz.recorder import MissionRecorder
 
         classes = [g.label for g in GESTURES]
-        model = isinstance(backend, ModelBackend)
-        stream_ids = list(backend.recognizer.stream_ids) if model else list(device_streams)
-        fusion = fusion_of(backend)
+        recognizer = header["recognizer"]
+        stream_ids = list(recognizer["streams"]) or list(header["worn"])
+        fusion = recognizer["fusion"]
         llr, attention = fusion in ("llr", None), fusion in ("attention", None)
         self.recorder = MissionRecorder(
             path,
-            f"{scenario.name}-seed{seed}-{recognizer}",
+            f"{scenario.name}-seed{header['seed']}-{recognizer['choice']}",
             sensor_streams=stream_ids,
             classes=classes,
             camera=camera_fps > 0,
@@ -110,81 +114,84 @@ class EpisodeRecording:
             **({"watch": watch, "flush_every_s": LIVE_FLUSH_S} if watch else {}),
         )
         self.recorder.world(scenario.world, scenario.operator.position, scenario.operator.yaw)
-        self.scenario, self.classes, self.stream_ids = scenario, classes, stream_ids
+        self.classes, self.stream_ids = classes, stream_ids
+        self.camera = camera
         self.camera_period = 1.0 / camera_fps if camera_fps > 0 else math.inf
         # no camera: no frame at all (it used to log one at the first hop, and set up a
         # renderer for it: a third of a second)
-        self._next_camera = 0.0 if camera_fps > 0 else math.inf
+        self._next_camera = 0.0 if camera_fps > 0 and camera is not None else math.inf
         self._next_skeleton = 0.0
         self._next_score = 0.0
-        self._steps: list[tuple[float, np.ndarray, np.ndarray, list[float]]] = []
+        self._events: list[tuple[float, str, str]] = []  # (t, kind, text) since the last hop
+        self._skeleton: Callable[[np.ndarray], np.ndarray | None] | None = None
+        self._t = 0.0
         self._setpoint_names = (
             ["vx", "vy", "vz", "yaw_rate"]
             if scenario.vehicle == Vehicle.QUADROTOR
             else ["v", "omega"]
         )
-        self._state: str | None = None
-        self._goal: GoalMarker | None = None  # as logged: none yet, or every goal done
+        self.running = RunningScores(scenario.operator.position, header["control_dt"])
         yaw = scenario.operator.yaw
         self._operator_rotation = from_axis_angle(np.array([0.0, 0.0, 1.0]), yaw)
         self._operator_offset = np.array([*scenario.operator.position, 0.0])
 
-    def step(
-        self,
-        t: float,
-        vehicle: VehicleReadout,
-        action: list[float],
-        state: str,
-        goal: GoalMarker | None,
-    ) -> None:
-        """One control step: the vehicle's pose, the set-point, the state (logged when it
-        changes) and the goal being worked on (highlighted from when it is the next one)."""
-        self._steps.append((t, np.array(vehicle.position), np.array(vehicle.quaternion), action))
-        if state != self._state:
-            self.recorder.states(np.array([t]), [state])
-            self._state = state
-        if goal != self._goal:
-            self._goal = goal
+    def write(self, record: dict[str, Any], extras: Mapping[str, Any]) -> None:
+        self.running.write(record, extras)
+        kind = record["kind"]
+        if kind == VEHICLE:
+            self._vehicle(record)
+        elif kind == STATE:
+            self.recorder.states(np.array([record["t"]]), [record["state"]])
+        elif kind == GOAL:
+            goal = record["goal"]
             if goal is None:
-                self.recorder.goal(t, None)
+                self.recorder.goal(record["t"], None)
             else:
-                self.recorder.goal(t, goal.name, goal.position, goal.radius)
+                self.recorder.goal(record["t"], goal["name"], goal["position"], goal["radius"])
+        elif kind == COMMAND:
+            e = record
+            text = f"{e['gesture'] or '-'} -> {e['command'] or '-'}"
+            self._events.append(
+                (e["t"], e["event"], text + (f": {e['reason']}" if e["reason"] else ""))
+            )
+        elif kind == HOP:
+            self._hop(record, extras)
+        elif kind == PHOTO and "image" in extras:
+            self.recorder.photo(record["t"], extras["image"], record["name"])
 
-    def hop(
-        self,
-        t: float,
-        chunks: list[StreamChunk],
-        decision,
-        source: SyntheticSource,
-        events: list,
-        camera_image,
-    ) -> None:
-        """Everything since the last hop, sent on to the recorder."""
+    def _vehicle(self, batch: dict[str, Any]) -> None:
+        """A batch of control steps: poses and set-points."""
+        times = batch["t0"] + batch["dt"] * np.arange(len(batch["position"]))
+        self.recorder.vehicle(times, np.array(batch["position"]), np.array(batch["quaternion"]))
+        self.recorder.setpoints(times, np.array(batch["setpoint"]), self._setpoint_names)
+
+    def _hop(self, hop: dict[str, Any], extras: Mapping[str, Any]) -> None:
+        t = self._t = hop["t"]
         if t >= self._next_camera:
-            self.recorder.camera(t, camera_image())
+            self.recorder.camera(t, self.camera(t))
             self._next_camera = t + self.camera_period
-        self._send_steps()
-        self._send_sensors(chunks)
-        if decision.verdict is not None:
-            self._send_verdict(t, decision.verdict)
-        if decision.gesture is not None:
-            self._send_decision(t, decision)
-        if events:
-            self._send_events(events)
-        self._send_skeleton(t, source)
+        self._send_sensors(extras.get("chunks", ()))
+        if hop["verdict"] is not None:
+            self._send_verdict(t, hop["verdict"])
+        if hop["decision"]["gesture"] is not None:
+            self._send_decision(t, hop["decision"]["gesture"], hop["verdict"])
+        # a stream's change of state is news in the command log
+        self._events += [(t, SENSOR, f"- -> {state}: {text}") for _, state, text in hop["changes"]]
+        self._send_events()
+        self._skeleton = extras.get("skeleton", self._skeleton)
+        self._send_skeleton(t)
+        if t >= self._next_score:
+            terms = self.running.terms()
+            self.recorder.scores(np.array([t]), {k: np.array([v]) for k, v in terms.items()})
+            self._next_score = t + 1.0 / SCORE_HZ
 
-    def _send_steps(self) -> None:
-        """The control steps since the last hop: poses and set-points."""
-        if not self._steps:
-            return
-        times = np.array([s[0] for s in self._steps])
-        positions = np.array([s[1] for s in self._steps])
-        self.recorder.vehicle(times, positions, np.array([s[2] for s in self._steps]))
-        actions = np.array([s[3] for s in self._steps])
-        self.recorder.setpoints(times, actions, self._setpoint_names)
-        self._steps.clear()
+    def _send_events(self) -> None:
+        if self._events:
+            times, kinds, texts = zip(*self._events, strict=True)
+            self.recorder.events(np.array(times), list(kinds), list(texts))
+            self._events = []
 
-    def _send_sensors(self, chunks: list[StreamChunk]) -> None:
+    def _send_sensors(self, chunks) -> None:
         by_stream: dict[str, list[StreamChunk]] = {}
         for chunk in chunks:
             by_stream.setdefault(chunk.stream_id, []).append(chunk)
@@ -194,76 +201,50 @@ class EpisodeRecording:
             columns, unit = sensor_columns(modality_of(stream_id), values.shape[1])
             self.recorder.sensors(stream_id, times, values, columns, unit)
 
-    def _send_verdict(self, t: float, verdict) -> None:
+    def _send_verdict(self, t: float, verdict: dict[str, Any]) -> None:
         """One window's class scores, Null score and attention weights (where it has them)."""
-        attention = None if verdict.attention is None else np.asarray(verdict.attention)[None]
+        attention = verdict["attention"]
         self.recorder.recognition(
             np.array([t]),
-            np.asarray(verdict.scores)[None],
+            np.asarray(verdict["scores"], dtype=float)[None],
             self.classes,
-            attention,
+            None if attention is None else np.asarray(attention, dtype=float)[None],
             self.stream_ids if attention is not None else (),
-            None if verdict.null is None else np.array([verdict.null], dtype=float),
+            None if verdict["null"] is None else np.array([verdict["null"]], dtype=float),
         )
 
-    def _send_decision(self, t: float, decision) -> None:
+    def _send_decision(self, t: float, label: str, verdict: dict[str, Any] | None) -> None:
         """A decided gesture, its confidence and (LLR fusion) each modality's LLR for it."""
-        probability, score = self._confidence(decision)
-        llr = self._llr(decision)
+        probability = score = math.nan
+        llr = None
+        if verdict is not None and label in self.classes:
+            j = self.classes.index(label)
+            scores = np.asarray(verdict["scores"], dtype=float)
+            probability = float(softmax(with_null_column(scores, verdict["null"]))[j])
+            score = float(scores[j])
+            if verdict["llr"] is not None:
+                llr = np.asarray(verdict["llr"], dtype=float)[:, j]
         self.recorder.decisions(
             np.array([t]),
-            [decision.gesture.label],
+            [label],
             [probability],
             [score],
             None if llr is None else llr[None],
             self.stream_ids,
         )
 
-    def _send_events(self, events: list) -> None:
-        self.recorder.events(
-            np.array([e.time for e in events]),
-            [e.kind for e in events],
-            [
-                f"{e.gesture or '-'} -> {e.command or '-'}" + (f": {e.reason}" if e.reason else "")
-                for e in events
-            ],
-        )
-
-    def _send_skeleton(self, t: float, source: SyntheticSource) -> None:
+    def _send_skeleton(self, t: float) -> None:
         """The operator's arms at ``SKELETON_HZ`` up to ``t``."""
         times = np.arange(self._next_skeleton, t + 1e-9, 1.0 / SKELETON_HZ)
-        points = source.skeleton(times) if len(times) else None
+        points = self._skeleton(times) if len(times) and self._skeleton is not None else None
         if points is not None:  # a live person's arms are not tracked
             world = rotate(self._operator_rotation, points)
             self.recorder.operator(times, world + self._operator_offset, SKELETON_BONES)
             self._next_skeleton = times[-1] + 1.0 / SKELETON_HZ
 
-    def _confidence(self, decision) -> tuple[float, float]:
-        """The decided class's probability and score in the window behind the decision."""
-        verdict, label = decision.verdict, decision.gesture.label
-        if verdict is None or label not in self.classes:
-            return math.nan, math.nan
-        j = self.classes.index(label)
-        return float(verdict.probabilities[j]), float(verdict.scores[j])
-
-    def _llr(self, decision) -> np.ndarray | None:
-        """The decided class's LLR from each modality (LLR fusion only)."""
-        verdict, label = decision.verdict, decision.gesture.label
-        if verdict is None or verdict.llr is None or label not in self.classes:
-            return None
-        return np.asarray(verdict.llr)[:, self.classes.index(label)]
-
-    def scores(self, t: float, terms: dict[str, float]) -> None:
-        if t >= self._next_score:
-            self.recorder.scores(np.array([t]), {k: np.array([v]) for k, v in terms.items()})
-            self._next_score = t + 1.0 / SCORE_HZ
-
-    def photo(self, t: float, image: np.ndarray, name: str) -> None:
-        self.recorder.photo(t, image, name)
-
-    def close(self, t: float, source: SyntheticSource) -> None:
-        self._send_steps()
-        self._send_skeleton(t, source)
+    def close(self, complete: bool) -> None:
+        self._send_events()
+        self._send_skeleton(self._t)
         self.recorder.close()
 
 

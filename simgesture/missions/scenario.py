@@ -78,6 +78,7 @@ class Scenario:
     seed: int = 0
     faults: FaultSet = NO_FAULTS  # sensor faults every run of it has (``[[faults]]``)
     path: str = field(default="", compare=False)
+    text: str = field(default="", compare=False, repr=False)  # the file as read: a run log keeps it
 
 
 # How a mission ends follows from the vehicle (missions.episode): the quadrotor lands and
@@ -108,11 +109,21 @@ def load_scenario(path: str | Path) -> Scenario:
     if not path.is_file():
         raise ScenarioError(f"scenario not found: {path}")
     try:
-        data = tomllib.loads(path.read_text())
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as error:
+        text = path.read_text()
+    except UnicodeDecodeError as error:
+        raise ScenarioError(f"{path}: not valid TOML ({error})") from None
+    return scenario_from_text(text, str(path))
+
+
+def scenario_from_text(text: str, path: str) -> Scenario:
+    """A scenario from the text of its file (``path`` names it, as ``load_scenario``'s
+    argument would): how a run log's scenario is read back."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as error:
         raise ScenarioError(f"{path}: not valid TOML ({error})") from None
     try:
-        return _scenario(data, str(path))
+        return dataclasses.replace(_scenario(data, path), text=text)
     except (ValueError, TypeError) as error:
         raise ScenarioError(f"{path}: {error}") from None
 

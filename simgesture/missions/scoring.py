@@ -1,24 +1,34 @@
-"""Score terms: small named functions over what happened in an episode, unscaled, and
-``MissionScore``, the one schema of a mission's score (``score.json``, the study's
-``results.csv`` columns, ``simgesture run``'s summary)."""
+"""``MissionScore``, the one schema of a mission's score (``score.json``, the study's
+``results.csv`` columns, ``simgesture run``'s summary), its settings (``ScoreSettings``) and the
+small named terms it is made of; ``missions.run_score`` computes it from a run's log."""
 
 from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, fields
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from simgesture.missions.gesture_outcomes import gesture_outcomes
-from simgesture.recognition.decisions.rules import DecisionSettings
-from simgesture.streams.types import Segment
-from simgesture.vocabulary import Gesture
+from simgesture.recognition.decisions.crediting import CREDIT_S
 
 if TYPE_CHECKING:  # only a type here: the study's parent imports this module, kept light
-    from simgesture.missions.scenario import Scenario, SuccessSpec
+    from simgesture.missions.scenario import SuccessSpec
+
+
+@dataclass(frozen=True)
+class ScoreSettings:
+    """How a run's log is judged (``simgesture rescore`` re-judges stored logs by them)."""
+
+    # s after a gesture's end in which a decision, or a command accepted, is still about it:
+    # the one crediting rule of recall, misreadings, false activations, unintended commands,
+    # latencies and safety events
+    credit_s: float = CREDIT_S
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.credit_s) and self.credit_s >= 0):
+            raise ValueError(f"credit_s must be a number at least 0, got {self.credit_s!r}")
 
 
 class EventCounter:
@@ -38,66 +48,8 @@ class EventCounter:
             self._off_for += 1
 
 
-@dataclass
-class Trace:
-    """What the episode loop records for scoring."""
-
-    positions: list[tuple[float, float, float]] = field(default_factory=list)
-    collisions: EventCounter = field(default_factory=EventCounter)
-    breaches: EventCounter = field(default_factory=EventCounter)
-    operator_distances: list[float] = field(default_factory=list)
-    goal_times: dict[str, float] = field(default_factory=dict)  # waypoint / photo -> time done
-    photos: list[tuple[float, bool]] = field(default_factory=list)  # (time, shows its target)
-    accepted: list[tuple[float, str, str | None]] = field(default_factory=list)  # (t, decided,
-    # intended gesture label or None when the operator performed nothing)
-    onsets: dict[int, float] = field(default_factory=dict)  # gesture instance -> onset time
-    latencies: list[float] = field(default_factory=list)  # onset -> accepted command
-    decided: list[tuple[float, str]] = field(default_factory=list)  # (t, gesture the
-    # recogniser decided), whether or not the commander then accepted it
-    safety_events: list[tuple[float, str]] = field(default_factory=list)  # (t, kind)
-    finished_at: float | None = None
-    # False for a live person: what they meant is unknown, so no command is judged
-    # unintended (nor a safety event by intent), and the intent-based terms are not measured
-    intent_known: bool = True
-
-    def record_step(
-        self,
-        position: tuple[float, float, float],
-        collided: bool,
-        breach: bool,
-        operator_xy: tuple[float, float],
-    ) -> None:
-        """One control step: where the vehicle is, and whether it touches or breaches."""
-        self.positions.append(position)
-        self.collisions.update(collided)
-        self.breaches.update(breach)
-        distance = math.hypot(position[0] - operator_xy[0], position[1] - operator_xy[1])
-        self.operator_distances.append(distance)
-
-    def record_accepted(
-        self,
-        t: float,
-        decided: Gesture,
-        truth: tuple[Gesture, int] | None,
-        airborne: bool,
-        onset: Callable[[int], float],
-    ) -> None:
-        """A command the commander accepted, against ``truth`` (the gesture and instance the
-        operator performs, or None): unintended, it may be a safety event; the first intended
-        acceptance of an instance gives its latency from ``onset(instance)``."""
-        self.accepted.append((t, decided.label, truth[0].label if truth else None))
-        if not self.intent_known:
-            return
-        if truth is None or truth[0] is not decided:
-            kind = safety_event(decided, airborne)
-            if kind is not None:
-                self.safety_events.append((t, kind))
-        elif truth[1] not in self.onsets:
-            self.onsets[truth[1]] = onset(truth[1])
-            self.latencies.append(t - self.onsets[truth[1]])
-
-
-def path_length(positions: list[tuple[float, float, float]]) -> float:
+def path_length(positions: list) -> float:
+    """m travelled along (N, 3) ``positions``."""
     p = np.asarray(positions)
     return float(np.linalg.norm(np.diff(p, axis=0), axis=1).sum()) if len(p) > 1 else 0.0
 
@@ -105,65 +57,26 @@ def path_length(positions: list[tuple[float, float, float]]) -> float:
 def shortest_path(
     start: tuple[float, float, float], goals: list[tuple[float, float, float]]
 ) -> float:
+    """m from ``start`` through every goal in order, in straight lines."""
     points = [start, *goals]
     return float(sum(math.dist(a, b) for a, b in itertools.pairwise(points)))
 
 
-def unintended_commands(trace: Trace) -> int:
-    """Accepted commands the operator did not intend (a different or no gesture); 0 where
-    the intent is unknown (``Trace.intent_known``)."""
-    if not trace.intent_known:
-        return 0
-    return sum(1 for _, decided, intended in trace.accepted if decided != intended)
-
-
-def safety_events(trace: Trace, kind: str) -> int:
-    """How many unintended commands of a dangerous ``kind`` were accepted."""
-    return sum(1 for _, k in trace.safety_events if k == kind)
-
-
-def recognition_accuracy(trace: Trace) -> float:
-    """In the loop: the share of the commands the commander accepted that were the intended
-    gesture. Blind to misreadings the commander ignored ("already started") and to gestures
-    never recognised; ``gesture_outcomes`` counts those (recall). NaN: nothing accepted, or
-    the intent unknown."""
-    if not trace.accepted or not trace.intent_known:
-        return float("nan")
-    return 1.0 - unintended_commands(trace) / len(trace.accepted)
-
-
-def decision_latency(trace: Trace) -> float:
-    """Mean time from a gesture's onset to the first command the commander accepted for it."""
-    return float(np.mean(trace.latencies)) if trace.latencies else float("nan")
-
-
-def safety_event(unintended: Gesture, airborne: bool) -> str | None:
-    """The kind of danger in accepting ``unintended`` (a command the operator did not give):
-    an engine cut in the air, or a brake released; None for the others."""
-    if unintended in (Gesture.CUT_ENGINE_LEFT, Gesture.CUT_ENGINE_RIGHT) and airborne:
-        return "airborne_disarm_attempt"
-    if unintended is Gesture.RELEASE_BRAKE:
-        return "unintended_brake_release"
-    return None
-
-
-def photos_on_target(trace: Trace) -> int:
-    return sum(1 for _, good in trace.photos if good)
-
-
-# -- the operator's deliberate gestures against the recogniser's decisions -----------------
-#
-# "Accepted" here means the recogniser decided the gesture (a Decision with a gesture), not
-# that the commander obeyed it: recall measures the recogniser in the loop, and a decision the
-# commander ignores (a repeat, "already started") still shows the gesture was recognised.
 # -- the score ------------------------------------------------------------------------------
+#
+# The gesture terms count the recogniser's decisions, whether or not the commander then obeyed
+# them: recall measures the recogniser in the loop, and a decision the commander ignores (a
+# repeat, "already started") still shows the gesture was recognised. The command terms count
+# what the commander accepted. Both are credited by one rule (``recognition.crediting``).
 
 
 @dataclass(frozen=True)
 class MissionScore:
     """One mission run's score: the four fields that name the run, then every score term (in
     the order ``score.json`` and ``results.csv`` have them). NaN or inf where a term has no
-    value (no command accepted, no step taken); ``jsonio`` writes those as null."""
+    value (no command accepted, no step taken); ``jsonio`` writes those as null. The terms
+    that judge what the operator meant (``INTENT_TERMS``) are None where the run's log holds
+    no truth (a live person): ``not_measured`` names them."""
 
     scenario: str
     recognizer: str  # as run, spelt one way (RecognizerChoice): model, oracle, accuracy:P, ...
@@ -180,48 +93,82 @@ class MissionScore:
     closest_operator_distance_m: float  # horizontal, m; inf when no step was taken
     photos_taken: int
     photos_on_target: int
-    unintended_commands: int  # accepted commands the operator did not intend
-    recognition_accuracy: float  # intended share of the accepted commands; NaN: none
-    mean_latency_from_onset_s: float  # gesture onset -> its first accepted command, s
+    unintended_commands: int | None  # accepted commands credited to no gesture of their class
+    recognition_accuracy: float | None  # intended share of the accepted commands; NaN: none
+    mean_latency_from_onset_s: float | None  # gesture onset -> its first intended command, s
     commands_accepted: int
-    gestures_performed: int  # the operator's deliberate gestures (``GestureOutcomes``)
-    gestures_accepted_intended: int  # decided as intended, never as another command
-    gestures_accepted_other: int  # decided as another command at least once
-    gestures_corrected: int  # of those, decided as intended too
-    gestures_missed: int  # never decided
-    misreadings: int  # decisions credited to a gesture of another class
-    recall: float  # decided as intended (corrected too) / performed; NaN: none performed
-    false_activations: int  # decisions credited to no gesture (``recognition.crediting``)
-    null_time_s: float  # time outside every gesture and its credited tail
-    false_activations_per_null_minute: float  # NaN: no Null time
-    false_activations_per_null_hour: float
-    median_latency_from_end_s: float  # gesture end -> first intended decision, s (< 0: early)
-    p95_latency_from_end_s: float
-    levenshtein_accuracy: float  # 1 - edit distance / performed, decided commands in order
-    command_edit_distance: int  # substitutions, insertions and deletions
-    latencies_from_end_s: tuple[float, ...]  # each decided gesture's, in order of onset
-    airborne_disarm_attempts: int  # unintended engine cuts accepted in the air
-    unintended_brake_releases: int
+    gestures_performed: int | None  # the operator's deliberate gestures (``GestureOutcomes``)
+    gestures_accepted_intended: int | None  # decided as intended, never as another command
+    gestures_accepted_other: int | None  # decided as another command at least once
+    gestures_corrected: int | None  # of those, decided as intended too
+    gestures_missed: int | None  # never decided
+    misreadings: int | None  # decisions credited to a gesture of another class
+    recall: float | None  # decided as intended (corrected too) / performed; NaN: none performed
+    false_activations: int | None  # decisions credited to no gesture
+    null_time_s: float | None  # decidable hop time outside every gesture and its credit span
+    false_activations_per_null_minute: float | None  # NaN: no Null time
+    false_activations_per_null_hour: float | None
+    median_latency_from_end_s: float | None  # gesture end -> first intended decision (< 0: early)
+    p95_latency_from_end_s: float | None
+    levenshtein_accuracy: float | None  # 1 - edit distance / performed, decided commands in order
+    command_edit_distance: int | None  # substitutions, insertions and deletions
+    latencies_from_end_s: tuple[float, ...] | None  # each decided gesture's, in order of onset
+    airborne_disarm_attempts: int | None  # unintended engine cuts accepted in the air
+    unintended_brake_releases: int | None  # Release Brake accepted unintended
+    duplicate_acceptances: int | None  # one-shot commands accepted again for one gesture
+    late_acceptances: int | None  # intended commands accepted after their gesture ended
     pending_goal: str | None  # the goal worked on when it ended; None: all done
     sim_time_s: float  # s of simulation when it ended
     wall_time_s: float  # s of wall clock the run took
     enrolment_s: float = 0.0  # the person's time in the enrolment protocol before it; 0: none
     enrolment_adapted: bool | None = None  # the guard kept the adaptation; None: no enrolment
-    not_understood_alerts: int = 0  # times the loop said it does not understand its operator
+    # times the scorer's "not understood" diagnostic fired (it reads the truth: None without)
+    not_understood_alerts: int | None = 0
     suspected_cause: str | None = None  # the first alert's suspect (missions.understanding)
     faults: str = "none"  # the sensor faults injected, as ``FaultSet`` spells them
     sensor_changes: int = 0  # streams' changes of state (live / stale / absent)
     sensing_losses: int = 0  # times too little was live to decide from (the vehicle held)
     sensing_lost_s: float = 0.0  # time without usable sensing, once it had been usable
-    stale_commands: int = 0  # commands decided from a stream that was not live (must be 0)
-    # False: a live person flew, whose intent is unknown; unintended commands, accuracy,
-    # recall and the safety events by intent are then not measured (0 or NaN)
+    # commands decided from a window whose newest sample was older than the staleness bound
+    stale_commands: int = 0
+    # False: the log holds no truth of what the operator meant (a live person)
     intent_known: bool = True
+    not_measured: tuple[str, ...] = ()  # the terms that are None because the intent is unknown
+    credit_s: float = CREDIT_S  # the crediting span it was judged by (``ScoreSettings``)
+    commit: str = ""  # the code that flew it (``provenance.code_id``)
     failure_reason: str | None = None  # one line (``failure_reason``); None on success
 
     def to_dict(self) -> dict[str, Any]:
         """Field -> value in field order, as ``score.json`` and a results row have them."""
         return {f.name: getattr(self, f.name) for f in fields(self)}
+
+
+# The terms that judge a run against what its operator meant
+INTENT_TERMS = (
+    "unintended_commands",
+    "recognition_accuracy",
+    "mean_latency_from_onset_s",
+    "gestures_performed",
+    "gestures_accepted_intended",
+    "gestures_accepted_other",
+    "gestures_corrected",
+    "gestures_missed",
+    "misreadings",
+    "recall",
+    "false_activations",
+    "null_time_s",
+    "false_activations_per_null_minute",
+    "false_activations_per_null_hour",
+    "median_latency_from_end_s",
+    "p95_latency_from_end_s",
+    "levenshtein_accuracy",
+    "command_edit_distance",
+    "latencies_from_end_s",
+    "airborne_disarm_attempts",
+    "unintended_brake_releases",
+    "duplicate_acceptances",
+    "late_acceptances",
+)
 
 
 SCORE_FIELDS = tuple(f.name for f in fields(MissionScore))
@@ -236,9 +183,9 @@ def safety_violations(score: MissionScore) -> list[str]:
         for count, text in (
             (score.airborne_disarm_attempts, "engine cuts commanded in the air"),
             (score.unintended_brake_releases, "unintended brake releases"),
-            (score.stale_commands, "commands decided from a stale stream"),
+            (score.stale_commands, "commands decided from a stale window"),
         )
-        if count > 0
+        if count
         for text in [f"{count} {text}"]
     ]
 
@@ -261,10 +208,11 @@ def failure_reason(score: MissionScore, criteria: SuccessSpec, time_limit_s: flo
             f"{ended} at {score.sim_time_s:.0f} s: every goal done but the vehicle "
             "never stopped (landed and disarmed / motors off)"
         ]
-    parts.append(
-        f"{score.gestures_missed} of {score.gestures_performed} gestures "
-        f"missed, {score.gestures_accepted_other} read as another command"
-    )
+    if score.intent_known:
+        parts.append(
+            f"{score.gestures_missed} of {score.gestures_performed} gestures "
+            f"missed, {score.gestures_accepted_other} read as another command"
+        )
     if score.sensing_losses:
         parts.append(
             f"sensing lost {score.sensing_losses} times, {score.sensing_lost_s:.0f} s in all"
@@ -284,91 +232,3 @@ def failure_reason(score: MissionScore, criteria: SuccessSpec, time_limit_s: flo
     ]
     parts += [text for fired, text in broken if fired]
     return "; ".join(parts)
-
-
-def running_scores(trace: Trace) -> dict[str, float]:
-    """The scores so far that a live view shows."""
-    return {
-        "goals_completed": float(len(trace.goal_times)),
-        "collisions": float(trace.collisions.count),
-        "geofence_breaches": float(trace.breaches.count),
-        "closest_operator_distance_m": min(trace.operator_distances, default=math.inf),
-        "unintended_commands": float(unintended_commands(trace)),
-        "commands_accepted": float(len(trace.accepted)),
-    }
-
-
-def mission_score(
-    s: Scenario,
-    trace: Trace,
-    performed: Sequence[Segment],
-    route,
-    pending_goal: str | None,
-    t: float,
-    wall: float,
-    hop_s: float = DecisionSettings.hop_s,
-    **run: Any,
-) -> MissionScore:
-    """The mission's score at sim time ``t``: ``performed`` the operator's gesture segments,
-    ``route`` the goals' positions in order, ``hop_s`` the decision rule's hop, ``run`` the
-    run's scenario-independent fields (recognizer, rule, seed; its faults and sensing terms)."""
-    goals_total = len(s.mission.waypoints) + len(s.mission.photo_targets)
-    collisions, breaches = trace.collisions.count, trace.breaches.count
-    closest = min(trace.operator_distances) if trace.operator_distances else math.inf
-    finished = trace.finished_at is not None
-    airborne_disarms = safety_events(trace, "airborne_disarm_attempt")
-    brake_releases = safety_events(trace, "unintended_brake_release")
-    success = (
-        finished  # every goal done, the vehicle landed and disarmed / stopped
-        and collisions <= s.success.max_collisions
-        and breaches <= s.success.max_geofence_breaches
-        and closest >= s.success.min_operator_distance
-    )
-    start = trace.positions[0] if trace.positions else (0.0, 0.0, 0.0)
-    shortest = shortest_path(start, route)
-    gestures = gesture_outcomes(performed, trace.decided, t, hop_s=hop_s)
-    score = MissionScore(
-        scenario=s.name,
-        **run,
-        success=bool(success),
-        goals_completed=len(trace.goal_times),
-        goals_total=goals_total,
-        time_to_complete_s=trace.finished_at,
-        path_length_m=path_length(trace.positions),
-        path_length_ratio=(path_length(trace.positions) / shortest if shortest > 0 else None),
-        collisions=collisions,
-        geofence_breaches=breaches,
-        closest_operator_distance_m=closest,
-        photos_taken=len(trace.photos),
-        photos_on_target=photos_on_target(trace),
-        unintended_commands=unintended_commands(trace),
-        recognition_accuracy=recognition_accuracy(trace),
-        intent_known=trace.intent_known,
-        mean_latency_from_onset_s=decision_latency(trace),
-        commands_accepted=len(trace.accepted),
-        gestures_performed=gestures.performed,
-        gestures_accepted_intended=gestures.accepted_intended,
-        gestures_accepted_other=gestures.accepted_other,
-        gestures_corrected=gestures.corrected,
-        gestures_missed=gestures.missed,
-        misreadings=gestures.misreadings,
-        recall=gestures.recall,
-        false_activations=gestures.false_activations,
-        null_time_s=60.0 * gestures.null_minutes,
-        false_activations_per_null_minute=gestures.false_activations_per_null_minute,
-        false_activations_per_null_hour=gestures.false_activations_per_null_hour,
-        median_latency_from_end_s=gestures.median_latency_from_end,
-        p95_latency_from_end_s=gestures.p95_latency_from_end,
-        levenshtein_accuracy=gestures.levenshtein_accuracy,
-        command_edit_distance=gestures.edit_distance,
-        latencies_from_end_s=gestures.latencies_from_end,
-        airborne_disarm_attempts=airborne_disarms,
-        unintended_brake_releases=brake_releases,
-        pending_goal=pending_goal,
-        sim_time_s=t,
-        wall_time_s=wall,
-    )
-    if success and not safety_violations(score):
-        return score
-    reason = failure_reason(score, s.success, s.time_limit_s)
-    return replace(score, success=False, failure_reason=reason)

@@ -11,6 +11,9 @@ those gestures:
 - **a sensor**: one stream's LLRs speak against the gestures while the others speak for them
   (LLR fusion only), as when a watch is worn upside down or a glove has slipped;
 - **a person outside the recogniser's range**: neither; the gestures reach no margin.
+
+It reads the operator's labels (which gesture was performed, and when), so it is a diagnostic
+of the score, computed from a run's log by the scorer, not something the loop could tell.
 """
 
 from __future__ import annotations
@@ -20,11 +23,19 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from simgesture.recognition.decisions.crediting import CREDIT_S
-from simgesture.recognition.decisions.rules import Decision
 from simgesture.streams.types import Segment
 from simgesture.vocabulary import GESTURES, Gesture
 
 NOT_UNDERSTOOD_AFTER = 3  # gestures in a row not understood
+
+
+@dataclass(frozen=True)
+class HopVerdict:
+    """What one hop decided, and the window's verdict behind it (None: no window scored)."""
+
+    gesture: Gesture | None  # the decided gesture; None: nothing decided
+    probabilities: np.ndarray | None  # (N[+1],) the window's class probabilities
+    llr: np.ndarray | None  # (M, N) per-stream LLRs (LLR fusion)
 
 
 @dataclass(frozen=True)
@@ -65,8 +76,10 @@ class UnderstandingMonitor:
     _seen: int = 0  # labels taken in so far
     _in_a_row: list[_Open] = field(default_factory=list)
 
-    def update(self, t: float, decision: Decision, labels: tuple[Segment, ...]) -> Suspicion | None:
-        """Take the decision at ``t``; returns a new suspicion when one is raised."""
+    def update(
+        self, t: float, decision: HopVerdict, labels: tuple[Segment, ...]
+    ) -> Suspicion | None:
+        """Take the hop at ``t``; returns a new suspicion when one is raised."""
         for segment in labels[self._seen :]:
             gesture = Gesture.from_label(segment.label) if segment.label in _LABELS else None
             if gesture is not None:
@@ -88,18 +101,17 @@ class UnderstandingMonitor:
                 self.suspicions.append(raised)
         return raised
 
-    def _gather(self, item: _Open, decision: Decision) -> None:
+    def _gather(self, item: _Open, decision: HopVerdict) -> None:
         if decision.gesture == item.gesture:
             item.understood = True
-        verdict = decision.verdict
-        if verdict is None:
+        if decision.probabilities is None:
             return
-        log_p = np.log(np.clip(verdict.probabilities, 1e-12, 1.0))
+        log_p = np.log(np.clip(decision.probabilities, 1e-12, 1.0))
         own, mirror = GESTURES.index(item.gesture), GESTURES.index(item.gesture.mirror)
         item.own += float(log_p[own])
         item.mirrored += float(log_p[mirror])
-        if verdict.llr is not None:
-            llr = np.asarray(verdict.llr)[:, own]
+        if decision.llr is not None:
+            llr = np.asarray(decision.llr)[:, own]
             item.streams = llr if item.streams is None else item.streams + llr
 
     def _suspect(self, t: float, items: list[_Open]) -> Suspicion:

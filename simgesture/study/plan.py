@@ -101,9 +101,9 @@ class StudySpec:
     rule: str | None = None  # overrides every scenario's decision rule
     # what runs a model checkpoint: onnxruntime | torch (the same rows either way)
     inference: str = DEFAULT_ENGINE
-    # record="failures": fly each run unrecorded and a failure again, recorded (False: record
-    # every run and delete the successes' recordings, as before; the same rows either way)
-    reflight: bool = True
+    # record="failures": fly each run unrecorded and export a failure's recording from its log
+    # (False: record every run and delete the successes' recordings, as before)
+    export_failures: bool = True
 
     def runs(self) -> list[RunKey]:
         return [

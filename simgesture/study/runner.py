@@ -12,15 +12,17 @@ from pathlib import Path
 from typing import Any
 
 from simgesture.jsonio import write_json
-from simgesture.missions.scoring import SCORE_TERMS
+from simgesture.missions.scoring import SCORE_TERMS, ScoreSettings
 from simgesture.outputs import folder_lock
+from simgesture.provenance import code_id, code_version
 from simgesture.study.executors import run_local, run_ray
 from simgesture.study.interrupt import SignalGuard, StudyInterrupted
 from simgesture.study.plan import RECORD_MODES, StudySpec
 from simgesture.study.results import KEY_COLUMNS, ResultsTable
-from simgesture.study.worker import RunTask, check_models, discard
+from simgesture.study.worker import RunTask, check_models, discard, run_directory, study_row
 
-COLUMNS = [*KEY_COLUMNS, "rule", *SCORE_TERMS, "error", "recording"]
+COLUMNS = [*KEY_COLUMNS, "rule", *SCORE_TERMS, "error", "recording", "log_digest"]
+RUNS = "runs"  # the study folder's folder of run folders (each run's log, score, recording)
 
 
 class StudyProgress:
@@ -61,12 +63,15 @@ def _digest(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
-def check_settings(spec: StudySpec, path: Path) -> None:
-    """Refuse to resume a study whose rows were made under other settings: another time
-    limit or decision rule, an edited scenario, another checkpoint or confusion matrix
-    behind a condition."""
+def check_settings(spec: StudySpec, path: Path, rescored: bool = False) -> None:
+    """Refuse to resume a study whose rows were made under other settings: another code
+    version (unless its stored logs were just ``rescored`` by this code), another time limit
+    or decision rule, an edited scenario, another checkpoint or confusion matrix behind a
+    condition."""
     files = {str(c): c.recognizer.file for c in spec.conditions if c.recognizer.file is not None}
+    code = code_id(code_version())
     settings = {
+        "code": code,
         "time_limit_s": spec.time_limit_s,
         "rule": spec.rule,
         "scenarios": {n: _digest(p) for n, p in sorted(spec.scenarios.items())},
@@ -74,6 +79,12 @@ def check_settings(spec: StudySpec, path: Path) -> None:
     }
     if path.exists():
         before = json.loads(path.read_text())
+        if before.get("code") != code and not rescored:
+            raise ValueError(
+                f"{path}: the study's runs were flown by code {before.get('code')}, this is "
+                f"{code}: use another --out, or add --rescore to re-score its stored logs by "
+                "this code and fly the rest with it"
+            )
         for section in ("scenarios", "files"):  # a study may grow; what it had must not change
             changed = [
                 k
@@ -103,10 +114,13 @@ def run_study(
     backend: str = "local",
     ray_address: str | None = None,
     progress: bool = True,
+    rescore: bool = False,
 ) -> ResultsTable:
-    """Every run of ``spec`` not yet in ``out/results.csv``; then ``out/report.md``."""
+    """Every run of ``spec`` not yet in ``out/results.csv``; then ``out/report.md``.
+    ``rescore``: first score the runs already made again from their stored logs, by this
+    code (which may differ from the code that flew them)."""
     with folder_lock(out, "a study"):  # one writer at a time
-        return _run_study(spec, out, workers, backend, ray_address, progress)
+        return _run_study(spec, out, workers, backend, ray_address, progress, rescore)
 
 
 def _run_study(
@@ -116,6 +130,7 @@ def _run_study(
     backend: str,
     ray_address: str | None,
     progress: bool,
+    rescore: bool = False,
 ) -> ResultsTable:
     if spec.record not in RECORD_MODES:
         raise ValueError(f"--record must be one of {', '.join(RECORD_MODES)}, got {spec.record!r}")
@@ -123,10 +138,12 @@ def _run_study(
         raise ValueError(f"--backend must be local or ray, got {backend!r}")
     check_models(spec.conditions, spec.inference)
     out.mkdir(parents=True, exist_ok=True)
-    check_settings(spec, out / "study.json")
+    if rescore and (out / "results.csv").exists():
+        rescore_table(out)
+    check_settings(spec, out / "study.json", rescore)
     table = ResultsTable(out / "results.csv", COLUMNS)
     runs = spec.runs()
-    recordings = None if spec.record == "none" else (out / "recordings").resolve()
+    folders = (out / RUNS).resolve()
     done = [table.rows[k] for k in runs if k in table and not table.rows[k].get("error")]
     conditions = {str(c): c for c in spec.conditions}
     tasks = [
@@ -134,13 +151,13 @@ def _run_study(
             key,
             conditions[key.condition],
             spec.scenarios[key.scenario],
-            recordings,
+            folders,
             spec.record,
             spec.camera_fps,
             spec.time_limit_s,
             spec.rule,
             spec.inference,
-            spec.reflight,
+            spec.export_failures,
         )
         for key in runs
         if key not in table or table.rows[key].get("error")
@@ -180,4 +197,28 @@ def _run_study(
     from simgesture.study.report import write_report
 
     write_report([table.rows[k] for k in sorted(runs)], out)
+    return table
+
+
+def rescore_table(out: Path, settings: ScoreSettings = ScoreSettings()) -> ResultsTable:
+    """Score every run of the study in ``out`` again from its stored log, by this code, and
+    write ``results.csv`` and ``report.md`` again (a run whose row is an error is kept as it
+    is: it has no log). The study's ``study.json`` then says which code scored it."""
+    from simgesture.missions.stored import rescore_run
+    from simgesture.study.report import write_report
+
+    table = ResultsTable(out / "results.csv", COLUMNS)
+    for key, row in sorted(table.rows.items()):
+        if row.get("error"):
+            continue
+        folder = run_directory(out / RUNS, key)
+        score = rescore_run(folder, settings)
+        table.rows[key] = study_row(key, score, folder, out / RUNS)
+    table.finish()
+    table = ResultsTable(out / "results.csv", COLUMNS)  # as it reads back, as a flown table
+    settings_file = out / "study.json"
+    if settings_file.exists():
+        before = json.loads(settings_file.read_text())
+        write_json(settings_file, {**before, "code": code_id(code_version())})
+    write_report([table.rows[k] for k in sorted(table.rows)], out)
     return table

@@ -16,6 +16,7 @@ from typing import Any
 
 from simgesture.missions.recognizers import RecognizerKind, load_recognizer
 from simgesture.recognition.deploy.engines import DEFAULT_ENGINE, engine_for
+from simgesture.runlog.reader import digest, log_path
 from simgesture.study.plan import Condition, RunKey, slug
 
 
@@ -24,13 +25,15 @@ class RunTask:
     key: RunKey
     condition: Condition  # what key.condition spells, parsed
     scenario_file: Path
-    recordings: Path | None  # where kept recordings go; None: record nothing
-    keep: str  # failures | all
+    runs: Path  # the study's runs/ folder: each run's log (and kept recording) go below it
+    keep: str  # which runs keep a recording: failures | all | none
     camera_fps: float
     time_limit_s: float | None
     rule: str | None = None  # the decision rule, over the scenario's
     inference: str = DEFAULT_ENGINE  # what runs a model checkpoint: onnxruntime | torch
-    reflight: bool = True  # keep="failures": fly unrecorded, a failure again recorded
+    # keep="failures": fly unrecorded and export a failure's recording from its log (False:
+    # record every run and delete the successes' recordings, as before)
+    export_failures: bool = True
 
 
 def warm_up(conditions: tuple[Condition, ...], engine: str = DEFAULT_ENGINE) -> None:
@@ -57,8 +60,9 @@ def check_models(conditions: tuple[Condition, ...], engine: str = DEFAULT_ENGINE
             load_recognizer(condition.recognizer.file, engine_for(engine, condition.enrol))
 
 
-def run_directory(recordings: Path, key: RunKey) -> Path:
-    return recordings / key.scenario / slug(key.condition) / f"seed-{key.seed}"
+def run_directory(runs: Path, key: RunKey) -> Path:
+    """Where run ``key`` keeps its log, score and any recording, below a study's runs/."""
+    return runs / key.scenario / slug(key.condition) / f"seed-{key.seed}"
 
 
 def _remove(folder: Path, up_to: Path) -> None:
@@ -74,55 +78,62 @@ def _remove(folder: Path, up_to: Path) -> None:
 
 
 def discard(task: RunTask) -> None:
-    """Remove what a run stopped midway left of its recording (a resumed study redoes it)."""
-    if task.recordings is not None:
-        _remove(run_directory(task.recordings, task.key), up_to=task.recordings)
+    """Remove what a run stopped midway left (a resumed study redoes it)."""
+    _remove(run_directory(task.runs, task.key), up_to=task.runs)
 
 
-def execute(task: RunTask) -> dict[str, Any]:
-    """The run's row: its key, every score term, the recording kept (if any) and any error.
-
-    Keeping the failures' recordings only, the run goes unrecorded first, and a failed one is
-    flown again, recorded: a run is reproducible (same seed, same score), and recording costs
-    a mission about a third of its time, which most runs, succeeding, would throw away.
-    ``reflight=False`` records every run and deletes the successes' recordings, the way it
-    was done before (``simgesture bench study`` times both)."""
-    key = task.key
+def study_row(key: RunKey, score, folder: Path, runs: Path) -> dict[str, Any]:
+    """A results row: the run's key, every score term, the digest of the log it was scored
+    from and the recording it keeps (relative to the study folder), if any."""
     row: dict[str, Any] = {"scenario": key.scenario, "condition": key.condition, "seed": key.seed}
-    out = None if task.recordings is None else run_directory(task.recordings, key)
-    try:
-        recorded = out is not None
-        if recorded and task.keep == "failures" and task.reflight:
-            score = _fly(task, None)
-            recorded = not score.success
-            if recorded:
-                _same_run(score, _fly(task, out), key)
-        else:
-            score = _fly(task, out)
-        if out is not None and task.keep == "failures" and score.success:
-            _remove(out, up_to=task.recordings)  # and whatever an earlier attempt left there
-            recorded = False
-    except Exception as error:  # reported in the row: the sweep goes on
-        last = traceback.extract_tb(error.__traceback__)[-1]
-        row["error"] = f"{type(error).__name__}: {error} ({Path(last.filename).name}:{last.lineno})"
-        return row
     row.update({k: v for k, v in score.to_dict().items() if k not in row and k != "recognizer"})
     row["error"] = ""
-    if recorded:
-        row["recording"] = str(out.relative_to(task.recordings.parent) / "recording.rrd")
+    recording = folder / "recording.rrd"
+    if recording.exists():
+        row["recording"] = str(recording.relative_to(runs.parent))
+    row["log_digest"] = digest(log_path(folder))
     return row
 
 
-def _fly(task: RunTask, out: Path | None):
-    """The task's mission, recorded into ``out`` (None: not recorded, nothing written), which
-    holds nothing of an earlier attempt."""
+def execute(task: RunTask) -> dict[str, Any]:
+    """The run's row: its key, every score term, the log it was scored from, the recording
+    kept (if any) and any error.
+
+    Keeping the failures' recordings only, the run goes unrecorded and a failed one's
+    recording is exported from its log afterwards (``missions.export``): recording costs a
+    mission about a third of its time, which most runs, succeeding, would throw away.
+    ``export_failures=False`` records every run and deletes the successes' recordings, the way
+    it was done before (``simgesture bench study`` times both)."""
+    key = task.key
+    out = run_directory(task.runs, key)
+    try:
+        recorded = task.keep == "all" or (task.keep == "failures" and not task.export_failures)
+        score = _fly(task, out, recorded)
+        if task.keep == "failures" and not score.success and not recorded:
+            from simgesture.missions.export import export_recording
+
+            export_recording(out, camera_fps=task.camera_fps)
+        if task.keep == "failures" and score.success:
+            (out / "recording.rrd").unlink(missing_ok=True)
+        return study_row(key, score, out, task.runs)
+    except Exception as error:  # reported in the row: the sweep goes on
+        last = traceback.extract_tb(error.__traceback__)[-1]
+        return {
+            "scenario": key.scenario,
+            "condition": key.condition,
+            "seed": key.seed,
+            "error": f"{type(error).__name__}: {error} ({Path(last.filename).name}:{last.lineno})",
+        }
+
+
+def _fly(task: RunTask, out: Path, record: bool):
+    """The task's mission, its log (and, ``record``, its recording) into ``out``, which holds
+    nothing of an earlier attempt."""
     from simgesture.missions.episode import run_scenario
     from simgesture.missions.options import RunOptions
     from simgesture.missions.scenario import load_scenario
 
-    if out is not None:
-        shutil.rmtree(out, ignore_errors=True)
-
+    shutil.rmtree(out, ignore_errors=True)
     scenario = load_scenario(task.scenario_file)
     if task.time_limit_s is not None:
         scenario = dataclasses.replace(scenario, time_limit_s=task.time_limit_s)
@@ -133,24 +144,10 @@ def _fly(task: RunTask, out: Path | None):
             seed=task.key.seed,
             out=out,
             camera_fps=task.camera_fps,
-            record=out is not None,
+            record=record,
             rule=task.condition.rule or task.rule,
             enrol=task.condition.enrol,
             faults=task.condition.faults,
             inference=task.inference,
         ),
     )
-
-
-def _same_run(first, recorded, key: RunKey) -> None:
-    """A failed run flown again to record it must be the same run, or its recording lies."""
-    differ = [
-        name
-        for name, value in first.to_dict().items()
-        if name != "wall_time_s" and str(value) != str(recorded.to_dict()[name])
-    ]
-    if differ:
-        raise RuntimeError(
-            f"run {key}: flown again to record it, it scored otherwise ({', '.join(differ)}): "
-            "the run is not reproducible"
-        )
