@@ -63,7 +63,9 @@ def run(args: argparse.Namespace) -> None:
             seconds = time.perf_counter() - started
         rates[name] = 60 * runs / seconds
         rows[name] = {
-            key: {c: v for c, v in row.items() if c not in ("wall_time_s", "recording", "log_digest")}
+            key: {
+                c: v for c, v in row.items() if c not in ("wall_time_s", "recording", "log_digest")
+            }
             for key, row in table.rows.items()
         }
         print(f"{name:>7s}: {seconds:6.1f} s, {rates[name]:5.1f} missions/min", flush=True)

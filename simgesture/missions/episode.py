@@ -24,6 +24,13 @@ from simgesture.envs.quadrotor import QuadrotorEnv
 from simgesture.envs.rover import RoverEnv
 from simgesture.jsonio import write_json
 from simgesture.missions.enrolment import enrol_operator
+from simgesture.missions.episode_records import (
+    LoggedBody,
+    StepBatch,
+    fusion_of,
+    synthetic_source,
+    verdict_record,
+)
 from simgesture.missions.mission_view import MissionView
 from simgesture.missions.operators import Performer, ReactiveOperator, ScriptedOperator
 from simgesture.missions.options import DEFAULT_OPTIONS, RunOptions
@@ -34,7 +41,7 @@ from simgesture.missions.recognizers import (
     decision_settings,
     make_backend,
 )
-from simgesture.missions.run_score import score_run
+from simgesture.missions.run_score import command_log, score_run
 from simgesture.missions.running_scores import RunningScores
 from simgesture.missions.scenario import Scenario
 from simgesture.missions.scenario_checks import control_steps
@@ -54,117 +61,20 @@ from simgesture.runlog.schema import (
     GOAL,
     GOAL_DONE,
     HOP,
-    PERFORMANCE,
     PHOTO,
     SAMPLES,
     STATE,
-    TRUTH,
     VEHICLE,
     VIEW,
 )
-from simgesture.streams.devices import device_set
 from simgesture.streams.live import SyntheticSource
-from simgesture.streams.motions import NORMAL, Emphasis
-from simgesture.streams.participants import make_participant, make_session
 from simgesture.teleop.commander import Commander, Event, Request, VehicleState
-from simgesture.vocabulary import Gesture, Vehicle
+from simgesture.vocabulary import Vehicle
 
 if TYPE_CHECKING:
     from simgesture.live.source import PhoneSource
 
 PROGRESS_STEPS = 100  # control steps (1 s) between progress reports, and between vehicle batches
-
-
-def synthetic_source(scenario: Scenario, seed: int) -> SyntheticSource:
-    """The synthetic operator of ``seed`` on ``scenario``: a participant style the bundled
-    recogniser never saw (the scenario's ``participant_seed`` draws them), in a session of its
-    own, wearing the scenario's devices. Every draw its sensors make follows from these, so a
-    run log's performances re-synthesise its samples (``missions.export``)."""
-    devices = device_set(scenario.operator.devices)
-    style = make_participant(seed, scenario.operator.participant_seed)
-    conditions = make_session(style, 0, 0, seed, tuple(d.name for d in devices))
-    return SyntheticSource(style, conditions, devices=devices)
-
-
-VERDICT_DECIMALS = 5  # a verdict's scores, LLRs and weights as the log keeps them
-
-
-def _rounded(values, decimals: int) -> list | None:
-    return None if values is None else np.round(np.asarray(values, float), decimals).tolist()
-
-
-def verdict_record(verdict) -> dict[str, Any] | None:
-    """A window's verdict as the log keeps it: the streams it read, the fused class scores
-    (vocabulary order), the Null score, per-stream LLRs and attention weights (or None), each
-    to ``VERDICT_DECIMALS`` decimals."""
-    if verdict is None:
-        return None
-    return {
-        "streams": list(verdict.streams),
-        "scores": _rounded(verdict.scores, VERDICT_DECIMALS),
-        "null": None if verdict.null is None else round(float(verdict.null), VERDICT_DECIMALS),
-        "llr": _rounded(verdict.llr, VERDICT_DECIMALS),
-        "attention": _rounded(verdict.attention, VERDICT_DECIMALS),
-    }
-
-
-class LoggedBody:
-    """The synthetic body as the operator drives it, each performance logged (what was
-    started, to re-synthesise it) with the truth it leaves (the labelled segments, which only
-    the scorer reads)."""
-
-    def __init__(self, source: SyntheticSource, log: EventLog) -> None:
-        self.source, self.log = source, log
-
-    @property
-    def busy_until(self) -> float:
-        return self.source.busy_until
-
-    def perform(self, gesture: Gesture, at: float, emphasis: Emphasis = NORMAL):
-        self.log.append(
-            PERFORMANCE,
-            at,
-            gesture=gesture.label,
-            emphasis=dataclasses.asdict(emphasis),
-        )
-        known = len(self.source.labels)
-        segment = self.source.perform(gesture, at=at, emphasis=emphasis)
-        for label in self.source.labels[known:]:
-            self.log.append(TRUTH, None, segment=[label.start, label.end, label.label])
-        return segment
-
-
-class StepBatch:
-    """The control steps since the last vehicle record, as the log keeps them (positions to
-    the µm, quaternions to 1e-7, set-points to 1e-6)."""
-
-    def __init__(self) -> None:
-        self.t0: float | None = None
-        self.position: list[tuple[float, ...]] = []
-        self.quaternion: list[tuple[float, ...]] = []
-        self.setpoint: list[list[float]] = []
-        self.collided: list[int] = []
-        self.breach: list[int] = []
-
-    def add(self, t: float, vehicle, action: list[float]) -> None:
-        if self.t0 is None:
-            self.t0 = t
-        self.position.append(vehicle.position)
-        self.quaternion.append(vehicle.quaternion)
-        self.setpoint.append(action)
-        self.collided.append(int(vehicle.collided))
-        self.breach.append(int(vehicle.geofence_breach))
-
-    def fields(self, dt: float) -> dict[str, Any]:
-        return {
-            "t0": self.t0,
-            "dt": dt,
-            "position": _rounded(self.position, 6),
-            "quaternion": _rounded(self.quaternion, 7),
-            "setpoint": _rounded(self.setpoint, 6),
-            "collided": self.collided,
-            "breach": self.breach,
-        }
 
 
 class Episode:
@@ -263,8 +173,6 @@ class Episode:
         self._last_hop = 0.0  # the commander's watchdog is fed the last hop's time
 
     def _header(self, worn: tuple[str, ...], streams: tuple[str, ...], backend) -> dict:
-        from simgesture.missions.recording import fusion_of
-
         s, code = self.scenario, code_version()
         return {
             "code": {**code, "id": code_id(code)},
@@ -329,6 +237,11 @@ class Episode:
         target = self.progress.target(self.vehicle.yaw)
         c = self.commander
         return MissionView.of(t, self.vehicle, target, c.state, c.speed_scale)
+
+    @property
+    def events(self) -> list[Event]:
+        """The command log so far, read from the run log (``run_score.command_log``)."""
+        return command_log(self.log.records)
 
     def _look(self, t: float) -> MissionView:
         """What the operator sees when it looks, logged."""

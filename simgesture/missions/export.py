@@ -18,7 +18,7 @@ import numpy as np
 
 from simgesture.envs.quadrotor import QuadrotorEnv
 from simgesture.envs.rover import RoverEnv
-from simgesture.missions.episode import synthetic_source
+from simgesture.missions.episode_records import synthetic_source
 from simgesture.missions.recording import RecordingSink
 from simgesture.missions.stored import ended_log, faults_of, scenario_of
 from simgesture.runlog.reader import RunLog, RunLogError

@@ -17,16 +17,16 @@ from typing import Any
 import numpy as np
 
 from simgesture.atomic import write_bytes
+from simgesture.missions.run_score import command_events
 from simgesture.missions.running_scores import RunningScores
 from simgesture.missions.scenario import Scenario
 from simgesture.recognition.decisions.rules import softmax, with_null_column
 from simgesture.rotation import from_axis_angle, rotate
-from simgesture.runlog.schema import COMMAND, GOAL, HOP, PHOTO, STATE, VEHICLE
+from simgesture.runlog.schema import GOAL, HOP, PHOTO, STATE, VEHICLE
 from simgesture.streams.operator import SKELETON_SITES
 from simgesture.streams.types import StreamChunk, modality_of
+from simgesture.teleop.commander import Event
 from simgesture.vocabulary import GESTURES, Vehicle
-
-SENSOR = "sensor"  # the command log's kind for a stream's change of state
 
 
 def _bones() -> list[tuple[int, int]]:
@@ -56,16 +56,6 @@ def sensor_columns(modality: str, count: int) -> tuple[list[str], str | None]:
     if len(axes) == count:
         return list(axes), unit
     return [str(i) for i in range(count)], None
-
-
-def fusion_of(backend) -> str | None:
-    """``"llr"``, ``"attention"``, another fusion, ``"none"`` (no model), or ``None`` where the
-    model does not say (an exported graph: it may give either)."""
-    from simgesture.recognition.decisions.online import ModelBackend
-
-    if not isinstance(backend, ModelBackend):
-        return "none"
-    return getattr(getattr(backend.recognizer, "config", None), "fusion", None)
 
 
 LIVE_FLUSH_S = 0.5
@@ -122,7 +112,7 @@ class RecordingSink:
         self._next_camera = 0.0 if camera_fps > 0 and camera is not None else math.inf
         self._next_skeleton = 0.0
         self._next_score = 0.0
-        self._events: list[tuple[float, str, str]] = []  # (t, kind, text) since the last hop
+        self._events: list[Event] = []  # the command log's lines since the last hop
         self._skeleton: Callable[[np.ndarray], np.ndarray | None] | None = None
         self._t = 0.0
         self._setpoint_names = (
@@ -148,13 +138,8 @@ class RecordingSink:
                 self.recorder.goal(record["t"], None)
             else:
                 self.recorder.goal(record["t"], goal["name"], goal["position"], goal["radius"])
-        elif kind == COMMAND:
-            e = record
-            text = f"{e['gesture'] or '-'} -> {e['command'] or '-'}"
-            self._events.append(
-                (e["t"], e["event"], text + (f": {e['reason']}" if e["reason"] else ""))
-            )
-        elif kind == HOP:
+        self._events += command_events(record)
+        if kind == HOP:
             self._hop(record, extras)
         elif kind == PHOTO and "image" in extras:
             self.recorder.photo(record["t"], extras["image"], record["name"])
@@ -175,8 +160,6 @@ class RecordingSink:
             self._send_verdict(t, hop["verdict"])
         if hop["decision"]["gesture"] is not None:
             self._send_decision(t, hop["decision"]["gesture"], hop["verdict"])
-        # a stream's change of state is news in the command log
-        self._events += [(t, SENSOR, f"- -> {state}: {text}") for _, state, text in hop["changes"]]
         self._send_events()
         self._skeleton = extras.get("skeleton", self._skeleton)
         self._send_skeleton(t)
@@ -187,8 +170,15 @@ class RecordingSink:
 
     def _send_events(self) -> None:
         if self._events:
-            times, kinds, texts = zip(*self._events, strict=True)
-            self.recorder.events(np.array(times), list(kinds), list(texts))
+            self.recorder.events(
+                np.array([e.time for e in self._events]),
+                [e.kind for e in self._events],
+                [
+                    f"{e.gesture or '-'} -> {e.command or '-'}"
+                    + (f": {e.reason}" if e.reason else "")
+                    for e in self._events
+                ],
+            )
             self._events = []
 
     def _send_sensors(self, chunks) -> None:

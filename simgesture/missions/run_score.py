@@ -43,6 +43,7 @@ from simgesture.runlog.schema import (
     VEHICLE,
 )
 from simgesture.streams.types import Segment
+from simgesture.teleop.commander import Event
 from simgesture.vocabulary import Gesture
 
 if TYPE_CHECKING:  # only a type here: the study's parent imports this module, kept light
@@ -123,6 +124,25 @@ def sensing_terms(hops: list[dict[str, Any]]) -> dict[str, Any]:
         "sensing_lost_s": round(lost_s, 3),
         "stale_commands": stale,
     }
+
+
+SENSOR = "sensor"  # the command log's kind for a stream's change of state
+
+
+def command_events(record: dict[str, Any]) -> list[Event]:
+    """The command log's lines a record gives: the commander's own events, and each stream's
+    change of state at a hop."""
+    if record["kind"] == COMMAND:
+        r = record
+        return [Event(r["t"], r["event"], r["gesture"], r["command"], r["reason"])]
+    if record["kind"] == HOP:
+        return [Event(record["t"], SENSOR, "", state, text) for _, state, text in record["changes"]]
+    return []
+
+
+def command_log(records) -> list[Event]:
+    """The run's command log, in order: what the commander did and what sensing told it."""
+    return [e for record in records for e in command_events(record)]
 
 
 def truth_of(log: RunLog) -> tuple[Segment, ...]:

@@ -15,10 +15,12 @@ from pathlib import Path
 
 import numpy as np
 
+from simgesture.cli import main
 from simgesture.live.phone_client import stream_person
 from simgesture.live.synthetic_person import SyntheticPhonePerson
 from simgesture.missions.scenario import load_scenario
 from simgesture.paths import scenario_path
+from simgesture.runlog.reader import read_log
 
 SCENARIO = "phone/quadrotor_climb"
 
@@ -159,7 +161,16 @@ def test_a_phone_that_leaves_is_a_lost_stream_and_ctrl_c_ends_the_run_scored(tmp
     score = json.loads((tmp_path / "run" / "score.json").read_text())
     assert score["sensing_losses"] >= 1 and score["sensing_lost_s"] > 2.0
     assert score["collisions"] == 0 and score["intent_known"] is False
-    assert "not finished" in score["failure_reason"] or "pending" in score["failure_reason"]
+    assert "pending" in score["failure_reason"]
+    # what the person meant is unknown: no figure judged by it is reported, not even 0
+    for term in ("false_activations", "unintended_commands", "recall", "null_time_s"):
+        assert score[term] is None and term in score["not_measured"]
+    # the log keeps the phone's samples (a person cannot be synthesised again), and re-scores
+    log = read_log(tmp_path / "run")
+    assert log.complete and log.header["source"] == "live" and log.of("samples")
+    flown = (tmp_path / "run" / "score.json").read_bytes()
+    assert main(["rescore", str(tmp_path / "run")]) == 0
+    assert (tmp_path / "run" / "score.json").read_bytes() == flown
     report = json.loads((tmp_path / "run" / "live.json").read_text())
     assert report["connections"] == 1 and report["disconnects"] == 1
     assert (tmp_path / "run" / "recording.rrd").stat().st_size > 0

@@ -86,6 +86,8 @@ def score(**changes) -> MissionScore:
         latencies_from_end_s=(),
         airborne_disarm_attempts=0,
         unintended_brake_releases=0,
+        duplicate_acceptances=0,
+        late_acceptances=0,
         pending_goal="wp2",
         sim_time_s=30.0,
         wall_time_s=0.5,

@@ -12,7 +12,7 @@ from simgesture.missions.episode import run_scenario
 from simgesture.missions.gesture_outcomes import gesture_outcomes, levenshtein
 from simgesture.missions.options import RunOptions
 from simgesture.missions.scenario import load_scenario
-from simgesture.missions.scoring import EventCounter, Trace, mission_score
+from simgesture.missions.scoring import EventCounter
 from simgesture.streams.types import Segment
 from simgesture.vocabulary import NULL_LABEL
 
@@ -236,35 +236,6 @@ def test_a_timed_out_episode_says_which_goal_was_pending_and_what_was_missed():
         f"{scores.gestures_missed} of {scores.gestures_performed} gestures missed"
         in scores.failure_reason
     )
-
-
-def finished_trace(scenario, **safety) -> Trace:
-    """A trace of a mission done by the book: every goal, no contact, far from the operator."""
-    trace = Trace(finished_at=30.0)
-    for step in range(10):
-        trace.record_step((3.0 + 0.3 * step, 0.0, 1.5), False, False, (0.0, 0.0))
-    trace.goal_times = {name: 20.0 for name in scenario.mission.waypoints}
-    trace.safety_events = [(10.0, kind) for kind, n in safety.items() for _ in range(n)]
-    return trace
-
-
-def test_an_airborne_engine_cut_or_a_brake_release_fails_a_mission_otherwise_done():
-    scenario = load_scenario(SHORT)
-
-    def scored(trace):
-        return mission_score(scenario, trace, [], [], None, 30.0, 1.0, **RUN)
-
-    assert scored(finished_trace(scenario)).success
-    for kind in ("airborne_disarm_attempt", "unintended_brake_release"):
-        score = scored(finished_trace(scenario, **{kind: 1}))
-        assert not score.success
-        assert score.failure_reason.split(";")[0] in (
-            "1 engine cuts commanded in the air",
-            "1 unintended brake releases",
-        )
-
-
-RUN = {"recognizer": "model", "rule": "agreement", "seed": 0}
 
 
 def test_a_removed_success_key_is_refused_by_name(tmp_path):

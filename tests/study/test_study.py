@@ -31,10 +31,11 @@ def tiny_spec(conditions=TINY, seeds=(0, 1), record="none"):
 
 
 def comparable(table):
-    """Every cell but the wall-clock time, which no two runs share (NaN reads back as None,
-    so rows compare equal)."""
+    """Every cell but the wall-clock time, which no two runs share, and the digest of the log,
+    which holds it (NaN reads back as None, so rows compare equal)."""
     return {
-        key: {c: v for c, v in row.items() if c != "wall_time_s"} for key, row in table.rows.items()
+        key: {c: v for c, v in row.items() if c not in ("wall_time_s", "log_digest")}
+        for key, row in table.rows.items()
     }
 
 
@@ -133,31 +134,26 @@ def test_failed_runs_keep_their_recordings_and_the_report_links_them(tmp_path):
     assert all(r["recording"] is None for r in rows if r["success"])
     report = (tmp_path / "report.md").read_text()
     assert "Criticality" in report and failed[0]["recording"] in report
-    assert not any(
-        p.is_dir() and not any(p.iterdir()) for p in (tmp_path / "recordings").rglob("*")
-    )
+    assert not any(p.is_dir() and not any(p.iterdir()) for p in (tmp_path / "runs").rglob("*"))
+    # every run keeps its log, the successes too
+    assert all((tmp_path / "runs").rglob("events.jsonl"))
+    assert len(list((tmp_path / "runs").rglob("events.jsonl"))) == len(rows)
 
 
-def test_keeping_failures_flies_them_again_recorded_with_the_same_rows_and_recordings(tmp_path):
+def test_keeping_failures_exports_their_recordings_from_the_logs_as_flown(tmp_path):
+    """A failure is not flown twice: its recording is made from its log afterwards, the
+    sensor samples synthesised again from the seed, and equals the recording made in flight
+    (camera frames aside: they are rendered again at the logged poses)."""
     conditions = ("oracle", "swap:Engine Start Left>Cut Engine Left@1")
-    with_camera = {"camera_fps": 1.0}
-    kept = run_study(
-        dataclasses.replace(tiny_spec(conditions, (0,), "failures"), **with_camera),
-        tmp_path / "f",
-        progress=False,
-    )
-    every = run_study(
-        dataclasses.replace(tiny_spec(conditions, (0,), "all"), **with_camera),
-        tmp_path / "a",
-        progress=False,
-    )
+    kept = run_study(tiny_spec(conditions, (0,), "failures"), tmp_path / "f", progress=False)
+    every = run_study(tiny_spec(conditions, (0,), "all"), tmp_path / "a", progress=False)
     assert comparable(kept).keys() == comparable(every).keys()
     for key, row in comparable(kept).items():
         other = comparable(every)[key]
         assert {c: v for c, v in row.items() if c != "recording"} == {
             c: v for c, v in other.items() if c != "recording"
         }
-        if not row["success"]:  # recorded on its second flight: the first flight's recording
+        if not row["success"]:  # exported from the log: the recording made in flight
             files = [str(root / row["recording"]) for root in (tmp_path / "f", tmp_path / "a")]
             compared = subprocess.run([RERUN, "rrd", "compare", *files], capture_output=True)
             assert compared.returncode == 0, compared.stderr
@@ -167,12 +163,40 @@ def test_keeping_failures_flies_them_again_recorded_with_the_same_rows_and_recor
 def test_a_success_links_no_recording_an_earlier_attempt_left(tmp_path):
     spec = tiny_spec(("oracle",), (0,), "failures")
     key = spec.runs()[0]
-    leftover = run_directory((tmp_path / "recordings").resolve(), key) / "recording.rrd"
+    leftover = run_directory((tmp_path / "runs").resolve(), key) / "recording.rrd"
     leftover.parent.mkdir(parents=True)
     leftover.write_bytes(b"from a run that broke")
     row = run_study(spec, tmp_path, progress=False).rows[key]
     assert row["success"] and row["recording"] is None
     assert not leftover.exists()
+
+
+def test_a_study_rescored_from_its_logs_gives_the_same_results_and_report(tmp_path):
+    spec = tiny_spec(seeds=(0, 1), record="failures")  # 2 scenarios x 3 conditions x 2: 12 runs
+    table = run_study(dataclasses.replace(spec, time_limit_s=30.0), tmp_path, progress=False)
+    assert len(table.rows) == 12
+    flown = {n: (tmp_path / n).read_bytes() for n in ("results.csv", "report.md")}
+    for row in table.rows.values():  # each row names the code that flew it and its log
+        assert row["commit"] and len(row["log_digest"]) == 64
+    # the rows are the index of the runs: what they say is computed again, not kept
+    results = tmp_path / "results.csv"
+    results.write_text(results.read_text().replace(",True,", ",False,"))
+    (tmp_path / "report.md").unlink()
+    assert main(["rescore", str(tmp_path)]) == 0
+    assert {n: (tmp_path / n).read_bytes() for n in flown} == flown
+
+
+def test_a_study_flown_by_other_code_is_resumed_only_to_be_rescored(tmp_path, capsys):
+    spec = dataclasses.replace(tiny_spec(("oracle",), seeds=(0,)), time_limit_s=5.0)
+    run_study(spec, tmp_path, progress=False)
+    settings = tmp_path / "study.json"
+    settings.write_text(settings.read_text().replace('"code": "', '"code": "0ther'))
+    grown = dataclasses.replace(spec, seeds=(0, 1))
+    with pytest.raises(ValueError, match=r"flown by code 0ther.*--rescore") as refused:
+        run_study(grown, tmp_path, progress=False)
+    assert "\n" not in str(refused.value)
+    table = run_study(grown, tmp_path, progress=False, rescore=True)
+    assert len(table.rows) == 4 and '"code": "0ther' not in settings.read_text()
 
 
 def test_an_enrolment_condition_loads_its_model_in_torch(monkeypatch):
