@@ -63,9 +63,10 @@ def rows(out: Path) -> list[dict[str, str]]:
 
 
 def recordings(out: Path) -> set[str]:
-    """Every run folder under ``recordings/``, as the rows name their recordings; a folder
-    with no recording in it counts too."""
-    folders = (p for p in (out / "recordings").glob("*/*/*") if p.is_dir())
+    """Every run folder under ``runs/``, as the rows name their recordings (each of these
+    runs records, and every run keeps its folder: its log); a folder with no recording in it
+    counts too."""
+    folders = (p for p in (out / "runs").glob("*/*/*") if p.is_dir())
     return {str((p / "recording.rrd").relative_to(out)) for p in folders}
 
 
