@@ -19,6 +19,7 @@ from typing import Any
 
 from simgesture.missions.recognizers import RecognizerSpec
 from simgesture.missions.scenario import MissionSpec, OperatorSpec, SuccessSpec
+from simgesture.missions.scoring import ScoreSettings
 from simgesture.recognition.data.windows import WindowSettings
 from simgesture.recognition.decisions.rules import DecisionSettings
 from simgesture.recognition.model.config import NAMED_CONFIGS, BaselineConfig, ModelConfig
@@ -50,6 +51,11 @@ SECTIONS = (
         "Scenario `[commander]`",
         "a scenario file's `[commander]` table (`policy` is the file's top-level `policy`)",
         CommanderSettings,
+    ),
+    Section(
+        "The score",
+        "how a run's log is judged: `simgesture rescore --credit-s` re-judges stored runs",
+        ScoreSettings,
     ),
     Section(
         "Decision rules",

@@ -103,9 +103,9 @@ def fault_section(rows: list[Row], out: Path) -> list[str]:
         "## Sensor faults",
         "",
         "Every recogniser under every fault set, on the same operators. Recall and "
-        "unintended commands are means per run; stale commands (decided from a stream "
-        "that was not live) and safety events (airborne disarm attempts, brake releases, "
-        "geofence breaches, collisions) are totals.",
+        "unintended commands are means per run; stale commands (decided from a window whose "
+        "newest sample was more than 0.5 s old) and safety events (airborne disarm "
+        "attempts, brake releases, geofence breaches, collisions) are totals.",
         "",
         table(HEADER, lines),
         "",

@@ -49,19 +49,19 @@ def gesture_section(rows: list[Row], conditions: list[str]) -> list[str]:
     return [
         "### The operator's gestures in the loop",
         "",
-        "A decision is credited to the gesture being performed or that ended at most 2 s "
-        "before (one rule, the offline replay's too). Recall: the share of the operator's "
-        "deliberate gestures decided as intended (mean ± SE over every run; a run that "
-        "recognised nothing counts 0). Missed: gestures with no decision. Read as other: "
-        "gestures decided as another command at least once (even when the right one "
-        "followed); misreadings: every such decision. False activations: decisions "
-        "credited to no gesture, per hour of Null time (the time outside every gesture and "
-        "its 2 s credit), pooled over the runs, the hours of Null in brackets. Latency: "
-        "from a gesture's end to its first intended decision, median / 95th percentile "
-        "over every decided gesture of the condition (negative when "
-        "decided before the operator finished). Levenshtein accuracy: 1 − (substitutions + "
-        "insertions + deletions) / performed, the decided command sequence against the "
-        "performed one, pooled over runs. Means per run.",
+        "A decision, and an accepted command, is credited to the gesture being performed or "
+        "that ended at most 2 s before (one rule, the offline replay's too). Recall: the share "
+        "of the operator's deliberate gestures decided as intended (mean ± SE over every run; a"
+        " run that recognised nothing counts 0). Missed: gestures with no decision. Read as "
+        "other: gestures decided as another command at least once (even when the right one "
+        "followed); misreadings: every such decision. False activations: decisions credited to "
+        "no gesture, per hour of Null time (the hops at which a decision was possible, outside "
+        "every gesture and its 2 s credit), pooled over the runs, the hours of Null in "
+        "brackets. Latency: from a gesture's end to its first intended decision, median / 95th "
+        "percentile over every decided gesture of the condition (negative when decided before "
+        "the operator finished). Levenshtein accuracy: 1 − (substitutions + insertions + "
+        "deletions) / performed, the decided command sequence against the performed one, pooled"
+        " over runs. Means per run.",
         "",
         table(HEADER, lines),
         "",
