@@ -419,7 +419,8 @@ class Episode:
 
     def _flush_steps(self) -> None:
         if self._steps.t0 is not None:
-            self.log.append(VEHICLE, self._steps.t0, **self._steps.fields(self.env.control_dt))
+            fields = self._steps.fields(self.env.control_dt)
+            self.log.append_plain(VEHICLE, self._steps.t0, fields)
             self._steps = StepBatch()
 
 

@@ -11,7 +11,7 @@ import numpy as np
 
 from simgesture.missions.scenario import Scenario
 from simgesture.recognition.decisions.online import ModelBackend
-from simgesture.runlog.log import EventLog
+from simgesture.runlog.log import EventLog, plain
 from simgesture.runlog.schema import PERFORMANCE, TRUTH
 from simgesture.streams.devices import device_set
 from simgesture.streams.live import SyntheticSource
@@ -35,7 +35,11 @@ VERDICT_DECIMALS = 5  # a verdict's scores, LLRs and weights as the log keeps th
 
 
 def _rounded(values, decimals: int) -> list | None:
-    return None if values is None else np.round(np.asarray(values, float), decimals).tolist()
+    """``values`` to ``decimals`` as plain lists (a NaN or infinity as None)."""
+    if values is None:
+        return None
+    rounded = np.round(np.asarray(values, float), decimals)
+    return rounded.tolist() if np.isfinite(rounded).all() else plain(rounded)
 
 
 def verdict_record(verdict) -> dict[str, Any] | None:
@@ -109,6 +113,7 @@ class StepBatch:
         self.breach.append(int(vehicle.geofence_breach))
 
     def fields(self, dt: float) -> dict[str, Any]:
+        """The batch's record fields, plain JSON values already (``EventLog.append_plain``)."""
         return {
             "t0": self.t0,
             "dt": dt,

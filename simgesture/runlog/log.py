@@ -42,6 +42,9 @@ def plain(value: Any) -> Any:
     if isinstance(value, dict):
         return {str(k): plain(v) for k, v in value.items()}
     if isinstance(value, list | tuple):
+        # the common case, a row of finite floats (an array's ``tolist``), in one pass
+        if all(type(v) is float for v in value) and math.isfinite(sum(value)):
+            return list(value)
         return [plain(v) for v in value]
     raise TypeError(f"a run log holds JSON values only, not {type(value).__name__}: {value!r}")
 
@@ -113,7 +116,18 @@ class EventLog:
     ) -> dict[str, Any]:
         """Append one record of ``kind`` at simulated time ``t`` (None: timeless) and return
         it; ``extras`` go to the sinks beside it, unlogged."""
-        record = {"kind": kind, **({} if t is None else {"t": plain(t)}), **plain(fields)}
+        return self.append_plain(kind, t, plain(fields), extras)
+
+    def append_plain(
+        self,
+        kind: str,
+        t: float | None,
+        fields: dict[str, Any],
+        extras: Mapping[str, Any] | None = None,
+    ) -> dict[str, Any]:
+        """``append`` for ``fields`` that are plain JSON values already (``plain`` would give
+        them back unchanged): the 100 Hz vehicle batches, checked in bulk by their maker."""
+        record = {"kind": kind, **({} if t is None else {"t": plain(t)}), **fields}
         self.records.append(record)
         for sink in self.sinks:
             sink.write(record, extras or {})
