@@ -1,21 +1,25 @@
-"""The loop says when it does not understand its operator, and what it suspects."""
+"""The scorer's diagnostic says when the loop did not understand its operator, and what it
+suspects."""
 
 import numpy as np
 
-from simgesture.missions.understanding import NOT_UNDERSTOOD_AFTER, UnderstandingMonitor
+from simgesture.missions.understanding import (
+    NOT_UNDERSTOOD_AFTER,
+    HopVerdict,
+    UnderstandingMonitor,
+)
 from simgesture.recognition.decisions.crediting import CREDIT_S
-from simgesture.recognition.decisions.rules import Decision, WindowVerdict
 from simgesture.streams.types import Segment
 from simgesture.vocabulary import GESTURES, Gesture
 
 STREAMS = ("watch_left.acc", "watch_right.acc")
 
 
-def verdict(t: float, favoured: Gesture) -> WindowVerdict:
+def verdict(favoured: Gesture) -> tuple[np.ndarray, np.ndarray]:
+    """A window's class probabilities favouring ``favoured``, and its per-stream LLRs."""
     probabilities = np.full(len(GESTURES) + 1, 0.01)
     probabilities[GESTURES.index(favoured)] = 0.8
-    llr = np.zeros((len(STREAMS), len(GESTURES)))
-    return WindowVerdict(t, np.zeros(len(GESTURES)), probabilities, llr, None, None)
+    return probabilities, np.zeros((len(STREAMS), len(GESTURES)))
 
 
 def fly(performed: list[Gesture], decide, favour, llr_of_own=(0.0, 0.0)):
@@ -26,11 +30,11 @@ def fly(performed: list[Gesture], decide, favour, llr_of_own=(0.0, 0.0)):
     for t in np.arange(0.0, 3.0 * len(performed) + CREDIT_S + 1.0, 0.25):
         index = int(t // 3.0)
         gesture = performed[index] if index < len(performed) and t % 3.0 <= 2.0 else None
-        v = verdict(t, favour(gesture) if gesture else Gesture.from_label("Up"))
+        probabilities, llr = verdict(favour(gesture) if gesture else Gesture.from_label("Up"))
         if gesture is not None:
-            v.llr[:, GESTURES.index(gesture)] = llr_of_own
+            llr[:, GESTURES.index(gesture)] = llr_of_own
         decided = decide(gesture) if gesture is not None and t % 3.0 == 1.0 else None
-        monitor.update(t, Decision(t, decided, "", v), labels[: index + 1])
+        monitor.update(t, HopVerdict(decided, probabilities, llr), labels[: index + 1])
     return monitor.suspicions
 
 
