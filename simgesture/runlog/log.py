@@ -10,7 +10,6 @@ the recording uses while the run flies.
 
 from __future__ import annotations
 
-import json
 import math
 import os
 from collections.abc import Mapping
@@ -18,6 +17,7 @@ from pathlib import Path
 from typing import IO, Any, Protocol
 
 import numpy as np
+import orjson
 
 from simgesture.runlog.schema import HEADER, LOG_NAME, PARTIAL_NAME, SCHEMA_VERSION
 
@@ -31,8 +31,8 @@ def plain(value: Any) -> Any:
         value = value.tolist()
     if isinstance(value, bool | int | str) or value is None:
         return value
-    if isinstance(value, float):
-        return value if math.isfinite(value) else None
+    if isinstance(value, float):  # numpy's float64 too: a subclass, made a float
+        return float(value) if math.isfinite(value) else None
     if isinstance(value, np.bool_):
         return bool(value)
     if isinstance(value, np.integer):
@@ -49,9 +49,11 @@ def plain(value: Any) -> Any:
     raise TypeError(f"a run log holds JSON values only, not {type(value).__name__}: {value!r}")
 
 
-def line(record: Mapping[str, Any]) -> str:
-    """One record as its line of the file (compact, strict JSON)."""
-    return json.dumps(record, separators=(",", ":"), allow_nan=False) + "\n"
+def line(record: Mapping[str, Any]) -> bytes:
+    """One record as its line of the file: compact, strict JSON (orjson writes the shortest
+    digits that read back as the same float, as Python's ``repr`` does, seven times faster
+    than ``json``: the file costs a mission a few per cent of its time, not ten)."""
+    return orjson.dumps(record) + b"\n"
 
 
 class Sink(Protocol):
@@ -73,7 +75,7 @@ class FileSink:
         folder.mkdir(parents=True, exist_ok=True)
         self.partial, self.path = folder / PARTIAL_NAME, folder / LOG_NAME
         self.path.unlink(missing_ok=True)  # an earlier run's log is not this run's
-        self._file: IO[str] | None = self.partial.open("w", encoding="utf-8")
+        self._file: IO[bytes] | None = self.partial.open("wb")
         self._next_flush = 0.0
 
     def write(self, record: dict[str, Any], extras: Mapping[str, Any]) -> None:

@@ -21,6 +21,7 @@ def test_plain_values_are_what_json_reads_back():
     made = plain(value)
     assert made == {"a": [0.0, 0.25, 0.5], "b": [2, True, None, [1e308, None]], "c": None}
     assert json.loads(json.dumps(made, allow_nan=False)) == made
+    assert type(plain(np.float64(1.5))) is float  # a float subclass, made a float
     with pytest.raises(TypeError, match="JSON values only"):
         plain({"x": object()})
 
