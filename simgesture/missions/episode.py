@@ -27,6 +27,7 @@ from simgesture.missions.enrolment import enrol_operator
 from simgesture.missions.episode_records import (
     LoggedBody,
     StepBatch,
+    file_digest,
     fusion_of,
     synthetic_source,
     verdict_record,
@@ -185,6 +186,7 @@ class Episode:
             "seed": self.seed,
             "recognizer": {
                 "choice": str(self.recognizer_choice),
+                "sha256": file_digest(self.recognizer_choice.file),  # its checkpoint's
                 "streams": list(streams),
                 "fusion": fusion_of(backend),
             },

@@ -5,6 +5,9 @@ and the control steps batched per simulated second."""
 from __future__ import annotations
 
 import dataclasses
+import functools
+import hashlib
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -55,6 +58,20 @@ def verdict_record(verdict) -> dict[str, Any] | None:
         "llr": _rounded(verdict.llr, VERDICT_DECIMALS),
         "attention": _rounded(verdict.attention, VERDICT_DECIMALS),
     }
+
+
+def file_digest(path: Path | None) -> str | None:
+    """sha256 of the recogniser's file (a checkpoint, a confusion matrix), None without one;
+    read once per process and file version."""
+    if path is None:
+        return None
+    stat = path.stat()
+    return _digest(path, stat.st_size, stat.st_mtime_ns)
+
+
+@functools.lru_cache(maxsize=16)
+def _digest(path: Path, size: int, mtime_ns: int) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
 def fusion_of(backend) -> str | None:

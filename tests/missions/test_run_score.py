@@ -3,6 +3,7 @@ terms where the intent is unknown or no decision was possible, a stale-window ch
 fail, and a stored run re-scored byte for byte."""
 
 import dataclasses
+import hashlib
 import json
 import math
 from pathlib import Path
@@ -222,6 +223,9 @@ def test_a_source_delivering_samples_a_second_late_makes_stale_commands_in_the_l
     episode.env.close()
     assert score.stale_commands > 0 and not score.success
     assert "stale window" in score.failure_reason
+    # the header names the checkpoint it flew by its digest
+    bundled = episode.recognizer_choice.file.read_bytes()
+    assert episode.log.header["recognizer"]["sha256"] == hashlib.sha256(bundled).hexdigest()
 
 
 def test_a_flown_mission_rescored_from_its_log_gives_the_same_score_json(tmp_path):
