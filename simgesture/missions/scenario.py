@@ -115,15 +115,16 @@ def load_scenario(path: str | Path) -> Scenario:
     return scenario_from_text(text, str(path))
 
 
-def scenario_from_text(text: str, path: str) -> Scenario:
+def scenario_from_text(text: str, path: str, require_files: bool = True) -> Scenario:
     """A scenario from the text of its file (``path`` names it, as ``load_scenario``'s
-    argument would): how a run log's scenario is read back."""
+    argument would): how a run log's scenario is read back. ``require_files=False`` does not
+    look for the recogniser's checkpoint (scoring a stored run needs none)."""
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
         raise ScenarioError(f"{path}: not valid TOML ({error})") from None
     try:
-        return dataclasses.replace(_scenario(data, path), text=text)
+        return dataclasses.replace(_scenario(data, path, require_files), text=text)
     except (ValueError, TypeError) as error:
         raise ScenarioError(f"{path}: {error}") from None
 
@@ -254,7 +255,7 @@ def _without_finish(table: Any, vehicle: Vehicle) -> Any:
     return {k: v for k, v in table.items() if k != "finish"}
 
 
-def _scenario(data: dict[str, Any], path: str) -> Scenario:
+def _scenario(data: dict[str, Any], path: str, require_files: bool = True) -> Scenario:
     _check(data, _TOP, "scenario")
     for key in ("name", "vehicle", "time_limit_s"):
         if key not in data:
@@ -281,7 +282,7 @@ def _scenario(data: dict[str, Any], path: str) -> Scenario:
         "recognizer",
         {
             "agreement": lambda v, w: _pair(v, w, int),
-            "kind": lambda v, w: checks.recognizer_choice(_typed(v, str, w)),
+            "kind": lambda v, w: checks.recognizer_choice(_typed(v, str, w), require_files),
         },
     )
     if recognizer.rule not in RULES:

@@ -53,10 +53,11 @@ def check_numbers(section: str, spec: Any) -> None:
             raise ValueError(f"{section}.{f.name}: must be {least}, got {value!r}")
 
 
-def recognizer_choice(kind: str) -> RecognizerChoice:
-    """``recognizer.kind``, parsed (its files checked); an error naming the key otherwise."""
+def recognizer_choice(kind: str, require_files: bool = True) -> RecognizerChoice:
+    """``recognizer.kind``, parsed (its files checked, unless not ``require_files``); an error
+    naming the key otherwise."""
     try:
-        return RecognizerChoice.parse(kind)
+        return RecognizerChoice.parse(kind, require_files)
     except (ValueError, OSError) as error:
         raise ValueError(f"recognizer.kind: {error}") from None
 

@@ -24,7 +24,8 @@ def scenario_of(log: RunLog) -> Scenario:
             f"{where}: its header keeps no scenario file (the run flew a scenario made in "
             "code): it cannot be re-scored"
         )
-    read = scenario_from_text(scenario["text"], scenario["path"] or scenario["name"])
+    # the checkpoint it names need not be there: the log holds what it decided
+    read = scenario_from_text(scenario["text"], scenario["path"] or scenario["name"], False)
     return dataclasses.replace(read, time_limit_s=log.header["options"]["time_limit_s"])
 
 

@@ -240,6 +240,21 @@ def test_a_flown_mission_rescored_from_its_log_gives_the_same_score_json(tmp_pat
     assert json.loads((tmp_path / "score.json").read_text())["credit_s"] == 4.0
 
 
+def test_a_stored_run_is_rescored_from_anywhere_without_its_checkpoint(tmp_path, monkeypatch):
+    """Scoring reads the log: the checkpoint the scenario names need not be found."""
+    scenario = dataclasses.replace(load_scenario(SHORT), time_limit_s=10.0)
+    run_scenario(scenario, RunOptions(recognizer="oracle", out=tmp_path / "run", record=False))
+    flown = (tmp_path / "run" / "score.json").read_bytes()
+    log = tmp_path / "run" / "events.jsonl"
+    header, rest = log.read_text().split("\n", 1)
+    fields = json.loads(header)
+    fields["scenario"]["text"] += '\n[recognizer]\nkind = "model:gone/checkpoint.pt"\n'
+    log.write_text(json.dumps(fields) + "\n" + rest)
+    monkeypatch.chdir(tmp_path)
+    assert main(["rescore", "run"]) == 0
+    assert (tmp_path / "run" / "score.json").read_bytes() == flown
+
+
 def test_a_folder_without_a_log_or_with_a_later_schema_is_refused_in_one_line(tmp_path, capsys):
     assert main(["rescore", str(tmp_path)]) == 2
     error = capsys.readouterr().err.strip()
