@@ -128,6 +128,7 @@ def _run(args: argparse.Namespace) -> int:
         )
     photos = score.photos_taken
     written = [
+        "events.jsonl",
         "score.json",
         *(["recording.rrd"] if args.record else []),
         *([f"{photos} photos in photos/"] if photos else []),
