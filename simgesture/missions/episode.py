@@ -171,7 +171,7 @@ class Episode:
         self._goal: object = ()  # as logged: nothing yet
         self._steps = StepBatch()
         self._first_hop = True
-        self._last_hop = 0.0  # the commander's watchdog is fed the last hop's time
+        self._last_verdict = 0.0  # when a window was last classified: the watchdog's feed
 
     def _header(self, worn: tuple[str, ...], streams: tuple[str, ...], backend) -> dict:
         s, code = self.scenario, code_version()
@@ -279,7 +279,7 @@ class Episode:
                 self.timings["operator"] += time.perf_counter() - clock
             clock = time.perf_counter()
             events, requests = self.commander.tick(
-                t, self.vehicle_state(), self._last_hop, self.recognizer.sensing_lost
+                t, self.vehicle_state(), self._last_verdict, self.recognizer.sensing_lost
             )
             self._commands(events, requests, t)
             action = self.commander.setpoint(self.vehicle_state(), dt)
@@ -318,7 +318,8 @@ class Episode:
         decision = self.recognizer.update(t, chunks)
         self.timings["recognition"] += time.perf_counter() - clock
         self.decisions.append(decision)
-        self._last_hop = t
+        if decision.verdict is not None:
+            self._last_verdict = t
         clock = time.perf_counter()
         if self.live:  # a person's samples cannot be synthesised again: the log keeps them
             self.log.append(

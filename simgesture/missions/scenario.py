@@ -335,6 +335,7 @@ def _scenario(data: dict[str, Any], path: str, require_files: bool = True) -> Sc
     )
     commander = dataclasses.replace(commander, policy=policy_value)
     checks.check_commander(commander)
+    checks.check_watchdog(commander, recognizer)
     heard = commander.vocabulary
     unheard = [g for g in mission.emergency if heard and g not in heard]
     if unheard:

@@ -86,6 +86,15 @@ def check_commander(settings: Any) -> None:
         raise ValueError(f"commander.speed_floor: must be at most 1, got {settings.speed_floor}")
 
 
+def check_watchdog(commander: Any, recognizer: Any) -> None:
+    """The watchdog must outlast a hop, or it would hold the vehicle between every two."""
+    if not commander.watchdog_s > recognizer.hop_s:
+        raise ValueError(
+            f"commander.watchdog_s: must be longer than recognizer.hop_s ({recognizer.hop_s:g} "
+            f"s), got {commander.watchdog_s:g}: verdicts arrive once a hop"
+        )
+
+
 def check_operator(operator: Any) -> None:
     """The operator's times and seed; a script's steps in time order (a step out of order
     would hold up every later one)."""

@@ -5,7 +5,7 @@ requests (arm, take off, land, disarm, brake, photo...) for the episode loop to 
 ``setpoint`` turns the current motion into a rate-limited, geofence-clamped velocity action
 (the speed toward each fence face is kept low enough for braking to stop inside it).
 Safety rules: never disarm in the air (land first, disarm on touchdown); a brake latch holds
-against every motion command until Release Brake; a watchdog holds the vehicle when decisions
+against every motion command until Release Brake; a watchdog holds the vehicle when verdicts
 stop arriving; when sensing is lost (too little is live to decide from) it stops acting on
 gestures and holds, the quadrotor landing after ``land_after_s`` without sensing, and resumes
 when sensing returns; gestures that mean nothing to the vehicle are rejected.
@@ -96,7 +96,7 @@ class CommanderSettings:
     accel_limit: float = 1.0  # m/s^2, set-point rate limit
     yaw_accel_limit: float = 1.5  # rad/s^2
     hazard_seconds: float = 2.0  # how long the move away from a hazard lasts
-    watchdog_s: float = 1.0  # hold when no decision for this long
+    watchdog_s: float = 1.0  # hold when no verdict has arrived for this long
     land_after_s: float = 10.0  # the quadrotor lands after this long without sensing
     geofence_margin: float = 0.5  # m: the vehicle stops at least this far inside the fence
     fence_brake_accel: float = 0.5  # m/s^2: braking planned at the fence, below accel_limit
@@ -277,15 +277,18 @@ class Commander:
     # -- time -------------------------------------------------------------------------------
 
     def tick(
-        self, t: float, vehicle: VehicleState, last_decision: float, sensing_lost: str | None
+        self, t: float, vehicle: VehicleState, last_verdict: float, sensing_lost: str | None
     ) -> tuple[list[Event], list[Request]]:
         """Watchdog, sensing, motion expiry and disarm-on-touchdown; call every control step.
-        ``sensing_lost``: why the recogniser cannot decide, once it could; None while it can."""
+        ``last_verdict``: when the recogniser last gave a verdict (a window classified), so a
+        recogniser that stalls, or a source that stops delivering, holds the vehicle after
+        ``watchdog_s``; ``sensing_lost``: why the recogniser cannot decide, once it could;
+        None while it can."""
         events, requests = self._sensing(t, vehicle, sensing_lost)
         s = self.settings
         stalled = None
-        if t - last_decision > s.watchdog_s:
-            stalled = f"no decision for {t - last_decision:.1f} s"
+        if t - last_verdict > s.watchdog_s:
+            stalled = f"no verdict for {t - last_verdict:.1f} s"
         if stalled and self.holding_reason is None and self.motion is not None:
             events.append(Event(t, "safety", "", "hold", f"watchdog: {stalled}"))
         if stalled:

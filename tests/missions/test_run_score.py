@@ -295,3 +295,28 @@ def test_the_score_json_of_a_run_names_its_code_and_the_measured_terms(tmp_path)
     saved = json.loads((tmp_path / "score.json").read_text())
     assert saved["commit"] and saved["not_measured"] == [] and saved["intent_known"]
     assert math.isclose(saved["credit_s"], 2.0)
+
+
+def test_a_recogniser_that_stalls_mid_flight_trips_the_watchdog(tmp_path):
+    """Latched, a motion lasts until Stop: when no verdict comes for watchdog_s, only the
+    watchdog can hold the vehicle (the streams stay live)."""
+    path = tmp_path / "latched.toml"
+    path.write_text(SHORT.read_text().replace('policy = "momentary"', 'policy = "latched"'))
+    scenario = dataclasses.replace(load_scenario(path), time_limit_s=40.0)
+    episode = Episode(scenario, RunOptions(recognizer="oracle", seed=0, record=False))
+    backend, stall = episode.recognizer.backend, {}
+    answer = backend.verdict
+
+    def stalled(t, streams=None):
+        if not stall and t > 8.0 and episode.commander.motion is not None:
+            stall["at"] = t  # from here the recogniser gives nothing
+        return None if stall else answer(t, streams)
+
+    backend.verdict = stalled
+    episode.run()
+    episode.env.close()
+    holds = [e for e in episode.events if e.kind == "safety" and "watchdog" in e.reason]
+    assert stall and holds, "the watchdog never fired"
+    assert holds[0].time - stall["at"] == pytest.approx(1.0, abs=0.26)
+    assert "no verdict" in holds[0].reason
+    assert not [e for e in episode.events if e.kind == "accepted" and e.time > stall["at"]]

@@ -104,12 +104,12 @@ def test_up_and_down_are_rejected_and_logged_on_the_rover():
         assert "not applicable to the rover" in events[0].reason
 
 
-def test_watchdog_holds_the_vehicle_when_decisions_stop():
+def test_watchdog_holds_the_vehicle_when_verdicts_stop():
     c = Commander("quadrotor", CommanderSettings(policy=Policy.LATCHED))
     c.on_gesture(0.0, Gesture.STRAIGHT, FLYING)
     assert settle(c, FLYING)[0] > 0.7
-    events, _ = c.tick(5.0, FLYING, last_decision=3.0, sensing_lost=None)
-    assert c.motion is None and events[0].kind == "safety" and "no decision" in events[0].reason
+    events, _ = c.tick(5.0, FLYING, last_verdict=3.0, sensing_lost=None)
+    assert c.motion is None and events[0].kind == "safety" and "no verdict" in events[0].reason
     assert settle(c, FLYING)[0] == 0.0
 
 
