@@ -68,6 +68,7 @@ VALUES = [
     ("operator.participant_seed", -1, "must be at least 0"),
     ("commander.climb_speed", 0, "must be positive"),
     ("commander.watchdog_s", -1, "must be positive"),
+    ("commander.watchdog_s", 0.25, r"must be longer than recognizer.hop_s \(0.25 s\), got 0.25"),
     ("commander.speed_floor", 2.0, "must be at most 1"),
     ("operator.devices", "ring", "expected one of marshalling, phone-right, phone-left"),
     ("seed", -1, "must be at least 0, got -1"),
