@@ -4,8 +4,10 @@ recogniser adapts to them from it (``recognition.enrolment``).
 The protocol: 2 s of rest, then every gesture of the mission's vocabulary ``TRIALS`` times, in
 a shuffled order each round, with ``GAP_S`` of rest before each, and 1 s of rest at the end. For
 the quadrotor's 20 gestures that took 178 to 231 s of the person's time for five operators
-(their tempo sets it); the rover's vocabulary is smaller. The synthetic operator performs it in
-the mission's session (the devices as they are worn for the mission), in motions of its own.
+(their tempo sets it); the rover's vocabulary is smaller, and a mission that keeps to a few
+gestures (``commander.vocabulary``) prompts those only. The synthetic operator performs it in
+the mission's session, wearing the mission's devices as drawn for it (``SyntheticSource.twin``),
+in motions of its own.
 """
 
 from __future__ import annotations
@@ -48,13 +50,29 @@ def prompted_session(source: SyntheticSource, gestures: list[Gesture], seed: int
     return Session("operator", "enrolment", streams, source.labels)
 
 
+def enrolment_gestures(
+    recognizer: Recognizer, vehicle: Vehicle, vocabulary: tuple[str, ...] = ()
+) -> list[Gesture]:
+    """What the protocol prompts: the gestures the mission's commander obeys (its vocabulary,
+    or the vehicle's whole table) that the recogniser knows."""
+    return [
+        g
+        for g in COMMAND_TABLE[vehicle]
+        if g.label in recognizer.classes and (not vocabulary or g.label in vocabulary)
+    ]
+
+
 def enrol_operator(
-    recognizer: Recognizer, source: SyntheticSource, vehicle: Vehicle, seed: int
+    recognizer: Recognizer,
+    source: SyntheticSource,
+    vehicle: Vehicle,
+    seed: int,
+    vocabulary: tuple[str, ...] = (),
 ) -> tuple[Enrolment, Session]:
-    """Run the protocol of ``vehicle``'s vocabulary with ``source`` and adapt ``recognizer``."""
-    gestures = [g for g in COMMAND_TABLE[vehicle] if g.label in recognizer.classes]
-    session = prompted_session(source, gestures, seed)
-    manifest = standard_manifest()
+    """Run the protocol of the mission's ``vocabulary`` (() for ``vehicle``'s whole table)
+    with ``source``, wearing its devices, and adapt ``recognizer``."""
+    session = prompted_session(source, enrolment_gestures(recognizer, vehicle, vocabulary), seed)
+    manifest = standard_manifest(devices=source.devices)
     windows = session_windows(session, manifest, recognizer.stream_ids, recognizer.window)
     labelled = enrolment_labels(recognizer, windows, list(manifest.classes))
     table = session_segments([session], recognizer.classes)

@@ -14,7 +14,6 @@ import dataclasses
 import hashlib
 import time
 from collections.abc import Callable
-from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -68,9 +67,8 @@ from simgesture.runlog.schema import (
     VEHICLE,
     VIEW,
 )
-from simgesture.streams.live import SyntheticSource
 from simgesture.teleop.commander import Commander, Event, Request, VehicleState
-from simgesture.vocabulary import Vehicle
+from simgesture.vocabulary import NULL_LABEL, Vehicle
 
 if TYPE_CHECKING:
     from simgesture.live.source import PhoneSource
@@ -155,7 +153,13 @@ class Episode:
             )
             self.log.add_sink(self.recording)
         if self.enrolment is not None:
-            self.log.append(ENROLMENT, None, s=self.enrolment_s, adapted=self.enrolment.accepted)
+            self.log.append(
+                ENROLMENT,
+                None,
+                s=self.enrolment_s,
+                adapted=self.enrolment.accepted,
+                prompted=self.enrolment_prompted,
+            )
         operator = ScriptedOperator if scenario.operator.kind == "scripted" else ReactiveOperator
         # each seed: another person; a live person chooses for themselves
         self.performer = (
@@ -214,20 +218,25 @@ class Episode:
 
     def _enrolled(self, backend):
         """The model backend adapted to this operator by the enrolment protocol, performed
-        in this session by a source of its own, so that the mission's streams are the same
-        with enrolment as without."""
+        in this session with the devices as worn for the mission, by a source of its own (a
+        twin), so that the mission's streams are the same with enrolment as without."""
         recognizer = getattr(backend, "recognizer", None)
         if not isinstance(recognizer, Recognizer):
             raise ValueError(
                 f"enrolment adapts a model checkpoint (model[:CKPT], a .pt file); "
                 f"{self.recognizer_choice} has nothing to adapt"
             )
-        style, conditions = self.source.participant, self.source.conditions
-        source = SyntheticSource(style, replace(conditions, seed=(*conditions.seed, 101)))
+        # the mission's person and devices as drawn for it, in draws of its own
+        source = self.source.twin((*self.source.conditions.seed, 101))
         self.enrolment, session = enrol_operator(
-            recognizer, source, self.scenario.vehicle, self.seed
+            recognizer,
+            source,
+            self.scenario.vehicle,
+            self.seed,
+            self.scenario.commander.vocabulary,
         )
         self.enrolment_s = session.labels[-1].end if session.labels else 0.0
+        self.enrolment_prompted = sorted({s.label for s in session.labels} - {NULL_LABEL})
         return ModelBackend(self.enrolment.recognizer)
 
     # -- readouts ---------------------------------------------------------------------------

@@ -112,7 +112,13 @@ class ReactiveOperator:
         self.settings = scenario.commander
         self.gesture_s = gesture_s
         self._emergency = [Gesture.from_label(g) for g in scenario.mission.emergency]
-        self._table = COMMAND_TABLE[scenario.vehicle]
+        vocabulary = scenario.commander.vocabulary
+        # what the commander obeys: a person keeps to the gestures they were told
+        self._table = {
+            g: c
+            for g, c in COMMAND_TABLE[scenario.vehicle].items()
+            if not vocabulary or g.label in vocabulary
+        }
         self.persistence = persistence_for(
             scenario.vehicle, scenario.seed if seed is None else seed
         )
@@ -134,7 +140,10 @@ class ReactiveOperator:
         self.watch(view)
         self._settle_emergency(view)
         planned = self.plan(view)
-        return self.persistence.ask(self.correction(view, planned) or planned, view)
+        wanted = self.correction(view, planned) or planned
+        if wanted is not None and wanted not in self._table:
+            wanted = None  # outside the mission's vocabulary: never asked for
+        return self.persistence.ask(wanted, view)
 
     def correction(self, view: MissionView, planned: Gesture | None) -> Gesture | None:
         """What to do about what the vehicle does unasked, if anything.

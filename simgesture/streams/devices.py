@@ -222,6 +222,10 @@ class _WornImu:
         """acc (N, 3) g, gyro (N, 3) rad/s, quat (N, 4), rounded to the written precision."""
         return written_precision(self._imu.read(readings, times))
 
+    def draw_noise_from(self, rng: np.random.Generator) -> None:
+        """Its noise from ``rng`` from now on; its biases and heading stay as drawn."""
+        self._imu.rng = rng
+
 
 class Watch(_WornImu):
     """A smartwatch strapped on with rotation ``strap`` (rad) about the forearm (its x axis)."""
@@ -272,6 +276,10 @@ class Glove:
         self.offset = np.array(baseline, dtype=float)  # baseline plus drift so far
         self.last_time: float | None = None
         self._imu = _Imu(np.array([1.0, 0.0, 0.0, 0.0]), noise, rng)
+
+    def draw_noise_from(self, rng: np.random.Generator) -> None:
+        """Its noise and drift from ``rng`` from now on; its fit stays as drawn."""
+        self.rng = self._imu.rng = rng
 
     def modalities(
         self, fingers: np.ndarray, wrist_flex: np.ndarray, readings: ImuReadings, times: np.ndarray

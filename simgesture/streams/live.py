@@ -88,6 +88,16 @@ class SyntheticSource:
     def labels(self) -> tuple[Segment, ...]:
         return tuple(self._labels)
 
+    def twin(self, seed: tuple[int, ...] | int) -> SyntheticSource:
+        """This person in this session, the devices as drawn for it (the IMUs' biases and
+        heading, the strap and grip, the gloves' fit), from the start, performing and
+        sensing with draws of its own from ``seed``: the enrolment before a mission, as worn
+        for it, in motions the mission will not repeat."""
+        twin = SyntheticSource(self.participant, self.conditions, devices=self.devices)
+        twin.rng = np.random.default_rng(seed)
+        twin._wearer.draw_noise_from(twin.rng)
+        return twin
+
     @property
     def busy_until(self) -> float:
         """When the operator is free to start another gesture."""

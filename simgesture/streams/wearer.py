@@ -50,6 +50,11 @@ class Wearer:
                     participant.glove_gain[device.side], conditions.glove_baseline[device.side], rng
                 )
 
+    def draw_noise_from(self, rng: np.random.Generator) -> None:
+        """Every device's noise from ``rng`` from now on, each as mounted and fitted still."""
+        for device in (*self._imus.values(), *self._gloves.values()):
+            device.draw_noise_from(rng)
+
     def sample(self, device: str, timeline: Timeline, times: np.ndarray) -> dict[str, np.ndarray]:
         """``device``'s values at reference ``times``: a watch's or phone's acc, gyro, quat; a
         glove's capa and its own imu (acc then gyro)."""

@@ -137,3 +137,19 @@ def test_the_enrol_command_scores_each_person_with_and_without(tmp_path, capsys)
     assert main(["enrol", bundled, str(data), "--trials", "1", "--out", str(tmp_path / "e1")]) == 2
     err = capsys.readouterr().err.strip()
     assert err == "simgesture enrol: error: --trials: at least 2 (the guard cross-fits), got 1"
+
+
+def test_the_guard_scores_no_window_sharing_a_sample_with_those_it_fitted(bundled):
+    from simgesture.recognition.training.enrolment import sharing_no_sample, trial_halves
+
+    session = protocol(OPERATOR, 1)
+    windows = session_windows(session, MANIFEST, bundled.stream_ids, bundled.window)
+    table = session_segments([session], list(MANIFEST.classes))
+    halves = trial_halves(windows, table)
+    starts, length = windows.starts, windows.length_s
+    overlapping = np.abs(starts[:, None] - starts[None, :]) < length
+    for held in (0, 1):
+        scored, fitted = halves == held, halves != held
+        assert (overlapping & scored[:, None] & fitted[None, :]).any()  # neighbours do share
+        kept = sharing_no_sample(windows, scored, fitted)
+        assert kept.any() and not (overlapping & kept[:, None] & fitted[None, :]).any()

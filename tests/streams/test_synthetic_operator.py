@@ -140,3 +140,30 @@ def test_left_handed_performers_mirror_one_armed_gestures():
     _, _, (q_right, *_) = perform(Gesture.BRAKE)
     _, _, (q_left, *_) = perform(Gesture.BRAKE, style=left)
     assert np.allclose(q_right[:, ARM["right"]], q_left[:, ARM["left"]])
+
+
+def test_a_twin_wears_the_devices_as_drawn_and_draws_its_own_noise():
+    """The enrolment before a mission: the same person, the watch strapped and biased as for
+    the mission, in motions and noise of its own."""
+    from simgesture.streams.devices import device_set
+    from simgesture.streams.live import SyntheticSource
+    from simgesture.streams.participants import make_participant, make_session
+
+    devices = device_set("marshalling")
+    style = make_participant(5, 1000)
+
+    def source(seed):
+        conditions = make_session(style, 0, 0, seed, tuple(d.name for d in devices))
+        return SyntheticSource(style, conditions, devices=devices)
+
+    mission = source(5)
+    twin, stranger = mission.twin((5, 101)), source(6)
+
+    def at_rest(s):
+        (quat,) = [c.values for c in s.read(2.0) if c.stream_id == "watch_right.quat"]
+        return quat
+
+    mine, theirs, other = at_rest(mission), at_rest(twin), at_rest(stranger)
+    assert not np.array_equal(mine, theirs)  # noise of its own
+    assert np.abs(mine.mean(axis=0) - theirs.mean(axis=0)).max() < 0.02  # the same heading
+    assert np.abs(mine.mean(axis=0) - other.mean(axis=0)).max() > 0.05  # another session's

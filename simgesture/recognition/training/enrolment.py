@@ -96,17 +96,34 @@ def enrolment_labels(recognizer: Recognizer, windows: Windows, classes: list[str
 
 def trial_halves(windows: Windows, table: SegmentTable) -> np.ndarray:
     """Per window, 0 or 1: which half of the trials it belongs to for cross-fitting. Each
-    class's trials alternate between the halves in time order; Null windows alternate in
-    blocks of three (neighbouring windows overlap, so single windows would leak)."""
+    class's trials alternate between the halves in time order; a Null window goes with the
+    trial nearest to it in time (the rest before and after a trial is that trial's)."""
     segment = window_segments(windows, table)
     rank = np.zeros(len(table), int)
     for label in np.unique(table.labels):
         mine = np.flatnonzero(table.labels == label)
         rank[mine] = np.arange(len(mine))
-    halves = np.where(segment == NO_SEGMENT, 0, rank[np.maximum(segment, 0)] % 2)
-    nulls = np.flatnonzero(segment == NO_SEGMENT)
-    halves[nulls] = (np.arange(len(nulls)) // 3) % 2
+    half_of = rank % 2
+    halves = np.where(segment == NO_SEGMENT, 0, half_of[np.maximum(segment, 0)])
+    keys, centres = windows.keys, windows.starts + windows.length_s / 2
+    for i in np.flatnonzero(segment == NO_SEGMENT):
+        theirs = np.flatnonzero(table.keys == keys[i])
+        if len(theirs):
+            middle = (table.starts[theirs] + table.ends[theirs]) / 2
+            halves[i] = half_of[theirs[np.argmin(np.abs(middle - centres[i]))]]
     return halves
+
+
+def sharing_no_sample(windows: Windows, scored: np.ndarray, fitted: np.ndarray) -> np.ndarray:
+    """Those of the ``scored`` windows (a mask) that share no sample with any ``fitted``
+    window: held out for real (windows overlap their neighbours, so the halves alone would
+    score the adapted head partly on samples it was fitted on)."""
+    keep = np.array(scored, bool)
+    keys, starts = windows.keys, windows.starts
+    for i in np.flatnonzero(keep):
+        near = fitted & (keys == keys[i]) & (np.abs(starts - starts[i]) < windows.length_s)
+        keep[i] = not near.any()
+    return keep
 
 
 def _head_names(model: torch.nn.Module, parts: str) -> list[str]:
@@ -184,14 +201,18 @@ def enrol(
         )
     features, present = _features(recognizer, windows)
     labels = torch.from_numpy(np.asarray(windows.labels, np.int64))
-    halves = torch.from_numpy(trial_halves(windows, table))
+    halves = trial_halves(windows, table)
+    held_out = [sharing_no_sample(windows, halves == held, halves != held) for held in (0, 1)]
+    total = sum(int(mask.sum()) for mask in held_out)
     before, after = np.zeros(2), np.zeros(2)  # (loss, accuracy) on the held-out halves
-    for held in (0, 1):
-        fit_on, score_on = halves != held, halves == held
+    for held, scored_mask in zip((0, 1), held_out, strict=True):
+        if not scored_mask.any():
+            continue
+        fit_on, score_on = torch.from_numpy(halves != held), torch.from_numpy(scored_mask)
         head = fit_head(
             recognizer.model, features[fit_on], present[fit_on], labels[fit_on], settings
         )
-        share = float(score_on.float().mean())
+        share = int(scored_mask.sum()) / total
         scored = (features[score_on], present[score_on], labels[score_on])
         before += share * np.array(_loss_and_accuracy(recognizer.model, *scored))
         after += share * np.array(_loss_and_accuracy(head, *scored))
