@@ -113,11 +113,14 @@ def gesture_outcomes(
     within: float = CREDIT_S,
     hop_s: float = DecisionSettings.hop_s,
     decidable: np.ndarray | None = None,
+    repeats: Sequence[bool] | None = None,
 ) -> GestureOutcomes:
     """Score the recogniser's ``decisions`` ((time, gesture label), in time order) against the
     operator's ``labels`` over a run that ended at ``end_time``, decided every ``hop_s``.
     ``decidable``: the hop times at which a decision was possible (a window classified); only
-    they count as Null time (None: every hop of the grid).
+    they count as Null time (None: every hop of the grid). ``repeats``: per decision, whether
+    it repeats the gesture instance going on (``decisions.instances``): the same command held,
+    so it recognises a gesture but is no new misreading, false activation or command.
 
     A gesture counts as performed once it has ended by ``end_time`` (the one cut off by a
     time-out had no fair chance) or once a decision was credited to it."""
@@ -156,15 +159,19 @@ def gesture_outcomes(
             intended += 1
         else:
             missed += 1
-    sequence = decided_commands([label for _, label in decisions], credited.instance.tolist())
+    fresh = np.ones(len(decisions), bool) if repeats is None else ~np.asarray(repeats, bool)
+    sequence = decided_commands(
+        [label for (_, label), new in zip(decisions, fresh, strict=True) if new],
+        credited.instance[fresh].tolist(),
+    )
     return GestureOutcomes(
         performed=len(performed),
         accepted_intended=intended,
         accepted_other=other,
         corrected=corrected,
         missed=missed,
-        misreadings=int(credited.misreading.sum()),
-        false_activations=int(credited.false_activation.sum()),
+        misreadings=int((credited.misreading & fresh).sum()),
+        false_activations=int((credited.false_activation & fresh).sum()),
         null_minutes=null_minutes(
             hop_grid(end_time, hop_s) if decidable is None else np.asarray(decidable, float),
             onsets,

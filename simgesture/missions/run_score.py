@@ -173,9 +173,18 @@ def score_run(
         if r["event"] == "accepted" and r["gesture"]
     ]
     commands = command_outcomes(accepted, gestures, settings.credit_s)
+    decisions = [h["decision"] for h in hops if h["decision"]["gesture"]]
     decided = [(h["t"], h["decision"]["gesture"]) for h in hops if h["decision"]["gesture"]]
     decidable = np.array([h["t"] for h in hops if h["verdict"] is not None], dtype=float)
-    outcomes = gesture_outcomes(labels, decided, t, settings.credit_s, hop_s, decidable)
+    outcomes = gesture_outcomes(
+        labels,
+        decided,
+        t,
+        settings.credit_s,
+        hop_s,
+        decidable,
+        [d["repeat"] for d in decisions],
+    )
     goals_done = [r["goal"] for r in log.of(GOAL_DONE)]
     photos = log.of(PHOTO)
     route = [*_route(scenario)]

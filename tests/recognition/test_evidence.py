@@ -79,23 +79,15 @@ def test_the_evidence_resets_after_each_decision():
     assert decided == [(2, A), (5, A), (8, A)]  # 3 windows of 2 each time, from zero
 
 
-def test_refractory_period_and_repeats():
+def test_refractory_period():
     rule = EvidenceRule(evidence(3.0, refractory_s=0.5))
     rows = [leading(A, 4.0)] * 9 + [leading(B, 4.0)] * 2 + [leading(A, 4.0)] * 3
     decisions = [
         rule.decide(WindowVerdict(h * HOP, s, np.full(N, 1 / N)), h * HOP)
         for h, s in enumerate(rows)
     ]
-    accepted = [(d.time, int(d.gesture), d.repeat) for d in decisions if d.gesture]
-    assert accepted == [
-        (0.0, A, False),
-        (0.5, A, True),
-        (1.0, A, True),
-        (1.5, A, True),
-        (2.0, A, True),
-        (2.5, B, False),
-        (3.0, A, False),
-    ]
+    accepted = [(d.time, int(d.gesture)) for d in decisions if d.gesture]
+    assert accepted == [(0.0, A), (0.5, A), (1.0, A), (1.5, A), (2.0, A), (2.5, B), (3.0, A)]
     assert decisions[1].reason == "refractory"
 
 

@@ -29,11 +29,12 @@ def test_k_of_n_agreement_before_a_decision_and_null_rejection():
     assert weak.gesture is None and "rejected as Null" in weak.reason
 
 
-def test_refractory_period_and_repeats():
+def test_refractory_period():
     rule = AgreementRule(DecisionSettings(agreement=(1, 1), refractory_s=1.0))
     decisions = run(rule, [3] * 9 + [None] * 4 + [3])
-    accepted = [(d.time, d.repeat) for d in decisions if d.gesture is not None]
-    assert accepted == [(0.0, False), (1.0, True), (2.0, True), (3.25, False)]
+    accepted = [d.time for d in decisions if d.gesture is not None]
+    assert accepted == [0.0, 1.0, 2.0, 3.25]  # whether one repeats is decisions.instances'
+    assert decisions[1].reason == "refractory"
 
 
 def test_small_margin_is_rejected_even_with_high_probability():

@@ -125,42 +125,33 @@ class EvidenceRule:
         self._at_reset = np.zeros(size)  # F at the last reset
         self._since_reset = 0  # hops
         self._last_accept = -np.inf
-        self._last_gesture: int | None = None  # cleared when a window tops anything else
 
     def decide(self, verdict: WindowVerdict | None, t: float) -> Decision:
         if verdict is None:
-            self._last_gesture = None
             return Decision(t, None, "no window yet", None)
-        accepted, reason, repeat = self.admit(verdict.scores, t, verdict.null)
-        return Decision(
-            t, None if accepted is None else GESTURES[accepted], reason, verdict, repeat
-        )
+        accepted, reason = self.admit(verdict.scores, t, verdict.null)
+        return Decision(t, None if accepted is None else GESTURES[accepted], reason, verdict)
 
     def admit(
         self, scores: np.ndarray, t: float, null: float | None = None
-    ) -> tuple[int | None, str, bool]:
+    ) -> tuple[int | None, str]:
         """One window's fused scores (and its Null score, from a recogniser with a Null
-        class) at time ``t`` → (the accepted class or None, the reason, whether it repeats
-        the last accepted class)."""
+        class) at time ``t`` → (the accepted class or None, the reason)."""
         s = self.settings
         extended = with_null(scores, s.null_margins, null)
         if len(extended) != len(self._total):  # a recogniser of another vocabulary
             self._total, self._at_reset = np.zeros(len(extended)), np.zeros(len(extended))
-        if int(np.argmax(scores)) != self._last_gesture:
-            self._last_gesture = None
         self._total = s.leak * self._total + increments(extended, s.evidence_cap)
         self._since_reset += 1
         evidence = self._total - s.leak ** float(self._since_reset) * self._at_reset
         tops, lead_values = leads(evidence)
         top, lead = int(tops[0]), float(lead_values[0])
         if top == len(scores):
-            return None, "evidence for Null", False
+            return None, "evidence for Null"
         needed = float(s.margins(len(scores))[top])
         if lead < needed:
-            return None, f"accumulating evidence ({lead:.1f} of {needed:.1f})", False
+            return None, f"accumulating evidence ({lead:.1f} of {needed:.1f})"
         if t - self._last_accept < s.refractory_s:
-            return None, "refractory", False
+            return None, "refractory"
         self._at_reset, self._since_reset, self._last_accept = self._total.copy(), 0, t
-        repeat = top == self._last_gesture
-        self._last_gesture = top
-        return top, "accepted", repeat
+        return top, "accepted"

@@ -15,12 +15,14 @@ from __future__ import annotations
 
 import csv
 from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from simgesture.recognition.decisions.evidence import EvidenceRule
+from simgesture.recognition.decisions.instances import Instances, shown_class
 from simgesture.recognition.decisions.liveness import (
     STALE_AFTER_S,
     Liveness,
@@ -300,7 +302,9 @@ class OnlineRecognizer:
     a stream gone stale, and decides from the live streams with a full window, when the
     backend says they are enough (``sensing``). While they are not, nothing is decided, and
     the rule starts afresh when sensing returns: evidence from before a loss is not carried
-    over it. ``changes`` are the streams' changes of state at the last hop."""
+    over it. ``changes`` are the streams' changes of state at the last hop. Whether a
+    decision repeats the gesture instance going on, and the re-confirmation of an instance
+    still shown, are ``decisions.instances``'."""
 
     def __init__(
         self,
@@ -315,6 +319,7 @@ class OnlineRecognizer:
         streams = getattr(backend, "stream_ids", stream_ids)
         self.liveness = StreamLiveness(streams, max(backend.window_s, 2 * STALE_AFTER_S))
         self.sensing = Sensing(False, (), "no stream has delivered yet")
+        self.instances = Instances()
         self.ever_usable = False
         self.changes: list[StreamChange] = []
 
@@ -336,8 +341,20 @@ class OnlineRecognizer:
         )
         if self.sensing.usable and not usable:
             self.rule = decision_rule(self.settings)
+            self.instances.end()
         self.sensing = Sensing(usable, used, reason)
         self.ever_usable |= usable
         if not usable:
             return Decision(t, None, f"no decision: {reason}", None)
-        return self.rule.decide(self.backend.verdict(t, used), t)
+        verdict = self.backend.verdict(t, used)
+        decision = self.rule.decide(verdict, t)
+        self.instances.observe(
+            t, None if verdict is None else shown_class(verdict.scores, verdict.null)
+        )
+        if decision.gesture is not None:
+            repeat = self.instances.accept(t, int(decision.gesture))
+            return replace(decision, repeat=repeat)
+        held = self.instances.sustain(t)
+        if held is None:
+            return decision
+        return Decision(t, GESTURES[held], "sustained: still shown", verdict, repeat=True)

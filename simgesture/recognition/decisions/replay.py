@@ -101,7 +101,7 @@ def replay(hops: HopScores, settings: DecisionSettings) -> tuple[np.ndarray, np.
     rule = AgreementRule(settings)
     times, classes = [], []
     for t, code in zip(hops.times.tolist(), codes.tolist(), strict=True):
-        accepted, _, _ = rule.admit(code, t)
+        accepted, _ = rule.admit(code, t)
         if accepted is not None:
             times.append(t)
             classes.append(accepted)

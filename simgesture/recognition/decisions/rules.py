@@ -47,7 +47,8 @@ class Decision:
     gesture: Gesture | None  # None: no command this hop
     reason: str  # why (or why not)
     verdict: WindowVerdict | None
-    repeat: bool = False  # the same gesture as the last accepted one, never interrupted
+    # it repeats the gesture instance going on (``decisions.instances``): the same command held
+    repeat: bool = False
 
 
 RULES = ("agreement", "evidence")
@@ -169,34 +170,27 @@ class AgreementRule:
         self.settings = settings
         self._recent: deque[int | None] = deque(maxlen=settings.agreement[1])
         self._last_accept = -np.inf
-        self._last_gesture: int | None = None  # cleared when a window shows anything else
 
     def decide(self, verdict: WindowVerdict | None, t: float) -> Decision:
         if verdict is None:
             self._recent.append(None)
             return Decision(t, None, "no window yet", None)
         code = int(screen(verdict.scores, self.settings, verdict.null)[0])
-        accepted, reason, repeat = self.admit(code, t)
-        return Decision(
-            t, None if accepted is None else GESTURES[accepted], reason, verdict, repeat
-        )
+        accepted, reason = self.admit(code, t)
+        return Decision(t, None if accepted is None else GESTURES[accepted], reason, verdict)
 
-    def admit(self, code: int, t: float) -> tuple[int | None, str, bool]:
+    def admit(self, code: int, t: float) -> tuple[int | None, str]:
         """A screened window (a class id, or a rejection code) at time ``t`` → (the accepted
-        class or None, the reason, whether it repeats the last accepted class)."""
+        class or None, the reason)."""
         s = self.settings
         candidate = code if code >= 0 else None
         self._recent.append(candidate)
-        if candidate != self._last_gesture:
-            self._last_gesture = None
         if candidate is None:
-            return None, _REJECTED[code], False
+            return None, _REJECTED[code]
         votes = sum(1 for c in self._recent if c == candidate)
         if votes < s.agreement[0]:
-            return None, f"waiting for agreement ({votes}/{s.agreement[0]})", False
+            return None, f"waiting for agreement ({votes}/{s.agreement[0]})"
         if t - self._last_accept < s.refractory_s:
-            return None, "refractory", False
+            return None, "refractory"
         self._last_accept = t
-        repeat = candidate == self._last_gesture
-        self._last_gesture = candidate
-        return candidate, "accepted", repeat
+        return candidate, "accepted"
