@@ -157,8 +157,9 @@ class Commander:
     ) -> tuple[list[Event], list[Request]]:
         """Apply one decided gesture; returns the log events and vehicle requests.
 
-        ``repeat``: the recogniser saw the same performance again. A motion is refreshed by
-        it; a one-shot command (a photo, Slow Down, Engine Start...) is not done twice."""
+        ``repeat``: the decision repeats the gesture instance going on
+        (``recognition.decisions.instances``). A motion is refreshed by it; a one-shot command
+        (a photo, Slow Down, Engine Start...) is not done twice."""
         if gesture is Gesture.NULL:
             return [], []
         if self.sensing_lost_since is not None:
