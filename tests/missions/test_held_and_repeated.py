@@ -1,6 +1,5 @@
-"""In the loop: a held motion moves the vehicle without a gap while it is recognised and stops
-within the timeout after; a one-shot command acts once per gesture, a rejected window inside
-it notwithstanding, under both rules."""
+"""In the loop: a one-shot command acts once per gesture, a rejected window inside it
+notwithstanding, under both rules."""
 
 import numpy as np
 import pytest
@@ -9,7 +8,6 @@ from simgesture.missions.episode import Episode
 from simgesture.missions.options import RunOptions
 from simgesture.missions.scenario import load_scenario
 from simgesture.recognition.decisions.rules import WindowVerdict, softmax
-from simgesture.runlog.schema import HOP, STATE
 
 SCRIPTED = """
 name = "held-and-repeated"
@@ -57,23 +55,6 @@ def fly(tmp_path, rule: str, blank: float | None = None):
     episode.run()
     episode.env.close()
     return episode
-
-
-@pytest.mark.parametrize("rule", ["agreement", "evidence"])
-def test_a_held_straight_moves_without_a_gap_and_stops_once_released(tmp_path, rule):
-    episode = fly(tmp_path, rule)
-    records = episode.log.records
-    straight = [
-        r["t"] for r in records if r["kind"] == HOP and r["decision"]["gesture"] == "Straight"
-    ]
-    first, last = straight[0], straight[-1]
-    assert last - first > 2.0  # held for seconds
-    states = [(r["t"], r["state"]) for r in records if r["kind"] == STATE]
-    during = [s for t, s in states if first < t <= last]
-    assert not any(s.endswith("/ hold") for s in during), during  # no pulse
-    stopped = next(t for t, s in states if t > last and s.endswith("/ hold"))
-    timeout = episode.scenario.commander.momentary_timeout_s
-    assert stopped - last <= timeout + 0.02  # stops within the timeout once released
 
 
 @pytest.mark.parametrize("rule", ["agreement", "evidence"])

@@ -1,11 +1,10 @@
-"""One meaning of "repeat": a gesture instance goes on while the windows show its class, a
-decision inside it repeats it (whatever single windows were rejected), and a held one is
-re-confirmed often enough that a motion never lapses while it is recognised."""
+"""One meaning of "repeat": a gesture instance goes on while the windows show its class, and a
+decision inside it repeats it, whatever single windows were rejected."""
 
 import numpy as np
 import pytest
 
-from simgesture.recognition.decisions.instances import CONTINUES_S, SUSTAIN_EVERY_S
+from simgesture.recognition.decisions.instances import CONTINUES_S
 from simgesture.recognition.decisions.online import OnlineRecognizer, SensorlessBackend
 from simgesture.recognition.decisions.rules import DecisionSettings, WindowVerdict, softmax
 from simgesture.vocabulary import GESTURES, Gesture
@@ -52,14 +51,6 @@ def test_a_slow_down_held_with_a_weak_window_inside_is_one_instance(rule):
     made = decisions(script, rule)
     assert made and all(g is Gesture.SLOW_DOWN for _, g, _ in made)
     assert [r for _, _, r in made].count(False) == 1  # one Slow Down, applied once
-
-
-@pytest.mark.parametrize("rule", ["agreement", "evidence"])
-def test_a_held_gesture_is_reconfirmed_while_shown_and_not_after(rule):
-    made = decisions(held(SLOW, 4, 28), rule)
-    times = [t for t, _, _ in made]
-    assert max(np.diff(times)) <= SUSTAIN_EVERY_S + 1e-9  # never a lapse while shown
-    assert times[-1] <= 28 * HOP  # nothing once the windows show it no more
 
 
 @pytest.mark.parametrize("rule", ["agreement", "evidence"])

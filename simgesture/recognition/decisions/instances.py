@@ -1,5 +1,5 @@
 """Gesture instances as the loop sees them: the one meaning of "repeat" for the commander and
-both decision rules, and the re-confirmation that keeps a held motion going.
+both decision rules.
 
 The commander cannot see where one performance ends and the next begins, so an instance is
 defined from what the recogniser observes. An instance of class c starts with a decision of c
@@ -8,9 +8,7 @@ running) with no gap (hops whose window shows anything else, or no window at all
 ``CONTINUES_S``. A decision of c while its instance goes on is a *repeat*: the commander
 refreshes a motion by it and never applies a one-shot command (Slow Down, Take Photo, Engine
 Start...) twice, however long the gesture is held and whatever single windows in it were
-rejected. While the instance goes on, its class is re-confirmed (a repeat decision) every
-``SUSTAIN_EVERY_S``, so a motion lasts, without gaps, as long as it is recognised, and stops
-within the commander's timeout after it is not.
+rejected.
 
 Two deliberate performances of one gesture count as two when the windows show something else
 (the rest, mostly) for more than ``CONTINUES_S`` between them: with 3 s windows, that takes
@@ -27,7 +25,6 @@ import numpy as np
 from simgesture.recognition.decisions.rules import with_null_column
 
 CONTINUES_S = 1.0  # s of windows not showing an instance's class that end it
-SUSTAIN_EVERY_S = 0.5  # s between re-confirmations of an instance still shown
 
 
 def shown_class(scores: np.ndarray | None, null: float | None) -> int | None:
@@ -40,12 +37,11 @@ def shown_class(scores: np.ndarray | None, null: float | None) -> int | None:
 
 class Instances:
     """The instance going on, hop by hop: ``observe`` each hop's window, then ``accept`` a
-    decision (is it a repeat?) or ask whether one is due to ``sustain``."""
+    decision (is it a repeat?)."""
 
     def __init__(self) -> None:
         self.current: int | None = None  # the class of the instance going on
         self._last_shown = -math.inf  # when a window last showed it
-        self._last_confirmed = -math.inf
 
     def observe(self, t: float, shown: int | None) -> None:
         """The class the window at ``t`` shows (None: Null, or no window)."""
@@ -57,17 +53,8 @@ class Instances:
     def accept(self, t: float, decided: int) -> bool:
         """A decision of ``decided`` at ``t``: whether it repeats the instance going on."""
         repeat = decided == self.current
-        self.current, self._last_shown, self._last_confirmed = decided, t, t
+        self.current, self._last_shown = decided, t
         return repeat
-
-    def sustain(self, t: float) -> int | None:
-        """The class to re-confirm at ``t``: the instance's, when a window showed it at ``t``
-        and the last confirmation is ``SUSTAIN_EVERY_S`` old; else None."""
-        due = t - self._last_confirmed >= SUSTAIN_EVERY_S - 1e-9
-        if self.current is None or self._last_shown != t or not due:
-            return None
-        self._last_confirmed = t
-        return self.current
 
     def end(self) -> None:
         """Sensing was lost: no instance goes on over it."""

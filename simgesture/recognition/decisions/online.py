@@ -303,8 +303,7 @@ class OnlineRecognizer:
     backend says they are enough (``sensing``). While they are not, nothing is decided, and
     the rule starts afresh when sensing returns: evidence from before a loss is not carried
     over it. ``changes`` are the streams' changes of state at the last hop. Whether a
-    decision repeats the gesture instance going on, and the re-confirmation of an instance
-    still shown, are ``decisions.instances``'."""
+    decision repeats the gesture instance going on is ``decisions.instances``'."""
 
     def __init__(
         self,
@@ -351,10 +350,6 @@ class OnlineRecognizer:
         self.instances.observe(
             t, None if verdict is None else shown_class(verdict.scores, verdict.null)
         )
-        if decision.gesture is not None:
-            repeat = self.instances.accept(t, int(decision.gesture))
-            return replace(decision, repeat=repeat)
-        held = self.instances.sustain(t)
-        if held is None:
+        if decision.gesture is None:
             return decision
-        return Decision(t, GESTURES[held], "sustained: still shown", verdict, repeat=True)
+        return replace(decision, repeat=self.instances.accept(t, int(decision.gesture)))
