@@ -83,7 +83,8 @@ def test_a_failed_mission_exits_3_and_can_skip_its_recording(tmp_path, capsys) -
     assert main(argv) == EXIT_MISSION_FAILED
     err = capsys.readouterr().err.strip().splitlines()
     assert err[-1].startswith("mission failed: ")
-    assert err[-2].startswith(f"written to {out}/ (score.json") and "recording" not in err[-2]
+    assert err[-2].startswith(f"written to {out}/ (events.jsonl, score.json")
+    assert "recording" not in err[-2]
     assert not json.loads((out / "score.json").read_text())["success"]
     assert not (out / "recording.rrd").exists()
 

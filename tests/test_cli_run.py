@@ -81,7 +81,8 @@ def test_a_reused_out_folder_keeps_no_stale_photos(tmp_path, capsys, monkeypatch
     assert summary["success"] and summary["recognizer"] == "oracle"
     assert strict_json((out / "score.json").read_text())["photos_taken"] == 0
     assert not (out / "photos").exists()
-    assert captured.err.strip().splitlines()[-1] == f"written to {out}/ (score.json, recording.rrd)"
+    last = captured.err.strip().splitlines()[-1]
+    assert last == f"written to {out}/ (events.jsonl, score.json, recording.rrd)"
     # a mission classifies a window at a time: one torch thread, as a study's workers use,
     # and the caller's count again afterwards
     assert asked == [1, torch.get_num_threads()]
