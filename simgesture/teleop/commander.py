@@ -158,8 +158,9 @@ class Commander:
         """Apply one decided gesture; returns the log events and vehicle requests.
 
         ``repeat``: the decision repeats the gesture instance going on
-        (``recognition.decisions.instances``). A motion is refreshed by it; a one-shot command
-        (a photo, Slow Down, Engine Start...) is not done twice."""
+        (``recognition.decisions.instances``). A motion is refreshed by it, and Stop, which
+        changes nothing twice, is obeyed again; a one-shot command (a photo, Slow Down,
+        Engine Start...) is not done twice."""
         if gesture is Gesture.NULL:
             return [], []
         if self.sensing_lost_since is not None:
@@ -173,7 +174,7 @@ class Commander:
                 else f"{gesture.label} is not applicable to the {self.vehicle}"
             )
             return [self._event(t, "rejected", gesture, None, reason)], []
-        if repeat and command not in MOTIONS:
+        if repeat and command not in MOTIONS and command is not Command.STOP:
             return [
                 self._event(
                     t, "ignored", gesture, command, "the same gesture, still being performed"

@@ -60,3 +60,12 @@ def test_two_slow_downs_count_as_two_only_with_the_rest_shown_between(rule):
     assert [r for _, _, r in decisions(apart, rule)].count(False) == 2
     close = {**held(SLOW, 4, 12), **held(SLOW, 14, 22)}  # 0.25 s of Null: one instance
     assert [r for _, _, r in decisions(close, rule)].count(False) == 1
+
+
+def test_a_window_that_tops_no_class_shows_nothing():
+    from simgesture.recognition.decisions.instances import shown_class
+
+    assert shown_class(np.zeros(len(GESTURES)), None) is None  # the oracle on nothing
+    assert shown_class(np.eye(len(GESTURES))[SLOW], None) == SLOW
+    assert shown_class(np.eye(len(GESTURES))[SLOW], 2.0) is None  # Null on top
+    assert shown_class(None, None) is None

@@ -24,15 +24,20 @@ import numpy as np
 
 from simgesture.recognition.decisions.rules import with_null_column
 
-CONTINUES_S = 1.0  # s of windows not showing an instance's class that end it
+# s of windows not showing an instance's class that end it: longer than the windows a held
+# gesture's recognition drops, and than the evidence rule's decisions lag its windows
+CONTINUES_S = 1.0
 
 
 def shown_class(scores: np.ndarray | None, null: float | None) -> int | None:
-    """The class a window shows: its top fused score, None when Null tops it (or no window)."""
+    """The class a window shows: its top fused score; None when Null tops it, when no class
+    tops the others (the oracle's window on nothing performed) or when there is no window."""
     if scores is None:
         return None
-    top = int(np.argmax(with_null_column(np.asarray(scores, float), null)))
-    return None if top == len(scores) else top
+    full = with_null_column(np.asarray(scores, float), null)
+    top = int(np.argmax(full))
+    tied = np.count_nonzero(full == full[top]) > 1
+    return None if top == len(scores) or tied else top
 
 
 class Instances:
