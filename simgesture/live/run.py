@@ -84,10 +84,13 @@ class _Status:
     def refresh(self, episode: Episode, t: float) -> None:
         decided = next((d.gesture for d in reversed(episode.decisions) if d.gesture), None)
         vehicle = f"{episode.vehicle.mode.name.lower()} / {episode.commander.state}"
+        alert = episode.last_alert
         self.snapshot = {
             "gesture": decided.label if decided else None,
             "vehicle": vehicle,
             "t": t,
+            # the loop's word that it does not understand the person (``missions.alert``)
+            "alert": None if alert is None else f"{alert.reason} (at {alert.time:.0f} s)",
             "view": episode.view(t).to_dict(),  # what an operator sees, for a synthetic one
         }
 

@@ -22,6 +22,7 @@ import numpy as np
 from simgesture.envs.quadrotor import QuadrotorEnv
 from simgesture.envs.rover import RoverEnv
 from simgesture.jsonio import write_json
+from simgesture.missions.alert import Alert, NotUnderstoodAlert
 from simgesture.missions.enrolment import enrol_operator
 from simgesture.missions.episode_records import (
     LoggedBody,
@@ -47,6 +48,7 @@ from simgesture.missions.scenario import Scenario
 from simgesture.missions.scenario_checks import control_steps
 from simgesture.missions.scoring import MissionScore
 from simgesture.provenance import code_id, code_version
+from simgesture.recognition.decisions.instances import shown_class
 from simgesture.recognition.decisions.liveness import Liveness
 from simgesture.recognition.decisions.online import ModelBackend, OnlineRecognizer
 from simgesture.recognition.deploy.engines import engine_for
@@ -55,6 +57,7 @@ from simgesture.recognition.training.enrolment import Enrolment
 from simgesture.runlog.log import EventLog, FileSink
 from simgesture.runlog.reader import RunLog
 from simgesture.runlog.schema import (
+    ALERT,
     COMMAND,
     END,
     ENROLMENT,
@@ -175,6 +178,8 @@ class Episode:
         self._goal: object = ()  # as logged: nothing yet
         self._steps = StepBatch()
         self._first_hop = True
+        self.alert = NotUnderstoodAlert()
+        self.last_alert: Alert | None = None  # what the live page shows
         self._last_verdict = 0.0  # when a window was last classified: the watchdog's feed
 
     def _header(self, worn: tuple[str, ...], streams: tuple[str, ...], backend) -> dict:
@@ -349,11 +354,19 @@ class Episode:
             },
         )
         self.timings["recording"] += time.perf_counter() - clock
+        accepted = False
         if decision.gesture is not None:
             events, requests = self.commander.on_gesture(
                 t, decision.gesture, self.vehicle_state(), decision.repeat
             )
+            accepted = any(e.kind == "accepted" for e in events)
             self._commands(events, requests, t)
+        verdict = decision.verdict
+        shown = verdict is not None and shown_class(verdict.scores, verdict.null) is not None
+        alert = self.alert.update(t, shown, accepted, self.progress.current is not None)
+        if alert is not None:
+            self.last_alert = alert
+            self.log.append(ALERT, t, reason=alert.reason)
 
     def _changes(self) -> list[list[str]]:
         """The streams' changes of state at this hop: at the first, the streams not

@@ -33,6 +33,7 @@ from simgesture.recognition.decisions.liveness import STALE_AFTER_S
 from simgesture.recognition.decisions.rules import softmax, with_null_column
 from simgesture.runlog.reader import RunLog
 from simgesture.runlog.schema import (
+    ALERT,
     COMMAND,
     END,
     ENROLMENT,
@@ -137,6 +138,8 @@ def command_events(record: dict[str, Any]) -> list[Event]:
         return [Event(r["t"], r["event"], r["gesture"], r["command"], r["reason"])]
     if record["kind"] == HOP:
         return [Event(record["t"], SENSOR, "", state, text) for _, state, text in record["changes"]]
+    if record["kind"] == ALERT:
+        return [Event(record["t"], ALERT, "", "not understood", record["reason"])]
     return []
 
 
@@ -227,6 +230,7 @@ def score_run(
         intent = dict.fromkeys(intent)
     enrolment = log.last(ENROLMENT)
     understanding = _understanding(log) if intent_known else None
+    alerts = log.of(ALERT)
     score = MissionScore(
         scenario=scenario.name,
         recognizer=header["recognizer"]["choice"],
@@ -249,11 +253,13 @@ def score_run(
         wall_time_s=0.0 if end is None else end["wall_s"],
         enrolment_s=0.0 if enrolment is None else enrolment["s"],
         enrolment_adapted=None if enrolment is None else enrolment["adapted"],
-        not_understood_alerts=None if understanding is None else len(understanding),
+        alerts=len(alerts),
+        first_alert_s=alerts[0]["t"] if alerts else None,
+        diagnosed_not_understood=None if understanding is None else len(understanding),
         suspected_cause=understanding[0].suspect if understanding else None,
         faults=header["options"]["faults"],
         intent_known=intent_known,
-        not_measured=() if intent_known else (*INTENT_TERMS, "not_understood_alerts"),
+        not_measured=() if intent_known else (*INTENT_TERMS, "diagnosed_not_understood"),
         credit_s=settings.credit_s,
         commit=header["code"]["id"],
         **sensing_terms(hops),
@@ -262,7 +268,9 @@ def score_run(
     if success and not safety_violations(score):
         return score
     reason = failure_reason(score, scenario.success, scenario.time_limit_s)
-    return replace(score, success=False, failure_reason=reason)
+    # when it failed: at its first safety event, else where it ended
+    failed_at = min((t for t, _ in commands.safety_events), default=t)
+    return replace(score, success=False, failure_reason=reason, failed_at_s=failed_at)
 
 
 def _route(scenario: Scenario) -> list[tuple[float, float, float]]:

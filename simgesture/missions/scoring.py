@@ -122,8 +122,10 @@ class MissionScore:
     wall_time_s: float  # s of wall clock the run took
     enrolment_s: float = 0.0  # the person's time in the enrolment protocol before it; 0: none
     enrolment_adapted: bool | None = None  # the guard kept the adaptation; None: no enrolment
+    alerts: int = 0  # times the loop said it does not understand its operator (``alert``)
+    first_alert_s: float | None = None  # when it first said so; None: never
     # times the scorer's "not understood" diagnostic fired (it reads the truth: None without)
-    not_understood_alerts: int | None = 0
+    diagnosed_not_understood: int | None = 0
     suspected_cause: str | None = None  # the first alert's suspect (missions.understanding)
     faults: str = "none"  # the sensor faults injected, as ``FaultSet`` spells them
     sensor_changes: int = 0  # streams' changes of state (live / stale / absent)
@@ -136,6 +138,7 @@ class MissionScore:
     not_measured: tuple[str, ...] = ()  # the terms that are None because the intent is unknown
     credit_s: float = CREDIT_S  # the crediting span it was judged by (``ScoreSettings``)
     commit: str = ""  # the code that flew it (``provenance.code_id``)
+    failed_at_s: float | None = None  # its first safety event, else its end; None on success
     failure_reason: str | None = None  # one line (``failure_reason``); None on success
 
     def to_dict(self) -> dict[str, Any]:

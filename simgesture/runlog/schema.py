@@ -27,6 +27,7 @@ VIEW = "view"  # what the operator was shown when it looked
 TRUTH = "truth"  # what the operator performed: a labelled segment (read by the scorer only)
 SAMPLES = "samples"  # raw samples a live or recorded source delivered (not re-synthesisable)
 ENROLMENT = "enrolment"  # the enrolment protocol before the run, and whether it adapted
+ALERT = "alert"  # the loop says it does not understand its operator (``missions.alert``)
 END = "end"  # how the run ended
 
 KINDS = (
@@ -43,5 +44,6 @@ KINDS = (
     TRUTH,
     SAMPLES,
     ENROLMENT,
+    ALERT,
     END,
 )

@@ -179,9 +179,9 @@ def test_the_report_lists_operators_worst_first_with_what_the_loop_suspected(tmp
     rows = [
         row("a", "model", 1, True),
         row("b", "model", 1, True),
-        row("a", "model", 2, False, not_understood_alerts=2, suspected_cause="side convention"),
+        row("a", "model", 2, False, diagnosed_not_understood=2, suspected_cause="side convention"),
         row("b", "model", 2, True),
-        row("a", "model", 3, False, not_understood_alerts=1, suspected_cause="sensor"),
+        row("a", "model", 3, False, diagnosed_not_understood=1, suspected_cause="sensor"),
         row("b", "model", 3, False),
     ]
     report = write_report(rows, tmp_path).read_text()

@@ -10,7 +10,7 @@ from simgesture.study.report.conditions import is_swap, nominal_accuracy, short_
 from simgesture.study.report.confusions import confusion_section
 from simgesture.study.report.faults import fault_section
 from simgesture.study.report.gestures import gesture_section
-from simgesture.study.report.operators import operator_section
+from simgesture.study.report.operators import alert_section, operator_section
 from simgesture.study.report.rows import Row
 from simgesture.study.report.safety import safety_section
 from simgesture.study.report.summary import summary_section
@@ -85,5 +85,6 @@ def write_report(rows: list[Row], out: Path) -> Path:
     text += safety_section(rows, scenarios)
     text += confusion_section(rows)
     text += operator_section(rows, conditions)
+    text += alert_section(rows)
     text += _failed_runs(rows)
     return write_text(out / "report.md", "\n".join(text))

@@ -5,8 +5,10 @@ from __future__ import annotations
 
 from simgesture.study.report.markdown import number, table
 from simgesture.study.report.measures import measured
-from simgesture.study.report.rates import success_rate
+from simgesture.study.report.rates import Rate, success_rate
 from simgesture.study.report.rows import Row, group_by, mean, unbroken
+
+ALERT_AHEAD_S = 10.0  # s before a run failed by which the alert should have fired
 
 HEADER = [
     "condition",
@@ -14,7 +16,8 @@ HEADER = [
     "missions",
     "recall",
     "unintended / run",
-    "not-understood alerts",
+    "alerts",
+    "diagnosed not understood",
     "suspected",
     "failed missions",
 ]
@@ -22,7 +25,8 @@ HEADER = [
 
 def _operator_line(condition: str, seed: int, theirs: list[Row]) -> list[str]:
     """One operator's cells under one condition."""
-    alerts = sum(int(r.get("not_understood_alerts") or 0) for r in theirs)
+    alerts = sum(int(r.get("alerts") or 0) for r in theirs)
+    diagnosed = sum(int(r.get("diagnosed_not_understood") or 0) for r in theirs)
     causes = sorted({r["suspected_cause"] for r in theirs if r.get("suspected_cause")})
     failed = sorted(r["scenario"] for r in theirs if not r.get("success"))
     return [
@@ -32,8 +36,41 @@ def _operator_line(condition: str, seed: int, theirs: list[Row]) -> list[str]:
         str(measured(theirs, "recall")),
         number(mean(r.get("unintended_commands") for r in theirs)),
         str(alerts),
+        str(diagnosed),
         ", ".join(causes) or "—",
         ", ".join(failed) or "—",
+    ]
+
+
+def alert_section(rows: list[Row]) -> list[str]:
+    """How the loop's "not understood" alert did against what the score knows: the failed
+    runs it flagged at least ``ALERT_AHEAD_S`` before they failed, and the successful runs it
+    fired in, each with its Wilson interval."""
+    runs = unbroken(rows)
+    failed = [r for r in runs if not r.get("success")]
+    succeeded = [r for r in runs if r.get("success")]
+    if not runs:
+        return []
+    flagged = sum(
+        1
+        for r in failed
+        if r.get("first_alert_s") is not None
+        and r.get("failed_at_s") is not None
+        and r["first_alert_s"] <= r["failed_at_s"] - ALERT_AHEAD_S
+    )
+    fired = sum(1 for r in succeeded if int(r.get("alerts") or 0) > 0)
+    return [
+        "## The not-understood alert",
+        "",
+        f"Failed runs flagged at least {ALERT_AHEAD_S:g} s before they failed (a time-out, or "
+        "a safety event), and successful runs the alert fired in, with their Wilson 95 % "
+        "intervals.",
+        "",
+        table(
+            ["failed runs flagged in time", "successful runs it fired in"],
+            [[str(Rate(flagged, len(failed))), str(Rate(fired, len(succeeded)))]],
+        ),
+        "",
     ]
 
 
@@ -49,8 +86,9 @@ def operator_section(rows: list[Row], conditions: list[str]) -> list[str]:
         "## Operators by success",
         "",
         "Each seed is one operator. Worst first within each condition. Alerts: the times the "
-        "loop said it did not understand the operator (3 gestures in a row not decided as "
-        "performed), and what it suspected.",
+        "loop said, from what it observes, that it did not understand the operator. Diagnosed: "
+        "the times the score's diagnostic, which reads the truth, found 3 gestures in a row "
+        "not decided as performed, and what it suspected.",
         "",
         table(HEADER, lines),
         "",
