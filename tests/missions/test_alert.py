@@ -56,7 +56,12 @@ def test_a_person_never_understood_raises_it_in_the_loop_without_the_truth():
     assert score.alerts >= 1 and score.first_alert_s == alert["t"]
     assert score.failed_at_s == score.sim_time_s and score.first_alert_s <= score.sim_time_s - 10
     assert any(e.kind == "alert" for e in episode.events)  # in the command log, so recorded
-    assert episode.last_alert is not None and episode.last_alert.time == alert["t"]  # the page
+    assert episode.last_alert is not None and episode.last_alert.time == alert["t"]
+    from simgesture.live.run import _Status  # what the live page shows a person
+
+    status = _Status()
+    status.refresh(episode, score.sim_time_s)
+    assert "not understood" in status.snapshot["alert"]
 
 
 def test_a_mission_flown_as_asked_raises_none():
