@@ -296,7 +296,7 @@ def _reordered(values: tuple[float, ...] | None, order: list[int]) -> tuple[floa
 
 class Intended:
     """The gesture the synthetic operator is performing at any time: (gesture, instance) —
-    what the oracle-like recognisers read, and the truth a decision is scored against."""
+    what the oracle-like recognisers read (the score reads the run log's truth instead)."""
 
     def __init__(self, source: SyntheticSource) -> None:
         self.source = source
