@@ -111,21 +111,21 @@ class Episode:
         self.recognizer_choice: RecognizerChoice = options.recognizer or r.kind
         engine = engine_for(options.inference, options.enrol)
         backend = make_backend(self.recognizer_choice, self.intended, r.delay_s, self.rng, engine)
-        self.enrolment: Enrolment | None = None
-        self.enrolment_s = 0.0  # the operator's time in the protocol
-        if options.enrol:
-            backend = self._enrolled(backend)
         worn = tuple(s for d in devices for s in d.stream_ids)
-        self.recognizer = OnlineRecognizer(
-            backend, decision_settings(r, backend, options.rule), worn
-        )
         streams = getattr(getattr(backend, "recognizer", None), "stream_ids", ())
-        if streams and not set(streams) & set(worn):
+        if streams and not set(streams) & set(worn):  # before any enrolment on them
             raise ValueError(
                 f"{self.recognizer_choice} reads {', '.join(streams)}, none of which the "
                 f"operator's devices deliver ({', '.join(worn)}): set the scenario's "
                 "operator.devices to what the recogniser was trained on"
             )
+        self.enrolment: Enrolment | None = None
+        self.enrolment_s = 0.0  # the operator's time in the protocol
+        if options.enrol:
+            backend = self._enrolled(backend)
+        self.recognizer = OnlineRecognizer(
+            backend, decision_settings(r, backend, options.rule), worn
+        )
         self.commander = Commander(
             scenario.vehicle,
             scenario.commander,

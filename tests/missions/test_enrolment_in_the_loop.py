@@ -42,3 +42,11 @@ def test_a_reactive_operator_asks_only_for_the_gestures_the_commander_obeys(tmp_
     performed = {r["segment"][2] for r in episode.log.records if r["kind"] == TRUTH}
     assert performed - {NULL_LABEL}, "the operator performed nothing"
     assert performed - {NULL_LABEL} <= set(scenario.commander.vocabulary)
+
+
+def test_enrolling_a_model_on_devices_it_does_not_read_is_refused_in_one_line():
+    import pytest
+
+    scenario = load_scenario(PHONE)  # a phone: the bundled model reads watches and gloves
+    with pytest.raises(ValueError, match="none of which the operator's devices deliver"):
+        Episode(scenario, RunOptions(recognizer="model", enrol=True, record=False))
