@@ -202,10 +202,11 @@ def _count(cell: str, where: str) -> float:
 
 
 class StreamBuffer:
-    """The latest window of one stream on its own sample grid. A short gap in its samples
-    (packets lost) is filled by linear interpolation, as the recorded-format reader fills
-    one; a gap longer than ``STALE_AFTER_S`` starts the window afresh, as does ``clear``.
-    Samples stamped earlier than expected (a clock stepped back) are taken as following on."""
+    """The latest window of one stream on its own sample grid. A gap in its samples (packets
+    lost) up to ``STALE_AFTER_S`` is filled by linear interpolation (the recorded-format
+    reader fills only gaps up to its ``max_gap_s``, 0.25 s by default: docs/faults.md); a
+    longer one starts the window afresh, as does ``clear``. Samples stamped earlier than
+    expected (a clock stepped back) are taken as following on."""
 
     def __init__(self, length: int, rate_hz: float) -> None:
         self.length, self.rate_hz = length, rate_hz
