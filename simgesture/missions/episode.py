@@ -153,6 +153,7 @@ class Episode:
                 options.camera_fps,
                 lambda t: self.env.onboard_image(),
                 options.watch,
+                self.running,  # fed by the log before this sink: one tally, not two
             )
             self.log.add_sink(self.recording)
         if self.enrolment is not None:

@@ -78,10 +78,12 @@ class RecordingSink:
         camera_fps: float,
         camera: Camera | None,
         watch: str | None = None,
+        running: RunningScores | None = None,
     ) -> None:
         """``header``: the run log's header (the recogniser's streams and fusion say whether
         per-modality LLRs or attention weights come: neither from the oracle or a confusion
-        model)."""
+        model). ``running``: the run's running scores when the log already feeds them to
+        another sink (the episode's); else the sink keeps and feeds its own."""
         from simgesture.viz.blueprint import Framing
         from simgesture.viz.recorder import MissionRecorder
 
@@ -120,13 +122,15 @@ class RecordingSink:
             if scenario.vehicle == Vehicle.QUADROTOR
             else ["v", "omega"]
         )
-        self.running = RunningScores(scenario.operator.position, header["control_dt"])
+        self._feeds_running = running is None
+        self.running = running or RunningScores(scenario.operator.position, header["control_dt"])
         yaw = scenario.operator.yaw
         self._operator_rotation = from_axis_angle(np.array([0.0, 0.0, 1.0]), yaw)
         self._operator_offset = np.array([*scenario.operator.position, 0.0])
 
     def write(self, record: dict[str, Any], extras: Mapping[str, Any]) -> None:
-        self.running.write(record, extras)
+        if self._feeds_running:
+            self.running.write(record, extras)
         kind = record["kind"]
         if kind == VEHICLE:
             self._vehicle(record)
