@@ -120,7 +120,7 @@ def gesture_outcomes(
     ``decidable``: the hop times at which a decision was possible (a window classified); only
     they count as Null time (None: every hop of the grid). ``repeats``: per decision, whether
     it repeats the gesture instance going on (``decisions.instances``): the same command held,
-    so it recognises a gesture but is no new misreading, false activation or command.
+    so it recognises a gesture but is no new misreading or false activation.
 
     A gesture counts as performed once it has ended by ``end_time`` (the one cut off by a
     time-out had no fair chance) or once a decision was credited to it."""
@@ -160,10 +160,9 @@ def gesture_outcomes(
         else:
             missed += 1
     fresh = np.ones(len(decisions), bool) if repeats is None else ~np.asarray(repeats, bool)
-    sequence = decided_commands(
-        [label for (_, label), new in zip(decisions, fresh, strict=True) if new],
-        credited.instance[fresh].tolist(),
-    )
+    # the sequence collapses a command held over one gesture itself (``decided_commands``):
+    # a repeat that answers the operator's next performance of it is that gesture's command
+    sequence = decided_commands([label for _, label in decisions], credited.instance.tolist())
     return GestureOutcomes(
         performed=len(performed),
         accepted_intended=intended,
